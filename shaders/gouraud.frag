@@ -1,0 +1,7 @@
+#version 450
+layout(location = 0) INTERP in vec3 in_color;
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    out_color = vec4(in_color, 1.0);
+}

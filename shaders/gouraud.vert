@@ -1,0 +1,18 @@
+#version 450
+// Gouraud shading: the model once per vertex with the vertex normal; the clamped vertex
+// intensities are interpolated (INTERP: smooth or noperspective, chosen at build time).
+#include "interface.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+
+layout(location = 0) INTERP out vec3 out_color;
+
+void main() {
+    Object o = objects[push.object_index];
+    vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
+    gl_Position = frame.view_proj * vec4(p, 1.0);
+    vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+    out_color = store(shade(p, n, view_dir(p), object_material(o), frame.ambient.rgb));
+}

@@ -1,0 +1,18 @@
+#version 450
+// Phong shading: positions and normals are interpolated; the model runs per fragment.
+#include "interface.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+
+layout(location = 0) INTERP out vec3 out_position;
+layout(location = 1) INTERP out vec3 out_normal;
+
+void main() {
+    Object o = objects[push.object_index];
+    vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
+    gl_Position = frame.view_proj * vec4(p, 1.0);
+    out_position = p;
+    out_normal = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+}

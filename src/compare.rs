@@ -1,0 +1,186 @@
+//! Comparing two images: max abs error, RMSE and PSNR on linear values.
+//!
+//! Errors are over the RGB channels (alpha is coverage, not colour) of all pixels, and again
+//! over interior pixels: those whose 3x3 neighbourhood is covered (alpha > 0) in both
+//! images, so silhouettes — where rasterizers may legitimately disagree by a pixel — are
+//! measured apart from shading.
+
+#![forbid(unsafe_code)]
+
+use crate::image::Image;
+use crate::{Error, Result};
+use serde::Serialize;
+
+/// Error statistics over a set of pixels.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct Stats {
+    /// Pixels counted.
+    pub pixels: usize,
+    /// Largest absolute difference of any channel.
+    pub max_abs: f64,
+    /// Root mean square difference over channels.
+    pub rmse: f64,
+    /// `10 log10(1 / mse)`; `null` in JSON (infinite) for identical images.
+    pub psnr_db: Option<f64>,
+}
+
+/// The comparison of two images.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Comparison {
+    /// Over every pixel.
+    pub all: Stats,
+    /// Over interior pixels.
+    pub interior: Stats,
+    /// Pixels covered in one image and not the other.
+    pub coverage_mismatch: usize,
+    /// Coverage mismatches at interior pixels of the first image (away from silhouettes).
+    pub coverage_mismatch_interior: usize,
+}
+
+#[derive(Default)]
+struct Acc {
+    n: usize,
+    max: f64,
+    sq: f64,
+}
+
+impl Acc {
+    fn add(&mut self, a: &[f32], b: &[f32]) {
+        self.n += 1;
+        for c in 0..3 {
+            let d = f64::from(a[c]) - f64::from(b[c]);
+            self.max = self.max.max(d.abs());
+            self.sq += d * d;
+        }
+    }
+    fn stats(&self) -> Stats {
+        let mse = if self.n == 0 {
+            0.0
+        } else {
+            self.sq / (3 * self.n) as f64
+        };
+        Stats {
+            pixels: self.n,
+            max_abs: self.max,
+            rmse: mse.sqrt(),
+            psnr_db: if mse > 0.0 {
+                Some(10.0 * (1.0 / mse).log10())
+            } else {
+                None
+            },
+        }
+    }
+}
+
+/// Whether pixel `(x, y)` and its 8 neighbours are all covered.
+pub fn interior_mask(img: &[f32], width: u32, height: u32) -> Vec<bool> {
+    let (w, h) = (width as i64, height as i64);
+    let covered = |x: i64, y: i64| {
+        x >= 0 && y >= 0 && x < w && y < h && img[((y * w + x) * 4 + 3) as usize] > 0.0
+    };
+    let mut out = vec![false; (w * h) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            out[(y * w + x) as usize] =
+                (-1..=1).all(|dy| (-1..=1).all(|dx| covered(x + dx, y + dy)));
+        }
+    }
+    out
+}
+
+/// Compares `a` with `b`, which must have the same size.
+pub fn compare(a: &Image, b: &Image) -> Result<Comparison> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::Usage(format!(
+            "images differ in size: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    let (la, lb) = (a.linear(), b.linear());
+    let (ia, ib) = (
+        interior_mask(&la, a.width, a.height),
+        interior_mask(&lb, b.width, b.height),
+    );
+    let (mut all, mut interior) = (Acc::default(), Acc::default());
+    let (mut mismatch, mut mismatch_interior) = (0, 0);
+    for i in 0..a.len() {
+        let (pa, pb) = (&la[i * 4..i * 4 + 4], &lb[i * 4..i * 4 + 4]);
+        all.add(pa, pb);
+        if ia[i] && ib[i] {
+            interior.add(pa, pb);
+        }
+        if (pa[3] > 0.0) != (pb[3] > 0.0) {
+            mismatch += 1;
+            if ia[i] {
+                mismatch_interior += 1;
+            }
+        }
+    }
+    Ok(Comparison {
+        all: all.stats(),
+        interior: interior.stats(),
+        coverage_mismatch: mismatch,
+        coverage_mismatch_interior: mismatch_interior,
+    })
+}
+
+/// A heatmap of the per-pixel largest channel error, scaled so the image's largest error is
+/// white: black (0), red, yellow, white (max). Alpha is 1 everywhere.
+pub fn heatmap(a: &Image, b: &Image) -> Result<Image> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::Usage(format!(
+            "images differ in size: {}x{} and {}x{}",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    let (la, lb) = (a.linear(), b.linear());
+    let err: Vec<f32> = la
+        .chunks_exact(4)
+        .zip(lb.chunks_exact(4))
+        .map(|(p, q)| (0..3).map(|c| (p[c] - q[c]).abs()).fold(0.0, f32::max))
+        .collect();
+    let max = err.iter().copied().fold(0.0f32, f32::max);
+    let mut px = Vec::with_capacity(err.len() * 4);
+    for e in err {
+        let t = if max > 0.0 { e / max } else { 0.0 };
+        px.extend_from_slice(&[
+            (t * 3.0).min(1.0),
+            (t * 3.0 - 1.0).clamp(0.0, 1.0),
+            (t * 3.0 - 2.0).clamp(0.0, 1.0),
+            1.0,
+        ]);
+    }
+    Ok(Image::from_f32(
+        a.width,
+        a.height,
+        px,
+        crate::scene::Encoding::Linear,
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Encoding;
+
+    #[test]
+    fn metrics_match_hand_computation() {
+        // 3x3 image fully covered; one channel of the centre differs by 0.3.
+        let a = [0.5f32, 0.5, 0.5, 1.0].repeat(9);
+        let mut b = a.clone();
+        b[4 * 4] += 0.3;
+        let c = compare(
+            &Image::from_f32(3, 3, a, Encoding::Linear),
+            &Image::from_f32(3, 3, b, Encoding::Linear),
+        )
+        .unwrap();
+        let mse = (0.3f64 * 0.3) / 27.0;
+        assert!((c.all.max_abs - 0.3).abs() < 1e-6);
+        assert!((c.all.rmse - mse.sqrt()).abs() < 1e-6);
+        assert!((c.all.psnr_db.unwrap() - 10.0 * (1.0 / mse).log10()).abs() < 1e-4);
+        // Only the centre has a fully covered 3x3 neighbourhood.
+        assert_eq!(c.interior.pixels, 1);
+        assert!((c.interior.rmse - (0.09f64 / 3.0).sqrt()).abs() < 1e-6);
+        assert_eq!(c.coverage_mismatch, 0);
+    }
+}

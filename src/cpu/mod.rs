@@ -1,0 +1,123 @@
+//! The f64 reference rasterizer: the oracle the GPU is compared with.
+//!
+//! It draws the same triangles by the same rules as Vulkan on lavapipe — pixel centres at
+//! half-integers, vertices snapped to 1/256 pixel (lavapipe's `subPixelPrecisionBits` = 8),
+//! the top-left fill rule with exact edge functions, reverse-Z `GREATER` depth, Vulkan's
+//! standard multisample positions — and shades with the f64 mirror of `lighting.glsl`.
+//! Nothing here is fast; everything here is plain.
+
+#![forbid(unsafe_code)]
+
+mod raster;
+
+pub use raster::{sample_positions, SUBPIXEL_BITS};
+
+use crate::image::Image;
+use crate::scene::{Interpolation, Shading};
+use crate::shading::{lighting, Prepared, PreparedObject};
+use glam::{DVec3, DVec4};
+use raster::{ClipVertex, Target, Varyings};
+
+/// Renders `prepared` into linear f32 RGBA; alpha is coverage.
+pub fn render(prepared: &Prepared) -> Image {
+    let mut target = Target::new(
+        prepared.width,
+        prepared.height,
+        prepared.msaa,
+        prepared.background,
+    );
+    for object in &prepared.objects {
+        draw_object(prepared, object, &mut target);
+    }
+    let pixels = target.resolve();
+    Image::from_f32(prepared.width, prepared.height, pixels, prepared.encoding)
+}
+
+fn draw_object(p: &Prepared, o: &PreparedObject, target: &mut Target) {
+    let mesh = &o.mesh;
+    let clip =
+        |pos: DVec3| -> DVec4 { p.camera.view_proj * o.model.transform_point3(pos).extend(1.0) };
+    let world_normal = |n: DVec3| (o.normal_matrix * n).normalize_or_zero();
+    match o.shading {
+        Shading::Flat => {
+            let colors: Vec<DVec3> = mesh
+                .polygons
+                .iter()
+                .map(|poly| {
+                    let c = o.model.transform_point3(poly.centroid);
+                    let n = world_normal(poly.normal);
+                    let v = p.camera.view_dir(c);
+                    lighting::store(lighting::shade(c, n, v, &o.material, p.ambient, &p.lights))
+                })
+                .collect();
+            let clips: Vec<DVec4> = mesh.positions.iter().map(|&x| clip(x)).collect();
+            for (t, tri) in mesh.triangles.iter().enumerate() {
+                let color = colors[mesh.triangle_polygon[t] as usize];
+                let verts = tri.map(|i| ClipVertex {
+                    clip: clips[i as usize],
+                    varyings: Varyings::default(),
+                });
+                raster::draw_triangle(target, verts, o.interpolation, &|_| color);
+            }
+        }
+        Shading::Gouraud => {
+            let verts: Vec<ClipVertex> = mesh
+                .positions
+                .iter()
+                .zip(&mesh.normals)
+                .map(|(&pos, &nrm)| {
+                    let w = o.model.transform_point3(pos);
+                    let n = world_normal(nrm);
+                    let i = lighting::store(lighting::shade(
+                        w,
+                        n,
+                        p.camera.view_dir(w),
+                        &o.material,
+                        p.ambient,
+                        &p.lights,
+                    ));
+                    ClipVertex {
+                        clip: clip(pos),
+                        varyings: Varyings::from3(i, DVec3::ZERO),
+                    }
+                })
+                .collect();
+            for tri in &mesh.triangles {
+                let v = tri.map(|i| verts[i as usize]);
+                raster::draw_triangle(target, v, o.interpolation, &|var: &Varyings| var.first());
+            }
+        }
+        Shading::Phong => {
+            let verts: Vec<ClipVertex> = mesh
+                .positions
+                .iter()
+                .zip(&mesh.normals)
+                .map(|(&pos, &nrm)| ClipVertex {
+                    clip: clip(pos),
+                    varyings: Varyings::from3(o.model.transform_point3(pos), world_normal(nrm)),
+                })
+                .collect();
+            let shade = |var: &Varyings| {
+                let pos = var.first();
+                let n = var.second().normalize_or_zero();
+                lighting::store(lighting::shade(
+                    pos,
+                    n,
+                    p.camera.view_dir(pos),
+                    &o.material,
+                    p.ambient,
+                    &p.lights,
+                ))
+            };
+            for tri in &mesh.triangles {
+                let v = tri.map(|i| verts[i as usize]);
+                raster::draw_triangle(target, v, o.interpolation, &shade);
+            }
+        }
+    }
+}
+
+/// Whether the interpolation is linear in window coordinates.
+pub(crate) fn is_screen(i: Interpolation) -> bool {
+    i == Interpolation::Screen
+}

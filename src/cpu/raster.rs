@@ -1,0 +1,354 @@
+//! Triangle setup, clipping and scan conversion in f64.
+
+use super::is_screen;
+use crate::scene::Interpolation;
+use glam::{DVec3, DVec4};
+
+/// Bits of sub-pixel precision vertices are snapped to (Vulkan's `subPixelPrecisionBits`;
+/// lavapipe has 8, as most GPUs do).
+pub const SUBPIXEL_BITS: u32 = 8;
+
+/// Vulkan's standard sample locations for 1, 2, 4 and 8 samples, in pixel units from the
+/// pixel's top-left corner.
+pub fn sample_positions(samples: u32) -> &'static [(f64, f64)] {
+    match samples {
+        2 => &[(0.75, 0.75), (0.25, 0.25)],
+        4 => &[
+            (0.375, 0.125),
+            (0.875, 0.375),
+            (0.125, 0.625),
+            (0.625, 0.875),
+        ],
+        8 => &[
+            (0.5625, 0.3125),
+            (0.4375, 0.6875),
+            (0.8125, 0.5625),
+            (0.3125, 0.1875),
+            (0.1875, 0.8125),
+            (0.0625, 0.4375),
+            (0.6875, 0.9375),
+            (0.9375, 0.0625),
+        ],
+        _ => &[(0.5, 0.5)],
+    }
+}
+
+/// Up to six interpolated values (two vec3s).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Varyings([f64; 6]);
+
+impl Varyings {
+    pub fn from3(a: DVec3, b: DVec3) -> Self {
+        Varyings([a.x, a.y, a.z, b.x, b.y, b.z])
+    }
+    pub fn first(&self) -> DVec3 {
+        DVec3::new(self.0[0], self.0[1], self.0[2])
+    }
+    pub fn second(&self) -> DVec3 {
+        DVec3::new(self.0[3], self.0[4], self.0[5])
+    }
+    fn lerp(&self, other: &Varyings, t: f64) -> Varyings {
+        Varyings(std::array::from_fn(|i| {
+            self.0[i] + t * (other.0[i] - self.0[i])
+        }))
+    }
+}
+
+/// A vertex in clip space with its outputs.
+#[derive(Clone, Copy, Debug)]
+pub struct ClipVertex {
+    pub clip: DVec4,
+    pub varyings: Varyings,
+}
+
+/// Colour and depth per sample.
+pub struct Target {
+    width: u32,
+    height: u32,
+    positions: &'static [(f64, f64)],
+    color: Vec<[f64; 4]>,
+    depth: Vec<f64>,
+}
+
+impl Target {
+    pub fn new(width: u32, height: u32, samples: u32, background: DVec3) -> Self {
+        let positions = sample_positions(samples);
+        let n = width as usize * height as usize * positions.len();
+        Target {
+            width,
+            height,
+            positions,
+            color: vec![[background.x, background.y, background.z, 0.0]; n],
+            // Reverse-Z: cleared to 0 (the far plane), nearer is greater.
+            depth: vec![0.0; n],
+        }
+    }
+
+    /// The average over samples of every pixel, as f32 RGBA.
+    pub fn resolve(&self) -> Vec<f32> {
+        let s = self.positions.len();
+        let mut out = Vec::with_capacity(self.color.len() / s * 4);
+        for px in self.color.chunks_exact(s) {
+            for c in 0..4 {
+                let sum: f64 = px.iter().map(|v| v[c]).sum();
+                out.push((sum / s as f64) as f32);
+            }
+        }
+        out
+    }
+}
+
+/// Clips against the near (`z <= w`) and far (`z >= 0`) planes and draws the pieces.
+pub fn draw_triangle(
+    target: &mut Target,
+    v: [ClipVertex; 3],
+    interp: Interpolation,
+    shade: &dyn Fn(&Varyings) -> DVec3,
+) {
+    let inside = |p: &DVec4| p.z >= 0.0 && p.z <= p.w;
+    if v.iter().all(|x| inside(&x.clip)) {
+        raster(target, v, interp, shade);
+        return;
+    }
+    let mut poly: Vec<ClipVertex> = v.to_vec();
+    let planes: [fn(&DVec4) -> f64; 2] = [|p| p.w - p.z, |p| p.z];
+    for plane in planes {
+        let mut out = Vec::with_capacity(poly.len() + 1);
+        for i in 0..poly.len() {
+            let a = poly[i];
+            let b = poly[(i + 1) % poly.len()];
+            let (da, db) = (plane(&a.clip), plane(&b.clip));
+            if da >= 0.0 {
+                out.push(a);
+            }
+            if (da >= 0.0) != (db >= 0.0) {
+                let t = da / (da - db);
+                let clip = a.clip + (b.clip - a.clip) * t;
+                // Perspective varyings are linear in clip space; screen-linear ones are linear
+                // in window space, whose parameter along the edge is t wB / lerp(wA, wB, t).
+                let s = if is_screen(interp) {
+                    t * b.clip.w / (a.clip.w + t * (b.clip.w - a.clip.w))
+                } else {
+                    t
+                };
+                out.push(ClipVertex {
+                    clip,
+                    varyings: a.varyings.lerp(&b.varyings, s),
+                });
+            }
+        }
+        poly = out;
+        if poly.len() < 3 {
+            return;
+        }
+    }
+    for i in 1..poly.len() - 1 {
+        raster(target, [poly[0], poly[i], poly[i + 1]], interp, shade);
+    }
+}
+
+fn snap(x: f64) -> f64 {
+    let scale = f64::from(1u32 << SUBPIXEL_BITS);
+    (x * scale).round_ties_even() / scale
+}
+
+/// `(b - a) x (p - a)` in window coordinates (y down): positive on the interior side of a
+/// clockwise-on-screen triangle.
+fn edge(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+    (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0)
+}
+
+/// The top-left rule for an edge of a triangle with positive area: samples exactly on a top
+/// edge (horizontal, interior below) or a left edge (going up) are covered.
+fn owns_boundary(a: (f64, f64), b: (f64, f64)) -> bool {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    dy < 0.0 || (dy == 0.0 && dx > 0.0)
+}
+
+fn raster(
+    target: &mut Target,
+    mut v: [ClipVertex; 3],
+    interp: Interpolation,
+    shade: &dyn Fn(&Varyings) -> DVec3,
+) {
+    let (w, h) = (f64::from(target.width), f64::from(target.height));
+    let window = |c: &DVec4| -> (f64, f64, f64) {
+        let inv = 1.0 / c.w;
+        (
+            (c.x * inv + 1.0) * 0.5 * w,
+            (c.y * inv + 1.0) * 0.5 * h,
+            c.z * inv,
+        )
+    };
+    // Coverage uses positions snapped to the sub-pixel grid, as the rasterizer does;
+    // attributes and depth are interpolated from the unsnapped positions.
+    let mut raw = v.map(|x| window(&x.clip));
+    let mut p = raw.map(|q| (snap(q.0), snap(q.1)));
+    let area = edge(p[0], p[1], p[2]);
+    if !area.is_finite() || area == 0.0 {
+        return;
+    }
+    if area < 0.0 {
+        v.swap(1, 2);
+        raw.swap(1, 2);
+        p.swap(1, 2);
+    }
+    let r = raw.map(|q| (q.0, q.1));
+    let raw_area = edge(r[0], r[1], r[2]);
+    if !raw_area.is_finite() || raw_area == 0.0 {
+        return;
+    }
+    let bias = [
+        owns_boundary(p[1], p[2]),
+        owns_boundary(p[2], p[0]),
+        owns_boundary(p[0], p[1]),
+    ];
+    let min_x = p
+        .iter()
+        .map(|q| q.0)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0);
+    let max_x = p
+        .iter()
+        .map(|q| q.0)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(w - 1.0);
+    let min_y = p
+        .iter()
+        .map(|q| q.1)
+        .fold(f64::INFINITY, f64::min)
+        .floor()
+        .max(0.0);
+    let max_y = p
+        .iter()
+        .map(|q| q.1)
+        .fold(f64::NEG_INFINITY, f64::max)
+        .ceil()
+        .min(h - 1.0);
+    if min_x > max_x || min_y > max_y {
+        return;
+    }
+    let coverage_edges = |q: (f64, f64)| {
+        [
+            edge(p[1], p[2], q),
+            edge(p[2], p[0], q),
+            edge(p[0], p[1], q),
+        ]
+    };
+    let bary = |q: (f64, f64)| {
+        [
+            edge(r[1], r[2], q) / raw_area,
+            edge(r[2], r[0], q) / raw_area,
+            edge(r[0], r[1], q) / raw_area,
+        ]
+    };
+    let covers = |e: &[f64; 3]| (0..3).all(|k| e[k] > 0.0 || (e[k] == 0.0 && bias[k]));
+    let inv_w = v.map(|x| 1.0 / x.clip.w);
+    let screen = is_screen(interp);
+    let interpolate = |b: [f64; 3]| -> Varyings {
+        let weights = if screen {
+            b
+        } else {
+            let q = [b[0] * inv_w[0], b[1] * inv_w[1], b[2] * inv_w[2]];
+            let sum = q[0] + q[1] + q[2];
+            q.map(|x| x / sum)
+        };
+        Varyings(std::array::from_fn(|i| {
+            weights[0] * v[0].varyings.0[i]
+                + weights[1] * v[1].varyings.0[i]
+                + weights[2] * v[2].varyings.0[i]
+        }))
+    };
+    let n = target.positions.len();
+    let (xs, ys) = (min_x as usize, min_y as usize);
+    for py in ys..=(max_y as usize) {
+        for px in xs..=(max_x as usize) {
+            let base = (py * target.width as usize + px) * n;
+            let mut color: Option<DVec3> = None;
+            for (k, &(ox, oy)) in target.positions.iter().enumerate() {
+                let q = (px as f64 + ox, py as f64 + oy);
+                if !covers(&coverage_edges(q)) {
+                    continue;
+                }
+                let b = bary(q);
+                let z = b[0] * raw[0].2 + b[1] * raw[1].2 + b[2] * raw[2].2;
+                if z <= target.depth[base + k] {
+                    continue;
+                }
+                // Attributes are evaluated at the pixel centre, once per pixel, as a
+                // fragment shader without sample shading does.
+                let c = *color.get_or_insert_with(|| {
+                    shade(&interpolate(bary((px as f64 + 0.5, py as f64 + 0.5))))
+                });
+                target.depth[base + k] = z;
+                target.color[base + k] = [c.x, c.y, c.z, 1.0];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f64, y: f64) -> ClipVertex {
+        ClipVertex {
+            clip: DVec4::new(x, y, 0.5, 1.0),
+            varyings: Varyings::default(),
+        }
+    }
+
+    fn coverage(t: &Target) -> Vec<bool> {
+        t.color.iter().map(|c| c[3] > 0.0).collect()
+    }
+
+    #[test]
+    fn shared_edge_pixels_are_drawn_exactly_once() {
+        // Two triangles splitting a 4x4 image along its diagonal, which passes through pixel
+        // centres; the top-left rule gives each such centre to exactly one of them.
+        let mut a = Target::new(4, 4, 1, DVec3::ZERO);
+        let mut count = [0u32; 16];
+        let tris = [
+            [v(-1.0, -1.0), v(1.0, -1.0), v(1.0, 1.0)],
+            [v(-1.0, -1.0), v(1.0, 1.0), v(-1.0, 1.0)],
+        ];
+        for tri in tris {
+            let mut t = Target::new(4, 4, 1, DVec3::ZERO);
+            draw_triangle(&mut t, tri, Interpolation::Screen, &|_| DVec3::ONE);
+            for (i, c) in coverage(&t).iter().enumerate() {
+                count[i] += u32::from(*c);
+            }
+            draw_triangle(&mut a, tri, Interpolation::Screen, &|_| DVec3::ONE);
+        }
+        assert!(count.iter().all(|&c| c == 1), "{count:?}");
+    }
+
+    #[test]
+    fn pixel_centres_are_at_half_integers() {
+        // Window-space triangle (-3, -1), (1.5, -1), (1.5, 5) on a 4x1 image: at y = 0.5 it
+        // spans x in [-1.875, 1.5]. Pixel 0's centre (0.5) is inside; pixel 1's (1.5) lies
+        // on the right edge, which the top-left rule leaves out.
+        let mut t = Target::new(4, 1, 1, DVec3::ZERO);
+        let quad = [v(-2.5, -3.0), v(-0.25, -3.0), v(-0.25, 9.0)];
+        draw_triangle(&mut t, quad, Interpolation::Screen, &|_| DVec3::ONE);
+        let cov = coverage(&t);
+        assert_eq!(cov, vec![true, false, false, false]);
+    }
+
+    #[test]
+    fn near_plane_clipping_keeps_the_visible_part() {
+        let mut t = Target::new(8, 8, 1, DVec3::ZERO);
+        let mut a = v(-1.0, -1.0);
+        a.clip.z = 2.0; // nearer than the near plane: clipped away
+        draw_triangle(
+            &mut t,
+            [a, v(1.0, -1.0), v(1.0, 1.0)],
+            Interpolation::Perspective,
+            &|_| DVec3::ONE,
+        );
+        let n = coverage(&t).iter().filter(|c| **c).count();
+        assert!(n > 0 && n < 32, "{n}");
+    }
+}

@@ -1,0 +1,402 @@
+//! The Vulkan instance, the chosen physical device, the logical device, its queue and the
+//! memory allocator.
+//!
+//! Ownership: [`Instance`] owns the loader, the `VkInstance` and the debug messenger;
+//! [`Device`] owns the `VkDevice` and the allocator, and holds an `Arc<Instance>` so the
+//! instance outlives it. Every other GPU object holds an `Arc<Device>`.
+
+use super::debug::{self, MessageLog};
+use super::error::VkResultExt;
+use crate::{Error, Result};
+use ash::vk;
+use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
+use std::ffi::{c_void, CStr};
+use std::mem::ManuallyDrop;
+use std::sync::{Arc, Mutex};
+
+const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
+
+/// How to set up Vulkan.
+#[derive(Clone, Debug, Default)]
+pub struct ContextOptions {
+    /// Enable the Khronos validation layer (synchronization validation included) and fail
+    /// renders on any warning or error it reports.
+    pub validate: bool,
+    /// Pick the first device whose name contains this (case-insensitive).
+    pub device: Option<String>,
+}
+
+/// What the loader sees of one physical device.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct DeviceInfo {
+    /// The driver's name for it.
+    pub name: String,
+    /// "discrete", "integrated", "virtual", "cpu" or "other".
+    pub kind: &'static str,
+    /// Vulkan version it supports, as "major.minor.patch".
+    pub api_version: String,
+    /// Whether sheen can use it (Vulkan 1.3 and a graphics queue).
+    pub usable: bool,
+}
+
+/// The loader, the instance and (with validation) the debug messenger.
+pub(crate) struct Instance {
+    debug: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
+    pub raw: ash::Instance,
+    pub log: Arc<MessageLog>,
+    // Declared last: the loader library must stay loaded until the instance is destroyed.
+    pub entry: ash::Entry,
+}
+
+impl Instance {
+    pub fn new(validate: bool) -> Result<Self> {
+        // SAFETY: loading the system Vulkan loader runs its initialisation; sheen does so
+        // once per instance and keeps the library loaded until the instance is gone.
+        let entry = unsafe { ash::Entry::load() }.map_err(|e| Error::Loader(e.to_string()))?;
+        let log = Arc::new(MessageLog::default());
+        let app = vk::ApplicationInfo::default()
+            .application_name(c"sheen")
+            .engine_name(c"sheen")
+            .api_version(vk::API_VERSION_1_3);
+        let mut layers = Vec::new();
+        let mut extensions = Vec::new();
+        let mut validation_features = false;
+        if validate {
+            // SAFETY: plain enumeration call with no pointers of ours.
+            let available = unsafe { entry.enumerate_instance_layer_properties() }
+                .ctx("vkEnumerateInstanceLayerProperties")?;
+            if !available
+                .iter()
+                .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER))
+            {
+                return Err(Error::MissingFeature(
+                    "validation was asked for but VK_LAYER_KHRONOS_validation is not installed: apt-get install vulkan-validationlayers".into(),
+                ));
+            }
+            layers.push(VALIDATION_LAYER.as_ptr());
+            extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+            // SAFETY: enumeration of the layer's own extensions; the name is NUL-terminated.
+            let layer_ext =
+                unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+                    .ctx("vkEnumerateInstanceExtensionProperties")?;
+            validation_features = layer_ext
+                .iter()
+                .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::validation_features::NAME));
+            if validation_features {
+                extensions.push(ash::ext::validation_features::NAME.as_ptr());
+            }
+        }
+        let enabled = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enabled);
+        let mut chained_messenger = messenger_info(&log);
+        let mut info = vk::InstanceCreateInfo::default()
+            .application_info(&app)
+            .enabled_layer_names(&layers)
+            .enabled_extension_names(&extensions);
+        if validate {
+            info = info.push_next(&mut chained_messenger);
+            if validation_features {
+                info = info.push_next(&mut features);
+            }
+        }
+        // SAFETY: every pointer in `info` refers to locals that outlive the call.
+        let raw = unsafe { entry.create_instance(&info, None) }.map_err(|result| match result {
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice(
+                "no Vulkan 1.3 driver found: install mesa-vulkan-drivers (lavapipe) or your GPU's driver".into(),
+            ),
+            result => Error::Vulkan { call: "vkCreateInstance", result },
+        })?;
+        let mut instance = Instance {
+            debug: None,
+            raw,
+            log,
+            entry,
+        };
+        if validate {
+            let loader = ash::ext::debug_utils::Instance::new(&instance.entry, &instance.raw);
+            let info = messenger_info(&instance.log);
+            // SAFETY: the messenger's user data is the MessageLog this Instance keeps alive
+            // until after the messenger is destroyed in Drop.
+            let messenger = unsafe { loader.create_debug_utils_messenger(&info, None) }
+                .ctx("vkCreateDebugUtilsMessengerEXT")?;
+            instance.debug = Some((loader, messenger));
+        }
+        Ok(instance)
+    }
+
+    /// Every physical device, with what sheen needs from it.
+    pub fn devices(&self) -> Result<Vec<(vk::PhysicalDevice, DeviceInfo, Option<u32>)>> {
+        // SAFETY: enumeration on a live instance.
+        let physical =
+            unsafe { self.raw.enumerate_physical_devices() }.ctx("vkEnumeratePhysicalDevices")?;
+        Ok(physical
+            .into_iter()
+            .map(|pd| {
+                // SAFETY: pd came from this instance.
+                let props = unsafe { self.raw.get_physical_device_properties(pd) };
+                // SAFETY: as above.
+                let families = unsafe { self.raw.get_physical_device_queue_family_properties(pd) };
+                let queue = families
+                    .iter()
+                    .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
+                    .map(|i| i as u32);
+                let v = props.api_version;
+                let info = DeviceInfo {
+                    name: props
+                        .device_name_as_c_str()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    kind: kind_name(props.device_type),
+                    api_version: format!(
+                        "{}.{}.{}",
+                        vk::api_version_major(v),
+                        vk::api_version_minor(v),
+                        vk::api_version_patch(v)
+                    ),
+                    usable: queue.is_some() && v >= vk::API_VERSION_1_3,
+                };
+                (pd, info, queue)
+            })
+            .collect())
+    }
+}
+
+fn messenger_info(log: &Arc<MessageLog>) -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
+    vk::DebugUtilsMessengerCreateInfoEXT::default()
+        .message_severity(
+            vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+                | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+        )
+        .message_type(
+            vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
+                | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+                | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+        )
+        .pfn_user_callback(Some(debug::callback))
+        .user_data(Arc::as_ptr(log) as *mut c_void)
+}
+
+fn kind_name(t: vk::PhysicalDeviceType) -> &'static str {
+    match t {
+        vk::PhysicalDeviceType::DISCRETE_GPU => "discrete",
+        vk::PhysicalDeviceType::INTEGRATED_GPU => "integrated",
+        vk::PhysicalDeviceType::VIRTUAL_GPU => "virtual",
+        vk::PhysicalDeviceType::CPU => "cpu",
+        _ => "other",
+    }
+}
+
+fn rank(kind: &str) -> u32 {
+    match kind {
+        "discrete" => 0,
+        "integrated" => 1,
+        "virtual" => 2,
+        "cpu" => 3,
+        _ => 4,
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        if let Some((loader, messenger)) = self.debug.take() {
+            // SAFETY: the messenger was created from this instance and is destroyed once.
+            unsafe { loader.destroy_debug_utils_messenger(messenger, None) };
+        }
+        // SAFETY: every child object holds an Arc to this instance, so none is left.
+        unsafe { self.raw.destroy_instance(None) };
+    }
+}
+
+/// The logical device, its one queue and the allocator.
+pub(crate) struct Device {
+    allocator: ManuallyDrop<Mutex<Allocator>>,
+    pub raw: ash::Device,
+    pub properties: vk::PhysicalDeviceProperties,
+    pub info: DeviceInfo,
+    pub queue: vk::Queue,
+    pub queue_family: u32,
+    /// Whether the queue supports timestamp queries.
+    pub timestamps: bool,
+    // Declared last: the instance must outlive the device.
+    pub instance: Arc<Instance>,
+}
+
+impl Device {
+    pub fn new(options: &ContextOptions) -> Result<Arc<Self>> {
+        let instance = Arc::new(Instance::new(options.validate)?);
+        let devices = instance.devices()?;
+        let wanted = options
+            .device
+            .clone()
+            .or_else(|| std::env::var("SHEEN_DEVICE").ok().filter(|s| !s.is_empty()));
+        let chosen = match &wanted {
+            Some(name) => {
+                let lower = name.to_lowercase();
+                devices
+                    .iter()
+                    .find(|(_, i, _)| i.name.to_lowercase().contains(&lower))
+                    .ok_or_else(|| {
+                        let names: Vec<&str> =
+                            devices.iter().map(|(_, i, _)| i.name.as_str()).collect();
+                        Error::NoDevice(format!(
+                            "no Vulkan device name contains {name:?}; the loader sees: {}",
+                            if names.is_empty() {
+                                "none".to_string()
+                            } else {
+                                names.join(", ")
+                            }
+                        ))
+                    })?
+            }
+            None => devices
+                .iter()
+                .filter(|(_, i, _)| i.usable)
+                .min_by_key(|(_, i, _)| rank(i.kind))
+                .ok_or_else(|| Error::NoDevice(no_device_message(&devices)))?,
+        };
+        let (physical, info, queue_family) = (chosen.0, chosen.1.clone(), chosen.2);
+        let queue_family = match (info.usable, queue_family) {
+            (true, Some(q)) => q,
+            _ => {
+                return Err(Error::MissingFeature(format!(
+                    "{} supports Vulkan {} and sheen needs Vulkan 1.3 with a graphics queue",
+                    info.name, info.api_version
+                )))
+            }
+        };
+        // SAFETY: physical came from this instance.
+        let properties = unsafe { instance.raw.get_physical_device_properties(physical) };
+        // SAFETY: as above.
+        let families = unsafe {
+            instance
+                .raw
+                .get_physical_device_queue_family_properties(physical)
+        };
+        let timestamps = families[queue_family as usize].timestamp_valid_bits > 0
+            && properties.limits.timestamp_period > 0.0;
+        let priorities = [1.0f32];
+        let queues = [vk::DeviceQueueCreateInfo::default()
+            .queue_family_index(queue_family)
+            .queue_priorities(&priorities)];
+        let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true);
+        let info_create = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queues)
+            .push_next(&mut features13);
+        // SAFETY: every pointer in the create info refers to locals that outlive the call.
+        let raw = unsafe { instance.raw.create_device(physical, &info_create, None) }
+            .ctx("vkCreateDevice")?;
+        // SAFETY: the family and index were requested at device creation.
+        let queue = unsafe { raw.get_device_queue(queue_family, 0) };
+        let allocator = Allocator::new(&AllocatorCreateDesc {
+            instance: instance.raw.clone(),
+            device: raw.clone(),
+            physical_device: physical,
+            debug_settings: Default::default(),
+            buffer_device_address: false,
+            allocation_sizes: Default::default(),
+        });
+        let allocator = match allocator {
+            Ok(a) => a,
+            Err(e) => {
+                // SAFETY: nothing was created from the device yet.
+                unsafe { raw.destroy_device(None) };
+                return Err(super::error::allocation("the allocator", e));
+            }
+        };
+        Ok(Arc::new(Device {
+            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            raw,
+            properties,
+            info,
+            queue,
+            queue_family,
+            timestamps,
+            instance,
+        }))
+    }
+
+    /// The allocator, even if a panic poisoned its lock (its state stays consistent: every
+    /// call into it completes or fails as a whole).
+    pub fn allocator(&self) -> std::sync::MutexGuard<'_, Allocator> {
+        match self.allocator.lock() {
+            Ok(a) => a,
+            Err(poisoned) => poisoned.into_inner(),
+        }
+    }
+
+    /// Validation messages since the last call.
+    pub fn take_messages(&self) -> Vec<String> {
+        self.instance.log.take()
+    }
+
+    /// Sample counts usable for both colour and depth targets.
+    pub fn sample_counts(&self) -> vk::SampleCountFlags {
+        let l = &self.properties.limits;
+        l.framebuffer_color_sample_counts & l.framebuffer_depth_sample_counts
+    }
+}
+
+impl Drop for Device {
+    fn drop(&mut self) {
+        // SAFETY: waiting for idle on a live device; an error (device lost) changes nothing
+        // about what must be freed next.
+        let _ = unsafe { self.raw.device_wait_idle() };
+        // SAFETY: every buffer and image holds an Arc<Device> and has freed its allocation,
+        // so the allocator is dropped (freeing its memory blocks) exactly once, before the
+        // device it allocates from.
+        unsafe { ManuallyDrop::drop(&mut self.allocator) };
+        // SAFETY: no child object of the device is left (each holds an Arc<Device>).
+        unsafe { self.raw.destroy_device(None) };
+    }
+}
+
+fn no_device_message(devices: &[(vk::PhysicalDevice, DeviceInfo, Option<u32>)]) -> String {
+    if devices.is_empty() {
+        "no Vulkan device found: install mesa-vulkan-drivers (lavapipe) or your GPU's Vulkan driver"
+            .into()
+    } else {
+        let list: Vec<String> = devices
+            .iter()
+            .map(|(_, i, _)| format!("{} (Vulkan {})", i.name, i.api_version))
+            .collect();
+        format!(
+            "no device supports Vulkan 1.3 with a graphics queue; found: {}",
+            list.join(", ")
+        )
+    }
+}
+
+/// Lists the devices the loader sees, without creating a logical device.
+pub fn list_devices() -> Result<Vec<DeviceInfo>> {
+    let instance = Instance::new(false)?;
+    Ok(instance.devices()?.into_iter().map(|(_, i, _)| i).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The validation hook must catch a real mistake, or "validation silent" means nothing.
+    #[test]
+    fn validation_messages_are_caught() {
+        let device = Device::new(&ContextOptions { validate: true, device: None }).expect("a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
+        assert!(
+            device.take_messages().is_empty(),
+            "clean set-up must be silent"
+        );
+        // A zero-sized buffer violates VUID-VkBufferCreateInfo-size-00912.
+        let info = vk::BufferCreateInfo::default()
+            .size(0)
+            .usage(vk::BufferUsageFlags::VERTEX_BUFFER);
+        // SAFETY: deliberately invalid create info; the handle, if any, is destroyed below.
+        if let Ok(b) = unsafe { device.raw.create_buffer(&info, None) } {
+            // SAFETY: b was created above and is not in use.
+            unsafe { device.raw.destroy_buffer(b, None) };
+        }
+        let messages = device.take_messages();
+        assert!(messages.iter().any(|m| m.contains("size")), "{messages:?}");
+    }
+}

@@ -1,0 +1,132 @@
+//! Images with their memory and one view.
+
+use super::context::Device;
+use super::error::{allocation, VkResultExt};
+use crate::Result;
+use ash::vk;
+use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// What to create: a 2D optimal-tiling image.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ImageDesc {
+    pub width: u32,
+    pub height: u32,
+    pub format: vk::Format,
+    pub samples: vk::SampleCountFlags,
+    pub usage: vk::ImageUsageFlags,
+    pub aspect: vk::ImageAspectFlags,
+}
+
+/// A `VkImage`, its allocation and a view of the whole image.
+pub(crate) struct Image {
+    view: vk::ImageView,
+    raw: vk::Image,
+    allocation: Option<Allocation>,
+    pub desc: ImageDesc,
+    // Declared last: the device must outlive the image.
+    device: Arc<Device>,
+}
+
+impl Image {
+    pub fn new(device: &Arc<Device>, name: &str, desc: ImageDesc) -> Result<Self> {
+        let info = vk::ImageCreateInfo::default()
+            .image_type(vk::ImageType::TYPE_2D)
+            .format(desc.format)
+            .extent(vk::Extent3D {
+                width: desc.width,
+                height: desc.height,
+                depth: 1,
+            })
+            .mip_levels(1)
+            .array_layers(1)
+            .samples(desc.samples)
+            .tiling(vk::ImageTiling::OPTIMAL)
+            .usage(desc.usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE)
+            .initial_layout(vk::ImageLayout::UNDEFINED);
+        // SAFETY: valid create info; wrapped at once so a later `?` frees it.
+        let raw =
+            unsafe { device.raw.create_image(&info, None) }.map_err(|result| match result {
+                vk::Result::ERROR_OUT_OF_DEVICE_MEMORY | vk::Result::ERROR_OUT_OF_HOST_MEMORY => {
+                    crate::Error::Allocation {
+                        what: format!("{name} ({}x{})", desc.width, desc.height),
+                        message: result.to_string(),
+                    }
+                }
+                result => crate::Error::Vulkan {
+                    call: "vkCreateImage",
+                    result,
+                },
+            })?;
+        let mut image = Image {
+            view: vk::ImageView::null(),
+            raw,
+            allocation: None,
+            desc,
+            device: device.clone(),
+        };
+        // SAFETY: raw is a live image of this device.
+        let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        let alloc = device
+            .allocator()
+            .allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            })
+            .map_err(|e| allocation(&format!("{name} ({}x{})", desc.width, desc.height), e))?;
+        // SAFETY: the allocation satisfies the image's requirements and is bound once.
+        let bound = unsafe {
+            device
+                .raw
+                .bind_image_memory(raw, alloc.memory(), alloc.offset())
+        };
+        image.allocation = Some(alloc);
+        bound.ctx("vkBindImageMemory")?;
+        let view_info = vk::ImageViewCreateInfo::default()
+            .image(raw)
+            .view_type(vk::ImageViewType::TYPE_2D)
+            .format(desc.format)
+            .subresource_range(Self::range(desc.aspect));
+        // SAFETY: the image is bound to memory; the view is destroyed before it in Drop.
+        image.view =
+            unsafe { device.raw.create_image_view(&view_info, None) }.ctx("vkCreateImageView")?;
+        Ok(image)
+    }
+
+    pub fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+        vk::ImageSubresourceRange {
+            aspect_mask: aspect,
+            base_mip_level: 0,
+            level_count: 1,
+            base_array_layer: 0,
+            layer_count: 1,
+        }
+    }
+
+    pub fn raw(&self) -> vk::Image {
+        self.raw
+    }
+
+    pub fn view(&self) -> vk::ImageView {
+        self.view
+    }
+}
+
+impl Drop for Image {
+    fn drop(&mut self) {
+        if self.view != vk::ImageView::null() {
+            // SAFETY: no submission using the view is pending; destroyed once.
+            unsafe { self.device.raw.destroy_image_view(self.view, None) };
+        }
+        // SAFETY: as above, for the image.
+        unsafe { self.device.raw.destroy_image(self.raw, None) };
+        if let Some(a) = self.allocation.take() {
+            let _ = self.device.allocator().free(a);
+        }
+    }
+}

@@ -1,0 +1,68 @@
+//! GPU-visible structs, laid out as `shaders/include/interface.glsl` declares them.
+//!
+//! Built from vec4s and mat4s only, so std140 and std430 agree with `#[repr(C)]`.
+
+use bytemuck::{Pod, Zeroable};
+
+/// The `Frame` uniform block.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct FrameUniforms {
+    pub view_proj: [[f32; 4]; 4],
+    pub ambient: [f32; 4],
+    pub view_dir: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 96);
+
+/// One element of the `Lights` buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct GpuLight {
+    pub position: [f32; 4],
+    pub intensity: [f32; 4],
+    pub attenuation: [f32; 4],
+    pub panel: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
+
+/// One element of the `Objects` buffer.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct GpuObject {
+    pub model: [[f32; 4]; 4],
+    pub normal_matrix: [[f32; 4]; 4],
+    pub ka: [f32; 4],
+    pub kd: [f32; 4],
+    pub ks: [f32; 4],
+    pub params: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuObject>() == 192);
+
+/// Vertex of the Gouraud and Phong pipelines.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct SmoothVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+}
+const _: () = assert!(std::mem::size_of::<SmoothVertex>() == 24);
+
+/// Vertex of the flat pipeline: each corner carries its polygon's centroid and normal.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct FlatVertex {
+    pub position: [f32; 3],
+    pub centroid: [f32; 3],
+    pub normal: [f32; 3],
+}
+const _: () = assert!(std::mem::size_of::<FlatVertex>() == 36);
+
+/// Specialization constants, by name; map entries are built with `offset_of!`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Eq)]
+pub(crate) struct Specialization {
+    /// `LIGHT_COUNT`: light samples in the loop.
+    pub light_count: u32,
+    /// `HAS_SPECULAR` (a VkBool32): whether any material of the pipeline has `K_s > 0`.
+    pub specular: u32,
+}

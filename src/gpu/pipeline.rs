@@ -1,0 +1,389 @@
+//! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
+
+use super::bindings::{
+    BINDING_FRAME, BINDING_LIGHTS, BINDING_OBJECTS, SPEC_LIGHT_COUNT, SPEC_SPECULAR,
+};
+use super::context::Device;
+use super::error::VkResultExt;
+use super::layout::{FlatVertex, SmoothVertex, Specialization};
+use super::shaders;
+use crate::scene::{Interpolation, Shading};
+use crate::Result;
+use ash::vk;
+use std::mem::{offset_of, size_of};
+use std::sync::Arc;
+
+/// The set layout and pipeline layout every sheen pipeline shares.
+pub(crate) struct Layout {
+    pipeline_layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    device: Arc<Device>,
+}
+
+impl Layout {
+    pub fn new(device: &Arc<Device>) -> Result<Self> {
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bindings = [
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(BINDING_FRAME)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(BINDING_LIGHTS)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(BINDING_OBJECTS)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
+        ];
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid create info; wrapped at once below.
+        let set_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+            .ctx("vkCreateDescriptorSetLayout")?;
+        let mut layout = Layout {
+            pipeline_layout: vk::PipelineLayout::null(),
+            set_layout,
+            device: device.clone(),
+        };
+        let push = [vk::PushConstantRange::default()
+            .stage_flags(stages)
+            .offset(0)
+            .size(size_of::<u32>() as u32)];
+        let sets = [set_layout];
+        let info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&sets)
+            .push_constant_ranges(&push);
+        // SAFETY: the set layout is live.
+        layout.pipeline_layout = unsafe { device.raw.create_pipeline_layout(&info, None) }
+            .ctx("vkCreatePipelineLayout")?;
+        Ok(layout)
+    }
+
+    pub fn set_layout(&self) -> vk::DescriptorSetLayout {
+        self.set_layout
+    }
+
+    pub fn raw(&self) -> vk::PipelineLayout {
+        self.pipeline_layout
+    }
+}
+
+impl Drop for Layout {
+    fn drop(&mut self) {
+        if self.pipeline_layout != vk::PipelineLayout::null() {
+            // SAFETY: every pipeline using it is gone (pipelines are declared before layouts).
+            unsafe {
+                self.device
+                    .raw
+                    .destroy_pipeline_layout(self.pipeline_layout, None)
+            };
+        }
+        // SAFETY: as above.
+        unsafe {
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.set_layout, None)
+        };
+    }
+}
+
+/// What a pipeline is built for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PipelineDesc {
+    pub shading: Shading,
+    pub interpolation: Interpolation,
+    pub color_format: vk::Format,
+    pub depth_format: vk::Format,
+    pub samples: vk::SampleCountFlags,
+    pub specialization: Specialization,
+}
+
+/// A shader module, kept only while pipelines are built from it.
+struct ShaderModule {
+    raw: vk::ShaderModule,
+    device: Arc<Device>,
+}
+
+impl ShaderModule {
+    fn new(device: &Arc<Device>, code: &[u32]) -> Result<Self> {
+        let info = vk::ShaderModuleCreateInfo::default().code(code);
+        // SAFETY: code is SPIR-V from build.rs; wrapped at once.
+        let raw =
+            unsafe { device.raw.create_shader_module(&info, None) }.ctx("vkCreateShaderModule")?;
+        Ok(ShaderModule {
+            raw,
+            device: device.clone(),
+        })
+    }
+}
+
+impl Drop for ShaderModule {
+    fn drop(&mut self) {
+        // SAFETY: modules may be destroyed once pipelines using them are created.
+        unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
+    }
+}
+
+fn spirv(shading: Shading, interp: Interpolation) -> (&'static [u32], &'static [u32]) {
+    use Interpolation::{Perspective as P, Screen as S};
+    match (shading, interp) {
+        (Shading::Flat, _) => (shaders::FLAT_VERT, shaders::FLAT_FRAG),
+        (Shading::Gouraud, P) => (
+            shaders::GOURAUD_VERT_PERSPECTIVE,
+            shaders::GOURAUD_FRAG_PERSPECTIVE,
+        ),
+        (Shading::Gouraud, S) => (shaders::GOURAUD_VERT_SCREEN, shaders::GOURAUD_FRAG_SCREEN),
+        (Shading::Phong, P) => (
+            shaders::PHONG_VERT_PERSPECTIVE,
+            shaders::PHONG_FRAG_PERSPECTIVE,
+        ),
+        (Shading::Phong, S) => (shaders::PHONG_VERT_SCREEN, shaders::PHONG_FRAG_SCREEN),
+    }
+}
+
+/// A graphics pipeline for one technique.
+pub(crate) struct Pipeline {
+    raw: vk::Pipeline,
+    pub desc: PipelineDesc,
+    device: Arc<Device>,
+}
+
+impl Pipeline {
+    pub fn new(device: &Arc<Device>, layout: &Layout, desc: PipelineDesc) -> Result<Self> {
+        let (vs, fs) = spirv(desc.shading, desc.interpolation);
+        let vs = ShaderModule::new(device, vs)?;
+        let fs = ShaderModule::new(device, fs)?;
+        let entries = [
+            vk::SpecializationMapEntry {
+                constant_id: SPEC_LIGHT_COUNT,
+                offset: offset_of!(Specialization, light_count) as u32,
+                size: size_of::<u32>(),
+            },
+            vk::SpecializationMapEntry {
+                constant_id: SPEC_SPECULAR,
+                offset: offset_of!(Specialization, specular) as u32,
+                size: size_of::<u32>(),
+            },
+        ];
+        let spec_data = bytemuck::bytes_of(&desc.specialization);
+        let spec = vk::SpecializationInfo::default()
+            .map_entries(&entries)
+            .data(spec_data);
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs.raw)
+                .name(c"main")
+                .specialization_info(&spec),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs.raw)
+                .name(c"main")
+                .specialization_info(&spec),
+        ];
+        let f3 = vk::Format::R32G32B32_SFLOAT;
+        let (stride, attributes): (usize, Vec<vk::VertexInputAttributeDescription>) =
+            match desc.shading {
+                Shading::Flat => (
+                    size_of::<FlatVertex>(),
+                    vec![
+                        vk::VertexInputAttributeDescription {
+                            location: 0,
+                            binding: 0,
+                            format: f3,
+                            offset: offset_of!(FlatVertex, position) as u32,
+                        },
+                        vk::VertexInputAttributeDescription {
+                            location: 1,
+                            binding: 0,
+                            format: f3,
+                            offset: offset_of!(FlatVertex, centroid) as u32,
+                        },
+                        vk::VertexInputAttributeDescription {
+                            location: 2,
+                            binding: 0,
+                            format: f3,
+                            offset: offset_of!(FlatVertex, normal) as u32,
+                        },
+                    ],
+                ),
+                Shading::Gouraud | Shading::Phong => (
+                    size_of::<SmoothVertex>(),
+                    vec![
+                        vk::VertexInputAttributeDescription {
+                            location: 0,
+                            binding: 0,
+                            format: f3,
+                            offset: offset_of!(SmoothVertex, position) as u32,
+                        },
+                        vk::VertexInputAttributeDescription {
+                            location: 1,
+                            binding: 0,
+                            format: f3,
+                            offset: offset_of!(SmoothVertex, normal) as u32,
+                        },
+                    ],
+                ),
+            };
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: stride as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(&bindings)
+            .vertex_attribute_descriptions(&attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        // Back faces are drawn and lit with their own normal, as the spec says.
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
+        // Reverse-Z: cleared to 0, nearer fragments have greater depth.
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(true)
+            .depth_write_enable(true)
+            .depth_compare_op(vk::CompareOp::GREATER);
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let color_formats = [desc.color_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&color_formats)
+            .depth_attachment_format(desc.depth_format);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(layout.raw())
+            .push_next(&mut rendering);
+        // SAFETY: every pointer in `info` refers to locals alive for the call.
+        let raw = unsafe {
+            device
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, result)| crate::Error::Vulkan {
+            call: "vkCreateGraphicsPipelines",
+            result,
+        })?[0];
+        Ok(Pipeline {
+            raw,
+            desc,
+            device: device.clone(),
+        })
+    }
+
+    pub fn raw(&self) -> vk::Pipeline {
+        self.raw
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        // SAFETY: no pending submission uses the pipeline.
+        unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
+    }
+}
+
+/// A descriptor pool holding the one set every pipeline binds.
+pub(crate) struct Descriptors {
+    pool: vk::DescriptorPool,
+    pub set: vk::DescriptorSet,
+    device: Arc<Device>,
+}
+
+impl Descriptors {
+    /// Allocates the set and points it at the frame, light and object buffers.
+    pub fn new(
+        device: &Arc<Device>,
+        layout: &Layout,
+        frame: &super::Buffer,
+        lights: &super::Buffer,
+        objects: &super::Buffer,
+    ) -> Result<Self> {
+        let sizes = [
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 2,
+            },
+        ];
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(&sizes);
+        // SAFETY: valid create info; wrapped at once.
+        let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .ctx("vkCreateDescriptorPool")?;
+        let mut d = Descriptors {
+            pool,
+            set: vk::DescriptorSet::null(),
+            device: device.clone(),
+        };
+        let layouts = [layout.set_layout()];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&layouts);
+        // SAFETY: the pool has room for exactly this set.
+        d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
+            .ctx("vkAllocateDescriptorSets")?[0];
+        let info = |b: &super::Buffer| {
+            [vk::DescriptorBufferInfo {
+                buffer: b.raw(),
+                offset: 0,
+                range: vk::WHOLE_SIZE,
+            }]
+        };
+        let (fi, li, oi) = (info(frame), info(lights), info(objects));
+        let writes = [
+            vk::WriteDescriptorSet::default()
+                .dst_set(d.set)
+                .dst_binding(BINDING_FRAME)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&fi),
+            vk::WriteDescriptorSet::default()
+                .dst_set(d.set)
+                .dst_binding(BINDING_LIGHTS)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&li),
+            vk::WriteDescriptorSet::default()
+                .dst_set(d.set)
+                .dst_binding(BINDING_OBJECTS)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .buffer_info(&oi),
+        ];
+        // SAFETY: the set and the buffers are live; no submission uses the set yet.
+        unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
+        Ok(d)
+    }
+}
+
+impl Drop for Descriptors {
+    fn drop(&mut self) {
+        // SAFETY: no pending submission uses the set; destroying the pool frees it.
+        unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
+    }
+}

@@ -1,0 +1,429 @@
+//! The scene: plain data that says what to render, with no Vulkan in sight.
+//!
+//! A [`Scene`] comes from a TOML file ([`Scene::load`]) or is built in code; either way
+//! [`Scene::validate`] checks every value before anything is rendered, so a bad value is
+//! reported by key instead of surfacing later as NaN pixels or a Vulkan error.
+
+mod camera;
+mod default_scene;
+mod file;
+mod light;
+mod mesh;
+mod obj;
+mod shapes;
+mod validate;
+
+pub use camera::{CameraFrame, Projection};
+pub use light::{expand_lights, quadrature_grid, LightSample, SampleKind};
+pub use mesh::{Mesh, NormalSource, Polygon, RenderMesh};
+
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole scene: output settings, camera, lights and objects.
+#[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Image size, background and encoding.
+    #[serde(default)]
+    pub output: Output,
+    /// The viewer.
+    #[serde(default)]
+    pub camera: Camera,
+    /// The ambient term `I_a`.
+    #[serde(default)]
+    pub ambient: Ambient,
+    /// Light sources; none is allowed (ambient only).
+    #[serde(default, rename = "light")]
+    pub lights: Vec<Light>,
+    /// Objects; none is allowed (an image of the background).
+    #[serde(default, rename = "object")]
+    pub objects: Vec<Object>,
+    /// Where relative OBJ paths are resolved from (the scene file's folder).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
+    /// The file the scene was read from, for error messages.
+    #[serde(skip)]
+    pub file: Option<PathBuf>,
+}
+
+/// How the stored intensity is encoded in an 8-bit image.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Encoding {
+    /// The clamped intensity is stored as is (the classic rule).
+    #[default]
+    Linear,
+    /// Encoded with the sRGB transfer curve when writing 8 bits.
+    Srgb,
+}
+
+/// The `[output]` table.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Output {
+    /// Width in pixels, 1 ..= 16384.
+    pub width: u32,
+    /// Height in pixels, 1 ..= 16384.
+    pub height: u32,
+    /// Linear RGB of pixels no object covers.
+    pub background: [f64; 3],
+    /// Encoding of 8-bit output.
+    pub encoding: Encoding,
+    /// Samples per pixel: 1, 2, 4 or 8, as the device supports.
+    pub msaa: u32,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Output {
+            width: 640,
+            height: 480,
+            background: [0.0; 3],
+            encoding: Encoding::Linear,
+            msaa: 1,
+        }
+    }
+}
+
+/// The `[camera]` table.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Camera {
+    /// Eye position.
+    pub position: [f64; 3],
+    /// The point looked at.
+    pub look_at: [f64; 3],
+    /// Up direction (need not be orthogonal to the view direction, only not parallel).
+    pub up: [f64; 3],
+    /// Perspective or orthographic.
+    pub projection: Projection,
+    /// Perspective: full vertical field of view in degrees.
+    pub fov_y_degrees: f64,
+    /// Orthographic: height of the view volume in world units.
+    pub view_height: f64,
+    /// Near plane distance (> 0).
+    pub near: f64,
+    /// Far plane distance (> near).
+    pub far: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            position: [0.0, 0.0, 5.0],
+            look_at: [0.0; 3],
+            up: [0.0, 1.0, 0.0],
+            projection: Projection::Perspective,
+            fov_y_degrees: 45.0,
+            view_height: 2.0,
+            near: 0.1,
+            far: 100.0,
+        }
+    }
+}
+
+/// The `[ambient]` table.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ambient {
+    /// `I_a`, linear RGB.
+    pub intensity: [f64; 3],
+}
+
+impl Default for Ambient {
+    fn default() -> Self {
+        Ambient {
+            intensity: [0.1; 3],
+        }
+    }
+}
+
+/// One `[[light]]` entry.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Light {
+    /// A point source.
+    Point {
+        /// Where it is.
+        #[serde(default = "default_light_position")]
+        position: [f64; 3],
+        /// `I_p`.
+        #[serde(default = "one3")]
+        intensity: [f64; 3],
+        /// `[K_c, K_l, K_q]`.
+        #[serde(default = "no_attenuation")]
+        attenuation: [f64; 3],
+    },
+    /// A parallel source: no position, no attenuation.
+    Directional {
+        /// The direction in which the light travels.
+        #[serde(default = "default_direction")]
+        direction: [f64; 3],
+        /// `I_p`.
+        #[serde(default = "half3")]
+        intensity: [f64; 3],
+    },
+    /// A one-sided Lambertian rectangle.
+    Rect {
+        /// Centre of the panel.
+        #[serde(default = "default_rect_center")]
+        center: [f64; 3],
+        /// Full edge vector along u.
+        #[serde(default = "unit_x")]
+        edge_u: [f64; 3],
+        /// Full edge vector along v; the panel emits on the side of `edge_u x edge_v`.
+        #[serde(default = "unit_z")]
+        edge_v: [f64; 3],
+        /// Total `I_p` of the whole source.
+        #[serde(default = "one3")]
+        intensity: [f64; 3],
+        /// `[K_c, K_l, K_q]`, applied per quadrature point.
+        #[serde(default = "no_attenuation")]
+        attenuation: [f64; 3],
+        /// Quadrature points over the area.
+        #[serde(default = "default_samples")]
+        samples: u32,
+    },
+    /// A line segment (a tube light).
+    Tube {
+        /// One end.
+        #[serde(default = "default_tube_from")]
+        from: [f64; 3],
+        /// The other end.
+        #[serde(default = "default_tube_to")]
+        to: [f64; 3],
+        /// Total `I_p` of the whole source.
+        #[serde(default = "one3")]
+        intensity: [f64; 3],
+        /// `[K_c, K_l, K_q]`, applied per quadrature point.
+        #[serde(default = "no_attenuation")]
+        attenuation: [f64; 3],
+        /// Quadrature points along the length.
+        #[serde(default = "default_samples")]
+        samples: u32,
+    },
+}
+
+/// The shading technique of an object.
+#[derive(
+    Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Shading {
+    /// The model once per polygon.
+    Flat,
+    /// The model once per vertex; intensities interpolated.
+    Gouraud,
+    /// Normals interpolated; the model once per fragment.
+    #[default]
+    Phong,
+}
+
+impl Shading {
+    /// The name used in scene files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shading::Flat => "flat",
+            Shading::Gouraud => "gouraud",
+            Shading::Phong => "phong",
+        }
+    }
+
+    /// All techniques, in the order of the classic texts.
+    pub const ALL: [Shading; 3] = [Shading::Flat, Shading::Gouraud, Shading::Phong];
+}
+
+/// Where vertex normals come from.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Normals {
+    /// "file" for OBJ files with normals, "analytic" for built-ins, else "average".
+    #[default]
+    Auto,
+    /// The OBJ's own `vn` normals.
+    File,
+    /// The normalised sum of the unit normals of the polygons sharing the vertex.
+    Average,
+    /// The exact normal of a built-in shape.
+    Analytic,
+}
+
+/// How vertex outputs are interpolated across a triangle.
+#[derive(
+    Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Interpolation {
+    /// Perspective-correct.
+    #[default]
+    Perspective,
+    /// Linear in window coordinates (the classic scan-line rule).
+    Screen,
+}
+
+impl Interpolation {
+    /// The name used in scene files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interpolation::Perspective => "perspective",
+            Interpolation::Screen => "screen",
+        }
+    }
+}
+
+/// The specular term's model.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecularModel {
+    /// `max(R.V, 0)^n`.
+    #[default]
+    Phong,
+    /// `max(N.H, 0)^n`, `H = normalize(L + V)`.
+    Blinn,
+}
+
+/// One `[[object]]` entry.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Object {
+    /// "sphere", "plane", "cube", "torus", or a path to a `.obj` file relative to the scene.
+    pub mesh: String,
+    /// Tessellation level of built-in shapes, 3 ..= 4096.
+    #[serde(default = "default_subdivisions")]
+    pub subdivisions: u32,
+    /// The technique.
+    #[serde(default)]
+    pub shading: Shading,
+    /// Where vertex normals come from.
+    #[serde(default)]
+    pub normals: Normals,
+    /// Interpolation of vertex outputs.
+    #[serde(default)]
+    pub interpolation: Interpolation,
+    /// Translation, applied last.
+    #[serde(default)]
+    pub translate: [f64; 3],
+    /// Rotation in degrees about X, then Y, then Z.
+    #[serde(default)]
+    pub rotate_degrees: [f64; 3],
+    /// Scale, applied first.
+    #[serde(default = "one3")]
+    pub scale: [f64; 3],
+    /// Reflectivities.
+    #[serde(default)]
+    pub material: Material,
+}
+
+impl Object {
+    /// An object of the given mesh with every other field at its default.
+    pub fn new(mesh: impl Into<String>) -> Self {
+        Object {
+            mesh: mesh.into(),
+            subdivisions: default_subdivisions(),
+            shading: Shading::default(),
+            normals: Normals::default(),
+            interpolation: Interpolation::default(),
+            translate: [0.0; 3],
+            rotate_degrees: [0.0; 3],
+            scale: one3(),
+            material: Material::default(),
+        }
+    }
+}
+
+/// The `[object.material]` table.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Material {
+    /// Ambient reflectivity `K_a`, 0 ..= 1.
+    pub ka: [f64; 3],
+    /// Diffuse reflectivity `K_d`, 0 ..= 1.
+    pub kd: [f64; 3],
+    /// Specular reflectivity `K_s` (`W(theta)` taken constant), 0 ..= 1.
+    pub ks: [f64; 3],
+    /// Specular exponent `n`, >= 0.
+    pub shininess: f64,
+    /// Phong or Blinn.
+    pub specular: SpecularModel,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Material {
+            ka: [1.0; 3],
+            kd: [0.8, 0.2, 0.2],
+            ks: [0.5; 3],
+            shininess: 32.0,
+            specular: SpecularModel::Phong,
+        }
+    }
+}
+
+fn one3() -> [f64; 3] {
+    [1.0; 3]
+}
+fn half3() -> [f64; 3] {
+    [0.5; 3]
+}
+fn no_attenuation() -> [f64; 3] {
+    [1.0, 0.0, 0.0]
+}
+fn default_light_position() -> [f64; 3] {
+    [2.0, 3.0, 4.0]
+}
+fn default_direction() -> [f64; 3] {
+    [-1.0, -1.0, -1.0]
+}
+fn default_rect_center() -> [f64; 3] {
+    [0.0, 4.0, 0.0]
+}
+fn unit_x() -> [f64; 3] {
+    [1.0, 0.0, 0.0]
+}
+fn unit_z() -> [f64; 3] {
+    [0.0, 0.0, 1.0]
+}
+fn default_tube_from() -> [f64; 3] {
+    [-1.0, 4.0, 0.0]
+}
+fn default_tube_to() -> [f64; 3] {
+    [1.0, 4.0, 0.0]
+}
+fn default_samples() -> u32 {
+    16
+}
+fn default_subdivisions() -> u32 {
+    32
+}
+
+impl Scene {
+    /// Reads and validates a scene file.
+    pub fn load(path: &Path) -> crate::Result<Scene> {
+        file::load(path)
+    }
+
+    /// Parses and validates scene text; `file` names it in errors and anchors OBJ paths.
+    pub fn from_toml(text: &str, file: Option<&Path>) -> crate::Result<Scene> {
+        file::parse(text, file)
+    }
+
+    /// The built-in default scene: the three techniques side by side on one shape.
+    pub fn default_scene() -> Scene {
+        default_scene::build()
+    }
+
+    /// Checks every value; the error names the key and the value at fault.
+    pub fn validate(&self) -> crate::Result<()> {
+        validate::scene(self)
+    }
+
+    /// Loads (or tessellates) every object's mesh, in scene order.
+    pub fn load_meshes(&self) -> crate::Result<Vec<RenderMesh>> {
+        self.objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| mesh::load_object_mesh(self, i, o))
+            .collect()
+    }
+}

@@ -1,0 +1,288 @@
+//! Range checks on a parsed scene. Every message names the key and the value.
+
+use super::{Camera, Light, Object, Output, Projection, Scene};
+use crate::{Error, Result};
+
+/// The largest image side (matches Vulkan's common `maxImageDimension2D`).
+pub const MAX_SIZE: u32 = 16384;
+/// The most quadrature points one distributed light may have.
+pub const MAX_SAMPLES: u32 = 65536;
+
+pub fn scene(s: &Scene) -> Result<()> {
+    let fail =
+        |key: String, msg: String| Err(Error::scene(s.file.clone(), format!("{key}: {msg}")));
+    if let Err((k, m)) = output(&s.output) {
+        return fail(k, m);
+    }
+    if let Err((k, m)) = camera(&s.camera) {
+        return fail(k, m);
+    }
+    if let Err(m) = nonneg3(&s.ambient.intensity) {
+        return fail("ambient.intensity".into(), m);
+    }
+    for (i, l) in s.lights.iter().enumerate() {
+        if let Err((k, m)) = light(l) {
+            return fail(format!("light[{i}].{k}"), m);
+        }
+    }
+    for (i, o) in s.objects.iter().enumerate() {
+        if let Err((k, m)) = object(o) {
+            return fail(format!("object[{i}].{k}"), m);
+        }
+    }
+    Ok(())
+}
+
+type Check = std::result::Result<(), (String, String)>;
+
+fn at(key: &str, r: std::result::Result<(), String>) -> Check {
+    r.map_err(|m| (key.to_string(), m))
+}
+
+fn finite3(v: &[f64; 3]) -> std::result::Result<(), String> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("{v:?} is not finite"))
+    }
+}
+
+fn nonneg3(v: &[f64; 3]) -> std::result::Result<(), String> {
+    finite3(v)?;
+    if v.iter().all(|&x| x >= 0.0) {
+        Ok(())
+    } else {
+        Err(format!("{v:?} has a negative component"))
+    }
+}
+
+fn unit3(v: &[f64; 3]) -> std::result::Result<(), String> {
+    finite3(v)?;
+    if v.iter().all(|&x| (0.0..=1.0).contains(&x)) {
+        Ok(())
+    } else {
+        Err(format!("{v:?}: each component must be in 0 ..= 1"))
+    }
+}
+
+fn nonzero3(v: &[f64; 3]) -> std::result::Result<(), String> {
+    finite3(v)?;
+    if v.iter().any(|&x| x != 0.0) {
+        Ok(())
+    } else {
+        Err(format!("{v:?} must not be the zero vector"))
+    }
+}
+
+fn attenuation(v: &[f64; 3]) -> std::result::Result<(), String> {
+    nonneg3(v)?;
+    if v.iter().all(|&x| x == 0.0) {
+        return Err("[0, 0, 0]: K_c, K_l and K_q must not all be 0".into());
+    }
+    Ok(())
+}
+
+fn output(o: &Output) -> Check {
+    for (k, v) in [("output.width", o.width), ("output.height", o.height)] {
+        if !(1..=MAX_SIZE).contains(&v) {
+            return Err((k.into(), format!("{v} is outside 1 ..= {MAX_SIZE}")));
+        }
+    }
+    at("output.background", unit3(&o.background))?;
+    if ![1, 2, 4, 8].contains(&o.msaa) {
+        return Err((
+            "output.msaa".into(),
+            format!("{} is not one of 1, 2, 4, 8", o.msaa),
+        ));
+    }
+    Ok(())
+}
+
+fn camera(c: &Camera) -> Check {
+    at("camera.position", finite3(&c.position))?;
+    at("camera.look_at", finite3(&c.look_at))?;
+    at("camera.up", nonzero3(&c.up))?;
+    let dir = glam::DVec3::from(c.look_at) - glam::DVec3::from(c.position);
+    if dir.length_squared() == 0.0 || !dir.is_finite() {
+        return Err((
+            "camera.look_at".into(),
+            format!("{:?} equals camera.position", c.look_at),
+        ));
+    }
+    let up = glam::DVec3::from(c.up);
+    if dir.normalize().cross(up.normalize()).length() < 1e-9 {
+        return Err((
+            "camera.up".into(),
+            format!("{:?} is parallel to the view direction", c.up),
+        ));
+    }
+    if !(c.near.is_finite() && c.near > 0.0) {
+        return Err(("camera.near".into(), format!("{} must be > 0", c.near)));
+    }
+    if !(c.far.is_finite() && c.far > c.near) {
+        return Err((
+            "camera.far".into(),
+            format!("{} must be greater than near ({})", c.far, c.near),
+        ));
+    }
+    match c.projection {
+        Projection::Perspective => {
+            if !(c.fov_y_degrees > 0.0 && c.fov_y_degrees < 180.0) {
+                return Err((
+                    "camera.fov_y_degrees".into(),
+                    format!("{} is outside (0, 180)", c.fov_y_degrees),
+                ));
+            }
+        }
+        Projection::Orthographic => {
+            if !(c.view_height.is_finite() && c.view_height > 0.0) {
+                return Err((
+                    "camera.view_height".into(),
+                    format!("{} must be > 0", c.view_height),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn samples(n: u32) -> Check {
+    if (1..=MAX_SAMPLES).contains(&n) {
+        Ok(())
+    } else {
+        Err((
+            "samples".into(),
+            format!("{n} is outside 1 ..= {MAX_SAMPLES}"),
+        ))
+    }
+}
+
+fn light(l: &Light) -> Check {
+    match l {
+        Light::Point {
+            position,
+            intensity,
+            attenuation: a,
+        } => {
+            at("position", finite3(position))?;
+            at("intensity", nonneg3(intensity))?;
+            at("attenuation", attenuation(a))
+        }
+        Light::Directional {
+            direction,
+            intensity,
+        } => {
+            at("direction", nonzero3(direction))?;
+            at("intensity", nonneg3(intensity))
+        }
+        Light::Rect {
+            center,
+            edge_u,
+            edge_v,
+            intensity,
+            attenuation: a,
+            samples: n,
+        } => {
+            at("center", finite3(center))?;
+            at("edge_u", nonzero3(edge_u))?;
+            at("edge_v", nonzero3(edge_v))?;
+            let normal = glam::DVec3::from(*edge_u).cross(glam::DVec3::from(*edge_v));
+            if !(normal.length() > 0.0 && normal.is_finite()) {
+                return Err((
+                    "edge_v".into(),
+                    format!("{edge_v:?} is parallel to edge_u {edge_u:?}"),
+                ));
+            }
+            at("intensity", nonneg3(intensity))?;
+            at("attenuation", attenuation(a))?;
+            samples(*n)
+        }
+        Light::Tube {
+            from,
+            to,
+            intensity,
+            attenuation: a,
+            samples: n,
+        } => {
+            at("from", finite3(from))?;
+            at("to", finite3(to))?;
+            if from == to {
+                return Err((
+                    "to".into(),
+                    format!("{to:?} equals from: a tube needs length"),
+                ));
+            }
+            at("intensity", nonneg3(intensity))?;
+            at("attenuation", attenuation(a))?;
+            samples(*n)
+        }
+    }
+}
+
+fn object(o: &Object) -> Check {
+    if o.mesh.trim().is_empty() {
+        return Err((
+            "mesh".into(),
+            "must name a built-in shape or an .obj file".into(),
+        ));
+    }
+    if !(3..=4096).contains(&o.subdivisions) {
+        return Err((
+            "subdivisions".into(),
+            format!("{} is outside 3 ..= 4096", o.subdivisions),
+        ));
+    }
+    at("translate", finite3(&o.translate))?;
+    at("rotate_degrees", finite3(&o.rotate_degrees))?;
+    at("scale", finite3(&o.scale))?;
+    if o.scale.contains(&0.0) {
+        return Err((
+            "scale".into(),
+            format!("{:?} has a zero component", o.scale),
+        ));
+    }
+    at("material.ka", unit3(&o.material.ka))?;
+    at("material.kd", unit3(&o.material.kd))?;
+    at("material.ks", unit3(&o.material.ks))?;
+    let n = o.material.shininess;
+    if !(n.is_finite() && n >= 0.0) {
+        return Err((
+            "material.shininess".into(),
+            format!("{n} must be a finite number >= 0"),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::scene::Scene;
+
+    fn err(text: &str) -> String {
+        Scene::from_toml(text, None).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn out_of_range_values_name_their_key() {
+        assert!(err("[output]\nwidth = 0").contains("output.width: 0"));
+        assert!(err("[output]\nmsaa = 3").contains("output.msaa: 3"));
+        assert!(err("[camera]\nnear = 0.0").contains("camera.near"));
+        assert!(err("[camera]\nnear = 5.0\nfar = 1.0").contains("camera.far"));
+        assert!(err("[camera]\nup = [0.0, 0.0, -1.0]").contains("camera.up"));
+        assert!(
+            err("[[light]]\ntype = \"point\"\nattenuation = [0.0, 0.0, 0.0]")
+                .contains("light[0].attenuation")
+        );
+        assert!(
+            err("[[object]]\nmesh = \"sphere\"\n[object.material]\nkd = [1.5, 0.0, 0.0]")
+                .contains("object[0].material.kd")
+        );
+        assert!(
+            err("[[object]]\nmesh = \"sphere\"\n[object.material]\nshininess = -1.0")
+                .contains("object[0].material.shininess")
+        );
+        assert!(err("[[object]]\nmesh = \"sphere\"\nsubdivisions = 2")
+            .contains("object[0].subdivisions"));
+        assert!(err("[ambient]\nintensity = [nan, 0.0, 0.0]").contains("ambient.intensity"));
+    }
+}

@@ -1,0 +1,260 @@
+//! The lighting equation, in f64, for the CPU paths.
+//!
+//! This is the mirror of `shaders/include/lighting.glsl`: the same function names, the same
+//! argument order, the same guards, so a change to one is a change to the other. The spec it
+//! implements is section 2 of the scene format:
+//!
+//! `I = K_a I_a + sum_lights f_att(d) I_p (K_d max(N.L, 0) + K_s S)`, clamped per channel.
+
+use crate::scene::{LightSample, SampleKind, SpecularModel};
+use glam::DVec3;
+
+/// A material as the equation uses it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceMaterial {
+    /// `K_a`.
+    pub ka: DVec3,
+    /// `K_d`.
+    pub kd: DVec3,
+    /// `K_s`.
+    pub ks: DVec3,
+    /// `n`.
+    pub shininess: f64,
+    /// Phong `(R.V)^n` or Blinn `(N.H)^n`.
+    pub specular: SpecularModel,
+}
+
+impl From<&crate::scene::Material> for SurfaceMaterial {
+    fn from(m: &crate::scene::Material) -> Self {
+        SurfaceMaterial {
+            ka: m.ka.into(),
+            kd: m.kd.into(),
+            ks: m.ks.into(),
+            shininess: m.shininess,
+            specular: m.specular,
+        }
+    }
+}
+
+/// `f_att(d) = 1 / (K_c + K_l d + K_q d^2)`; `+inf` where the denominator is 0.
+pub fn attenuation(k: DVec3, d: f64) -> f64 {
+    1.0 / (k.x + k.y * d + k.z * d * d)
+}
+
+/// `x^n` with the spec's convention `x^0 = 1`, and 0 for `x <= 0` otherwise (GLSL's `pow` is
+/// undefined at `x = 0`, and `R.V` may be slightly negative).
+pub fn specular_power(x: f64, n: f64) -> f64 {
+    if n == 0.0 {
+        1.0
+    } else if x <= 0.0 {
+        0.0
+    } else {
+        x.powf(n)
+    }
+}
+
+/// `S` for one light: 0 wherever `N.L <= 0`.
+pub fn specular_term(n: DVec3, l: DVec3, v: DVec3, ndotl: f64, m: &SurfaceMaterial) -> f64 {
+    if ndotl <= 0.0 {
+        return 0.0;
+    }
+    match m.specular {
+        SpecularModel::Phong => {
+            let r = 2.0 * ndotl * n - l;
+            specular_power(r.dot(v).max(0.0), m.shininess)
+        }
+        SpecularModel::Blinn => {
+            let h = (l + v).normalize_or_zero();
+            specular_power(n.dot(h).max(0.0), m.shininess)
+        }
+    }
+}
+
+/// The contribution of one light at `p` (camera-relative) with unit normal `n` and unit
+/// view vector `v`, before clamping.
+pub fn light_contribution(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    light: &LightSample,
+    m: &SurfaceMaterial,
+) -> DVec3 {
+    let (l, f_att, emit) = match light.kind {
+        SampleKind::Directional => (light.position, 1.0, 1.0),
+        SampleKind::Point => {
+            let to_light = light.position - p;
+            let d = to_light.length();
+            // A light exactly on the surface has no direction; it is taken as along N.
+            let l = if d > 0.0 { to_light / d } else { n };
+            let emit = match light.panel_normal {
+                Some(pn) => pn.dot(-l).max(0.0),
+                None => 1.0,
+            };
+            (l, attenuation(light.attenuation, d), emit)
+        }
+    };
+    let ndotl = n.dot(l);
+    if ndotl <= 0.0 || emit <= 0.0 {
+        return DVec3::ZERO;
+    }
+    let s = specular_term(n, l, v, ndotl, m);
+    let unattenuated = light.intensity * emit * (m.kd * ndotl + m.ks * s);
+    // 0 * inf is 0 here: a channel that receives nothing stays 0 even at f_att = inf.
+    DVec3::select(
+        unattenuated.cmpeq(DVec3::ZERO),
+        DVec3::ZERO,
+        unattenuated * f_att,
+    )
+}
+
+/// The whole equation at one point, before clamping.
+pub fn shade(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    ambient: DVec3,
+    lights: &[LightSample],
+) -> DVec3 {
+    let mut i = m.ka * ambient;
+    for light in lights {
+        i += light_contribution(p, n, v, light, m);
+    }
+    i
+}
+
+/// The stored value: `clamp(I, 0, 1)` per channel; +inf stores 1.
+pub fn store(i: DVec3) -> DVec3 {
+    DVec3::new(store1(i.x), store1(i.y), store1(i.z))
+}
+
+fn store1(x: f64) -> f64 {
+    if x.is_nan() {
+        0.0
+    } else {
+        x.clamp(0.0, 1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mat(specular: SpecularModel) -> SurfaceMaterial {
+        SurfaceMaterial {
+            ka: DVec3::splat(0.5),
+            kd: DVec3::new(0.8, 0.4, 0.2),
+            ks: DVec3::splat(0.5),
+            shininess: 2.0,
+            specular,
+        }
+    }
+
+    fn point(position: DVec3, att: DVec3) -> LightSample {
+        LightSample {
+            kind: SampleKind::Point,
+            position,
+            intensity: DVec3::ONE,
+            attenuation: att,
+            panel_normal: None,
+        }
+    }
+
+    #[test]
+    fn hand_computed_phong_point() {
+        // P at the origin, N = +z, light at (0, 3, 4): d = 5, L = (0, .6, .8), N.L = .8.
+        // R = 2(.8)(0,0,1) - L = (0, -.6, .8). V = +z: R.V = .8, S = .64.
+        // f_att = 1 / (1 + .1*5 + .02*25) = 1/2.
+        // I = .5*.2 + .5 * (kd*.8 + .5*.64) = .1 + .5*(kd*.8 + .32)
+        let l = point(DVec3::new(0.0, 3.0, 4.0), DVec3::new(1.0, 0.1, 0.02));
+        let i = shade(
+            DVec3::ZERO,
+            DVec3::Z,
+            DVec3::Z,
+            &mat(SpecularModel::Phong),
+            DVec3::splat(0.2),
+            &[l],
+        );
+        let expect = DVec3::new(
+            0.1 + 0.5 * (0.64 + 0.32),
+            0.1 + 0.5 * (0.32 + 0.32),
+            0.1 + 0.5 * (0.16 + 0.32),
+        );
+        assert!(
+            (i - expect).abs().max_element() < 1e-15,
+            "{i:?} vs {expect:?}"
+        );
+    }
+
+    #[test]
+    fn hand_computed_blinn_directional() {
+        // Light travelling along (0, -1, 0) from above: L = +y. N = normalize(0, 1, 1).
+        // N.L = 1/sqrt2. V = +z: H = normalize(0, 1, 1) = N, N.H = 1, S = 1.
+        let n = DVec3::new(0.0, 1.0, 1.0).normalize();
+        let l = LightSample {
+            kind: SampleKind::Directional,
+            position: DVec3::Y,
+            intensity: DVec3::splat(2.0),
+            attenuation: DVec3::X,
+            panel_normal: None,
+        };
+        let i = light_contribution(
+            DVec3::new(5.0, 1.0, -3.0),
+            n,
+            DVec3::Z,
+            &l,
+            &mat(SpecularModel::Blinn),
+        );
+        let ndl = std::f64::consts::FRAC_1_SQRT_2;
+        let expect = 2.0 * (DVec3::new(0.8, 0.4, 0.2) * ndl + DVec3::splat(0.5));
+        assert!((i - expect).abs().max_element() < 1e-15);
+    }
+
+    #[test]
+    fn no_light_behind_the_surface_and_zero_exponent_gives_one() {
+        let mut m = mat(SpecularModel::Phong);
+        let behind = point(DVec3::new(0.0, 0.0, -1.0), DVec3::X);
+        assert_eq!(
+            light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &behind, &m),
+            DVec3::ZERO
+        );
+        m.shininess = 0.0;
+        // Grazing-ish light: N.L > 0 but R.V < 0; with n = 0 S is still 1.
+        assert_eq!(
+            specular_term(
+                DVec3::Z,
+                DVec3::new(0.0, 0.99, 0.141).normalize(),
+                -DVec3::Y,
+                0.1,
+                &m
+            ),
+            1.0
+        );
+        assert_eq!(specular_power(0.0, 0.0), 1.0);
+        assert_eq!(specular_power(-0.1, 3.0), 0.0);
+    }
+
+    #[test]
+    fn rect_samples_emit_by_cosine_and_only_on_their_side() {
+        let m = mat(SpecularModel::Phong);
+        let mut l = point(DVec3::new(0.0, 0.0, 2.0), DVec3::X);
+        l.panel_normal = Some(-DVec3::Z);
+        let full = light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m);
+        assert_eq!(full, DVec3::new(0.8, 0.4, 0.2) + DVec3::splat(0.5));
+        l.panel_normal = Some(DVec3::Z);
+        assert_eq!(
+            light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m),
+            DVec3::ZERO
+        );
+    }
+
+    #[test]
+    fn infinite_attenuation_stores_one_and_zero_channels_stay_zero() {
+        let mut m = mat(SpecularModel::Phong);
+        m.kd = DVec3::new(1.0, 0.0, 0.0);
+        m.ks = DVec3::ZERO;
+        let l = point(DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0));
+        let i = shade(DVec3::ZERO, DVec3::Z, DVec3::Z, &m, DVec3::ZERO, &[l]);
+        assert_eq!(store(i), DVec3::new(1.0, 0.0, 0.0));
+    }
+}

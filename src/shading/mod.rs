@@ -1,0 +1,135 @@
+//! What both renderers draw: the scene resolved into camera-relative f64 data.
+//!
+//! [`Prepared`] is computed once per render, on the CPU, in f64: camera matrices, light
+//! samples, meshes and per-object transforms relative to the eye. The CPU reference consumes
+//! it directly; the GPU path rounds it to f32 only at upload.
+
+#![forbid(unsafe_code)]
+
+pub mod lighting;
+
+pub use lighting::SurfaceMaterial;
+
+use crate::scene::{
+    expand_lights, CameraFrame, Encoding, Interpolation, LightSample, RenderMesh, Scene, Shading,
+};
+use crate::Result;
+use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot};
+
+/// One object ready to draw.
+#[derive(Clone, Debug)]
+pub struct PreparedObject {
+    /// Its triangles, object space.
+    pub mesh: RenderMesh,
+    /// Object space to camera-relative world space.
+    pub model: DMat4,
+    /// Inverse transpose of the model's 3x3 part, for normals.
+    pub normal_matrix: DMat3,
+    /// Reflectivities.
+    pub material: SurfaceMaterial,
+    /// Technique.
+    pub shading: Shading,
+    /// Interpolation of vertex outputs.
+    pub interpolation: Interpolation,
+}
+
+/// A scene resolved for rendering.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub msaa: u32,
+    /// Background, linear RGB.
+    pub background: DVec3,
+    /// 8-bit encoding.
+    pub encoding: Encoding,
+    /// Camera matrices.
+    pub camera: CameraFrame,
+    /// `I_a`.
+    pub ambient: DVec3,
+    /// Every light as point or directional samples, camera-relative.
+    pub lights: Vec<LightSample>,
+    /// Objects in scene order.
+    pub objects: Vec<PreparedObject>,
+}
+
+impl Prepared {
+    /// Resolves `scene` (loading its meshes); `shading` overrides every object's technique.
+    pub fn new(scene: &Scene, shading: Option<Shading>) -> Result<Self> {
+        scene.validate()?;
+        let camera = CameraFrame::new(&scene.camera, scene.output.width, scene.output.height);
+        let meshes = scene.load_meshes()?;
+        let objects = scene
+            .objects
+            .iter()
+            .zip(meshes)
+            .map(|(o, mesh)| {
+                let model = model_matrix(o.translate, o.rotate_degrees, o.scale, camera.eye);
+                PreparedObject {
+                    mesh,
+                    normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
+                    model,
+                    material: SurfaceMaterial::from(&o.material),
+                    shading: shading.unwrap_or(o.shading),
+                    interpolation: o.interpolation,
+                }
+            })
+            .collect();
+        Ok(Prepared {
+            width: scene.output.width,
+            height: scene.output.height,
+            msaa: scene.output.msaa,
+            background: scene.output.background.into(),
+            encoding: scene.output.encoding,
+            lights: expand_lights(&scene.lights, camera.eye),
+            ambient: scene.ambient.intensity.into(),
+            camera,
+            objects,
+        })
+    }
+
+    /// Triangles drawn in all.
+    pub fn triangle_count(&self) -> usize {
+        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+    }
+}
+
+/// `T(translate - eye) * Rz * Ry * Rx * S`: scale first, rotations about X then Y then Z,
+/// translation last, all composed in f64 relative to the eye.
+pub fn model_matrix(
+    translate: [f64; 3],
+    rotate_degrees: [f64; 3],
+    scale: [f64; 3],
+    eye: DVec3,
+) -> DMat4 {
+    let [rx, ry, rz] = rotate_degrees.map(f64::to_radians);
+    let rotation = DQuat::from_euler(EulerRot::ZYX, rz, ry, rx);
+    DMat4::from_scale_rotation_translation(scale.into(), rotation, DVec3::from(translate) - eye)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotations_apply_x_then_y_then_z() {
+        let m = model_matrix([0.0; 3], [90.0, 90.0, 0.0], [1.0; 3], DVec3::ZERO);
+        // +y rotated 90 about X is +z; +z rotated 90 about Y is +x.
+        let p = m.transform_point3(DVec3::Y);
+        assert!((p - DVec3::X).length() < 1e-12, "{p:?}");
+    }
+
+    #[test]
+    fn translation_is_relative_to_the_eye() {
+        let m = model_matrix(
+            [1e6, 0.0, 0.0],
+            [0.0; 3],
+            [2.0; 3],
+            DVec3::new(1e6, 0.0, 5.0),
+        );
+        assert_eq!(m.transform_point3(DVec3::X), DVec3::new(2.0, 0.0, -5.0));
+    }
+}

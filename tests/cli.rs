@@ -1,0 +1,263 @@
+//! The command line as a user meets it: files written, errors printed, exit codes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn sheen(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_sheen"))
+        .args(args)
+        .current_dir(dir)
+        .env("SHEEN_VALIDATE", "1")
+        .env("NODEVICE_SELECT", "1")
+        .output()
+        .expect("the sheen binary runs")
+}
+
+fn tempdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sheen-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The one line sheen prints for an error (other lines on stderr come from the driver).
+fn error_line(o: &Output) -> String {
+    let lines: Vec<String> = stderr(o)
+        .lines()
+        .filter(|l| l.starts_with("sheen: "))
+        .map(String::from)
+        .collect();
+    assert_eq!(
+        lines.len(),
+        1,
+        "exactly one error line expected, got: {}",
+        stderr(o)
+    );
+    lines[0].clone()
+}
+
+#[test]
+fn render_without_a_scene_writes_the_default_image() {
+    let d = tempdir("default");
+    let o = sheen(&d, &["render", "--report", "r.json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(d.join("sheen.png")).unwrap().into_rgba8();
+    assert_eq!((img.width(), img.height()), (960, 360));
+    // Three spheres side by side: the centre of each third is covered and lit.
+    for x in [160, 480, 800] {
+        let p = img.get_pixel(x, 180);
+        assert_eq!(p[3], 255, "sphere at x = {x} not covered");
+        assert!(p[0] > 40, "sphere at x = {x} is dark: {p:?}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("r.json")).unwrap()).unwrap();
+    for key in [
+        "device",
+        "backend",
+        "width",
+        "height",
+        "triangles",
+        "timings_ms",
+        "pipelines",
+    ] {
+        assert!(report.get(key).is_some(), "report lacks {key}");
+    }
+    for key in [
+        "setup",
+        "pipelines",
+        "upload",
+        "gpu",
+        "readback",
+        "write",
+        "total",
+    ] {
+        assert!(
+            report["timings_ms"].get(key).is_some(),
+            "timings_ms lacks {key}"
+        );
+    }
+    let shadings: Vec<&str> = report["pipelines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["shading"].as_str().unwrap())
+        .collect();
+    assert_eq!(shadings, ["flat", "gouraud", "phong"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn compare_cpu_reports_the_error() {
+    let d = tempdir("compare");
+    let o = sheen(
+        &d,
+        &[
+            "render",
+            "-o",
+            "out.exr",
+            "--compare",
+            "cpu",
+            "--report",
+            "r.json",
+            "--width",
+            "240",
+            "--height",
+            "90",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("r.json")).unwrap()).unwrap();
+    let err = &report["error"];
+    assert_eq!(err["reference"], "cpu");
+    assert!(
+        err["interior"]["max_abs"].as_f64().unwrap() <= 1e-4,
+        "{err}"
+    );
+    assert!(err["psnr_db"].as_f64().unwrap() > 60.0, "{err}");
+    // The same numbers from `sheen compare` on two files.
+    let o = sheen(
+        &d,
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "-o",
+            "ref.exr",
+            "--width",
+            "240",
+            "--height",
+            "90",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = sheen(
+        &d,
+        &[
+            "compare", "out.exr", "ref.exr", "--diff", "heat.png", "--report", "c.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let c: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("c.json")).unwrap()).unwrap();
+    assert_eq!(c["interior"]["max_abs"], err["interior"]["max_abs"]);
+    assert!(d.join("heat.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn bad_scenes_give_one_line_exit_1_and_leave_output_alone() {
+    let d = tempdir("bad");
+    std::fs::write(d.join("out.png"), b"precious").unwrap();
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "unknown.toml",
+            "[output]\nwidth = 10\ncolour = 3\n",
+            &["unknown.toml:3:", "colour"],
+        ),
+        ("syntax.toml", "[camera]\nnear = = 1\n", &["syntax.toml:2:"]),
+        (
+            "range.toml",
+            "[[object]]\nmesh = \"sphere\"\n[object.material]\nkd = [1.5, 0.0, 0.0]\n",
+            &["range.toml", "object[0].material.kd", "1.5"],
+        ),
+        (
+            "type.toml",
+            "[output]\nwidth = \"wide\"\n",
+            &["type.toml:2:", "wide"],
+        ),
+        (
+            "light.toml",
+            "[[light]]\ntype = \"spot\"\n",
+            &["light.toml", "spot"],
+        ),
+        (
+            "shape.toml",
+            "[[object]]\nmesh = \"sphear\"\n",
+            &["shape.toml", "object[0].mesh", "sphear"],
+        ),
+        (
+            "noobj.toml",
+            "[[object]]\nmesh = \"missing.obj\"\n",
+            &["missing.obj"],
+        ),
+        (
+            "badobj.toml",
+            "[[object]]\nmesh = \"bad.obj\"\n",
+            &["bad.obj", "vertex"],
+        ),
+        (
+            "camera.toml",
+            "[camera]\nup = [0.0, 0.0, 1.0]\nposition = [0.0, 0.0, 5.0]\n",
+            &["camera.up", "parallel"],
+        ),
+    ];
+    std::fs::write(d.join("bad.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").unwrap();
+    for (name, text, needles) in cases {
+        std::fs::write(d.join(name), text).unwrap();
+        let o = sheen(&d, &["render", name, "-o", "out.png"]);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        let line = error_line(&o);
+        for n in *needles {
+            assert!(line.contains(n), "{name}: {line:?} lacks {n:?}");
+        }
+        assert_eq!(
+            std::fs::read(d.join("out.png")).unwrap(),
+            b"precious",
+            "{name} touched the output"
+        );
+    }
+    // A missing scene file and an unwritable output are one-line errors too.
+    let o = sheen(&d, &["render", "nope.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(error_line(&o).contains("nope.toml"));
+    let o = sheen(
+        &d,
+        &[
+            "render",
+            "-o",
+            "no/such/dir/x.png",
+            "--width",
+            "8",
+            "--height",
+            "8",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(1));
+    assert!(error_line(&o).contains("no/such/dir/x.png"));
+    let leftovers: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary files left behind");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn devices_lists_lavapipe() {
+    let d = tempdir("devices");
+    let o = sheen(&d, &["devices"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.lines().any(|l| l.contains("usable")), "{out}");
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn device_filter_that_matches_nothing_names_what_exists() {
+    let d = tempdir("nodev");
+    let o = sheen(&d, &["render", "--device", "no-such-gpu", "-o", "x.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    let line = error_line(&o);
+    assert!(
+        line.contains("no-such-gpu") && line.contains("sees"),
+        "{line}"
+    );
+    assert!(!d.join("x.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}
