@@ -124,6 +124,19 @@ impl GpuRenderer {
                 p.width, p.height, device.info.name
             )));
         }
+        let range = u64::from(device.properties.limits.max_storage_buffer_range);
+        let light_bytes = (p.lights.len() * std::mem::size_of::<GpuLight>()) as u64;
+        if light_bytes > range {
+            return Err(Error::Usage(format!(
+                "{} light samples need {light_bytes} bytes; {} allows {range} in one storage buffer: lower the lights' samples",
+                p.lights.len(),
+                device.info.name
+            )));
+        }
+        let object_bytes = (p.objects.len() * std::mem::size_of::<GpuObject>()) as u64;
+        if object_bytes > range {
+            return Err(Error::Usage(format!("{} objects exceed {}'s storage buffer range of {range} bytes", p.objects.len(), device.info.name)));
+        }
         let color_format = match (format, p.encoding) {
             (Format::Exr, _) => vk::Format::R32G32B32A32_SFLOAT,
             (Format::Png, Encoding::Linear) => vk::Format::R8G8B8A8_UNORM,
