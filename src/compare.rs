@@ -1,4 +1,5 @@
-//! Comparing two images: max abs error, RMSE and PSNR on linear values.
+//! Comparing two images: max abs error, mean abs error, RMSE and PSNR on linear values, and
+//! mean FLIP ([`crate::flip`]) on what a display would show.
 //!
 //! Errors are over the RGB channels (alpha is coverage, not colour) of all pixels, and again
 //! over interior pixels: those whose 3x3 neighbourhood is covered (alpha > 0) in both
@@ -22,6 +23,11 @@ pub struct Stats {
     pub rmse: f64,
     /// `10 log10(1 / mse)`; `null` in JSON (infinite) for identical images.
     pub psnr_db: Option<f64>,
+    /// Mean absolute difference over channels.
+    pub mean_abs: f64,
+    /// Mean FLIP error ([`crate::flip::flip_map`], 67 pixels per degree, the second image as
+    /// the reference); 0 where no pixel is counted.
+    pub flip_mean: f64,
 }
 
 /// The comparison of two images.
@@ -42,15 +48,19 @@ struct Acc {
     n: usize,
     max: f64,
     sq: f64,
+    abs: f64,
+    flip: f64,
 }
 
 impl Acc {
-    fn add(&mut self, a: &[f32], b: &[f32]) {
+    fn add(&mut self, a: &[f32], b: &[f32], flip: f32) {
         self.n += 1;
+        self.flip += f64::from(flip);
         for c in 0..3 {
             let d = f64::from(a[c]) - f64::from(b[c]);
             self.max = self.max.max(d.abs());
             self.sq += d * d;
+            self.abs += d.abs();
         }
     }
     fn stats(&self) -> Stats {
@@ -67,6 +77,16 @@ impl Acc {
                 Some(10.0 * (1.0 / mse).log10())
             } else {
                 None
+            },
+            mean_abs: if self.n == 0 {
+                0.0
+            } else {
+                self.abs / (3 * self.n) as f64
+            },
+            flip_mean: if self.n == 0 {
+                0.0
+            } else {
+                self.flip / self.n as f64
             },
         }
     }
@@ -101,13 +121,14 @@ pub fn compare(a: &Image, b: &Image) -> Result<Comparison> {
         interior_mask(&la, a.width, a.height),
         interior_mask(&lb, b.width, b.height),
     );
+    let flip = crate::flip::flip_map(b, a)?;
     let (mut all, mut interior) = (Acc::default(), Acc::default());
     let (mut mismatch, mut mismatch_interior) = (0, 0);
     for i in 0..a.len() {
         let (pa, pb) = (&la[i * 4..i * 4 + 4], &lb[i * 4..i * 4 + 4]);
-        all.add(pa, pb);
+        all.add(pa, pb, flip[i]);
         if ia[i] && ib[i] {
-            interior.add(pa, pb);
+            interior.add(pa, pb, flip[i]);
         }
         if (pa[3] > 0.0) != (pb[3] > 0.0) {
             mismatch += 1;
@@ -181,6 +202,9 @@ mod tests {
         // Only the centre has a fully covered 3x3 neighbourhood.
         assert_eq!(c.interior.pixels, 1);
         assert!((c.interior.rmse - (0.09f64 / 3.0).sqrt()).abs() < 1e-6);
+        assert!((c.all.mean_abs - 0.3 / 27.0).abs() < 1e-7);
+        assert!((c.interior.mean_abs - 0.1).abs() < 1e-7);
+        assert!(c.all.flip_mean > 0.0 && c.interior.flip_mean > c.all.flip_mean);
         assert_eq!(c.coverage_mismatch, 0);
     }
 }

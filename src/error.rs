@@ -51,12 +51,12 @@ pub enum Error {
     #[error("{0}")]
     MissingFeature(String),
     /// A Vulkan call failed.
-    #[error("{call} failed: {result}{}", hint(*.result))]
+    #[error("{call} failed: {result}{}", hint(.result.0))]
     Vulkan {
         /// The Vulkan entry point that failed.
         call: &'static str,
         /// Its result code.
-        result: ash::vk::Result,
+        result: VkCode,
     },
     /// The Vulkan loader itself could not be loaded.
     #[error("cannot load the Vulkan loader ({0}); install it with `apt-get install libvulkan1 mesa-vulkan-drivers`")]
@@ -77,6 +77,35 @@ pub enum Error {
     /// A request that makes no sense for the chosen backend or inputs.
     #[error("{0}")]
     Usage(String),
+}
+
+/// A `VkResult` code, kept opaque so that no ash type appears in the library's API.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct VkCode(ash::vk::Result);
+
+impl VkCode {
+    /// The raw `VkResult` value (e.g. -2 for `VK_ERROR_OUT_OF_DEVICE_MEMORY`).
+    pub fn as_raw(self) -> i32 {
+        self.0.as_raw()
+    }
+}
+
+impl From<ash::vk::Result> for VkCode {
+    fn from(r: ash::vk::Result) -> Self {
+        VkCode(r)
+    }
+}
+
+impl std::fmt::Display for VkCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Display::fmt(&self.0, f)
+    }
+}
+
+impl std::fmt::Debug for VkCode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(&self.0, f)
+    }
 }
 
 /// The library's result type.

@@ -18,16 +18,25 @@
 
 #![deny(missing_docs)]
 
+pub mod analytic;
+pub mod batch;
+pub mod bench;
 pub mod compare;
 pub mod cpu;
 mod error;
+pub mod flip;
+pub mod golden;
 pub mod gpu;
+pub mod heatmap;
 pub mod image;
 pub mod report;
 pub mod scene;
 pub mod shading;
+pub mod study;
+pub mod suite;
+pub mod testing;
 
-pub use error::{Error, Result};
+pub use error::{Error, Result, VkCode};
 pub use scene::Scene;
 
 use crate::image::{Format, Image};
@@ -74,6 +83,14 @@ pub struct RenderOptions {
     pub validate: bool,
     /// Device name filter (also `SHEEN_DEVICE`).
     pub device: Option<String>,
+    /// Build the generic, everything-on pipelines instead of scene-specialized ones
+    /// (`--no-specialize`), to measure what specialization gains; images are identical.
+    pub no_specialize: bool,
+    /// Do not read or write the on-disk pipeline cache (`--no-cache`).
+    pub no_cache: bool,
+    /// Analytic backend: `n x n` stratified samples per pixel (`--ss`); 0 and 1 both mean
+    /// one sample at the pixel centre. Lets silhouette error be measured apart from shading.
+    pub supersample: u32,
 }
 
 impl RenderOptions {
@@ -99,6 +116,8 @@ pub struct Renderer {
     gpu: Option<gpu::GpuRenderer>,
     options: RenderOptions,
     setup_ms: f64,
+    /// Analytic backend: samples per pixel side (`--ss`).
+    supersample: u32,
 }
 
 impl Renderer {
@@ -109,25 +128,49 @@ impl Renderer {
             Backend::Gpu => Some(gpu::GpuRenderer::new(&gpu::ContextOptions {
                 validate: options.validation_enabled(),
                 device: options.device.clone(),
+                pipeline_cache: !options.no_cache,
             })?),
-            Backend::Cpu => None,
-            Backend::Analytic => {
-                return Err(Error::Usage("the analytic backend is not available in this version of sheen; use --backend gpu or cpu".into()))
-            }
+            Backend::Cpu | Backend::Analytic => None,
         };
         Ok(Renderer {
             gpu,
             options: options.clone(),
             setup_ms: t.elapsed().as_secs_f64() * 1e3,
+            supersample: options.supersample.max(1),
         })
+    }
+
+    /// The GPU renderer, for callers that batch frames (`None` for the other backends).
+    pub fn gpu(&self) -> Option<&gpu::GpuRenderer> {
+        self.gpu.as_ref()
     }
 
     /// The name of the device that renders.
     pub fn device_name(&self) -> String {
         match &self.gpu {
             Some(g) => g.device_info().name.clone(),
+            None if self.options.backend == Backend::Analytic => {
+                "analytic ray caster (f64)".to_string()
+            }
             None => "cpu reference (f64)".to_string(),
         }
+    }
+
+    /// The options this renderer was made with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// Resolves `scene` with this renderer's overrides (size, shading) applied.
+    pub fn prepare_scene(&self, scene: &Scene) -> Result<Prepared> {
+        let mut scene = scene.clone();
+        if let Some(w) = self.options.width {
+            scene.output.width = w;
+        }
+        if let Some(h) = self.options.height {
+            scene.output.height = h;
+        }
+        Prepared::new(&scene, self.options.shading)
     }
 
     /// Renders `scene` for an output of `format`. Errors name the key, file or call at fault.
@@ -140,20 +183,26 @@ impl Renderer {
         if let Some(h) = self.options.height {
             scene.output.height = h;
         }
+        if self.options.backend == Backend::Analytic {
+            return self.render_analytic(&scene, t);
+        }
         let prepared = Prepared::new(&scene, self.options.shading)?;
         let mut timings = Timings {
             setup: self.setup_ms,
             ..Timings::default()
         };
+        let mut explain = None;
         let (image, pipelines) = match &self.gpu {
             Some(g) => {
-                let frame = g.render(&prepared, format)?;
-                timings.pipelines = frame.timings.pipelines;
-                timings.upload = frame.timings.upload;
+                let mut gpu_scene = g.prepare(&prepared, format, !self.options.no_specialize, 1)?;
+                let frame = gpu_scene.render(&prepared)?;
+                timings.pipelines = gpu_scene.timings.pipelines;
+                timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
                 timings.gpu = frame.timings.gpu;
-                timings.draw = frame.timings.draw;
+                timings.draw = frame.timings.frame - frame.timings.readback;
                 timings.readback = frame.timings.readback;
-                (frame.image, frame.pipelines)
+                explain = Some(report::Explain::from(&gpu_scene.plan));
+                (frame.image, gpu_scene.plan.pipelines.clone())
             }
             None => {
                 let t = Instant::now();
@@ -171,6 +220,33 @@ impl Renderer {
             triangles: prepared.triangle_count(),
             timings_ms: timings,
             pipelines,
+            explain,
+            error: None,
+        };
+        Ok(Rendered { image, report })
+    }
+}
+
+impl Renderer {
+    /// The analytic backend: no triangles, no pipelines; `timings_ms.draw` is the ray cast.
+    fn render_analytic(&self, scene: &Scene, start: Instant) -> Result<Rendered> {
+        let t = Instant::now();
+        let image = analytic::render(scene, self.supersample)?;
+        let timings = Timings {
+            setup: self.setup_ms,
+            draw: t.elapsed().as_secs_f64() * 1e3,
+            total: self.setup_ms + start.elapsed().as_secs_f64() * 1e3,
+            ..Timings::default()
+        };
+        let report = Report {
+            device: self.device_name(),
+            backend: self.options.backend.name(),
+            width: scene.output.width,
+            height: scene.output.height,
+            triangles: 0,
+            timings_ms: timings,
+            pipelines: Vec::new(),
+            explain: None,
             error: None,
         };
         Ok(Rendered { image, report })

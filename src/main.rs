@@ -39,10 +39,12 @@ enum ShadingArg {
 enum Command {
     /// Render a scene (the built-in default scene without SCENE) to PNG or EXR.
     Render {
-        /// Scene file (TOML); without it, the built-in default scene.
-        scene: Option<PathBuf>,
+        /// Scene files (TOML); without one, the built-in default scene. Several scenes are
+        /// rendered on one device, each to its own file.
+        scenes: Vec<PathBuf>,
         /// Output image, .png (8-bit RGBA) or .exr (32-bit float RGBA) [default: sheen.png, or
-        /// SCENE's name with .png].
+        /// SCENE's name with .png]. With --frames, a pattern: a run of # becomes the frame
+        /// number. With several scenes, a folder.
         #[arg(short = 'o', long = "output")]
         output: Option<PathBuf>,
         /// Renderer.
@@ -69,6 +71,44 @@ enum Command {
         /// Enable the Vulkan validation layer and fail on any warning or error (also SHEEN_VALIDATE=1).
         #[arg(long)]
         validate: bool,
+        /// Print each pipeline with its specialization, each resource created, and what was
+        /// left out.
+        #[arg(long)]
+        explain: bool,
+        /// Build the generic, everything-on pipelines instead of scene-specialized ones.
+        #[arg(long)]
+        no_specialize: bool,
+        /// Neither read nor write the on-disk pipeline cache.
+        #[arg(long)]
+        no_cache: bool,
+        /// Render frames A..B (B excluded) of the scene's [animation] camera path.
+        #[arg(long, value_name = "A..B")]
+        frames: Option<String>,
+        /// Analytic backend (and `--compare analytic`): N x N stratified samples per pixel.
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        ss: u32,
+    },
+    /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
+    /// time vs two in flight, cold vs cached pipelines.
+    Bench {
+        /// Scene file (TOML); without it, the built-in default scene.
+        scene: Option<PathBuf>,
+        /// Frames measured per configuration (after 3 warm-up frames).
+        #[arg(long, default_value_t = 30)]
+        frames: usize,
+        /// Write the JSON report here.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// Pick the first Vulkan device whose name contains NAME (also SHEEN_DEVICE).
+        #[arg(long, value_name = "NAME")]
+        device: Option<String>,
+        /// Also time a sphere from 1e3 to 1e7 triangles and 256^2 to 4096^2 pixels and fit
+        /// the log-log slope per axis.
+        #[arg(long)]
+        scaling: bool,
+        /// With --scaling: stop the triangle axis at this many triangles.
+        #[arg(long, default_value_t = 1e7)]
+        max_triangles: f64,
     },
     /// Compare two images: max abs error, RMSE and PSNR, all and interior pixels.
     Compare {
@@ -82,24 +122,153 @@ enum Command {
         /// Write the comparison as JSON here.
         #[arg(long, value_name = "FILE")]
         report: Option<PathBuf>,
+        #[command(flatten)]
+        thresholds: ThresholdArgs,
+        /// Where actual/expected/diff images go when a threshold fails.
+        #[arg(long, value_name = "DIR", default_value = "sheen-artifacts")]
+        artifacts: PathBuf,
+    },
+    /// Render every DIR/*.toml and compare it with its golden image (DIR/NAME.png or .exr).
+    Test {
+        /// The suite's folder.
+        dir: PathBuf,
+        /// Write missing or changed goldens instead of failing (also SHEEN_BLESS=1).
+        #[arg(long)]
+        bless: bool,
+        /// Write a JUnit XML report here.
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+        /// Where actual/expected/diff images of failures go.
+        #[arg(long, value_name = "DIR", default_value = "sheen-artifacts")]
+        artifacts: PathBuf,
+        /// Pick the first Vulkan device whose name contains NAME (also SHEEN_DEVICE).
+        #[arg(long, value_name = "NAME")]
+        device: Option<String>,
+        /// Render with the f64 CPU reference instead of the GPU.
+        #[arg(long)]
+        cpu: bool,
+    },
+    /// Sweep techniques and settings against the analytic ground truth: error vs GPU time.
+    Study {
+        /// Scene file (TOML) of built-in shapes; its `[study]` table sets the sweep.
+        scene: PathBuf,
+        /// Folder for study.csv, study.json, study.png, study.svg and the images.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Techniques, e.g. `flat,phong` (overrides study.shading).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        shading: Option<Vec<ShadingArg>>,
+        /// Subdivisions, e.g. `8,16,32` (overrides study.subdivisions).
+        #[arg(long, value_delimiter = ',')]
+        subdivisions: Option<Vec<u32>>,
+        /// Distributed-light samples, e.g. `1,16,256` (overrides study.samples).
+        #[arg(long, value_delimiter = ',')]
+        samples: Option<Vec<u32>>,
+        /// MSAA counts, e.g. `1,4` (overrides study.msaa).
+        #[arg(long, value_delimiter = ',')]
+        msaa: Option<Vec<u32>>,
+        /// Timed frames per point (overrides study.frames).
+        #[arg(long)]
+        frames: Option<u32>,
+        /// Ground truth supersampling (overrides study.ss).
+        #[arg(long)]
+        ss: Option<u32>,
+        /// Pick the first Vulkan device whose name contains NAME (also SHEEN_DEVICE).
+        #[arg(long, value_name = "NAME")]
+        device: Option<String>,
+        /// Enable the Vulkan validation layer (also SHEEN_VALIDATE=1).
+        #[arg(long)]
+        validate: bool,
     },
     /// List the Vulkan devices the loader sees.
     Devices,
 }
 
-fn main() {
-    let cli = Cli::parse();
-    if let Err(e) = run(cli) {
-        let msg = format!("{e:#}").replace('\n', " ");
-        eprintln!("sheen: {msg}");
-        std::process::exit(1);
+/// Pass/fail thresholds of `sheen compare`.
+#[derive(clap::Args)]
+struct ThresholdArgs {
+    /// Fail if any channel differs by more than this (linear, 0..1).
+    #[arg(long)]
+    max_abs: Option<f64>,
+    /// Fail if the RMSE exceeds this.
+    #[arg(long)]
+    max_rmse: Option<f64>,
+    /// Fail if the PSNR is below this many dB.
+    #[arg(long)]
+    min_psnr: Option<f64>,
+    /// Fail if the mean FLIP exceeds this.
+    #[arg(long)]
+    flip_mean: Option<f64>,
+    /// P:T — fail if the P-th percentile of FLIP exceeds T (e.g. 99:0.1).
+    #[arg(long, value_name = "P:T")]
+    flip_percentile: Option<String>,
+    /// Leave out silhouette pixels (not covered in a whole 3x3 neighbourhood in both).
+    #[arg(long)]
+    ignore_edges: bool,
+    /// A pixel passes if a pixel of the other image within R pixels matches.
+    #[arg(long, value_name = "R", default_value_t = 0)]
+    tolerance_px: u32,
+}
+
+impl ThresholdArgs {
+    fn thresholds(&self) -> Result<sheen::golden::Thresholds> {
+        let flip_percentile = match &self.flip_percentile {
+            None => None,
+            Some(s) => {
+                let bad = || anyhow!("--flip-percentile {s:?}: expected P:T, e.g. 99:0.1");
+                let (p, t) = s.split_once(':').ok_or_else(bad)?;
+                let (p, t): (f64, f64) = (p.trim().parse().map_err(|_| bad())?, t.trim().parse().map_err(|_| bad())?);
+                if !(0.0..=100.0).contains(&p) {
+                    return Err(bad());
+                }
+                Some([p, t])
+            }
+        };
+        Ok(sheen::golden::Thresholds {
+            max_abs: self.max_abs,
+            max_rmse: self.max_rmse,
+            min_psnr: self.min_psnr,
+            flip_mean: self.flip_mean,
+            flip_percentile,
+            ignore_edges: self.ignore_edges,
+            tolerance_px: self.tolerance_px,
+        })
+    }
+
+    fn any(&self) -> bool {
+        self.max_abs.is_some() || self.max_rmse.is_some() || self.min_psnr.is_some() || self.flip_mean.is_some() || self.flip_percentile.is_some()
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+/// A check that ran and failed: exit status 1, where usage and I/O errors of `compare` and
+/// `test` exit with 2.
+#[derive(Debug)]
+struct Failed(String);
+
+impl std::fmt::Display for Failed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Failed {}
+
+fn main() {
+    let start = Instant::now();
+    let cli = Cli::parse();
+    let checks = matches!(cli.command, Command::Compare { .. } | Command::Test { .. });
+    if let Err(e) = run(cli, start) {
+        let msg = format!("{e:#}").replace('\n', " ");
+        eprintln!("sheen: {msg}");
+        let code = if e.downcast_ref::<Failed>().is_some() || !checks { 1 } else { 2 };
+        std::process::exit(code);
+    }
+}
+
+fn run(cli: Cli, process_start: Instant) -> Result<()> {
     match cli.command {
         Command::Render {
-            scene,
+            scenes,
             output,
             backend,
             shading,
@@ -109,20 +278,12 @@ fn run(cli: Cli) -> Result<()> {
             compare,
             report,
             validate,
+            explain,
+            no_specialize,
+            no_cache,
+            frames,
+            ss,
         } => {
-            let start = Instant::now();
-            let scene_data = match &scene {
-                Some(p) => Scene::load(p)?,
-                None => Scene::default_scene(),
-            };
-            let out = output.unwrap_or_else(|| match &scene {
-                Some(p) => PathBuf::from(p.file_stem().unwrap_or_default()).with_extension("png"),
-                None => PathBuf::from("sheen.png"),
-            });
-            let format = Format::of(&out)?;
-            if let Some(r) = &report {
-                check_writable(r)?;
-            }
             let options = RenderOptions {
                 backend: match backend {
                     BackendArg::Gpu => Backend::Gpu,
@@ -138,68 +299,229 @@ fn run(cli: Cli) -> Result<()> {
                 height,
                 validate,
                 device,
+                no_specialize,
+                no_cache,
+                supersample: ss,
             };
-            let renderer = Renderer::new(&options)?;
-            let mut rendered = renderer.render(&scene_data, format)?;
-            let reference = match compare.as_deref() {
-                None => None,
-                Some(word @ ("cpu" | "analytic")) => {
-                    let ref_options = RenderOptions {
-                        backend: if word == "cpu" {
-                            Backend::Cpu
-                        } else {
-                            Backend::Analytic
-                        },
-                        ..options.clone()
-                    };
-                    let r = Renderer::new(&ref_options)?.render(&scene_data, format)?;
-                    Some((word.to_string(), r.image))
+            if let Some(r) = &report {
+                check_writable(r)?;
+            }
+            if scenes.len() > 1 {
+                if frames.is_some() || compare.is_some() || report.is_some() {
+                    return Err(anyhow!(
+                        "--frames, --compare and --report take a single scene"
+                    ));
                 }
-                Some(path) => Some((path.to_string(), Image::load(Path::new(path))?)),
+                let dir = output.unwrap_or_else(|| PathBuf::from("."));
+                if !dir.is_dir() {
+                    return Err(anyhow!(
+                        "{}: with several scenes, -o names an existing folder",
+                        dir.display()
+                    ));
+                }
+                let loaded = scenes
+                    .iter()
+                    .map(|p| Scene::load(p))
+                    .collect::<sheen::Result<Vec<_>>>()?;
+                let renderer = Renderer::new(&options)?;
+                for (path, scene) in scenes.iter().zip(&loaded) {
+                    let out = dir.join(
+                        PathBuf::from(path.file_stem().unwrap_or_default()).with_extension("png"),
+                    );
+                    render_one(
+                        &renderer,
+                        &options,
+                        scene,
+                        &out,
+                        None,
+                        None,
+                        explain,
+                        Instant::now(),
+                    )?;
+                }
+                return Ok(());
+            }
+            let scene = scenes.first();
+            let scene_data = match scene {
+                Some(p) => Scene::load(p)?,
+                None => Scene::default_scene(),
             };
-            let t = Instant::now();
-            let bytes = rendered.image.encode(format, &out)?;
-            write_atomic(&out, &bytes)?;
-            rendered.report.timings_ms.write = t.elapsed().as_secs_f64() * 1e3;
-            rendered.report.timings_ms.total = start.elapsed().as_secs_f64() * 1e3;
-            println!(
-                "sheen: wrote {} ({}x{}, {} triangles, {} on {}, {:.1} ms)",
-                out.display(),
-                rendered.report.width,
-                rendered.report.height,
-                rendered.report.triangles,
-                rendered.report.backend,
-                rendered.report.device,
-                rendered.report.timings_ms.total
-            );
-            if let Some((name, image)) = reference {
-                let c = compare_images(&rendered.image, &image)
-                    .with_context(|| format!("comparing with {name}"))?;
-                print_comparison(&name, &c);
-                rendered.report.error = Some(ErrorReport::new(&name, &c));
+            let out = output.unwrap_or_else(|| match scene {
+                Some(p) => PathBuf::from(p.file_stem().unwrap_or_default()).with_extension("png"),
+                None => PathBuf::from("sheen.png"),
+            });
+            let renderer = Renderer::new(&options)?;
+            if let Some(range) = frames {
+                let range = parse_range(&range)?;
+                let total = range.len();
+                let t = Instant::now();
+                let bar = indicatif::ProgressBar::new(total as u64);
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template(
+                        "{bar:40} {pos}/{len} frames {per_sec} eta {eta}",
+                    )
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                );
+                let stats =
+                    sheen::batch::render_animation(&renderer, &scene_data, range, &out, |_| {
+                        bar.inc(1)
+                    })?;
+                bar.finish_and_clear();
+                println!(
+                    "sheen: wrote {} frames to {} ({:.1} fps, {:.1} ms)",
+                    stats.frames,
+                    sheen::batch::frame_path(&out, 0).display(),
+                    stats.fps,
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+                return Ok(());
+            }
+            render_one(
+                &renderer,
+                &options,
+                &scene_data,
+                &out,
+                compare.as_deref(),
+                report.as_deref(),
+                explain,
+                process_start,
+            )
+        }
+        Command::Bench {
+            scene,
+            frames,
+            report,
+            device,
+            scaling,
+            max_triangles,
+        } => {
+            let scene_data = match &scene {
+                Some(p) => Scene::load(p)?,
+                None => Scene::default_scene(),
+            };
+            if let Some(r) = &report {
+                check_writable(r)?;
+            }
+            let options = sheen::bench::BenchOptions {
+                frames: frames.max(1),
+                device,
+                ..Default::default()
+            };
+            let result = sheen::bench::run(&scene_data, &options, process_start)?;
+            print!("{}", result.table());
+            let mut json = serde_json::to_value(&result)?;
+            if scaling {
+                let tris: Vec<f64> = [1e3, 1e4, 1e5, 1e6, 1e7]
+                    .into_iter()
+                    .filter(|t| *t <= max_triangles)
+                    .collect();
+                let o = sheen::bench::BenchOptions {
+                    frames: frames.clamp(1, 10),
+                    warmup: 1,
+                    ..options
+                };
+                let s = sheen::bench::scaling(&o, &tris, &[256, 512, 1024, 2048, 4096], |line| {
+                    eprintln!("sheen: {line}")
+                })?;
+                println!(
+                    "{:<12}{:>12}{:>8}{:>14}{:>12}",
+                    "axis", "triangles", "side", "frame ms", "gpu ms"
+                );
+                for r in &s.rows {
+                    println!(
+                        "{:<12}{:>12}{:>8}{:>14.3}{:>12}",
+                        r.axis,
+                        r.triangles,
+                        r.side,
+                        r.frame_ms_median,
+                        r.gpu_ms_median.map_or("-".into(), |g| format!("{g:.3}"))
+                    );
+                }
+                println!(
+                    "fitted log-log slopes: {:.2} per triangle axis, {:.2} per pixel axis",
+                    s.slope_triangles, s.slope_pixels
+                );
+                json["scaling"] = serde_json::to_value(&s)?;
             }
             if let Some(r) = report {
-                let json = serde_json::to_string_pretty(&rendered.report)?;
-                write_atomic(&r, json.as_bytes())?;
+                write_atomic(&r, serde_json::to_string_pretty(&json)?.as_bytes())?;
             }
             Ok(())
         }
-        Command::Compare { a, b, diff, report } => {
+        Command::Compare { a, b, diff, report, thresholds, artifacts } => {
             let (ia, ib) = (Image::load(&a)?, Image::load(&b)?);
+            let limits = thresholds.thresholds()?;
             let c = compare_images(&ia, &ib)?;
             print_comparison(&b.display().to_string(), &c);
+            let verdict = if thresholds.any() { Some(sheen::golden::evaluate(&ia, &ib, &limits)?) } else { None };
             if let Some(d) = diff {
-                let heat = sheen::compare::heatmap(&ia, &ib)?;
+                let heat = sheen::heatmap::heatmap_with_legend(&ia, &ib)?;
                 heat.save(&d)?;
             }
             if let Some(r) = report {
                 let json = serde_json::to_string_pretty(&serde_json::json!({
                     "a": a, "b": b, "all": c.all, "interior": c.interior,
-                    "coverage_mismatch": c.coverage_mismatch,
+                    "coverage_mismatch": c.coverage_mismatch, "verdict": verdict,
                 }))?;
                 write_atomic(&r, json.as_bytes())?;
             }
-            Ok(())
+            match verdict {
+                Some(v) if !v.pass => {
+                    let name = a.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "image".into());
+                    let files = sheen::golden::write_artifacts(&artifacts, &name, &ia, &ib)?;
+                    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+                    Err(Failed(format!("{} vs {}: {} (artifacts: {})", a.display(), b.display(), v.line(), names.join(", "))).into())
+                }
+                Some(v) => {
+                    println!("{}", v.line());
+                    Ok(())
+                }
+                None => Ok(()),
+            }
+        }
+        Command::Test { dir, bless, junit, artifacts, device, cpu } => {
+            if let Some(j) = &junit {
+                check_writable(j)?;
+            }
+            let options = RenderOptions { backend: if cpu { Backend::Cpu } else { Backend::Gpu }, device, ..RenderOptions::default() };
+            let renderer = Renderer::new(&options)?;
+            let bless = bless || sheen::golden::bless_from_env();
+            let cases = sheen::suite::run(&dir, &renderer, bless, &artifacts, |c| eprintln!("sheen: {}: {}", c.name, c.line()))?;
+            print!("{}", sheen::suite::table(&cases));
+            if let Some(j) = junit {
+                let suite = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sheen".into());
+                write_atomic(&j, sheen::suite::junit(&suite, &cases).as_bytes())?;
+            }
+            let failed: Vec<&str> = cases.iter().filter(|c| !c.passed()).map(|c| c.name.as_str()).collect();
+            if failed.is_empty() {
+                Ok(())
+            } else {
+                Err(Failed(format!("{} of {} scenes failed: {}", failed.len(), cases.len(), failed.join(", "))).into())
+            }
+        }
+        Command::Study {
+            scene,
+            out,
+            shading,
+            subdivisions,
+            samples,
+            msaa,
+            frames,
+            ss,
+            device,
+            validate,
+        } => {
+            let scene_data = Scene::load(&scene)?;
+            let mut study = scene_data.study.clone().unwrap_or_default();
+            if let Some(v) = shading {
+                study.shading = v.into_iter().map(shading_of).collect();
+            }
+            study.subdivisions = subdivisions.unwrap_or(study.subdivisions);
+            study.samples = samples.unwrap_or(study.samples);
+            study.msaa = msaa.unwrap_or(study.msaa);
+            study.frames = frames.unwrap_or(study.frames);
+            study.ss = ss.unwrap_or(study.ss);
+            run_study(&scene_data, &study, &out, device, validate)
         }
         Command::Devices => {
             let devices = sheen::gpu::list_devices()?;
@@ -224,6 +546,121 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// Renders one scene to `out`, with the optional comparison, report and explanation.
+#[allow(clippy::too_many_arguments)]
+fn render_one(
+    renderer: &Renderer,
+    options: &RenderOptions,
+    scene_data: &Scene,
+    out: &Path,
+    compare: Option<&str>,
+    report: Option<&Path>,
+    explain: bool,
+    start: Instant,
+) -> Result<()> {
+    let format = Format::of(out)?;
+    let mut rendered = renderer.render(scene_data, format)?;
+    if explain {
+        match &rendered.report.explain {
+            Some(e) => print!("{}", e.text(&rendered.report.pipelines)),
+            None => println!(
+                "--explain: the {} backend builds no GPU resources",
+                rendered.report.backend
+            ),
+        }
+    }
+    let reference = match compare {
+        None => None,
+        Some(word @ ("cpu" | "analytic")) => {
+            let ref_options = RenderOptions {
+                backend: if word == "cpu" {
+                    Backend::Cpu
+                } else {
+                    Backend::Analytic
+                },
+                ..options.clone()
+            };
+            let r = Renderer::new(&ref_options)?.render(&scene_data, format)?;
+            Some((word.to_string(), r.image))
+        }
+        Some(path) => Some((path.to_string(), Image::load(Path::new(path))?)),
+    };
+    let t = Instant::now();
+    let bytes = rendered.image.encode(format, out)?;
+    write_atomic(out, &bytes)?;
+    rendered.report.timings_ms.write = t.elapsed().as_secs_f64() * 1e3;
+    rendered.report.timings_ms.total = start.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "sheen: wrote {} ({}x{}, {} triangles, {} on {}, {:.1} ms)",
+        out.display(),
+        rendered.report.width,
+        rendered.report.height,
+        rendered.report.triangles,
+        rendered.report.backend,
+        rendered.report.device,
+        rendered.report.timings_ms.total
+    );
+    if let Some((name, image)) = reference {
+        let c = compare_images(&rendered.image, &image)
+            .with_context(|| format!("comparing with {name}"))?;
+        print_comparison(&name, &c);
+        rendered.report.error = Some(ErrorReport::new(&name, &c));
+    }
+    if let Some(r) = report {
+        let json = serde_json::to_string_pretty(&rendered.report)?;
+        write_atomic(r, json.as_bytes())?;
+    }
+    Ok(())
+}
+
+fn shading_of(s: ShadingArg) -> Shading {
+    match s {
+        ShadingArg::Flat => Shading::Flat,
+        ShadingArg::Gouraud => Shading::Gouraud,
+        ShadingArg::Phong => Shading::Phong,
+    }
+}
+
+/// `sheen study`: one GPU renderer for every point, a progress bar, the summary at the end.
+fn run_study(
+    scene: &Scene,
+    study: &sheen::scene::Study,
+    out: &Path,
+    device: Option<String>,
+    validate: bool,
+) -> Result<()> {
+    let options = RenderOptions {
+        backend: Backend::Gpu,
+        validate,
+        device,
+        ..RenderOptions::default()
+    };
+    let renderer = Renderer::new(&options)?;
+    let bar = indicatif::ProgressBar::new(1);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let outcome = sheen::study::run(scene, study, &renderer, out, &mut |p| {
+        bar.set_length(p.total as u64);
+        bar.set_position(p.done as u64);
+        bar.set_message(p.label.to_string());
+    });
+    bar.finish_and_clear();
+    let outcome = outcome?;
+    println!(
+        "sheen: studied {} points on {} ({}x{}; ground truth {:.0} ms); wrote {}",
+        outcome.points.len(),
+        outcome.device,
+        outcome.width,
+        outcome.height,
+        outcome.ground_truth_ms,
+        out.join("study.png").display()
+    );
+    print!("{}", sheen::study::summary_text(&outcome));
+    Ok(())
+}
+
 fn compare_images(a: &Image, b: &Image) -> Result<Comparison> {
     Ok(compare(a, b)?)
 }
@@ -231,16 +668,34 @@ fn compare_images(a: &Image, b: &Image) -> Result<Comparison> {
 fn print_comparison(reference: &str, c: &Comparison) {
     let psnr = |p: Option<f64>| p.map_or("inf".to_string(), |v| format!("{v:.2}"));
     println!(
-        "vs {reference}: all: max_abs {:.6} rmse {:.6} psnr {} dB | interior ({} px): max_abs {:.6} rmse {:.6} psnr {} dB | coverage mismatch {} px",
+        "vs {reference}: all: max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | interior ({} px): max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | coverage mismatch {} px",
         c.all.max_abs,
+        c.all.mean_abs,
         c.all.rmse,
         psnr(c.all.psnr_db),
+        c.all.flip_mean,
         c.interior.pixels,
         c.interior.max_abs,
+        c.interior.mean_abs,
         c.interior.rmse,
         psnr(c.interior.psnr_db),
+        c.interior.flip_mean,
         c.coverage_mismatch
     );
+}
+
+/// `A..B` (B excluded) or a single frame `A`.
+fn parse_range(s: &str) -> Result<std::ops::Range<u32>> {
+    let bad = || anyhow!("--frames {s:?}: expected A..B (B excluded) or A");
+    match s.split_once("..") {
+        Some((a, b)) => {
+            Ok(a.trim().parse().map_err(|_| bad())?..b.trim().parse().map_err(|_| bad())?)
+        }
+        None => {
+            let a: u32 = s.trim().parse().map_err(|_| bad())?;
+            Ok(a..a + 1)
+        }
+    }
 }
 
 /// Fails early, before any rendering, if `path`'s folder does not exist.

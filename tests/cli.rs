@@ -261,3 +261,97 @@ fn device_filter_that_matches_nothing_names_what_exists() {
     assert!(!d.join("x.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn bench_reports_the_documented_keys() {
+    let d = tempdir("bench");
+    let o = Command::new(env!("CARGO_BIN_EXE_sheen"))
+        .args(["bench", "--frames", "2", "--report", "b.json"])
+        .current_dir(&d)
+        .env("NODEVICE_SELECT", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("specialized") && table.contains("generic"),
+        "{table}"
+    );
+    let b: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("b.json")).unwrap()).unwrap();
+    for key in [
+        "frame_ms_median",
+        "gpu_ms_median",
+        "first_image_ms",
+        "pipelines_ms_cold",
+        "pipelines_ms_cached",
+        "frames",
+    ] {
+        assert!(b[key].is_number(), "bench report lacks {key}: {b}");
+        assert!(
+            b["unspecialized"][key].is_number() || key == "first_image_ms",
+            "unspecialized lacks {key}"
+        );
+    }
+    assert_eq!(b["frames"], 2);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn explain_lists_pipelines_resources_and_what_was_left_out() {
+    let d = tempdir("explain");
+    let o = sheen(
+        &d,
+        &[
+            "render",
+            "--explain",
+            "--no-cache",
+            "--width",
+            "64",
+            "--height",
+            "24",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for needle in [
+        "pipelines:",
+        "flat (perspective)",
+        "resources:",
+        "image depth",
+        "left out:",
+        "msaa = 1",
+    ] {
+        assert!(
+            out.contains(needle),
+            "--explain output lacks {needle:?}:\n{out}"
+        );
+    }
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn frames_of_an_animation_are_written_and_bad_ranges_refused() {
+    let d = tempdir("frames");
+    std::fs::write(
+        d.join("a.toml"),
+        "[output]\nwidth = 32\nheight = 24\n[[object]]\nmesh = \"cube\"\n[animation]\nframes = 4\n[[animation.key]]\nframe = 0\nposition = [0.0, 1.0, 5.0]\n[[animation.key]]\nframe = 3\nposition = [4.0, 1.0, 3.0]\n",
+    )
+    .unwrap();
+    let o = sheen(
+        &d,
+        &["render", "a.toml", "--frames", "0..4", "-o", "f-###.png"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in 0..4 {
+        assert!(
+            d.join(format!("f-{k:03}.png")).exists(),
+            "frame {k} missing"
+        );
+    }
+    let o = sheen(&d, &["render", "a.toml", "--frames", "2..9", "-o", "g.png"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(error_line(&o).contains("outside"), "{}", stderr(&o));
+    assert!(!d.join("g-0002.png").exists());
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -5,10 +5,11 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform Frame {
     mat4 view_proj;    // camera-relative world -> clip (y down, reverse-Z)
     vec4 ambient;      // rgb: I_a
     vec4 view_dir;     // xyz: unit vector towards the viewer (orthographic); w: 1 if orthographic
+    uvec4 counts;      // x: light samples (read by the generic, unspecialized path only)
 } frame;
 
 struct Light {
-    vec4 position;     // xyz: position (point) or unit vector towards the light; w: LIGHT_*
+    vec4 position;     // xyz: position, or unit vector towards a directional light; w: LIGHT_*
     vec4 intensity;    // rgb: I_p of this sample
     vec4 attenuation;  // xyz: K_c, K_l, K_q
     vec4 panel;        // xyz: rect panel normal; w: 1 if the sample is a one-sided panel point
@@ -35,5 +36,14 @@ layout(push_constant) uniform Push {
     uint object_index;
 } push;
 
-layout(constant_id = SPEC_LIGHT_COUNT) const uint LIGHT_COUNT = 0u;
+// Scene-driven specialization (src/gpu/features.rs decides the values). With SPECIALIZED
+// false the pipeline is the generic one: counts and light kinds are read at run time and
+// every term is evaluated, which is what `--no-specialize` measures against.
+layout(constant_id = SPEC_SPECIALIZED) const bool SPECIALIZED = false;
+layout(constant_id = SPEC_POINT_LIGHTS) const uint POINT_LIGHTS = 0u;
+layout(constant_id = SPEC_DIRECTIONAL_LIGHTS) const uint DIRECTIONAL_LIGHTS = 0u;
+layout(constant_id = SPEC_RECT_SAMPLES) const uint RECT_SAMPLES = 0u;
+layout(constant_id = SPEC_TUBE_SAMPLES) const uint TUBE_SAMPLES = 0u;
 layout(constant_id = SPEC_SPECULAR) const bool HAS_SPECULAR = true;
+layout(constant_id = SPEC_SPECULAR_MODEL) const uint SPECULAR_MODEL = SPECULAR_PER_OBJECT;
+layout(constant_id = SPEC_ATTENUATION) const bool HAS_ATTENUATION = true;

@@ -27,8 +27,19 @@ vec3 view_dir(vec3 p) {
     return frame.view_dir.w > 0.5 ? frame.view_dir.xyz : normalize_or_zero(-p);
 }
 
+const float FLT_MIN = 1.17549435e-38;
+const float FLT_MAX = 3.40282347e38;
+
+// K_c + K_l d + K_q d^2, at least FLT_MIN: Vulkan leaves x / 0 undefined and a subnormal
+// denominator may be flushed to 0. light_contribution divides by it rather than multiplying
+// by f_att = 1 / denominator, because f_att itself is subnormal (and may be flushed) once the
+// denominator exceeds 8.5e37, while the quotient is not.
+float attenuation_denominator(vec3 k, float d) {
+    return max(k.x + k.y * d + k.z * d * d, FLT_MIN);
+}
+
 float attenuation(vec3 k, float d) {
-    return 1.0 / (k.x + k.y * d + k.z * d * d);
+    return 1.0 / attenuation_denominator(k, d);
 }
 
 // x^0 = 1 by the spec; pow(0, n) is undefined in GLSL, so x <= 0 is 0 explicitly.
@@ -40,7 +51,8 @@ float specular_power(float x, float n) {
 
 float specular_term(vec3 n, vec3 l, vec3 v, float ndotl, SurfaceMaterial m) {
     if (ndotl <= 0.0) return 0.0;
-    if (m.specular == SPECULAR_BLINN) {
+    uint model = (SPECIALIZED && SPECULAR_MODEL != SPECULAR_PER_OBJECT) ? SPECULAR_MODEL : m.specular;
+    if (model == SPECULAR_BLINN) {
         vec3 h = normalize_or_zero(l + v);
         return specular_power(max(dot(n, h), 0.0), m.shininess);
     }
@@ -48,32 +60,52 @@ float specular_term(vec3 n, vec3 l, vec3 v, float ndotl, SurfaceMaterial m) {
     return specular_power(max(dot(r, v), 0.0), m.shininess);
 }
 
-vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m) {
+// `kind` is LIGHT_POINT, LIGHT_DIRECTIONAL or LIGHT_PANEL. The specialized loops in `shade`
+// pass it as a constant, so the branches on it (and on HAS_*) fold away.
+vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind) {
     vec3 l;
-    float f_att = 1.0;
+    float denominator = 1.0;
     float emit = 1.0;
-    if (uint(light.position.w) == LIGHT_DIRECTIONAL) {
+    if (kind == LIGHT_DIRECTIONAL) {
         l = light.position.xyz;
     } else {
         vec3 to_light = light.position.xyz - p;
         float d = length(to_light);
         // A light exactly on the surface has no direction; it is taken as along N.
         l = d > 0.0 ? to_light / d : n;
-        if (light.panel.w > 0.5) emit = max(dot(light.panel.xyz, -l), 0.0);
-        f_att = attenuation(light.attenuation.xyz, d);
+        if (kind == LIGHT_PANEL) emit = max(dot(light.panel.xyz, -l), 0.0);
+        if (!SPECIALIZED || HAS_ATTENUATION) denominator = attenuation_denominator(light.attenuation.xyz, d);
     }
     float ndotl = dot(n, l);
     if (ndotl <= 0.0 || emit <= 0.0) return vec3(0.0);
-    float s = HAS_SPECULAR ? specular_term(n, l, v, ndotl, m) : 0.0;
-    vec3 unattenuated = light.intensity.rgb * emit * (m.kd * ndotl + m.ks * s);
+    float s = (!SPECIALIZED || HAS_SPECULAR) ? specular_term(n, l, v, ndotl, m) : 0.0;
+    // Capped at FLT_MAX: near the largest intensities the product overflows, and an infinite
+    // numerator must never meet an infinite denominator.
+    vec3 unattenuated = min(light.intensity.rgb * emit * (m.kd * ndotl + m.ks * s), vec3(FLT_MAX));
     // 0 * inf is 0 here: a channel that receives nothing stays 0 even at f_att = inf.
-    return mix(unattenuated * f_att, vec3(0.0), equal(unattenuated, vec3(0.0)));
+    // Every term is >= 0, so one >= 1 stores 1 whatever is added: saturating each light's term
+    // at 1 changes no stored value and keeps the sum finite.
+    return mix(min(unattenuated / denominator, vec3(1.0)), vec3(0.0), equal(unattenuated, vec3(0.0)));
 }
 
+// Lights are summed in buffer order (points, directionals, rect samples, tube samples), the
+// order of the Rust mirror's sample list, on both paths.
 vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
+    // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     vec3 i = m.ka * ambient;
-    for (uint k = 0u; k < LIGHT_COUNT; ++k) {
-        i += light_contribution(p, n, v, lights[k], m);
+    if (SPECIALIZED) {
+        uint base = 0u;
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_POINT);
+        base += POINT_LIGHTS;
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_DIRECTIONAL);
+        base += DIRECTIONAL_LIGHTS;
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_PANEL);
+        base += RECT_SAMPLES;
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_POINT);
+    } else {
+        for (uint k = 0u; k < frame.counts.x; ++k) {
+            i += light_contribution(p, n, v, lights[k], m, uint(lights[k].position.w));
+        }
     }
     return i;
 }

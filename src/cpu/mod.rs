@@ -84,7 +84,10 @@ fn draw_object(p: &Prepared, o: &PreparedObject, target: &mut Target) {
                 .collect();
             for tri in &mesh.triangles {
                 let v = tri.map(|i| verts[i as usize]);
-                raster::draw_triangle(target, v, o.interpolation, &|var: &Varyings| var.first());
+                // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
+                raster::draw_triangle(target, v, o.interpolation, &|var: &Varyings| {
+                    var.first().clamp(DVec3::ZERO, DVec3::ONE)
+                });
             }
         }
         Shading::Phong => {

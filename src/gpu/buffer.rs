@@ -12,6 +12,7 @@ use std::sync::Arc;
 pub(crate) struct Buffer {
     raw: vk::Buffer,
     allocation: Option<Allocation>,
+    size: vk::DeviceSize,
     // Declared last: the device must outlive the buffer.
     device: Arc<Device>,
 }
@@ -35,6 +36,7 @@ impl Buffer {
         let mut buffer = Buffer {
             raw,
             allocation: None,
+            size,
             device: device.clone(),
         };
         // SAFETY: raw is a live buffer of this device.
@@ -60,26 +62,13 @@ impl Buffer {
         Ok(buffer)
     }
 
-    /// A host-visible buffer holding `data`.
-    pub fn with_data(
-        device: &Arc<Device>,
-        name: &str,
-        usage: vk::BufferUsageFlags,
-        data: &[u8],
-    ) -> Result<Self> {
-        let mut b = Buffer::new(
-            device,
-            name,
-            data.len() as u64,
-            usage,
-            MemoryLocation::CpuToGpu,
-        )?;
-        b.mapped_mut()[..data.len()].copy_from_slice(data);
-        Ok(b)
-    }
-
     pub fn raw(&self) -> vk::Buffer {
         self.raw
+    }
+
+    /// Size in bytes.
+    pub fn len(&self) -> vk::DeviceSize {
+        self.size
     }
 
     /// The mapped bytes of a host-visible buffer. gpu-allocator only hands out host-visible

@@ -16,7 +16,10 @@ impl CommandPool {
     pub fn new(device: &Arc<Device>) -> Result<Self> {
         let info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(device.queue_family)
-            .flags(vk::CommandPoolCreateFlags::TRANSIENT);
+            .flags(
+                vk::CommandPoolCreateFlags::TRANSIENT
+                    | vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER,
+            );
         // SAFETY: valid create info; wrapped at once.
         let raw =
             unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
@@ -26,24 +29,34 @@ impl CommandPool {
         })
     }
 
-    /// Allocates a primary command buffer and begins recording it for one submission.
-    pub fn begin(&self) -> Result<vk::CommandBuffer> {
+    /// Allocates a primary command buffer, freed with the pool.
+    pub fn allocate(&self) -> Result<vk::CommandBuffer> {
         let info = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.raw)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: the pool is live; the buffer is freed with the pool.
-        let cb = unsafe { self.device.raw.allocate_command_buffers(&info) }
-            .ctx("vkAllocateCommandBuffers")?[0];
+        // SAFETY: the pool is live; the buffer is freed with the pool (or by submit_and_wait).
+        Ok(unsafe { self.device.raw.allocate_command_buffers(&info) }
+            .ctx("vkAllocateCommandBuffers")?[0])
+    }
+
+    /// Begins recording `cb` for one submission (resetting what it held).
+    pub fn record(&self, cb: vk::CommandBuffer) -> Result<()> {
         let begin = vk::CommandBufferBeginInfo::default()
             .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: a freshly allocated buffer in the initial state.
-        unsafe { self.device.raw.begin_command_buffer(cb, &begin) }.ctx("vkBeginCommandBuffer")?;
+        // SAFETY: cb is not pending (its fence was waited for); the pool allows resets.
+        unsafe { self.device.raw.begin_command_buffer(cb, &begin) }.ctx("vkBeginCommandBuffer")
+    }
+
+    /// Allocates a command buffer and begins recording it for one submission.
+    pub fn begin(&self) -> Result<vk::CommandBuffer> {
+        let cb = self.allocate()?;
+        self.record(cb)?;
         Ok(cb)
     }
 
-    /// Ends `cb`, submits it and waits for it on `fence`.
-    pub fn submit_and_wait(&self, cb: vk::CommandBuffer, fence: &Fence) -> Result<()> {
+    /// Ends `cb` and submits it, signalling `fence`; does not wait.
+    pub fn submit(&self, cb: vk::CommandBuffer, fence: &Fence) -> Result<()> {
         // SAFETY: cb is in the recording state.
         unsafe { self.device.raw.end_command_buffer(cb) }.ctx("vkEndCommandBuffer")?;
         let cbs = [cb];
@@ -54,8 +67,14 @@ impl CommandPool {
                 .raw
                 .queue_submit(self.device.queue, &submit, fence.raw)
         }
-        .ctx("vkQueueSubmit")?;
+        .ctx("vkQueueSubmit")
+    }
+
+    /// Ends `cb`, submits it, waits for it on `fence` and frees it.
+    pub fn submit_and_wait(&self, cb: vk::CommandBuffer, fence: &Fence) -> Result<()> {
+        self.submit(cb, fence)?;
         fence.wait()?;
+        let cbs = [cb];
         // SAFETY: the submission that used cb has completed (the fence was waited for).
         unsafe { self.device.raw.free_command_buffers(self.raw, &cbs) };
         Ok(())
@@ -90,7 +109,8 @@ impl Fence {
         })
     }
 
-    fn wait(&self) -> Result<()> {
+    /// Waits for the fence, then resets it for the next submission.
+    pub fn wait(&self) -> Result<()> {
         let fences = [self.raw];
         // SAFETY: the fence belongs to this device.
         unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }

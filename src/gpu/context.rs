@@ -24,6 +24,8 @@ pub struct ContextOptions {
     pub validate: bool,
     /// Pick the first device whose name contains this (case-insensitive).
     pub device: Option<String>,
+    /// Keep the pipeline cache on disk between runs.
+    pub pipeline_cache: bool,
 }
 
 /// What the loader sees of one physical device.
@@ -105,7 +107,7 @@ impl Instance {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => Error::NoDevice(
                 "no Vulkan 1.3 driver found: install mesa-vulkan-drivers (lavapipe) or your GPU's driver".into(),
             ),
-            result => Error::Vulkan { call: "vkCreateInstance", result },
+            result => Error::Vulkan { call: "vkCreateInstance", result: result.into() },
         })?;
         let mut instance = Instance {
             debug: None,
@@ -382,7 +384,7 @@ mod tests {
     /// The validation hook must catch a real mistake, or "validation silent" means nothing.
     #[test]
     fn validation_messages_are_caught() {
-        let device = Device::new(&ContextOptions { validate: true, device: None }).expect("a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
+        let device = Device::new(&ContextOptions { validate: true, device: None, pipeline_cache: false }).expect("a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
         assert!(
             device.take_messages().is_empty(),
             "clean set-up must be silent"

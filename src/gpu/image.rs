@@ -57,7 +57,7 @@ impl Image {
                 }
                 result => crate::Error::Vulkan {
                     call: "vkCreateImage",
-                    result,
+                    result: result.into(),
                 },
             })?;
         let mut image = Image {

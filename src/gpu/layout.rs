@@ -11,8 +11,9 @@ pub(crate) struct FrameUniforms {
     pub view_proj: [[f32; 4]; 4],
     pub ambient: [f32; 4],
     pub view_dir: [f32; 4],
+    pub counts: [u32; 4],
 }
-const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 96);
+const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 112);
 
 /// One element of the `Lights` buffer.
 #[repr(C)]
@@ -57,12 +58,25 @@ pub(crate) struct FlatVertex {
 }
 const _: () = assert!(std::mem::size_of::<FlatVertex>() == 36);
 
-/// Specialization constants, by name; map entries are built with `offset_of!`.
+/// Specialization constants, by name; map entries are built with `offset_of!` (booleans are
+/// VkBool32, four bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Eq)]
 pub(crate) struct Specialization {
-    /// `LIGHT_COUNT`: light samples in the loop.
-    pub light_count: u32,
-    /// `HAS_SPECULAR` (a VkBool32): whether any material of the pipeline has `K_s > 0`.
+    /// `SPECIALIZED`: 0 builds the generic pipeline.
+    pub specialized: u32,
+    /// `POINT_LIGHTS`.
+    pub point_lights: u32,
+    /// `DIRECTIONAL_LIGHTS`.
+    pub directional_lights: u32,
+    /// `RECT_SAMPLES`.
+    pub rect_samples: u32,
+    /// `TUBE_SAMPLES`.
+    pub tube_samples: u32,
+    /// `HAS_SPECULAR`.
     pub specular: u32,
+    /// `SPECULAR_MODEL`.
+    pub specular_model: u32,
+    /// `HAS_ATTENUATION`.
+    pub attenuation: u32,
 }

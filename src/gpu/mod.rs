@@ -7,14 +7,20 @@
 //! | `image` | `VkImage` + allocation + its one `VkImageView` |
 //! | `pipeline` | set layout, pipeline layout, descriptor pool/set, graphics pipelines |
 //! | `commands` | command pool, fence, timestamp query pool |
+//! | `cache` | the persistent `VkPipelineCache` |
+//! | `features` | what a scene needs: pipelines, specialization, depth (pure logic) |
+//! | `geometry` | vertex/index data, uploaded once through a staging buffer |
+//! | `frame` | one frame slot: targets, uniforms, readback buffer, command buffer, fence |
 //! | `layout` | `#[repr(C)]` structs the shaders read |
-//! | `renderer` | one render: upload, draw, read back |
+//! | `core` | the public, standalone layer: `Context`, buffers, targets, your own pipelines |
+//! | `renderer` | `GpuRenderer` (per device) and `GpuScene` (per scene): record, submit, read back |
 //!
 //! Each wrapper holds its handle privately with an `Arc<Device>`, wraps the handle the moment
 //! it exists (so a later `?` frees it) and destroys it in `Drop`; fields are declared so that
 //! dependents drop first. There is no deletion queue: every submission is waited for before
-//! anything it uses can be dropped, so RAII is enough. If frames in flight arrive, per-frame
-//! release lists come with them.
+//! anything it uses can be dropped, so RAII is enough. Frames in flight each own a
+//! `FrameSlot` whose fence is waited for before the slot is reused or dropped, so even with
+//! two frames in flight nothing needs deferred release.
 //!
 //! Only this module uses `unsafe`; each block makes one Vulkan call and says why it is sound.
 
@@ -22,10 +28,15 @@
 
 mod bindings;
 mod buffer;
+mod cache;
 mod commands;
 mod context;
+pub mod core;
 mod debug;
 mod error;
+mod features;
+mod frame;
+mod geometry;
 mod image;
 mod layout;
 mod pipeline;
@@ -34,4 +45,7 @@ mod shaders;
 
 pub(crate) use buffer::Buffer;
 pub use context::{list_devices, ContextOptions, DeviceInfo};
-pub use renderer::{GpuFrame, GpuRenderer, GpuTimings, PipelineInfo};
+pub use features::ResourceInfo;
+pub use renderer::{
+    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, SceneTimings,
+};

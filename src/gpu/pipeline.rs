@@ -1,7 +1,9 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_LIGHTS, BINDING_OBJECTS, SPEC_LIGHT_COUNT, SPEC_SPECULAR,
+    BINDING_FRAME, BINDING_LIGHTS, BINDING_OBJECTS, SPEC_ATTENUATION, SPEC_DIRECTIONAL_LIGHTS,
+    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
+    SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -97,7 +99,8 @@ pub(crate) struct PipelineDesc {
     pub shading: Shading,
     pub interpolation: Interpolation,
     pub color_format: vk::Format,
-    pub depth_format: vk::Format,
+    /// `None`: no depth target (nothing in the scene can occlude).
+    pub depth_format: Option<vk::Format>,
     pub samples: vk::SampleCountFlags,
     pub specialization: Specialization,
 }
@@ -153,21 +156,35 @@ pub(crate) struct Pipeline {
 }
 
 impl Pipeline {
-    pub fn new(device: &Arc<Device>, layout: &Layout, desc: PipelineDesc) -> Result<Self> {
+    pub fn new(
+        device: &Arc<Device>,
+        layout: &Layout,
+        desc: PipelineDesc,
+        cache: vk::PipelineCache,
+    ) -> Result<Self> {
         let (vs, fs) = spirv(desc.shading, desc.interpolation);
         let vs = ShaderModule::new(device, vs)?;
         let fs = ShaderModule::new(device, fs)?;
+        let entry = |constant_id: u32, offset: usize| vk::SpecializationMapEntry {
+            constant_id,
+            offset: offset as u32,
+            size: size_of::<u32>(),
+        };
         let entries = [
-            vk::SpecializationMapEntry {
-                constant_id: SPEC_LIGHT_COUNT,
-                offset: offset_of!(Specialization, light_count) as u32,
-                size: size_of::<u32>(),
-            },
-            vk::SpecializationMapEntry {
-                constant_id: SPEC_SPECULAR,
-                offset: offset_of!(Specialization, specular) as u32,
-                size: size_of::<u32>(),
-            },
+            entry(SPEC_SPECIALIZED, offset_of!(Specialization, specialized)),
+            entry(SPEC_POINT_LIGHTS, offset_of!(Specialization, point_lights)),
+            entry(
+                SPEC_DIRECTIONAL_LIGHTS,
+                offset_of!(Specialization, directional_lights),
+            ),
+            entry(SPEC_RECT_SAMPLES, offset_of!(Specialization, rect_samples)),
+            entry(SPEC_TUBE_SAMPLES, offset_of!(Specialization, tube_samples)),
+            entry(SPEC_SPECULAR, offset_of!(Specialization, specular)),
+            entry(
+                SPEC_SPECULAR_MODEL,
+                offset_of!(Specialization, specular_model),
+            ),
+            entry(SPEC_ATTENUATION, offset_of!(Specialization, attenuation)),
         ];
         let spec_data = bytemuck::bytes_of(&desc.specialization);
         let spec = vk::SpecializationInfo::default()
@@ -252,8 +269,8 @@ impl Pipeline {
             vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
         // Reverse-Z: cleared to 0, nearer fragments have greater depth.
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(true)
-            .depth_write_enable(true)
+            .depth_test_enable(desc.depth_format.is_some())
+            .depth_write_enable(desc.depth_format.is_some())
             .depth_compare_op(vk::CompareOp::GREATER);
         let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
             .color_write_mask(vk::ColorComponentFlags::RGBA)];
@@ -264,7 +281,7 @@ impl Pipeline {
         let color_formats = [desc.color_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&color_formats)
-            .depth_attachment_format(desc.depth_format);
+            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)
@@ -278,15 +295,12 @@ impl Pipeline {
             .layout(layout.raw())
             .push_next(&mut rendering);
         // SAFETY: every pointer in `info` refers to locals alive for the call.
-        let raw = unsafe {
-            device
-                .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        }
-        .map_err(|(_, result)| crate::Error::Vulkan {
-            call: "vkCreateGraphicsPipelines",
-            result,
-        })?[0];
+        let raw = unsafe { device.raw.create_graphics_pipelines(cache, &[info], None) }.map_err(
+            |(_, result)| crate::Error::Vulkan {
+                call: "vkCreateGraphicsPipelines",
+                result: result.into(),
+            },
+        )?[0];
         Ok(Pipeline {
             raw,
             desc,

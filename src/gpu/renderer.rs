@@ -1,19 +1,24 @@
-//! One render on the GPU: build what the scene needs, upload, draw, read back.
+//! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
+//! geometry and frame slots built once), frames rendered many times.
 
-use super::bindings::{LIGHT_DIRECTIONAL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG};
-use super::buffer::Buffer;
-use super::commands::{CommandPool, Fence, Timestamps};
+use super::bindings::{
+    LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
+};
+use super::cache::PipelineCache;
+use super::commands::{CommandPool, Fence};
 use super::context::{ContextOptions, Device, DeviceInfo};
-use super::image::{Image, ImageDesc};
-use super::layout::{FlatVertex, FrameUniforms, GpuLight, GpuObject, SmoothVertex, Specialization};
-use super::pipeline::{Descriptors, Layout, Pipeline, PipelineDesc};
+use super::features::{self, specialization_json, Features, ResourceInfo};
+use super::frame::{FrameSlot, TargetDesc};
+use super::geometry::{Geometry, Uploaded};
+use super::image::Image;
+use super::layout::{FrameUniforms, GpuLight, GpuObject};
+use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use crate::image::{Format, Image as OutImage, Pixels};
-use crate::scene::{Encoding, Interpolation, SampleKind, Shading, SpecularModel};
+use crate::scene::{Encoding, SampleKind, Shading, SpecularModel};
 use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
 use glam::{DMat4, DVec3};
-use gpu_allocator::MemoryLocation;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
@@ -29,33 +34,52 @@ pub struct PipelineInfo {
     pub specialization: serde_json::Value,
 }
 
-/// Where a GPU render's time went, in milliseconds.
+/// What a scene made on the GPU and what it left out, for `--explain` and the report.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct Plan {
+    /// The pipelines built.
+    pub pipelines: Vec<PipelineInfo>,
+    /// Every buffer and image created.
+    pub resources: Vec<ResourceInfo>,
+    /// What the scene does not need, and why it was not made.
+    pub left_out: Vec<String>,
+    /// The pipeline cache file, if persistent, and how many bytes of it were valid at start.
+    pub pipeline_cache: Option<(String, usize)>,
+}
+
+/// Set-up costs of a scene, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct GpuTimings {
+pub struct SceneTimings {
     /// Building the pipelines.
     pub pipelines: f64,
-    /// Creating buffers, filling the staging buffer and copying to the device.
+    /// Building vertex data and copying it to the device through the staging buffer.
     pub upload: f64,
+    /// Creating targets, uniform and readback buffers.
+    pub targets: f64,
+}
+
+/// Where one frame's time went, in milliseconds.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct FrameTimings {
     /// Drawing, by timestamp queries (`None` where the queue has no timestamps).
     pub gpu: Option<f64>,
-    /// Wall time of the draw submission, including the GPU work.
-    pub draw: f64,
-    /// Copying the image to host memory and converting rows.
+    /// From recording the frame to its pixels in host memory.
+    pub frame: f64,
+    /// Copying the pixels out of the mapped readback buffer.
     pub readback: f64,
 }
 
-/// The result of one GPU render.
+/// One rendered frame.
 pub struct GpuFrame {
     /// The image, row 0 at the top.
     pub image: OutImage,
     /// Timings.
-    pub timings: GpuTimings,
-    /// The pipelines built.
-    pub pipelines: Vec<PipelineInfo>,
+    pub timings: FrameTimings,
 }
 
 /// A Vulkan device ready to render scenes.
 pub struct GpuRenderer {
+    cache: PipelineCache,
     fence: Fence,
     pool: CommandPool,
     layout: Layout,
@@ -64,10 +88,11 @@ pub struct GpuRenderer {
 }
 
 impl GpuRenderer {
-    /// Creates the instance and device.
+    /// Creates the instance, the device and the pipeline cache.
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let device = Device::new(options)?;
         let renderer = GpuRenderer {
+            cache: PipelineCache::new(&device, options.pipeline_cache)?,
             fence: Fence::new(&device)?,
             pool: CommandPool::new(&device)?,
             layout: Layout::new(&device)?,
@@ -92,7 +117,8 @@ impl GpuRenderer {
             .collect()
     }
 
-    fn check_validation(&self) -> Result<()> {
+    /// Fails with the validation layer's messages, if it is on and said anything.
+    pub fn check_validation(&self) -> Result<()> {
         let messages = self.device.take_messages();
         if self.validate && !messages.is_empty() {
             return Err(Error::Validation(messages));
@@ -100,15 +126,35 @@ impl GpuRenderer {
         Ok(())
     }
 
-    /// Renders `p` into an image for `format`.
-    pub fn render(&self, p: &Prepared, format: Format) -> Result<GpuFrame> {
-        let result = self.render_inner(p, format);
-        // Validation messages outrank whatever else happened: they explain it.
+    /// Renders `p` once (set-up included) into an image for `format`.
+    pub fn render(&self, p: &Prepared, format: Format) -> Result<(GpuFrame, SceneTimings, Plan)> {
+        let mut scene = self.prepare(p, format, true, 1)?;
+        let frame = scene.render(p)?;
+        Ok((frame, scene.timings, scene.plan.clone()))
+    }
+
+    /// Builds what `p` needs: pipelines (specialized unless `specialize` is false),
+    /// geometry, and `slots` frame slots (2 lets a frame render while the previous one is
+    /// read back).
+    pub fn prepare(
+        &self,
+        p: &Prepared,
+        format: Format,
+        specialize: bool,
+        slots: usize,
+    ) -> Result<GpuScene<'_>> {
+        let result = self.prepare_inner(p, format, specialize, slots);
         self.check_validation()?;
         result
     }
 
-    fn render_inner(&self, p: &Prepared, format: Format) -> Result<GpuFrame> {
+    fn prepare_inner(
+        &self,
+        p: &Prepared,
+        format: Format,
+        specialize: bool,
+        slots: usize,
+    ) -> Result<GpuScene<'_>> {
         let device = &self.device;
         let supported = self.supported_msaa();
         if !supported.contains(&p.msaa) {
@@ -135,244 +181,254 @@ impl GpuRenderer {
         }
         let object_bytes = (p.objects.len() * std::mem::size_of::<GpuObject>()) as u64;
         if object_bytes > range {
-            return Err(Error::Usage(format!("{} objects exceed {}'s storage buffer range of {range} bytes", p.objects.len(), device.info.name)));
+            return Err(Error::Usage(format!(
+                "{} objects exceed {}'s storage buffer range of {range} bytes",
+                p.objects.len(),
+                device.info.name
+            )));
         }
         let color_format = match (format, p.encoding) {
             (Format::Exr, _) => vk::Format::R32G32B32A32_SFLOAT,
             (Format::Png, Encoding::Linear) => vk::Format::R8G8B8A8_UNORM,
             (Format::Png, Encoding::Srgb) => vk::Format::R8G8B8A8_SRGB,
         };
-        let depth_format = vk::Format::D32_SFLOAT;
-        let samples = vk::SampleCountFlags::from_raw(p.msaa);
-        let mut timings = GpuTimings::default();
+        let features = features::derive(p, specialize);
+        let mut left_out = features.left_out.clone();
+        if format == Format::Png {
+            left_out.push("float colour target: the output is PNG".into());
+        }
+        let target = TargetDesc {
+            width: p.width,
+            height: p.height,
+            color_format,
+            depth_format: features.depth.then_some(vk::Format::D32_SFLOAT),
+            samples: vk::SampleCountFlags::from_raw(p.msaa),
+            texel_bytes: if format == Format::Exr { 16 } else { 4 },
+        };
 
-        // Pipelines: one per (technique, interpolation) the scene uses.
         let t = Instant::now();
-        let mut keys: Vec<(Shading, Interpolation)> = p
-            .objects
+        let pipelines: Vec<Pipeline> = features
+            .pipelines
             .iter()
-            .map(|o| {
-                (
-                    o.shading,
-                    if o.shading == Shading::Flat {
-                        Interpolation::Perspective
-                    } else {
-                        o.interpolation
-                    },
-                )
-            })
-            .collect();
-        keys.sort();
-        keys.dedup();
-        let pipelines: Vec<Pipeline> = keys
-            .iter()
-            .map(|&(shading, interpolation)| {
-                let specular = p
-                    .objects
-                    .iter()
-                    .filter(|o| {
-                        o.shading == shading
-                            && (shading == Shading::Flat || o.interpolation == interpolation)
-                    })
-                    .any(|o| o.material.ks.max_element() > 0.0);
+            .map(|k| {
                 let desc = PipelineDesc {
-                    shading,
-                    interpolation,
+                    shading: k.shading,
+                    interpolation: k.interpolation,
                     color_format,
-                    depth_format,
-                    samples,
-                    specialization: Specialization {
-                        light_count: p.lights.len() as u32,
-                        specular: u32::from(specular),
-                    },
+                    depth_format: target.depth_format,
+                    samples: target.samples,
+                    specialization: k.specialization,
                 };
-                Pipeline::new(device, &self.layout, desc)
+                Pipeline::new(device, &self.layout, desc, self.cache.raw())
             })
             .collect::<Result<_>>()?;
-        timings.pipelines = ms(t);
+        let pipelines_ms = ms(t);
+        if !pipelines.is_empty() {
+            if let Err(e) = self.cache.save() {
+                eprintln!("sheen: pipeline cache not saved ({e}); the next run starts cold");
+            }
+        }
 
-        // Geometry and uniforms.
         let t = Instant::now();
         let geometry = Geometry::build(p);
-        let frame = FrameUniforms {
-            view_proj: p.camera.view_proj.as_mat4().to_cols_array_2d(),
-            ambient: v4(p.ambient, 0.0),
-            view_dir: match p.camera.ortho_view_dir {
-                Some(v) => v4(v, 1.0),
-                None => [0.0; 4],
-            },
-        };
-        let lights: Vec<GpuLight> = p
-            .lights
-            .iter()
-            .map(|l| GpuLight {
-                position: v4(
-                    l.position,
-                    match l.kind {
-                        SampleKind::Point => LIGHT_POINT,
-                        SampleKind::Directional => LIGHT_DIRECTIONAL,
-                    } as f32,
-                ),
-                intensity: v4(l.intensity, 0.0),
-                attenuation: v4(l.attenuation, 0.0),
-                panel: match l.panel_normal {
-                    Some(n) => v4(n, 1.0),
-                    None => [0.0; 4],
-                },
-            })
-            .collect();
-        let objects: Vec<GpuObject> = p
-            .objects
-            .iter()
-            .map(|o| GpuObject {
-                model: o.model.as_mat4().to_cols_array_2d(),
-                normal_matrix: DMat4::from_mat3(o.normal_matrix)
-                    .as_mat4()
-                    .to_cols_array_2d(),
-                ka: v4(o.material.ka, 0.0),
-                kd: v4(o.material.kd, 0.0),
-                ks: v4(o.material.ks, 0.0),
-                params: [
-                    o.material.shininess as f32,
-                    match o.material.specular {
-                        SpecularModel::Phong => SPECULAR_PHONG,
-                        SpecularModel::Blinn => SPECULAR_BLINN,
-                    } as f32,
-                    0.0,
-                    0.0,
-                ],
-            })
-            .collect();
-        let frame_buf = Buffer::with_data(
-            device,
-            "frame uniforms",
-            vk::BufferUsageFlags::UNIFORM_BUFFER,
-            bytemuck::bytes_of(&frame),
-        )?;
-        let light_buf = Buffer::with_data(
-            device,
-            "lights",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            bytemuck::cast_slice(&lights),
-        )?;
-        let object_buf = Buffer::with_data(
-            device,
-            "objects",
-            vk::BufferUsageFlags::STORAGE_BUFFER,
-            bytemuck::cast_slice(&objects),
-        )?;
-        let descriptors =
-            Descriptors::new(device, &self.layout, &frame_buf, &light_buf, &object_buf)?;
         let uploaded = geometry.upload(device, &self.pool, &self.fence)?;
-        timings.upload = ms(t);
+        let upload_ms = ms(t);
+        let mut resources = uploaded.describe();
 
-        // Targets.
         let t = Instant::now();
-        let color_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        let target = Image::new(
-            device,
-            "colour target",
-            ImageDesc {
-                width: p.width,
-                height: p.height,
-                format: color_format,
-                samples: vk::SampleCountFlags::TYPE_1,
-                usage: color_usage,
-                aspect: vk::ImageAspectFlags::COLOR,
-            },
-        )?;
-        let msaa_target = if p.msaa > 1 {
-            Some(Image::new(
-                device,
-                "multisampled colour",
-                ImageDesc {
-                    width: p.width,
-                    height: p.height,
-                    format: color_format,
-                    samples,
-                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
-                    aspect: vk::ImageAspectFlags::COLOR,
-                },
-            )?)
-        } else {
-            None
+        let slots = (0..slots.max(1))
+            .map(|_| {
+                FrameSlot::new(
+                    device,
+                    &self.layout,
+                    &target,
+                    p.lights.len(),
+                    p.objects.len(),
+                    &mut resources,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let targets_ms = ms(t);
+        let plan = Plan {
+            pipelines: pipelines
+                .iter()
+                .map(|pl| PipelineInfo {
+                    shading: pl.desc.shading.name(),
+                    interpolation: pl.desc.interpolation.name(),
+                    specialization: specialization_json(&pl.desc.specialization),
+                })
+                .collect(),
+            resources,
+            left_out,
+            pipeline_cache: self
+                .cache
+                .path()
+                .map(|path| (path.display().to_string(), self.cache.loaded_bytes)),
         };
-        let depth = Image::new(
-            device,
-            "depth",
-            ImageDesc {
-                width: p.width,
-                height: p.height,
-                format: depth_format,
-                samples,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-                aspect: vk::ImageAspectFlags::DEPTH,
+        Ok(GpuScene {
+            slots,
+            pipelines,
+            uploaded,
+            geometry,
+            features,
+            target,
+            format,
+            timings: SceneTimings {
+                pipelines: pipelines_ms,
+                upload: upload_ms,
+                targets: targets_ms,
             },
-        )?;
-        let timestamps = if device.timestamps {
-            Some(Timestamps::new(device)?)
-        } else {
-            None
-        };
+            plan,
+            next: 0,
+            renderer: self,
+        })
+    }
+}
 
-        let cb = self.pool.begin()?;
-        if let Some(ts) = &timestamps {
+/// A scene on the GPU: its pipelines, geometry and frame slots. Render it as often as you
+/// like; between frames only the camera may change (see [`Prepared::set_camera`]).
+pub struct GpuScene<'r> {
+    // Declared first: frame slots (and their command buffers) go before what they draw.
+    slots: Vec<FrameSlot>,
+    pipelines: Vec<Pipeline>,
+    uploaded: Uploaded,
+    geometry: Geometry,
+    features: Features,
+    target: TargetDesc,
+    format: Format,
+    /// Set-up costs.
+    pub timings: SceneTimings,
+    /// What was built and left out.
+    pub plan: Plan,
+    next: usize,
+    renderer: &'r GpuRenderer,
+}
+
+impl GpuScene<'_> {
+    /// Renders one frame of `p` and waits for it.
+    pub fn render(&mut self, p: &Prepared) -> Result<GpuFrame> {
+        let slot = self.next % self.slots.len();
+        self.next += 1;
+        let result = self
+            .harvest(slot)
+            .and_then(|_| self.submit(slot, 0, p))
+            .and_then(|_| self.harvest(slot));
+        self.renderer.check_validation()?;
+        result?
+            .map(|(_, f)| f)
+            .ok_or_else(|| Error::Usage("no frame was rendered".into()))
+    }
+
+    /// Renders `count` frames, frame `k` from `p` after `update(k, p)` (which may move the
+    /// camera), handing each finished frame to
+    /// `sink` in order. With two slots, frame k+1 is recorded and submitted before frame k is
+    /// read back, so the device works while the host converts and encodes.
+    pub fn render_frames(
+        &mut self,
+        count: usize,
+        p: &mut Prepared,
+        mut update: impl FnMut(usize, &mut Prepared) -> Result<()>,
+        mut sink: impl FnMut(usize, GpuFrame) -> Result<()>,
+    ) -> Result<()> {
+        let result = (|| {
+            for k in 0..count {
+                let slot = self.next % self.slots.len();
+                self.next += 1;
+                if let Some(done) = self.harvest(slot)? {
+                    sink(done.0, done.1)?;
+                }
+                update(k, p)?;
+                self.submit(slot, k, p)?;
+            }
+            // Drain in submission order.
+            let n = self.slots.len();
+            for i in 0..n {
+                let slot = (self.next + i) % n;
+                if let Some(done) = self.harvest(slot)? {
+                    sink(done.0, done.1)?;
+                }
+            }
+            Ok(())
+        })();
+        if result.is_err() {
+            // Leave no submission pending on the error path: the slots are dropped next.
+            for s in &mut self.slots {
+                if s.in_flight.take().is_some() {
+                    let _ = s.fence.wait();
+                }
+            }
+        }
+        self.renderer.check_validation()?;
+        result
+    }
+
+    fn submit(&mut self, slot: usize, k: usize, p: &Prepared) -> Result<()> {
+        let start = Instant::now();
+        let (frame, lights, objects) = frame_data(p);
+        let r = self.renderer;
+        let device = &r.device;
+        let raw = &device.raw;
+        let s = &mut self.slots[slot];
+        if lights.len() * std::mem::size_of::<GpuLight>() > s.lights.mapped().len()
+            || objects.len() > s.objects.mapped().len() / std::mem::size_of::<GpuObject>()
+        {
+            return Err(Error::Usage(
+                "a frame may move the camera, not add lights or objects".into(),
+            ));
+        }
+        s.write_uniforms(&frame, &lights, &objects);
+        let cb = s.cb;
+        s.pool.record(cb)?;
+        if let Some(ts) = &s.timestamps {
             ts.reset(cb);
         }
-        let to_attachment = |img: &Image,
-                             layout: vk::ImageLayout,
-                             stage: vk::PipelineStageFlags2,
-                             access: vk::AccessFlags2| {
-            image_barrier(
-                img,
-                vk::ImageLayout::UNDEFINED,
-                layout,
-                vk::PipelineStageFlags2::NONE,
-                vk::AccessFlags2::NONE,
-                stage,
-                access,
-            )
-        };
         let color_stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
         let color_access = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
         let depth_stage = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
         let depth_access = vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
             | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
-        let mut barriers = vec![
-            to_attachment(
-                &target,
+        // Contents are discarded (UNDEFINED); the source scopes order this frame after the
+        // previous one on the same slot (its copy out and its attachment writes).
+        let mut barriers = vec![image_barrier(
+            &s.target,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            vk::PipelineStageFlags2::COPY | color_stage,
+            color_access,
+            color_stage,
+            color_access,
+        )];
+        if let Some(d) = &s.depth {
+            barriers.push(image_barrier(
+                d,
+                vk::ImageLayout::UNDEFINED,
+                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+                depth_stage,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                depth_stage,
+                depth_access,
+            ));
+        }
+        if let Some(m) = &s.msaa {
+            barriers.push(image_barrier(
+                m,
+                vk::ImageLayout::UNDEFINED,
                 vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
                 color_stage,
                 color_access,
-            ),
-            to_attachment(
-                &depth,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                depth_stage,
-                depth_access,
-            ),
-        ];
-        if let Some(m) = &msaa_target {
-            barriers.push(to_attachment(
-                m,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
                 color_stage,
                 color_access,
             ));
         }
         pipeline_barrier(device, cb, &barriers, &[]);
-        if let Some(ts) = &timestamps {
+        if let Some(ts) = &s.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
         }
+        let bg = p.background;
         let clear = vk::ClearValue {
             color: vk::ClearColorValue {
-                float32: [
-                    p.background.x as f32,
-                    p.background.y as f32,
-                    p.background.z as f32,
-                    0.0,
-                ],
+                float32: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
             },
         };
         let mut color_attachment = vk::RenderingAttachmentInfo::default()
@@ -380,47 +436,51 @@ impl GpuRenderer {
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
             .clear_value(clear);
-        color_attachment = match &msaa_target {
+        color_attachment = match &s.msaa {
             Some(m) => color_attachment
                 .image_view(m.view())
                 .store_op(vk::AttachmentStoreOp::DONT_CARE)
                 .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(target.view())
+                .resolve_image_view(s.target.view())
                 .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
-            None => color_attachment.image_view(target.view()),
+            None => color_attachment.image_view(s.target.view()),
         };
         let color_attachments = [color_attachment];
-        let depth_attachment = vk::RenderingAttachmentInfo::default()
-            .image_view(depth.view())
-            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue {
-                depth_stencil: vk::ClearDepthStencilValue {
-                    depth: 0.0,
-                    stencil: 0,
-                },
-            });
+        let depth_attachment = s.depth.as_ref().map(|d| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(d.view())
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .clear_value(vk::ClearValue {
+                    depth_stencil: vk::ClearDepthStencilValue {
+                        depth: 0.0,
+                        stencil: 0,
+                    },
+                })
+        });
+        let (w, h) = (self.target.width, self.target.height);
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D {
-                width: p.width,
-                height: p.height,
+                width: w,
+                height: h,
             },
         };
-        let rendering = vk::RenderingInfo::default()
+        let mut rendering = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
-            .color_attachments(&color_attachments)
-            .depth_attachment(&depth_attachment);
-        let raw = &device.raw;
+            .color_attachments(&color_attachments);
+        if let Some(d) = &depth_attachment {
+            rendering = rendering.depth_attachment(d);
+        }
         // SAFETY: cb is recording; the attachments are in the layouts named above.
         unsafe { raw.cmd_begin_rendering(cb, &rendering) };
         let viewport = vk::Viewport {
             x: 0.0,
             y: 0.0,
-            width: p.width as f32,
-            height: p.height as f32,
+            width: w as f32,
+            height: h as f32,
             min_depth: 0.0,
             max_depth: 1.0,
         };
@@ -428,31 +488,34 @@ impl GpuRenderer {
         unsafe { raw.cmd_set_viewport(cb, 0, &[viewport]) };
         // SAFETY: as above, for the scissor.
         unsafe { raw.cmd_set_scissor(cb, 0, &[area]) };
-        // SAFETY: the set matches the shared layout and its buffers outlive the submission.
+        // SAFETY: the set matches the shared layout; its buffers live as long as the slot.
         unsafe {
             raw.cmd_bind_descriptor_sets(
                 cb,
                 vk::PipelineBindPoint::GRAPHICS,
-                self.layout.raw(),
+                r.layout.raw(),
                 0,
-                &[descriptors.set],
+                &[s.descriptors.set],
                 &[],
             )
         };
-        for draw in &geometry.draws {
-            let key = (draw.shading, draw.interpolation);
-            let pipeline = &pipelines[keys
-                .iter()
-                .position(|k| *k == key)
-                .expect("invariant: a pipeline per key")];
+        for draw in &self.geometry.draws {
+            let Some(index) =
+                self.features.pipelines.iter().position(|k| {
+                    k.shading == draw.shading && k.interpolation == draw.interpolation
+                })
+            else {
+                continue;
+            };
+            let pipeline = &self.pipelines[index];
             let (vb, ib) = match draw.shading {
                 Shading::Flat => (
-                    uploaded.flat_vertices.as_ref(),
-                    uploaded.flat_indices.as_ref(),
+                    self.uploaded.flat_vertices.as_ref(),
+                    self.uploaded.flat_indices.as_ref(),
                 ),
                 _ => (
-                    uploaded.smooth_vertices.as_ref(),
-                    uploaded.smooth_indices.as_ref(),
+                    self.uploaded.smooth_vertices.as_ref(),
+                    self.uploaded.smooth_indices.as_ref(),
                 ),
             };
             let (Some(vb), Some(ib)) = (vb, ib) else {
@@ -464,7 +527,7 @@ impl GpuRenderer {
             unsafe {
                 raw.cmd_push_constants(
                     cb,
-                    self.layout.raw(),
+                    r.layout.raw(),
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                     0,
                     &draw.object.to_ne_bytes(),
@@ -488,11 +551,11 @@ impl GpuRenderer {
         }
         // SAFETY: matches cmd_begin_rendering above.
         unsafe { raw.cmd_end_rendering(cb) };
-        if let Some(ts) = &timestamps {
+        if let Some(ts) = &s.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
         let to_transfer = image_barrier(
-            &target,
+            &s.target,
             vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
             color_stage,
@@ -501,25 +564,6 @@ impl GpuRenderer {
             vk::AccessFlags2::TRANSFER_READ,
         );
         pipeline_barrier(device, cb, &[to_transfer], &[]);
-        self.pool.submit_and_wait(cb, &self.fence)?;
-        timings.draw = ms(t);
-        timings.gpu = match &timestamps {
-            Some(ts) => Some(ts.elapsed_ms()?),
-            None => None,
-        };
-
-        // Readback: image -> host-visible buffer with tight rows, then rows to pixels.
-        let t = Instant::now();
-        let texel = if format == Format::Exr { 16u64 } else { 4 };
-        let size = u64::from(p.width) * u64::from(p.height) * texel;
-        let readback = Buffer::new(
-            device,
-            "readback",
-            size,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let cb = self.pool.begin()?;
         let region = vk::BufferImageCopy {
             buffer_offset: 0,
             buffer_row_length: 0,
@@ -532,18 +576,19 @@ impl GpuRenderer {
             },
             image_offset: vk::Offset3D::default(),
             image_extent: vk::Extent3D {
-                width: p.width,
-                height: p.height,
+                width: w,
+                height: h,
                 depth: 1,
             },
         };
-        // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (barrier above); the buffer fits it.
+        // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (barrier above); the buffer fits it
+        // with tight rows.
         unsafe {
             raw.cmd_copy_image_to_buffer(
                 cb,
-                target.raw(),
+                s.target.raw(),
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                readback.raw(),
+                s.readback.raw(),
                 &[region],
             )
         };
@@ -554,39 +599,115 @@ impl GpuRenderer {
             .dst_access_mask(vk::AccessFlags2::HOST_READ)
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .buffer(readback.raw())
+            .buffer(s.readback.raw())
             .offset(0)
             .size(vk::WHOLE_SIZE);
         pipeline_barrier(device, cb, &[], &[to_host]);
-        self.pool.submit_and_wait(cb, &self.fence)?;
-        let bytes = &readback.mapped()[..size as usize];
-        let pixels = match format {
-            Format::Exr => Pixels::Rgba32F(bytemuck::pod_collect_to_vec::<u8, f32>(bytes)),
-            Format::Png => Pixels::Rgba8(bytes.to_vec()),
-        };
-        timings.readback = ms(t);
-        let info = pipelines
-            .iter()
-            .map(|pl| PipelineInfo {
-                shading: pl.desc.shading.name(),
-                interpolation: pl.desc.interpolation.name(),
-                specialization: serde_json::json!({
-                    "light_samples": pl.desc.specialization.light_count,
-                    "specular": pl.desc.specialization.specular != 0,
-                }),
-            })
-            .collect();
-        Ok(GpuFrame {
-            image: OutImage {
-                width: p.width,
-                height: p.height,
-                pixels,
-                encoding: p.encoding,
-            },
-            timings,
-            pipelines: info,
-        })
+        s.pool.submit(cb, &s.fence)?;
+        s.in_flight = Some((k, start));
+        Ok(())
     }
+
+    /// Waits for the frame in flight on `slot`, if any, and reads it back.
+    fn harvest(&mut self, slot: usize) -> Result<Option<(usize, GpuFrame)>> {
+        let s = &mut self.slots[slot];
+        let Some((k, start)) = s.in_flight.take() else {
+            return Ok(None);
+        };
+        s.fence.wait()?;
+        let gpu = match &s.timestamps {
+            Some(ts) => Some(ts.elapsed_ms()?),
+            None => None,
+        };
+        let t = Instant::now();
+        let bytes = s.readback.mapped();
+        let len = (u64::from(self.target.width)
+            * u64::from(self.target.height)
+            * self.target.texel_bytes) as usize;
+        let pixels = match self.format {
+            Format::Exr => Pixels::Rgba32F(bytemuck::pod_collect_to_vec::<u8, f32>(&bytes[..len])),
+            Format::Png => Pixels::Rgba8(bytes[..len].to_vec()),
+        };
+        let readback = ms(t);
+        let encoding = if self.target.color_format == vk::Format::R8G8B8A8_SRGB {
+            Encoding::Srgb
+        } else {
+            Encoding::Linear
+        };
+        let image = OutImage {
+            width: self.target.width,
+            height: self.target.height,
+            pixels,
+            encoding,
+        };
+        Ok(Some((
+            k,
+            GpuFrame {
+                image,
+                timings: FrameTimings {
+                    gpu,
+                    frame: ms(start),
+                    readback,
+                },
+            },
+        )))
+    }
+}
+
+/// The per-frame GPU data of `p`: everything relative to the eye.
+fn frame_data(p: &Prepared) -> (FrameUniforms, Vec<GpuLight>, Vec<GpuObject>) {
+    let frame = FrameUniforms {
+        view_proj: p.camera.view_proj.as_mat4().to_cols_array_2d(),
+        ambient: v4(p.ambient, 0.0),
+        view_dir: match p.camera.ortho_view_dir {
+            Some(v) => v4(v, 1.0),
+            None => [0.0; 4],
+        },
+        counts: [p.lights.len() as u32, 0, 0, 0],
+    };
+    let lights = p
+        .lights
+        .iter()
+        .map(|l| {
+            let kind = match (l.kind, l.panel_normal) {
+                (SampleKind::Directional, _) => LIGHT_DIRECTIONAL,
+                (SampleKind::Point, Some(_)) => LIGHT_PANEL,
+                (SampleKind::Point, None) => LIGHT_POINT,
+            };
+            GpuLight {
+                position: v4(l.position, kind as f32),
+                intensity: v4(l.intensity, 0.0),
+                attenuation: v4(l.attenuation, 0.0),
+                panel: match l.panel_normal {
+                    Some(n) => v4(n, 1.0),
+                    None => [0.0; 4],
+                },
+            }
+        })
+        .collect();
+    let objects = p
+        .objects
+        .iter()
+        .map(|o| GpuObject {
+            model: o.model.as_mat4().to_cols_array_2d(),
+            normal_matrix: DMat4::from_mat3(o.normal_matrix)
+                .as_mat4()
+                .to_cols_array_2d(),
+            ka: v4(o.material.ka, 0.0),
+            kd: v4(o.material.kd, 0.0),
+            ks: v4(o.material.ks, 0.0),
+            params: [
+                o.material.shininess as f32,
+                match o.material.specular {
+                    SpecularModel::Phong => SPECULAR_PHONG,
+                    SpecularModel::Blinn => SPECULAR_BLINN,
+                } as f32,
+                0.0,
+                0.0,
+            ],
+        })
+        .collect();
+    (frame, lights, objects)
 }
 
 fn ms(t: Instant) -> f64 {
@@ -630,202 +751,4 @@ fn pipeline_barrier(
         .buffer_memory_barriers(buffers);
     // SAFETY: cb is recording outside a rendering scope; the barriers name live resources.
     unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
-}
-
-/// One indexed draw of one object.
-struct Draw {
-    object: u32,
-    shading: Shading,
-    interpolation: Interpolation,
-    first_index: u32,
-    index_count: u32,
-    vertex_offset: i32,
-}
-
-/// Vertex and index data for the whole scene, in one buffer pair per vertex layout.
-struct Geometry {
-    smooth: Vec<SmoothVertex>,
-    smooth_indices: Vec<u32>,
-    flat: Vec<FlatVertex>,
-    flat_indices: Vec<u32>,
-    draws: Vec<Draw>,
-}
-
-struct Uploaded {
-    smooth_vertices: Option<Buffer>,
-    smooth_indices: Option<Buffer>,
-    flat_vertices: Option<Buffer>,
-    flat_indices: Option<Buffer>,
-}
-
-fn f3(v: DVec3) -> [f32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32]
-}
-
-impl Geometry {
-    fn build(p: &Prepared) -> Self {
-        let mut g = Geometry {
-            smooth: Vec::new(),
-            smooth_indices: Vec::new(),
-            flat: Vec::new(),
-            flat_indices: Vec::new(),
-            draws: Vec::new(),
-        };
-        for (i, o) in p.objects.iter().enumerate() {
-            let m = &o.mesh;
-            if m.triangles.is_empty() {
-                continue;
-            }
-            match o.shading {
-                Shading::Flat => {
-                    // Each polygon gets its own corners, all carrying its centroid and normal.
-                    let base = g.flat.len() as i32;
-                    let first = g.flat_indices.len() as u32;
-                    let mut local = 0u32;
-                    for poly in &m.polygons {
-                        let corners = &m.polygon_vertices
-                            [poly.first as usize..(poly.first + poly.len) as usize];
-                        for &v in corners {
-                            g.flat.push(FlatVertex {
-                                position: f3(m.positions[v as usize]),
-                                centroid: f3(poly.centroid),
-                                normal: f3(poly.normal),
-                            });
-                        }
-                        for k in 1..poly.len.saturating_sub(1) {
-                            g.flat_indices
-                                .extend_from_slice(&[local, local + k, local + k + 1]);
-                        }
-                        local += poly.len;
-                    }
-                    g.draws.push(Draw {
-                        object: i as u32,
-                        shading: o.shading,
-                        interpolation: Interpolation::Perspective,
-                        first_index: first,
-                        index_count: g.flat_indices.len() as u32 - first,
-                        vertex_offset: base,
-                    });
-                }
-                Shading::Gouraud | Shading::Phong => {
-                    let base = g.smooth.len() as i32;
-                    let first = g.smooth_indices.len() as u32;
-                    g.smooth
-                        .extend(
-                            m.positions
-                                .iter()
-                                .zip(&m.normals)
-                                .map(|(pp, n)| SmoothVertex {
-                                    position: f3(*pp),
-                                    normal: f3(*n),
-                                }),
-                        );
-                    g.smooth_indices.extend(m.triangles.iter().flatten());
-                    g.draws.push(Draw {
-                        object: i as u32,
-                        shading: o.shading,
-                        interpolation: o.interpolation,
-                        first_index: first,
-                        index_count: g.smooth_indices.len() as u32 - first,
-                        vertex_offset: base,
-                    });
-                }
-            }
-        }
-        g
-    }
-
-    /// Copies everything through one staging buffer into device-local buffers.
-    fn upload(&self, device: &Arc<Device>, pool: &CommandPool, fence: &Fence) -> Result<Uploaded> {
-        let parts: [(&[u8], vk::BufferUsageFlags, &str); 4] = [
-            (
-                bytemuck::cast_slice(&self.smooth),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-                "smooth vertices",
-            ),
-            (
-                bytemuck::cast_slice(&self.smooth_indices),
-                vk::BufferUsageFlags::INDEX_BUFFER,
-                "smooth indices",
-            ),
-            (
-                bytemuck::cast_slice(&self.flat),
-                vk::BufferUsageFlags::VERTEX_BUFFER,
-                "flat vertices",
-            ),
-            (
-                bytemuck::cast_slice(&self.flat_indices),
-                vk::BufferUsageFlags::INDEX_BUFFER,
-                "flat indices",
-            ),
-        ];
-        let total: usize = parts.iter().map(|p| p.0.len()).sum();
-        if total == 0 {
-            return Ok(Uploaded {
-                smooth_vertices: None,
-                smooth_indices: None,
-                flat_vertices: None,
-                flat_indices: None,
-            });
-        }
-        let mut staging = Buffer::new(
-            device,
-            "staging",
-            total as u64,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let mut out: Vec<Option<Buffer>> = Vec::new();
-        let cb = pool.begin()?;
-        let mut offset = 0usize;
-        for (bytes, usage, name) in parts {
-            if bytes.is_empty() {
-                out.push(None);
-                continue;
-            }
-            staging.mapped_mut()[offset..offset + bytes.len()].copy_from_slice(bytes);
-            let dst = Buffer::new(
-                device,
-                name,
-                bytes.len() as u64,
-                usage | vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuOnly,
-            )?;
-            let region = vk::BufferCopy {
-                src_offset: offset as u64,
-                dst_offset: 0,
-                size: bytes.len() as u64,
-            };
-            // SAFETY: both buffers are live and the region lies inside each.
-            unsafe {
-                device
-                    .raw
-                    .cmd_copy_buffer(cb, staging.raw(), dst.raw(), &[region])
-            };
-            offset += bytes.len();
-            out.push(Some(dst));
-        }
-        let barrier = vk::MemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(
-                vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT
-                    | vk::PipelineStageFlags2::INDEX_INPUT,
-            )
-            .dst_access_mask(
-                vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::INDEX_READ,
-            );
-        let barriers = [barrier];
-        let dep = vk::DependencyInfo::default().memory_barriers(&barriers);
-        // SAFETY: cb is recording outside a rendering scope.
-        unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
-        pool.submit_and_wait(cb, fence)?;
-        let mut it = out.into_iter();
-        Ok(Uploaded {
-            smooth_vertices: it.next().flatten(),
-            smooth_indices: it.next().flatten(),
-            flat_vertices: it.next().flatten(),
-            flat_indices: it.next().flatten(),
-        })
-    }
 }

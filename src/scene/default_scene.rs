@@ -59,6 +59,9 @@ pub fn build() -> Scene {
             sphere(0.0, Shading::Gouraud),
             sphere(2.4, Shading::Phong),
         ],
+        test: None,
+        animation: None,
+        study: None,
         base_dir: PathBuf::new(),
         file: None,
     }

@@ -48,10 +48,37 @@ pub fn quadrature_grid(samples: u32, len_u: f64, len_v: f64) -> (u32, u32) {
     (cols, samples / cols)
 }
 
-/// Expands the scene's lights into samples relative to `eye`.
+/// Samples per group of [`expand_lights`]'s order: `[point, directional, rect, tube]`.
+pub fn sample_counts(lights: &[Light]) -> [u32; 4] {
+    let mut counts = [0u32; 4];
+    for l in lights {
+        counts[group(l)] += match l {
+            Light::Rect { samples, .. } | Light::Tube { samples, .. } => *samples,
+            _ => 1,
+        };
+    }
+    counts
+}
+
+/// Which group of the sample list a light's samples go to.
+fn group(light: &Light) -> usize {
+    match light {
+        Light::Point { .. } => 0,
+        Light::Directional { .. } => 1,
+        Light::Rect { .. } => 2,
+        Light::Tube { .. } => 3,
+    }
+}
+
+/// Expands the scene's lights into samples relative to `eye`, grouped by kind: point lights,
+/// then directional lights, then rect samples, then tube samples (scene order within each
+/// group). The GPU's specialized pipelines loop over each group separately; summing in the
+/// same order everywhere keeps the CPU, specialized and generic results bit-comparable.
 pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
     let mut out = Vec::new();
-    for light in lights {
+    let mut ordered: Vec<&Light> = lights.iter().collect();
+    ordered.sort_by_key(|l| group(l));
+    for light in ordered {
         match light {
             Light::Point {
                 position,

@@ -4,6 +4,7 @@
 //! [`Scene::validate`] checks every value before anything is rendered, so a bad value is
 //! reported by key instead of surfacing later as NaN pixels or a Vulkan error.
 
+mod animation;
 mod camera;
 mod default_scene;
 mod file;
@@ -11,11 +12,17 @@ mod light;
 mod mesh;
 mod obj;
 mod shapes;
+mod study;
+mod test_table;
 mod validate;
 
+pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, Projection};
-pub use light::{expand_lights, quadrature_grid, LightSample, SampleKind};
+pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
 pub use mesh::{Mesh, NormalSource, Polygon, RenderMesh};
+pub use obj::parse as parse_obj;
+pub use study::Study;
+pub use test_table::Thresholds;
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -39,6 +46,15 @@ pub struct Scene {
     /// Objects; none is allowed (an image of the background).
     #[serde(default, rename = "object")]
     pub objects: Vec<Object>,
+    /// Golden-image thresholds for `sheen test` (`[test]`, an extension).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test: Option<Thresholds>,
+    /// A camera path for batch rendering (`[animation]`, an extension).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub animation: Option<Animation>,
+    /// What `sheen study` sweeps (`[study]`, an extension); `None` for the defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study: Option<Study>,
     /// Where relative OBJ paths are resolved from (the scene file's folder).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -415,7 +431,14 @@ impl Scene {
 
     /// Checks every value; the error names the key and the value at fault.
     pub fn validate(&self) -> crate::Result<()> {
-        validate::scene(self)
+        validate::scene(self)?;
+        match self.study.as_ref().map(Study::check) {
+            Some(Err((key, message))) => Err(crate::Error::scene(
+                self.file.clone(),
+                format!("{key}: {message}"),
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// Loads (or tessellates) every object's mesh, in scene order.

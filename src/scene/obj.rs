@@ -1,13 +1,29 @@
 //! Wavefront OBJ files through tobj, keeping polygons whole.
 
 use super::mesh::{Mesh, NO_NORMAL};
+use super::validate::MAX_COORD;
 use crate::{Error, Result};
 use glam::DVec3;
 use std::path::Path;
 
+/// The largest OBJ file sheen reads. tobj keeps the whole file's numbers in memory and the
+/// mesh and its triangles take a few times that again, so the bound keeps a stray multi-GB
+/// file from exhausting memory; 512 MiB is about 20 million triangles.
+pub const MAX_OBJ_BYTES: u64 = 512 << 20;
+
 /// Loads every object and group of the file into one mesh.
 pub fn load(path: &Path) -> Result<Mesh> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    if len > MAX_OBJ_BYTES {
+        return Err(Error::Obj {
+            path: path.to_path_buf(),
+            message: format!(
+                "{len} bytes is larger than the {} MiB sheen reads; decimate or split the mesh",
+                MAX_OBJ_BYTES >> 20
+            ),
+        });
+    }
     let mut reader = std::io::BufReader::new(file);
     parse(&mut reader, path)
 }
@@ -38,6 +54,13 @@ pub fn parse(reader: &mut impl std::io::BufRead, path: &Path) -> Result<Mesh> {
             if !v.is_finite() {
                 return Err(fail(format!(
                     "vertex {} has a non-finite coordinate {:?}",
+                    mesh.positions.len() + 1,
+                    [p[0], p[1], p[2]]
+                )));
+            }
+            if v.abs().max_element() > MAX_COORD {
+                return Err(fail(format!(
+                    "vertex {} has a coordinate beyond ±{MAX_COORD:e}: {:?}",
                     mesh.positions.len() + 1,
                     [p[0], p[1], p[2]]
                 )));

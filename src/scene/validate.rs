@@ -7,6 +7,12 @@ use crate::{Error, Result};
 pub const MAX_SIZE: u32 = 16384;
 /// The most quadrature points one distributed light may have.
 pub const MAX_SAMPLES: u32 = 65536;
+/// The largest intensity or attenuation coefficient: the largest finite f32, since the GPU
+/// evaluates the equation in f32 and a larger value would reach it as infinity.
+pub const MAX_F32: f64 = f32::MAX as f64;
+/// The largest coordinate, translation or scale magnitude. Beyond it f64 positions are
+/// coarser than 1/8 unit, and camera-relative f32 distances could overflow when squared.
+pub const MAX_COORD: f64 = 1e15;
 
 pub fn scene(s: &Scene) -> Result<()> {
     let fail =
@@ -15,6 +21,9 @@ pub fn scene(s: &Scene) -> Result<()> {
         return fail(k, m);
     }
     if let Err((k, m)) = camera(&s.camera) {
+        return fail(k, m);
+    }
+    if let Some(Err((k, m))) = s.animation.as_ref().map(|a| a.check(&s.camera)) {
         return fail(k, m);
     }
     if let Err(m) = nonneg3(&s.ambient.intensity) {
@@ -47,13 +56,28 @@ fn finite3(v: &[f64; 3]) -> std::result::Result<(), String> {
     }
 }
 
-fn nonneg3(v: &[f64; 3]) -> std::result::Result<(), String> {
+/// A position or offset: finite and within `MAX_COORD` of the origin per component.
+fn coord3(v: &[f64; 3]) -> std::result::Result<(), String> {
     finite3(v)?;
-    if v.iter().all(|&x| x >= 0.0) {
+    if v.iter().all(|x| x.abs() <= MAX_COORD) {
         Ok(())
     } else {
-        Err(format!("{v:?} has a negative component"))
+        Err(format!("{v:?} has a component beyond ±{MAX_COORD:e}"))
     }
+}
+
+/// An intensity or attenuation: finite, >= 0 and representable as a finite f32.
+fn nonneg3(v: &[f64; 3]) -> std::result::Result<(), String> {
+    finite3(v)?;
+    if !v.iter().all(|&x| x >= 0.0) {
+        return Err(format!("{v:?} has a negative component"));
+    }
+    if v.iter().any(|&x| x > MAX_F32) {
+        return Err(format!(
+            "{v:?} exceeds the largest f32 ({MAX_F32:e}) the GPU can hold"
+        ));
+    }
+    Ok(())
 }
 
 fn unit3(v: &[f64; 3]) -> std::result::Result<(), String> {
@@ -66,7 +90,7 @@ fn unit3(v: &[f64; 3]) -> std::result::Result<(), String> {
 }
 
 fn nonzero3(v: &[f64; 3]) -> std::result::Result<(), String> {
-    finite3(v)?;
+    coord3(v)?;
     if v.iter().any(|&x| x != 0.0) {
         Ok(())
     } else {
@@ -98,9 +122,14 @@ fn output(o: &Output) -> Check {
     Ok(())
 }
 
+/// The camera checks alone, for animation keys.
+pub(super) fn camera_only(c: &Camera) -> Check {
+    camera(c)
+}
+
 fn camera(c: &Camera) -> Check {
-    at("camera.position", finite3(&c.position))?;
-    at("camera.look_at", finite3(&c.look_at))?;
+    at("camera.position", coord3(&c.position))?;
+    at("camera.look_at", coord3(&c.look_at))?;
     at("camera.up", nonzero3(&c.up))?;
     let dir = glam::DVec3::from(c.look_at) - glam::DVec3::from(c.position);
     if dir.length_squared() == 0.0 || !dir.is_finite() {
@@ -164,7 +193,7 @@ fn light(l: &Light) -> Check {
             intensity,
             attenuation: a,
         } => {
-            at("position", finite3(position))?;
+            at("position", coord3(position))?;
             at("intensity", nonneg3(intensity))?;
             at("attenuation", attenuation(a))
         }
@@ -183,7 +212,7 @@ fn light(l: &Light) -> Check {
             attenuation: a,
             samples: n,
         } => {
-            at("center", finite3(center))?;
+            at("center", coord3(center))?;
             at("edge_u", nonzero3(edge_u))?;
             at("edge_v", nonzero3(edge_v))?;
             let normal = glam::DVec3::from(*edge_u).cross(glam::DVec3::from(*edge_v));
@@ -204,8 +233,8 @@ fn light(l: &Light) -> Check {
             attenuation: a,
             samples: n,
         } => {
-            at("from", finite3(from))?;
-            at("to", finite3(to))?;
+            at("from", coord3(from))?;
+            at("to", coord3(to))?;
             if from == to {
                 return Err((
                     "to".into(),
@@ -232,9 +261,9 @@ fn object(o: &Object) -> Check {
             format!("{} is outside 3 ..= 4096", o.subdivisions),
         ));
     }
-    at("translate", finite3(&o.translate))?;
+    at("translate", coord3(&o.translate))?;
     at("rotate_degrees", finite3(&o.rotate_degrees))?;
-    at("scale", finite3(&o.scale))?;
+    at("scale", coord3(&o.scale))?;
     if o.scale.contains(&0.0) {
         return Err((
             "scale".into(),

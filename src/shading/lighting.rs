@@ -36,9 +36,20 @@ impl From<&crate::scene::Material> for SurfaceMaterial {
     }
 }
 
+/// `K_c + K_l d + K_q d^2`, what [`light_contribution`] divides by.
+///
+/// The GPU mirror keeps it at least `FLT_MIN`: Vulkan leaves `x / 0` undefined and a
+/// subnormal denominator may be flushed to 0. Dividing by it, rather than multiplying by
+/// `f_att`, matters there: `f_att` is subnormal (and may be flushed) once the denominator
+/// exceeds 8.5e37, the quotient is not. Here, in f64, a zero denominator gives `+inf`, and
+/// both mirrors saturate the term at 1, so they store the same.
+pub fn attenuation_denominator(k: DVec3, d: f64) -> f64 {
+    k.x + k.y * d + k.z * d * d
+}
+
 /// `f_att(d) = 1 / (K_c + K_l d + K_q d^2)`; `+inf` where the denominator is 0.
 pub fn attenuation(k: DVec3, d: f64) -> f64 {
-    1.0 / (k.x + k.y * d + k.z * d * d)
+    1.0 / attenuation_denominator(k, d)
 }
 
 /// `x^n` with the spec's convention `x^0 = 1`, and 0 for `x <= 0` otherwise (GLSL's `pow` is
@@ -79,7 +90,7 @@ pub fn light_contribution(
     light: &LightSample,
     m: &SurfaceMaterial,
 ) -> DVec3 {
-    let (l, f_att, emit) = match light.kind {
+    let (l, denominator, emit) = match light.kind {
         SampleKind::Directional => (light.position, 1.0, 1.0),
         SampleKind::Point => {
             let to_light = light.position - p;
@@ -90,7 +101,7 @@ pub fn light_contribution(
                 Some(pn) => pn.dot(-l).max(0.0),
                 None => 1.0,
             };
-            (l, attenuation(light.attenuation, d), emit)
+            (l, attenuation_denominator(light.attenuation, d), emit)
         }
     };
     let ndotl = n.dot(l);
@@ -98,14 +109,24 @@ pub fn light_contribution(
         return DVec3::ZERO;
     }
     let s = specular_term(n, l, v, ndotl, m);
-    let unattenuated = light.intensity * emit * (m.kd * ndotl + m.ks * s);
+    // Capped at the largest finite f32 so that an overflowed numerator never meets an
+    // infinite denominator (f32 overflows here at intensities near its maximum; f64 does
+    // not, but the mirrors keep the same guards).
+    let unattenuated = (light.intensity * emit * (m.kd * ndotl + m.ks * s)).min(DVec3::splat(MAX));
     // 0 * inf is 0 here: a channel that receives nothing stays 0 even at f_att = inf.
+    // Every term of the sum is >= 0, so a term >= 1 stores 1 whatever is added to it:
+    // saturating each light's term at 1 changes no stored value and keeps the sum finite
+    // (`+inf` stores 1 by the spec, with no infinity ever formed in the sum).
     DVec3::select(
         unattenuated.cmpeq(DVec3::ZERO),
         DVec3::ZERO,
-        unattenuated * f_att,
+        (unattenuated / denominator).min(DVec3::ONE),
     )
 }
+
+/// The largest finite value of the GPU's `float`, the cap of every intermediate product that
+/// could otherwise overflow (`FLT_MAX` in `lighting.glsl`).
+pub const MAX: f64 = f32::MAX as f64;
 
 /// The whole equation at one point, before clamping.
 pub fn shade(
@@ -116,6 +137,7 @@ pub fn shade(
     ambient: DVec3,
     lights: &[LightSample],
 ) -> DVec3 {
+    // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     let mut i = m.ka * ambient;
     for light in lights {
         i += light_contribution(p, n, v, light, m);

@@ -11,16 +11,22 @@ pub mod lighting;
 pub use lighting::SurfaceMaterial;
 
 use crate::scene::{
-    expand_lights, CameraFrame, Encoding, Interpolation, LightSample, RenderMesh, Scene, Shading,
+    expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, RenderMesh,
+    Scene, Shading,
 };
 use crate::Result;
 use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot};
+use std::sync::Arc;
 
 /// One object ready to draw.
 #[derive(Clone, Debug)]
 pub struct PreparedObject {
-    /// Its triangles, object space.
-    pub mesh: RenderMesh,
+    /// Its triangles, object space (shared between frames of a batch).
+    pub mesh: Arc<RenderMesh>,
+    /// The scene's `mesh` value: a built-in shape's name or a file path.
+    pub mesh_name: String,
+    /// Object space to world space, in f64.
+    pub world: DMat4,
     /// Object space to camera-relative world space.
     pub model: DMat4,
     /// Inverse transpose of the model's 3x3 part, for normals.
@@ -54,6 +60,8 @@ pub struct Prepared {
     pub lights: Vec<LightSample>,
     /// Objects in scene order.
     pub objects: Vec<PreparedObject>,
+    /// The scene's lights, kept to re-expand them when the camera moves.
+    pub scene_lights: Vec<Light>,
 }
 
 impl Prepared {
@@ -67,9 +75,12 @@ impl Prepared {
             .iter()
             .zip(meshes)
             .map(|(o, mesh)| {
-                let model = model_matrix(o.translate, o.rotate_degrees, o.scale, camera.eye);
+                let world = model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
+                let model = relative_to(world, camera.eye);
                 PreparedObject {
-                    mesh,
+                    mesh: Arc::new(mesh),
+                    mesh_name: o.mesh.clone(),
+                    world,
                     normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
                     model,
                     material: SurfaceMaterial::from(&o.material),
@@ -88,13 +99,32 @@ impl Prepared {
             ambient: scene.ambient.intensity.into(),
             camera,
             objects,
+            scene_lights: scene.lights.clone(),
         })
+    }
+
+    /// Moves the camera: recomputes everything that is relative to the eye (camera
+    /// matrices, light samples, object transforms); meshes are kept.
+    pub fn set_camera(&mut self, camera: &Camera) {
+        self.camera = CameraFrame::new(camera, self.width, self.height);
+        self.lights = expand_lights(&self.scene_lights, self.camera.eye);
+        for o in &mut self.objects {
+            o.model = relative_to(o.world, self.camera.eye);
+        }
     }
 
     /// Triangles drawn in all.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
     }
+}
+
+/// `world` with the eye moved to the origin. Only the translation changes, so the rotation
+/// and scale keep every bit and the translation is one f64 subtraction.
+fn relative_to(world: DMat4, eye: DVec3) -> DMat4 {
+    let mut m = world;
+    m.w_axis = (world.w_axis.truncate() - eye).extend(1.0);
+    m
 }
 
 /// `T(translate - eye) * Rz * Ry * Rx * S`: scale first, rotations about X then Y then Z,

@@ -1,0 +1,246 @@
+//! The analytic backend: ray casting of the exact built-in shapes, the ground truth.
+//!
+//! Every pixel is computed in f64 from the scene itself, not from a tessellation:
+//!
+//! - a ray through each sample point (the pixel centre, or the centres of an `N x N` grid of
+//!   strata with `--ss N`), found by inverting the camera's `view_proj`, so it runs from the
+//!   near plane to the far plane exactly as the rasterizer's clip volume does;
+//! - exact intersection in object space with the sphere, plane, cube (closed-form) and torus
+//!   (a quartic solved by derivative isolation, [`torus`]); the nearest hit over all objects
+//!   wins, as the depth test would for a fine tessellation;
+//! - exact normals (radial, face, from the tube centre), taken to world space with the
+//!   object's normal matrix and never flipped: surfaces are lit on the side their normal
+//!   faces, as in the rasterizer;
+//! - the lighting equation per sample with [`crate::shading::lighting::shade`] for point and
+//!   directional lights (the same light samples as the other backends) and, for rect and tube
+//!   lights, their limit as samples → ∞ ([`lights`]): the rect's diffuse term exactly by
+//!   Lambert's polygon formula when its attenuation is `[0, 0, 1]`, every other distributed
+//!   term by adaptive quadrature to [`lights::TOLERANCE`];
+//! - stored with [`crate::shading::lighting::store`], then averaged over the samples with the
+//!   background where a sample hits nothing. Alpha is coverage: the fraction of samples that
+//!   hit (0 or 1 without supersampling).
+//!
+//! `output.msaa` does not apply: supersampling is `ss` here. Scenes with OBJ meshes are refused
+//! with an error naming the object.
+
+#![forbid(unsafe_code)]
+
+pub mod intersect;
+pub mod lights;
+pub mod polygon;
+pub mod quadrature;
+pub mod torus;
+
+use crate::image::Image;
+use crate::scene::{expand_lights, CameraFrame, LightSample, Scene};
+use crate::shading::lighting::{shade, store, SurfaceMaterial};
+use crate::shading::model_matrix;
+use crate::{Error, Result};
+use glam::{DMat3, DMat4, DVec3, DVec4};
+use intersect::Shape;
+use lights::Distributed;
+
+/// The largest `--ss` (samples per pixel side).
+pub const MAX_SS: u32 = 64;
+
+/// One object as the ray caster sees it.
+struct Body {
+    shape: Shape,
+    /// Camera-relative world space to object space.
+    inverse: DMat4,
+    normal_matrix: DMat3,
+    material: SurfaceMaterial,
+}
+
+/// Everything a sample needs, resolved once.
+struct Caster {
+    camera: CameraFrame,
+    inverse_view_proj: DMat4,
+    bodies: Vec<Body>,
+    ambient: DVec3,
+    points: Vec<LightSample>,
+    distributed: Vec<Distributed>,
+    background: DVec3,
+}
+
+/// Checks that every object is a built-in shape; the error names the first that is not.
+pub fn check_representable(scene: &Scene) -> Result<()> {
+    for (i, o) in scene.objects.iter().enumerate() {
+        if Shape::from_name(&o.mesh).is_none() {
+            return Err(Error::scene(
+                scene.file.clone(),
+                format!(
+                    "object[{i}].mesh: {:?}: the analytic backend draws only built-in shapes",
+                    o.mesh
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Renders `scene` by ray casting with `ss x ss` stratified samples per pixel.
+pub fn render(scene: &Scene, ss: u32) -> Result<Image> {
+    scene.validate()?;
+    check_representable(scene)?;
+    if !(1..=MAX_SS).contains(&ss) {
+        return Err(Error::Usage(format!(
+            "--ss {ss}: supersampling must be 1 ..= {MAX_SS} samples per pixel side"
+        )));
+    }
+    let caster = Caster::new(scene);
+    let (w, h) = (scene.output.width as usize, scene.output.height as usize);
+    let mut pixels = vec![0.0f32; w * h * 4];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows_per = h.div_ceil(threads).max(1);
+    std::thread::scope(|s| {
+        for (chunk, out) in pixels.chunks_mut(rows_per * w * 4).enumerate() {
+            let caster = &caster;
+            s.spawn(move || {
+                for (k, px) in out.chunks_exact_mut(4).enumerate() {
+                    let (x, y) = (k % w, chunk * rows_per + k / w);
+                    px.copy_from_slice(&caster.pixel(x as u32, y as u32, w, h, ss));
+                }
+            });
+        }
+    });
+    Ok(Image::from_f32(
+        scene.output.width,
+        scene.output.height,
+        pixels,
+        scene.output.encoding,
+    ))
+}
+
+impl Caster {
+    fn new(scene: &Scene) -> Caster {
+        let camera = CameraFrame::new(&scene.camera, scene.output.width, scene.output.height);
+        let to_eye = DMat4::from_translation(-camera.eye);
+        let bodies = scene
+            .objects
+            .iter()
+            .filter_map(|o| {
+                let shape = Shape::from_name(&o.mesh)?;
+                let model =
+                    to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
+                Some(Body {
+                    shape,
+                    inverse: model.inverse(),
+                    normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
+                    material: SurfaceMaterial::from(&o.material),
+                })
+            })
+            .collect();
+        let (distributed, points): (Vec<_>, Vec<_>) = scene
+            .lights
+            .iter()
+            .partition(|l| Distributed::new(l, camera.eye).is_some());
+        let points: Vec<_> = points.into_iter().cloned().collect();
+        Caster {
+            inverse_view_proj: camera.view_proj.inverse(),
+            points: expand_lights(&points, camera.eye),
+            distributed: distributed
+                .iter()
+                .filter_map(|l| Distributed::new(l, camera.eye))
+                .collect(),
+            bodies,
+            ambient: scene.ambient.intensity.into(),
+            background: scene.output.background.into(),
+            camera,
+        }
+    }
+
+    /// RGBA of pixel `(x, y)`: the mean of its samples.
+    fn pixel(&self, x: u32, y: u32, w: usize, h: usize, ss: u32) -> [f32; 4] {
+        let mut sum = DVec4::ZERO;
+        for j in 0..ss {
+            for i in 0..ss {
+                let sx = f64::from(x) + (f64::from(i) + 0.5) / f64::from(ss);
+                let sy = f64::from(y) + (f64::from(j) + 0.5) / f64::from(ss);
+                sum += match self.sample(sx, sy, w, h) {
+                    Some(c) => c.extend(1.0),
+                    None => self.background.extend(0.0),
+                };
+            }
+        }
+        let mean = sum / f64::from(ss * ss);
+        mean.to_array().map(|c| c as f32)
+    }
+
+    /// The stored colour seen at window position `(sx, sy)`, `None` for the background.
+    pub(crate) fn sample(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<DVec3> {
+        let (o, d) = self.ray(sx, sy, w, h);
+        let mut best: Option<(f64, DVec3, &Body)> = None;
+        for body in &self.bodies {
+            let (oo, od) = (
+                body.inverse.transform_point3(o),
+                body.inverse.transform_vector3(d),
+            );
+            let limit = best.map_or(1.0, |b| b.0);
+            if let Some((t, n)) = body.shape.intersect(oo, od, 0.0, limit) {
+                if best.is_none_or(|b| t < b.0) {
+                    best = Some((t, n, body));
+                }
+            }
+        }
+        let (t, n_obj, body) = best?;
+        let p = o + t * d;
+        let n = (body.normal_matrix * n_obj).normalize_or_zero();
+        let v = self.camera.view_dir(p);
+        let m = &body.material;
+        let mut i = shade(p, n, v, m, self.ambient, &self.points);
+        for l in &self.distributed {
+            i += l.contribution(p, n, v, m);
+        }
+        Some(store(i))
+    }
+
+    /// The ray through window position `(sx, sy)`: from the near plane (`t = 0`) to the far
+    /// plane (`t = 1`), camera-relative.
+    fn ray(&self, sx: f64, sy: f64, w: usize, h: usize) -> (DVec3, DVec3) {
+        let nx = 2.0 * sx / w as f64 - 1.0;
+        let ny = 2.0 * sy / h as f64 - 1.0;
+        let unproject = |z: f64| self.inverse_view_proj.project_point3(DVec3::new(nx, ny, z));
+        // Reverse-Z: depth 1 is the near plane, 0 the far plane.
+        let near = unproject(1.0);
+        (near, unproject(0.0) - near)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Object;
+
+    #[test]
+    fn obj_meshes_are_refused_by_name() {
+        let mut scene = Scene::default_scene();
+        scene.objects.push(Object::new("bunny.obj"));
+        let i = scene.objects.len() - 1;
+        let e = render(&scene, 1).unwrap_err().to_string();
+        assert!(
+            e.contains(&format!(
+                "object[{i}].mesh: \"bunny.obj\": the analytic backend draws only built-in shapes"
+            )),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn centre_ray_hits_the_sphere_front_and_corners_miss() {
+        let mut scene = Scene::default();
+        scene.output.width = 9;
+        scene.output.height = 9;
+        scene.objects.push(Object::new("sphere"));
+        let c = Caster::new(&scene);
+        let (o, d) = c.ray(4.5, 4.5, 9, 9);
+        // Camera at z = 5 looking at the origin: the centre ray is along -z from the near
+        // plane (0.1 in front of the eye).
+        assert!((o - DVec3::new(0.0, 0.0, -0.1)).length() < 1e-12, "{o}");
+        assert!(d.normalize().dot(-DVec3::Z) > 1.0 - 1e-12);
+        assert!(c.sample(4.5, 4.5, 9, 9).is_some());
+        assert!(c.sample(0.5, 0.5, 9, 9).is_none());
+        // Row 0 is the top: a ray through the upper half goes up.
+        assert!(c.ray(4.5, 0.5, 9, 9).1.y > 0.0);
+    }
+}

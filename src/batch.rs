@@ -1,0 +1,140 @@
+//! Batch rendering: many frames of one scene along its `[animation]` camera path, on one
+//! device with one set of pipelines and buffers, two frames in flight, and PNG/EXR encoding
+//! on a separate thread so frame k+1 renders while frame k is read back and written.
+
+#![forbid(unsafe_code)]
+
+use crate::image::{write_atomic, Format, Image};
+use crate::scene::Scene;
+use crate::{cpu, Error, Renderer, Result};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Instant;
+
+/// The file of frame `k` for an output pattern: a run of `#` becomes the zero-padded frame
+/// number (`out/f-####.png` → `out/f-0007.png`); without `#`, `-NNNN` goes before the
+/// extension.
+pub fn frame_path(pattern: &Path, k: u32) -> PathBuf {
+    let s = pattern.to_string_lossy();
+    if let Some(start) = s.find('#') {
+        let len = s[start..].chars().take_while(|c| *c == '#').count();
+        return PathBuf::from(format!("{}{:0len$}{}", &s[..start], k, &s[start + len..]));
+    }
+    let stem = pattern
+        .file_stem()
+        .map(|x| x.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = pattern
+        .extension()
+        .map(|x| format!(".{}", x.to_string_lossy()))
+        .unwrap_or_default();
+    pattern.with_file_name(format!("{stem}-{k:04}{ext}"))
+}
+
+/// What a batch did.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct BatchStats {
+    /// Frames written.
+    pub frames: usize,
+    /// Wall time from the first submission to the last file on disk.
+    pub wall_ms: f64,
+    /// `frames / wall`.
+    pub fps: f64,
+}
+
+/// Renders frames `range` of `scene`'s animation to `pattern` (see [`frame_path`]).
+/// `progress` is called once per written frame.
+pub fn render_animation(
+    renderer: &Renderer,
+    scene: &Scene,
+    range: Range<u32>,
+    pattern: &Path,
+    mut progress: impl FnMut(u32),
+) -> Result<BatchStats> {
+    let animation = scene.animation.clone().ok_or_else(|| {
+        Error::scene(
+            scene.file.clone(),
+            "frames were asked for but the scene has no [animation] table",
+        )
+    })?;
+    if range.end > animation.frames || range.is_empty() {
+        return Err(Error::Usage(format!(
+            "frames {}..{} are outside the animation's 0..{}",
+            range.start, range.end, animation.frames
+        )));
+    }
+    let format = Format::of(pattern)?;
+    let mut prepared = renderer.prepare_scene(scene)?;
+    let (tx, rx) = mpsc::sync_channel::<(u32, Image)>(2);
+    let writer_pattern = pattern.to_path_buf();
+    let writer = std::thread::spawn(move || -> Result<usize> {
+        let mut done = 0;
+        for (k, img) in rx {
+            let path = frame_path(&writer_pattern, k);
+            let bytes = img.encode(format, &path)?;
+            write_atomic(&path, &bytes)?;
+            done += 1;
+        }
+        Ok(done)
+    });
+    let start = Instant::now();
+    let frames: Vec<u32> = range.collect();
+    let mut send = |k: u32, img: Image| {
+        progress(k);
+        tx.send((k, img))
+            .map_err(|_| Error::Usage("the image writer stopped".into()))
+    };
+    let rendered: Result<()> = match renderer.gpu() {
+        Some(g) => {
+            let mut scene_gpu =
+                g.prepare(&prepared, format, !renderer.options().no_specialize, 2)?;
+            scene_gpu.render_frames(
+                frames.len(),
+                &mut prepared,
+                |i, p| {
+                    p.set_camera(&animation.camera_at(&scene.camera, frames[i]));
+                    Ok(())
+                },
+                |i, f| send(frames[i], f.image),
+            )
+        }
+        None => frames.iter().try_for_each(|&k| {
+            prepared.set_camera(&animation.camera_at(&scene.camera, k));
+            send(k, cpu::render(&prepared))
+        }),
+    };
+    drop(tx);
+    let written = writer
+        .join()
+        .map_err(|_| Error::Usage("the image writer panicked".into()))?;
+    rendered?;
+    let written = written?;
+    let wall_ms = start.elapsed().as_secs_f64() * 1e3;
+    Ok(BatchStats {
+        frames: written,
+        wall_ms,
+        fps: written as f64 / (wall_ms / 1e3),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_paths_fill_hashes_or_append_a_number() {
+        assert_eq!(
+            frame_path(Path::new("out/f-####.png"), 7),
+            PathBuf::from("out/f-0007.png")
+        );
+        assert_eq!(
+            frame_path(Path::new("out/f.exr"), 12),
+            PathBuf::from("out/f-0012.exr")
+        );
+        assert_eq!(
+            frame_path(Path::new("a##b.png"), 123),
+            PathBuf::from("a123b.png")
+        );
+    }
+}

@@ -1,0 +1,491 @@
+//! `sheen bench`: where a frame's time goes, specialized against generic pipelines, one
+//! frame at a time against a batch with two frames in flight, and how cost scales.
+//!
+//! Every figure is a median over the measured frames, taken after warm-up frames; ratios
+//! compare numbers measured in the same run on the same device. Nothing here asserts a
+//! speed: this is measurement for people, not a test.
+
+#![forbid(unsafe_code)]
+
+use crate::gpu::{ContextOptions, GpuRenderer, GpuScene};
+use crate::image::{Format, Image};
+use crate::scene::{Object, Scene};
+use crate::shading::Prepared;
+use crate::Result;
+use serde::Serialize;
+use std::sync::mpsc;
+use std::time::Instant;
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Measured frames per configuration.
+    pub frames: usize,
+    /// Frames rendered first and not measured.
+    pub warmup: usize,
+    /// Vulkan validation (it slows everything; off for real measurements).
+    pub validate: bool,
+    /// Device name filter.
+    pub device: Option<String>,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            frames: 30,
+            warmup: 3,
+            validate: false,
+            device: None,
+        }
+    }
+}
+
+/// Medians of one pipeline configuration, in milliseconds.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchBlock {
+    /// Measured frames.
+    pub frames: usize,
+    /// Wall time of one frame: record, submit, wait, pixels into host memory.
+    pub frame_ms_median: f64,
+    /// GPU time of the draws (timestamp queries).
+    pub gpu_ms_median: Option<f64>,
+    /// `frame - gpu`: what the host adds around the GPU work.
+    pub cpu_overhead_ms_median: Option<f64>,
+    /// Copying pixels out of the mapped readback buffer.
+    pub readback_ms_median: f64,
+    /// PNG encoding of one frame (in memory).
+    pub encode_ms_median: f64,
+    /// Building the pipelines with an empty pipeline cache.
+    pub pipelines_ms_cold: f64,
+    /// Building them again with the cache filled by the first build.
+    pub pipelines_ms_cached: f64,
+    /// Vertex data to the device through the staging buffer.
+    pub upload_ms: f64,
+    /// `1000 / frame_ms_median`.
+    pub fps: f64,
+}
+
+/// The whole benchmark report (`sheen bench --report FILE`).
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchReport {
+    /// The device.
+    pub device: String,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Triangles drawn per frame.
+    pub triangles: usize,
+    /// Measured frames per configuration.
+    pub frames: usize,
+    /// Instance and device creation.
+    pub setup_ms: f64,
+    /// From `main` to the first PNG written to disk (specialized pipelines, cold cache).
+    pub first_image_ms: f64,
+    /// Specialized: see [`BenchBlock::frame_ms_median`].
+    pub frame_ms_median: f64,
+    /// Specialized: see [`BenchBlock::gpu_ms_median`].
+    pub gpu_ms_median: Option<f64>,
+    /// Specialized: see [`BenchBlock::pipelines_ms_cold`].
+    pub pipelines_ms_cold: f64,
+    /// Specialized: see [`BenchBlock::pipelines_ms_cached`].
+    pub pipelines_ms_cached: f64,
+    /// All specialized figures.
+    pub specialized: BenchBlock,
+    /// The same with `--no-specialize` pipelines.
+    pub unspecialized: BenchBlock,
+    /// `unspecialized / specialized` frame and GPU medians (> 1: specialization is faster).
+    pub speedup: Speedup,
+    /// Frames per second rendering and encoding one frame at a time.
+    pub fps_one_at_a_time: f64,
+    /// Frames per second with two frames in flight and PNG encoding on another thread.
+    pub fps_batch: f64,
+}
+
+/// Ratios of medians measured in the same run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Speedup {
+    /// Frame wall time.
+    pub frame: f64,
+    /// GPU time.
+    pub gpu: Option<f64>,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+fn encode_png(img: &Image) -> Result<f64> {
+    let t = Instant::now();
+    img.encode(Format::Png, std::path::Path::new("frame.png"))?;
+    Ok(ms(t))
+}
+
+/// Renders `frames` frames one at a time (after `warmup`), collecting medians.
+fn measure(
+    scene: &mut GpuScene<'_>,
+    p: &Prepared,
+    o: &BenchOptions,
+    cold: f64,
+    cached: f64,
+) -> Result<BenchBlock> {
+    for _ in 0..o.warmup {
+        scene.render(p)?;
+    }
+    let (mut frame, mut gpu, mut over, mut readback, mut encode) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    for _ in 0..o.frames {
+        let f = scene.render(p)?;
+        frame.push(f.timings.frame);
+        readback.push(f.timings.readback);
+        if let Some(g) = f.timings.gpu {
+            gpu.push(g);
+            over.push(f.timings.frame - g);
+        }
+        encode.push(encode_png(&f.image)?);
+    }
+    let frame_ms_median = median(frame);
+    Ok(BenchBlock {
+        frames: o.frames,
+        frame_ms_median,
+        gpu_ms_median: (!gpu.is_empty()).then(|| median(gpu)),
+        cpu_overhead_ms_median: (!over.is_empty()).then(|| median(over)),
+        readback_ms_median: median(readback),
+        encode_ms_median: median(encode),
+        pipelines_ms_cold: cold,
+        pipelines_ms_cached: cached,
+        upload_ms: scene.timings.upload,
+        fps: 1000.0 / frame_ms_median.max(1e-9),
+    })
+}
+
+/// Runs the benchmark on `scene`. `process_start` is taken at the top of `main`.
+pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<BenchReport> {
+    let t = Instant::now();
+    let renderer = GpuRenderer::new(&ContextOptions {
+        validate: o.validate,
+        device: o.device.clone(),
+        pipeline_cache: false,
+    })?;
+    let setup_ms = ms(t);
+    let p = Prepared::new(scene, None)?;
+
+    // Specialized, cold: the first image, written to disk as a user would.
+    let mut spec = renderer.prepare(&p, Format::Png, true, 1)?;
+    let cold = spec.timings.pipelines;
+    let first = spec.render(&p)?;
+    let tmp = std::env::temp_dir().join(format!("sheen-bench-{}.png", std::process::id()));
+    first.image.save(&tmp)?;
+    let first_image_ms = ms(process_start);
+    let _ = std::fs::remove_file(&tmp);
+    let cached = renderer
+        .prepare(&p, Format::Png, true, 1)?
+        .timings
+        .pipelines;
+    let specialized = measure(&mut spec, &p, o, cold, cached)?;
+    drop(spec);
+
+    let mut generic = renderer.prepare(&p, Format::Png, false, 1)?;
+    let g_cold = generic.timings.pipelines;
+    let g_cached = renderer
+        .prepare(&p, Format::Png, false, 1)?
+        .timings
+        .pipelines;
+    let unspecialized = measure(&mut generic, &p, o, g_cold, g_cached)?;
+    drop(generic);
+
+    // Throughput: render + encode, one frame at a time, then two in flight with an encoder
+    // thread.
+    let mut single = renderer.prepare(&p, Format::Png, true, 1)?;
+    let t = Instant::now();
+    for _ in 0..o.frames {
+        let f = single.render(&p)?;
+        encode_png(&f.image)?;
+    }
+    let fps_one_at_a_time = o.frames as f64 / t.elapsed().as_secs_f64();
+    drop(single);
+    let mut batch = renderer.prepare(&p, Format::Png, true, 2)?;
+    let (tx, rx) = mpsc::sync_channel::<Image>(2);
+    let encoder = std::thread::spawn(move || -> Result<()> {
+        for img in rx {
+            encode_png(&img)?;
+        }
+        Ok(())
+    });
+    let t = Instant::now();
+    let mut frame = p.clone();
+    let sent = batch.render_frames(
+        o.frames,
+        &mut frame,
+        |_, _| Ok(()),
+        |_, f| {
+            tx.send(f.image)
+                .map_err(|_| crate::Error::Usage("the encoder thread stopped".into()))
+        },
+    );
+    drop(tx);
+    let encoded = encoder
+        .join()
+        .map_err(|_| crate::Error::Usage("the encoder thread panicked".into()))?;
+    sent?;
+    encoded?;
+    let fps_batch = o.frames as f64 / t.elapsed().as_secs_f64();
+
+    let speedup = Speedup {
+        frame: unspecialized.frame_ms_median / specialized.frame_ms_median.max(1e-9),
+        gpu: match (unspecialized.gpu_ms_median, specialized.gpu_ms_median) {
+            (Some(u), Some(s)) if s > 0.0 => Some(u / s),
+            _ => None,
+        },
+    };
+    Ok(BenchReport {
+        device: renderer.device_info().name.clone(),
+        width: p.width,
+        height: p.height,
+        triangles: p.triangle_count(),
+        frames: o.frames,
+        setup_ms,
+        first_image_ms,
+        frame_ms_median: specialized.frame_ms_median,
+        gpu_ms_median: specialized.gpu_ms_median,
+        pipelines_ms_cold: specialized.pipelines_ms_cold,
+        pipelines_ms_cached: specialized.pipelines_ms_cached,
+        specialized,
+        unspecialized,
+        speedup,
+        fps_one_at_a_time,
+        fps_batch,
+    })
+}
+
+impl BenchReport {
+    /// The table `sheen bench` prints.
+    pub fn table(&self) -> String {
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.3}"));
+        let (s, u) = (&self.specialized, &self.unspecialized);
+        let mut out = format!(
+            "{} | {}x{} | {} triangles | {} frames (medians, ms)\n",
+            self.device, self.width, self.height, self.triangles, self.frames
+        );
+        out += &format!(
+            "{:<22}{:>14}{:>14}{:>10}\n",
+            "", "specialized", "generic", "ratio"
+        );
+        let row = |name: &str, a: String, b: String, r: String| {
+            format!("{name:<22}{a:>14}{b:>14}{r:>10}\n")
+        };
+        let ratio = |a: f64, b: f64| {
+            if a > 0.0 {
+                format!("{:.2}x", b / a)
+            } else {
+                "-".into()
+            }
+        };
+        out += &row(
+            "frame (wall)",
+            format!("{:.3}", s.frame_ms_median),
+            format!("{:.3}", u.frame_ms_median),
+            ratio(s.frame_ms_median, u.frame_ms_median),
+        );
+        out += &row(
+            "gpu (timestamps)",
+            opt(s.gpu_ms_median),
+            opt(u.gpu_ms_median),
+            self.speedup.gpu.map_or("-".into(), |r| format!("{r:.2}x")),
+        );
+        out += &row(
+            "cpu overhead",
+            opt(s.cpu_overhead_ms_median),
+            opt(u.cpu_overhead_ms_median),
+            String::new(),
+        );
+        out += &row(
+            "readback",
+            format!("{:.3}", s.readback_ms_median),
+            format!("{:.3}", u.readback_ms_median),
+            String::new(),
+        );
+        out += &row(
+            "png encode",
+            format!("{:.3}", s.encode_ms_median),
+            format!("{:.3}", u.encode_ms_median),
+            String::new(),
+        );
+        out += &row(
+            "pipelines (cold)",
+            format!("{:.3}", s.pipelines_ms_cold),
+            format!("{:.3}", u.pipelines_ms_cold),
+            String::new(),
+        );
+        out += &row(
+            "pipelines (cached)",
+            format!("{:.3}", s.pipelines_ms_cached),
+            format!("{:.3}", u.pipelines_ms_cached),
+            String::new(),
+        );
+        out += &row(
+            "upload",
+            format!("{:.3}", s.upload_ms),
+            format!("{:.3}", u.upload_ms),
+            String::new(),
+        );
+        out += &row(
+            "fps",
+            format!("{:.1}", s.fps),
+            format!("{:.1}", u.fps),
+            String::new(),
+        );
+        out += &format!(
+            "setup {:.1} ms | first image {:.1} ms after start | throughput with encoding: {:.1} fps one at a time, {:.1} fps with 2 frames in flight ({:.2}x)\n",
+            self.setup_ms,
+            self.first_image_ms,
+            self.fps_one_at_a_time,
+            self.fps_batch,
+            self.fps_batch / self.fps_one_at_a_time.max(1e-9)
+        );
+        out
+    }
+}
+
+/// One row of the scaling table.
+#[derive(Clone, Debug, Serialize)]
+pub struct ScalingRow {
+    /// "triangles" or "resolution".
+    pub axis: &'static str,
+    /// Triangles drawn.
+    pub triangles: usize,
+    /// Image side in pixels (square images).
+    pub side: u32,
+    /// Median frame wall time.
+    pub frame_ms_median: f64,
+    /// Median GPU time.
+    pub gpu_ms_median: Option<f64>,
+}
+
+/// The scaling table and the fitted log-log slopes.
+#[derive(Clone, Debug, Serialize)]
+pub struct Scaling {
+    /// Every measured point.
+    pub rows: Vec<ScalingRow>,
+    /// d log(frame ms) / d log(triangles).
+    pub slope_triangles: f64,
+    /// d log(frame ms) / d log(pixels).
+    pub slope_pixels: f64,
+}
+
+/// Least-squares slope of `ln y` against `ln x`.
+pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|(x, y)| *x > 0.0 && *y > 0.0)
+        .map(|(x, y)| (x.ln(), y.ln()))
+        .collect();
+    let n = pts.len() as f64;
+    if n < 2.0 {
+        return f64::NAN;
+    }
+    let (mx, my) = (
+        pts.iter().map(|p| p.0).sum::<f64>() / n,
+        pts.iter().map(|p| p.1).sum::<f64>() / n,
+    );
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    sxy / sxx
+}
+
+/// Times a Phong sphere with one point and one directional light while the triangle count
+/// (at 512x512) and then the resolution (at about 1e4 triangles) grow.
+pub fn scaling(
+    o: &BenchOptions,
+    triangles: &[f64],
+    sides: &[u32],
+    mut progress: impl FnMut(&str),
+) -> Result<Scaling> {
+    let renderer = GpuRenderer::new(&ContextOptions {
+        validate: o.validate,
+        device: o.device.clone(),
+        pipeline_cache: false,
+    })?;
+    let base = Scene::from_toml(
+        "[[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\nattenuation = [1.0, 0.0, 0.02]\n[[light]]\ntype = \"directional\"\n",
+        None,
+    )?;
+    let mut rows = Vec::new();
+    let mut point = |axis: &'static str, subdivisions: u32, side: u32| -> Result<ScalingRow> {
+        let mut s = base.clone();
+        s.output.width = side;
+        s.output.height = side;
+        s.objects = vec![Object {
+            subdivisions,
+            ..Object::new("sphere")
+        }];
+        let p = Prepared::new(&s, None)?;
+        let mut g = renderer.prepare(&p, Format::Png, true, 1)?;
+        let b = measure(&mut g, &p, o, 0.0, 0.0)?;
+        progress(&format!(
+            "{axis}: {} triangles at {side}x{side}: {:.2} ms",
+            p.triangle_count(),
+            b.frame_ms_median
+        ));
+        Ok(ScalingRow {
+            axis,
+            triangles: p.triangle_count(),
+            side,
+            frame_ms_median: b.frame_ms_median,
+            gpu_ms_median: b.gpu_ms_median,
+        })
+    };
+    for &t in triangles {
+        // A UV sphere of s segments has 2 s (ceil(s/2) - 1) triangles, about s^2.
+        let s = (t.sqrt().round() as u32).clamp(3, 4096);
+        rows.push(point("triangles", s, 512)?);
+    }
+    for &side in sides {
+        rows.push(point("resolution", 100, side)?);
+    }
+    let fit = |axis: &str, x: &dyn Fn(&ScalingRow) -> f64| {
+        loglog_slope(
+            &rows
+                .iter()
+                .filter(|r| r.axis == axis)
+                .map(|r| (x(r), r.frame_ms_median))
+                .collect::<Vec<_>>(),
+        )
+    };
+    let slope_triangles = fit("triangles", &|r| r.triangles as f64);
+    let slope_pixels = fit("resolution", &|r| f64::from(r.side) * f64::from(r.side));
+    Ok(Scaling {
+        rows,
+        slope_triangles,
+        slope_pixels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn loglog_slope_recovers_a_power_law() {
+        let pts: Vec<(f64, f64)> = [1e3, 1e4, 1e5, 1e6]
+            .iter()
+            .map(|&x: &f64| (x, 3.0 * x.powf(0.8)))
+            .collect();
+        assert!((loglog_slope(&pts) - 0.8).abs() < 1e-12);
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+    }
+}

@@ -1,0 +1,192 @@
+//! What a scene needs from the GPU, derived from the scene alone.
+//!
+//! Every pipeline, shader path and resource sheen creates is a consequence of this: one
+//! pipeline per (technique, interpolation) the objects use, each specialized on the light
+//! counts per kind, whether any of its materials has `K_s > 0`, which specular model its
+//! materials use, and whether any light attenuates; a depth target only where something can
+//! occlude; a multisampled target only for `msaa > 1`; a float target only for EXR.
+
+#![forbid(unsafe_code)]
+
+use super::bindings::{SPECULAR_BLINN, SPECULAR_PER_OBJECT, SPECULAR_PHONG};
+use super::layout::Specialization;
+use crate::scene::{sample_counts, Interpolation, Light, Shading, SpecularModel};
+use crate::shading::Prepared;
+use serde::Serialize;
+
+/// One pipeline to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PipelineKey {
+    pub shading: Shading,
+    /// Perspective for flat (nothing is interpolated).
+    pub interpolation: Interpolation,
+    pub specialization: Specialization,
+}
+
+/// The pipelines and targets a scene needs, with the reasons for what is left out.
+#[derive(Clone, Debug)]
+pub(crate) struct Features {
+    pub pipelines: Vec<PipelineKey>,
+    pub depth: bool,
+    pub left_out: Vec<String>,
+}
+
+/// The interpolation a pipeline of this technique is built with.
+pub(crate) fn pipeline_interpolation(
+    shading: Shading,
+    interpolation: Interpolation,
+) -> Interpolation {
+    if shading == Shading::Flat {
+        Interpolation::Perspective
+    } else {
+        interpolation
+    }
+}
+
+fn attenuates(l: &Light) -> bool {
+    match l {
+        Light::Point { attenuation, .. }
+        | Light::Rect { attenuation, .. }
+        | Light::Tube { attenuation, .. } => *attenuation != [1.0, 0.0, 0.0],
+        Light::Directional { .. } => false,
+    }
+}
+
+/// Derives the features of `p`. With `specialize` false every pipeline is the generic one.
+pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
+    let mut keys: Vec<(Shading, Interpolation)> = p
+        .objects
+        .iter()
+        .map(|o| {
+            (
+                o.shading,
+                pipeline_interpolation(o.shading, o.interpolation),
+            )
+        })
+        .collect();
+    keys.sort();
+    keys.dedup();
+    let [point, directional, rect, tube] = sample_counts(&p.scene_lights);
+    let attenuation = p.scene_lights.iter().any(attenuates);
+    let mut left_out = Vec::new();
+    for s in Shading::ALL {
+        if !keys.iter().any(|k| k.0 == s) {
+            left_out.push(format!("{} pipeline: no object uses it", s.name()));
+        }
+    }
+    let pipelines = keys
+        .iter()
+        .map(|&(shading, interpolation)| {
+            let materials: Vec<_> = p
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.shading == shading
+                        && pipeline_interpolation(o.shading, o.interpolation) == interpolation
+                })
+                .map(|o| o.material)
+                .collect();
+            let specular = materials.iter().any(|m| m.ks.max_element() > 0.0);
+            let model = if materials.iter().all(|m| m.specular == SpecularModel::Phong) {
+                SPECULAR_PHONG
+            } else if materials.iter().all(|m| m.specular == SpecularModel::Blinn) {
+                SPECULAR_BLINN
+            } else {
+                SPECULAR_PER_OBJECT
+            };
+            let specialization = if specialize {
+                if !specular {
+                    left_out.push(format!(
+                        "{} specular term: no material it draws has ks > 0",
+                        shading.name()
+                    ));
+                }
+                Specialization {
+                    specialized: 1,
+                    point_lights: point,
+                    directional_lights: directional,
+                    rect_samples: rect,
+                    tube_samples: tube,
+                    specular: u32::from(specular),
+                    specular_model: model,
+                    attenuation: u32::from(attenuation),
+                }
+            } else {
+                Specialization {
+                    specialized: 0,
+                    point_lights: 0,
+                    directional_lights: 0,
+                    rect_samples: 0,
+                    tube_samples: 0,
+                    specular: 1,
+                    specular_model: SPECULAR_PER_OBJECT,
+                    attenuation: 1,
+                }
+            };
+            PipelineKey {
+                shading,
+                interpolation,
+                specialization,
+            }
+        })
+        .collect();
+    if specialize {
+        if !attenuation {
+            left_out.push("attenuation: every light has [1, 0, 0]".into());
+        }
+        for (n, what) in [
+            (point, "point-light"),
+            (directional, "directional-light"),
+            (rect, "rect-light"),
+            (tube, "tube-light"),
+        ] {
+            if n == 0 {
+                left_out.push(format!("{what} loop: no such light"));
+            }
+        }
+    }
+    // Nothing can occlude when the scene has at most one object and it is the built-in
+    // plane: its quads tile the plane without overlapping, so no fragment can hide another.
+    // Every other mesh can overlap itself once back faces are drawn (they are not culled).
+    let depth = !(p.objects.len() <= 1 && p.objects.iter().all(|o| o.mesh_name == "plane"));
+    if !depth {
+        left_out
+            .push("depth target: at most one object, a plane, which cannot occlude itself".into());
+    }
+    if p.msaa == 1 {
+        left_out.push("multisampled colour target and resolve: msaa = 1".into());
+    }
+    Features {
+        pipelines,
+        depth,
+        left_out,
+    }
+}
+
+/// A resource as `--explain` and the report list it.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ResourceInfo {
+    /// "buffer" or "image".
+    pub kind: &'static str,
+    /// What it holds.
+    pub name: String,
+    /// Its size in bytes (buffers) or "WxH FORMAT xN" (images).
+    pub size: String,
+}
+
+/// JSON of a pipeline's specialization constants, by the names the shaders use.
+pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
+    if s.specialized == 0 {
+        return serde_json::json!({ "specialized": false });
+    }
+    serde_json::json!({
+        "specialized": true,
+        "point_lights": s.point_lights,
+        "directional_lights": s.directional_lights,
+        "rect_samples": s.rect_samples,
+        "tube_samples": s.tube_samples,
+        "specular": s.specular != 0,
+        "specular_model": match s.specular_model { SPECULAR_PHONG => "phong", SPECULAR_BLINN => "blinn", _ => "per-object" },
+        "attenuation": s.attenuation != 0,
+    })
+}

@@ -1,0 +1,201 @@
+//! One frame slot: everything a frame in flight owns, so two frames can be in flight at once.
+
+use super::buffer::Buffer;
+use super::commands::{CommandPool, Fence, Timestamps};
+use super::context::Device;
+use super::features::ResourceInfo;
+use super::image::{Image, ImageDesc};
+use super::layout::{FrameUniforms, GpuLight, GpuObject};
+use super::pipeline::{Descriptors, Layout};
+use crate::Result;
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// The formats and sizes every slot of a scene shares.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct TargetDesc {
+    pub width: u32,
+    pub height: u32,
+    pub color_format: vk::Format,
+    pub depth_format: Option<vk::Format>,
+    pub samples: vk::SampleCountFlags,
+    pub texel_bytes: u64,
+}
+
+/// Targets, uniforms, readback buffer, command buffer and fence of one frame in flight.
+/// Fields drop top to bottom: the descriptor set before the buffers it points at, the
+/// command pool before the resources its buffer recorded.
+pub(crate) struct FrameSlot {
+    pub pool: CommandPool,
+    pub cb: vk::CommandBuffer,
+    pub descriptors: Descriptors,
+    pub frame: Buffer,
+    pub lights: Buffer,
+    pub objects: Buffer,
+    pub target: Image,
+    pub msaa: Option<Image>,
+    pub depth: Option<Image>,
+    pub readback: Buffer,
+    pub timestamps: Option<Timestamps>,
+    pub fence: Fence,
+    /// The frame index in flight on this slot and when it was submitted.
+    pub in_flight: Option<(usize, Instant)>,
+}
+
+impl FrameSlot {
+    pub fn new(
+        device: &Arc<Device>,
+        layout: &Layout,
+        t: &TargetDesc,
+        lights: usize,
+        objects: usize,
+        resources: &mut Vec<ResourceInfo>,
+    ) -> Result<Self> {
+        let mut note_buffer = |name: &str, bytes: u64| {
+            resources.push(ResourceInfo {
+                kind: "buffer",
+                name: name.to_string(),
+                size: format!("{bytes} bytes"),
+            })
+        };
+        let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
+        let light_bytes = (lights.max(1) * std::mem::size_of::<GpuLight>()) as u64;
+        let object_bytes = (objects.max(1) * std::mem::size_of::<GpuObject>()) as u64;
+        let readback_bytes = u64::from(t.width) * u64::from(t.height) * t.texel_bytes;
+        note_buffer("frame uniforms", frame_bytes);
+        note_buffer("light samples", light_bytes);
+        note_buffer("objects", object_bytes);
+        note_buffer(
+            "readback (host-visible, cached where available)",
+            readback_bytes,
+        );
+        let frame = Buffer::new(
+            device,
+            "frame uniforms",
+            frame_bytes,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let light_buf = Buffer::new(
+            device,
+            "light samples",
+            light_bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let object_buf = Buffer::new(
+            device,
+            "objects",
+            object_bytes,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let descriptors = Descriptors::new(device, layout, &frame, &light_buf, &object_buf)?;
+        let mut note_image = |name: &str, format: vk::Format, samples: vk::SampleCountFlags| {
+            resources.push(ResourceInfo {
+                kind: "image",
+                name: name.to_string(),
+                size: format!("{}x{} {format:?} x{}", t.width, t.height, samples.as_raw()),
+            })
+        };
+        let color_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
+        note_image(
+            "colour target",
+            t.color_format,
+            vk::SampleCountFlags::TYPE_1,
+        );
+        let target = Image::new(
+            device,
+            "colour target",
+            ImageDesc {
+                width: t.width,
+                height: t.height,
+                format: t.color_format,
+                samples: vk::SampleCountFlags::TYPE_1,
+                usage: color_usage,
+                aspect: vk::ImageAspectFlags::COLOR,
+            },
+        )?;
+        let msaa = if t.samples != vk::SampleCountFlags::TYPE_1 {
+            note_image("multisampled colour", t.color_format, t.samples);
+            Some(Image::new(
+                device,
+                "multisampled colour",
+                ImageDesc {
+                    width: t.width,
+                    height: t.height,
+                    format: t.color_format,
+                    samples: t.samples,
+                    usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
+                    aspect: vk::ImageAspectFlags::COLOR,
+                },
+            )?)
+        } else {
+            None
+        };
+        let depth = match t.depth_format {
+            Some(format) => {
+                note_image("depth", format, t.samples);
+                Some(Image::new(
+                    device,
+                    "depth",
+                    ImageDesc {
+                        width: t.width,
+                        height: t.height,
+                        format,
+                        samples: t.samples,
+                        usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+                        aspect: vk::ImageAspectFlags::DEPTH,
+                    },
+                )?)
+            }
+            None => None,
+        };
+        let readback = Buffer::new(
+            device,
+            "readback",
+            readback_bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let timestamps = if device.timestamps {
+            Some(Timestamps::new(device)?)
+        } else {
+            None
+        };
+        let pool = CommandPool::new(device)?;
+        let cb = pool.allocate()?;
+        Ok(FrameSlot {
+            pool,
+            cb,
+            descriptors,
+            frame,
+            lights: light_buf,
+            objects: object_buf,
+            target,
+            msaa,
+            depth,
+            readback,
+            timestamps,
+            fence: Fence::new(device)?,
+            in_flight: None,
+        })
+    }
+
+    /// Writes this frame's uniforms; the slot must not be in flight.
+    pub fn write_uniforms(
+        &mut self,
+        frame: &FrameUniforms,
+        lights: &[GpuLight],
+        objects: &[GpuObject],
+    ) {
+        let f = bytemuck::bytes_of(frame);
+        self.frame.mapped_mut()[..f.len()].copy_from_slice(f);
+        let l: &[u8] = bytemuck::cast_slice(lights);
+        self.lights.mapped_mut()[..l.len()].copy_from_slice(l);
+        let o: &[u8] = bytemuck::cast_slice(objects);
+        self.objects.mapped_mut()[..o.len()].copy_from_slice(o);
+    }
+}

@@ -1,0 +1,241 @@
+//! Vertex and index data for a whole scene, uploaded once through a staging buffer.
+
+use super::buffer::Buffer;
+use super::commands::{CommandPool, Fence};
+use super::context::Device;
+use super::layout::{FlatVertex, SmoothVertex};
+use crate::scene::{Interpolation, Shading};
+use crate::shading::Prepared;
+use crate::Result;
+use ash::vk;
+use glam::DVec3;
+use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
+
+/// One indexed draw of one object.
+pub(crate) struct Draw {
+    pub object: u32,
+    pub shading: Shading,
+    pub interpolation: Interpolation,
+    pub first_index: u32,
+    pub index_count: u32,
+    pub vertex_offset: i32,
+}
+
+/// Vertex and index data for the whole scene, in one buffer pair per vertex layout.
+pub(crate) struct Geometry {
+    pub smooth: Vec<SmoothVertex>,
+    pub smooth_indices: Vec<u32>,
+    pub flat: Vec<FlatVertex>,
+    pub flat_indices: Vec<u32>,
+    pub draws: Vec<Draw>,
+}
+
+/// Device-local vertex and index buffers (absent where a layout has no data).
+pub(crate) struct Uploaded {
+    pub smooth_vertices: Option<Buffer>,
+    pub smooth_indices: Option<Buffer>,
+    pub flat_vertices: Option<Buffer>,
+    pub flat_indices: Option<Buffer>,
+}
+
+impl Uploaded {
+    /// The buffers, for `--explain`.
+    pub fn describe(&self) -> Vec<super::features::ResourceInfo> {
+        [
+            ("smooth vertices (position, normal)", &self.smooth_vertices),
+            ("smooth indices", &self.smooth_indices),
+            (
+                "flat vertices (position, centroid, normal)",
+                &self.flat_vertices,
+            ),
+            ("flat indices", &self.flat_indices),
+        ]
+        .into_iter()
+        .filter_map(|(name, b)| {
+            b.as_ref().map(|b| super::features::ResourceInfo {
+                kind: "buffer",
+                name: name.to_string(),
+                size: format!("{} bytes", b.len()),
+            })
+        })
+        .collect()
+    }
+}
+
+fn f3(v: DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+impl Geometry {
+    pub fn build(p: &Prepared) -> Self {
+        let mut g = Geometry {
+            smooth: Vec::new(),
+            smooth_indices: Vec::new(),
+            flat: Vec::new(),
+            flat_indices: Vec::new(),
+            draws: Vec::new(),
+        };
+        for (i, o) in p.objects.iter().enumerate() {
+            let m = &o.mesh;
+            if m.triangles.is_empty() {
+                continue;
+            }
+            match o.shading {
+                Shading::Flat => {
+                    // Each polygon gets its own corners, all carrying its centroid and normal.
+                    let base = g.flat.len() as i32;
+                    let first = g.flat_indices.len() as u32;
+                    let mut local = 0u32;
+                    for poly in &m.polygons {
+                        let corners = &m.polygon_vertices
+                            [poly.first as usize..(poly.first + poly.len) as usize];
+                        for &v in corners {
+                            g.flat.push(FlatVertex {
+                                position: f3(m.positions[v as usize]),
+                                centroid: f3(poly.centroid),
+                                normal: f3(poly.normal),
+                            });
+                        }
+                        for k in 1..poly.len.saturating_sub(1) {
+                            g.flat_indices
+                                .extend_from_slice(&[local, local + k, local + k + 1]);
+                        }
+                        local += poly.len;
+                    }
+                    g.draws.push(Draw {
+                        object: i as u32,
+                        shading: o.shading,
+                        interpolation: Interpolation::Perspective,
+                        first_index: first,
+                        index_count: g.flat_indices.len() as u32 - first,
+                        vertex_offset: base,
+                    });
+                }
+                Shading::Gouraud | Shading::Phong => {
+                    let base = g.smooth.len() as i32;
+                    let first = g.smooth_indices.len() as u32;
+                    g.smooth
+                        .extend(
+                            m.positions
+                                .iter()
+                                .zip(&m.normals)
+                                .map(|(pp, n)| SmoothVertex {
+                                    position: f3(*pp),
+                                    normal: f3(*n),
+                                }),
+                        );
+                    g.smooth_indices.extend(m.triangles.iter().flatten());
+                    g.draws.push(Draw {
+                        object: i as u32,
+                        shading: o.shading,
+                        interpolation: o.interpolation,
+                        first_index: first,
+                        index_count: g.smooth_indices.len() as u32 - first,
+                        vertex_offset: base,
+                    });
+                }
+            }
+        }
+        g
+    }
+
+    /// Copies everything through one staging buffer into device-local buffers.
+    pub fn upload(
+        &self,
+        device: &Arc<Device>,
+        pool: &CommandPool,
+        fence: &Fence,
+    ) -> Result<Uploaded> {
+        let parts: [(&[u8], vk::BufferUsageFlags, &str); 4] = [
+            (
+                bytemuck::cast_slice(&self.smooth),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "smooth vertices",
+            ),
+            (
+                bytemuck::cast_slice(&self.smooth_indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                "smooth indices",
+            ),
+            (
+                bytemuck::cast_slice(&self.flat),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "flat vertices",
+            ),
+            (
+                bytemuck::cast_slice(&self.flat_indices),
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                "flat indices",
+            ),
+        ];
+        let total: usize = parts.iter().map(|p| p.0.len()).sum();
+        if total == 0 {
+            return Ok(Uploaded {
+                smooth_vertices: None,
+                smooth_indices: None,
+                flat_vertices: None,
+                flat_indices: None,
+            });
+        }
+        let mut staging = Buffer::new(
+            device,
+            "staging",
+            total as u64,
+            vk::BufferUsageFlags::TRANSFER_SRC,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let mut out: Vec<Option<Buffer>> = Vec::new();
+        let cb = pool.begin()?;
+        let mut offset = 0usize;
+        for (bytes, usage, name) in parts {
+            if bytes.is_empty() {
+                out.push(None);
+                continue;
+            }
+            staging.mapped_mut()[offset..offset + bytes.len()].copy_from_slice(bytes);
+            let dst = Buffer::new(
+                device,
+                name,
+                bytes.len() as u64,
+                usage | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+            )?;
+            let region = vk::BufferCopy {
+                src_offset: offset as u64,
+                dst_offset: 0,
+                size: bytes.len() as u64,
+            };
+            // SAFETY: both buffers are live and the region lies inside each.
+            unsafe {
+                device
+                    .raw
+                    .cmd_copy_buffer(cb, staging.raw(), dst.raw(), &[region])
+            };
+            offset += bytes.len();
+            out.push(Some(dst));
+        }
+        let barrier = vk::MemoryBarrier2::default()
+            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+            .dst_stage_mask(
+                vk::PipelineStageFlags2::VERTEX_ATTRIBUTE_INPUT
+                    | vk::PipelineStageFlags2::INDEX_INPUT,
+            )
+            .dst_access_mask(
+                vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::INDEX_READ,
+            );
+        let barriers = [barrier];
+        let dep = vk::DependencyInfo::default().memory_barriers(&barriers);
+        // SAFETY: cb is recording outside a rendering scope.
+        unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
+        pool.submit_and_wait(cb, fence)?;
+        let mut it = out.into_iter();
+        Ok(Uploaded {
+            smooth_vertices: it.next().flatten(),
+            smooth_indices: it.next().flatten(),
+            flat_vertices: it.next().flatten(),
+            flat_indices: it.next().flatten(),
+        })
+    }
+}

@@ -1,0 +1,221 @@
+//! `sheen study`: error against run time for every technique and setting of a scene.
+//!
+//! The ground truth is rendered once by the analytic backend (with `ss x ss` supersampling,
+//! so MSAA's silhouettes are judged against converged coverage). Then every point of the
+//! sweep ([`sweep`]) is drawn on the one GPU renderer the caller made: `warmup` untimed
+//! frames, then `frames` timed ones, of which the medians are reported: GPU time from
+//! timestamp queries, the wall time of the draw, and — apart from the frame — pipeline
+//! build and upload. Images are rendered as EXR (float targets), so the error is the
+//! technique's, not 8-bit quantisation's.
+//!
+//! The study writes, into its folder: `images/<point>.png`, `ground_truth.png` and `.exr`,
+//! `study.csv`, `study.json` and the work-precision diagram `study.png` / `study.svg`
+//! ([`plot`]). Every file is written atomically.
+
+#![forbid(unsafe_code)]
+
+pub mod plot;
+pub mod sweep;
+pub mod table;
+
+use crate::compare::compare;
+use crate::image::{write_atomic, Format, Image};
+use crate::scene::{Scene, Study};
+use crate::{analytic, Error, Renderer, Result};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+use table::{Row, Summary};
+
+/// Where a running study is, for a progress bar.
+pub struct Progress<'a> {
+    /// Points done.
+    pub done: usize,
+    /// Points in all.
+    pub total: usize,
+    /// What is being drawn now.
+    pub label: &'a str,
+}
+
+/// Everything a study measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct Outcome {
+    /// The device that drew the points.
+    pub device: String,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// The sweep's settings.
+    pub study: Study,
+    /// Wall time of the ground truth (analytic, `ss x ss`).
+    pub ground_truth_ms: f64,
+    /// Renderer set-up (instance and device), once for the whole study.
+    pub setup_ms: f64,
+    /// What the x axis measures.
+    pub cost: &'static str,
+    /// One row per point.
+    pub points: Vec<Row>,
+    /// Per technique: cheapest at the target, best within the budget.
+    pub summary: Vec<Summary>,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Runs the study of `scene` (its `[study]` table, or `study` where given) on `renderer`,
+/// writing into `out` (created if missing).
+pub fn run(
+    scene: &Scene,
+    study: &Study,
+    renderer: &Renderer,
+    out: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Outcome> {
+    scene.validate()?;
+    analytic::check_representable(scene)?;
+    study
+        .check()
+        .map_err(|(k, m)| Error::scene(scene.file.clone(), format!("{k}: {m}")))?;
+    let images = out.join("images");
+    std::fs::create_dir_all(&images).map_err(|e| Error::io(&images, e))?;
+    let points = sweep::points(scene, study);
+    let total = points.len() + 1;
+    progress(Progress {
+        done: 0,
+        total,
+        label: "ground truth",
+    });
+    let t = Instant::now();
+    let truth = analytic::render(scene, study.ss)?;
+    let ground_truth_ms = t.elapsed().as_secs_f64() * 1e3;
+    truth.save(&out.join("ground_truth.exr"))?;
+    truth.save(&out.join("ground_truth.png"))?;
+    let mut rows = Vec::with_capacity(points.len());
+    let mut setup_ms = 0.0;
+    let mut has_timestamps = true;
+    for (k, config) in points.iter().enumerate() {
+        let label = config.label();
+        progress(Progress {
+            done: k + 1,
+            total,
+            label: &label,
+        });
+        let s = config.apply(scene);
+        let (mut gpu, mut wall, mut pipe, mut upload) = (vec![], vec![], vec![], vec![]);
+        let mut last: Option<Image> = None;
+        let mut triangles = 0;
+        for frame in 0..study.warmup + study.frames {
+            let r = renderer.render(&s, Format::Exr)?;
+            setup_ms = r.report.timings_ms.setup;
+            triangles = r.report.triangles;
+            if frame >= study.warmup {
+                let tm = r.report.timings_ms;
+                match tm.gpu {
+                    Some(g) => gpu.push(g),
+                    None => has_timestamps = false,
+                }
+                wall.push(tm.draw);
+                pipe.push(tm.pipelines);
+                upload.push(tm.upload);
+            }
+            last = Some(r.image);
+        }
+        let image = last.ok_or_else(|| Error::Usage("study.frames must be at least 1".into()))?;
+        let name = format!("images/{label}.png");
+        image.save(&out.join(&name))?;
+        rows.push(Row {
+            config: *config,
+            triangles,
+            gpu_ms: (!gpu.is_empty()).then(|| median(gpu)),
+            wall_ms: median(wall),
+            pipelines_ms: median(pipe),
+            upload_ms: median(upload),
+            error: compare(&image, &truth)?,
+            pareto: false,
+            image: name,
+        });
+    }
+    progress(Progress {
+        done: total,
+        total,
+        label: "writing",
+    });
+    table::mark_pareto(&mut rows);
+    let cost = if has_timestamps {
+        "GPU time per frame (ms, timestamp queries)"
+    } else {
+        "wall time per frame (ms; the queue has no timestamps)"
+    };
+    let summary = table::summarize(&rows, study.target_psnr_db, study.budget_ms);
+    let outcome = Outcome {
+        device: renderer.device_name(),
+        width: scene.output.width,
+        height: scene.output.height,
+        study: study.clone(),
+        ground_truth_ms,
+        setup_ms,
+        cost,
+        points: rows,
+        summary,
+    };
+    write(&outcome, scene, out)?;
+    Ok(outcome)
+}
+
+fn write(o: &Outcome, scene: &Scene, out: &Path) -> Result<()> {
+    write_atomic(&out.join("study.csv"), table::csv(&o.points).as_bytes())?;
+    let json_path = out.join("study.json");
+    let json = serde_json::to_string_pretty(o).map_err(|e| Error::Image {
+        path: json_path.clone(),
+        message: e.to_string(),
+    })?;
+    write_atomic(&json_path, json.as_bytes())?;
+    let name = scene
+        .file
+        .as_deref()
+        .and_then(Path::file_name)
+        .map_or("scene".to_string(), |n| n.to_string_lossy().into_owned());
+    let title = format!(
+        "Work-precision: {name}, {}x{}, {}",
+        o.width, o.height, o.device
+    );
+    let png_path = out.join("study.png");
+    let (png, svg) = plot::render(
+        &o.points,
+        &plot::Labels {
+            title: &title,
+            x: o.cost,
+        },
+        &png_path,
+    )?;
+    write_atomic(&png_path, &png)?;
+    write_atomic(&out.join("study.svg"), svg.as_bytes())
+}
+
+/// The summary table as text, for the terminal.
+pub fn summary_text(o: &Outcome) -> String {
+    table::summary_text(&o.summary, o.study.target_psnr_db, o.study.budget_ms)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_and_even() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert_eq!(median(vec![]), 0.0);
+    }
+}

@@ -1,0 +1,114 @@
+//! The points of a study: every combination of the swept axes, applied to a scene.
+
+use crate::scene::{Light, Scene, Shading, Study};
+use serde::Serialize;
+
+/// One configuration: the same for every object and every distributed light of the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+pub struct Config {
+    /// The technique.
+    pub shading: Shading,
+    /// Subdivisions of every built-in shape.
+    pub subdivisions: u32,
+    /// Samples of every rect and tube light; `None` when the scene has none.
+    pub samples: Option<u32>,
+    /// MSAA samples per pixel.
+    pub msaa: u32,
+}
+
+impl Config {
+    /// A file-name-safe label, e.g. `phong-s32-n16-m4`.
+    pub fn label(&self) -> String {
+        let n = self.samples.map_or(String::new(), |n| format!("-n{n}"));
+        format!(
+            "{}-s{}{n}-m{}",
+            self.shading.name(),
+            self.subdivisions,
+            self.msaa
+        )
+    }
+
+    /// `scene` with this configuration applied.
+    pub fn apply(&self, scene: &Scene) -> Scene {
+        let mut s = scene.clone();
+        s.output.msaa = self.msaa;
+        for o in &mut s.objects {
+            o.shading = self.shading;
+            o.subdivisions = self.subdivisions;
+        }
+        if let Some(n) = self.samples {
+            for l in &mut s.lights {
+                if let Light::Rect { samples, .. } | Light::Tube { samples, .. } = l {
+                    *samples = n;
+                }
+            }
+        }
+        s
+    }
+}
+
+/// Whether the scene has a rect or tube light (so the sample axis applies).
+pub fn has_distributed(scene: &Scene) -> bool {
+    scene
+        .lights
+        .iter()
+        .any(|l| matches!(l, Light::Rect { .. } | Light::Tube { .. }))
+}
+
+/// Every point, technique-major, then subdivisions, samples and MSAA.
+pub fn points(scene: &Scene, study: &Study) -> Vec<Config> {
+    let samples: Vec<Option<u32>> = if has_distributed(scene) {
+        study.samples.iter().map(|&n| Some(n)).collect()
+    } else {
+        vec![None]
+    };
+    let mut out = Vec::new();
+    for &shading in &study.shading {
+        for &subdivisions in &study.subdivisions {
+            for &n in &samples {
+                for &msaa in &study.msaa {
+                    out.push(Config {
+                        shading,
+                        subdivisions,
+                        samples: n,
+                        msaa,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_and_application() {
+        let scene = Scene::default_scene();
+        let study = Study {
+            shading: vec![Shading::Flat, Shading::Phong],
+            subdivisions: vec![8, 16],
+            samples: vec![1, 4, 16],
+            msaa: vec![1, 4],
+            ..Study::default()
+        };
+        let p = points(&scene, &study);
+        assert_eq!(p.len(), 2 * 2 * 3 * 2);
+        let s = p[5].apply(&scene);
+        assert_eq!(p[5].label(), "flat-s8-n16-m4");
+        assert!(s
+            .objects
+            .iter()
+            .all(|o| o.subdivisions == 8 && o.shading == Shading::Flat));
+        assert_eq!(s.output.msaa, 4);
+        assert!(s
+            .lights
+            .iter()
+            .any(|l| matches!(l, Light::Rect { samples: 16, .. })));
+        let mut plain = scene.clone();
+        plain.lights.retain(|l| matches!(l, Light::Point { .. }));
+        assert_eq!(points(&plain, &study).len(), 2 * 2 * 2);
+    }
+}

@@ -1,0 +1,302 @@
+//! Scene-driven specialization: the specialized pipelines give the same images as the
+//! generic ones, only what a scene uses is built, and batches of frames in flight give the
+//! same frames as rendering them one by one.
+
+mod common;
+use common::*;
+use sheen::image::{Format, Image};
+use sheen::{Backend, RenderOptions, Renderer, Scene};
+
+fn renderer(no_specialize: bool) -> Renderer {
+    let options = RenderOptions {
+        backend: Backend::Gpu,
+        validate: true,
+        no_specialize,
+        no_cache: true,
+        ..RenderOptions::default()
+    };
+    Renderer::new(&options)
+        .expect("a Vulkan device (install mesa-vulkan-drivers and vulkan-validationlayers)")
+}
+
+const SCENES: [&str; 4] = [
+    // One point light, no specular, no attenuation: most is compiled out.
+    r#"
+[output]
+width = 64
+height = 48
+[[light]]
+type = "point"
+position = [1.0, 2.0, 3.0]
+[[object]]
+mesh = "sphere"
+shading = "SHADING"
+subdivisions = 10
+[object.material]
+ks = [0.0, 0.0, 0.0]
+"#,
+    // Every light kind, attenuation, mixed specular models in one pipeline.
+    r#"
+[output]
+width = 64
+height = 48
+[[light]]
+type = "tube"
+from = [-1.0, 2.0, 1.0]
+to = [1.0, 2.0, 1.0]
+samples = 5
+attenuation = [1.0, 0.2, 0.1]
+[[light]]
+type = "directional"
+direction = [0.3, -1.0, -0.5]
+intensity = [0.4, 0.4, 0.4]
+[[light]]
+type = "rect"
+center = [0.0, 3.0, 2.0]
+edge_u = [1.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, 1.0]
+samples = 4
+[[light]]
+type = "point"
+position = [-2.0, 1.0, 3.0]
+attenuation = [0.5, 0.0, 0.05]
+[[object]]
+mesh = "torus"
+shading = "SHADING"
+translate = [-0.8, 0.0, 0.0]
+[object.material]
+specular = "blinn"
+[[object]]
+mesh = "cube"
+shading = "SHADING"
+subdivisions = 3
+scale = [0.5, 0.5, 0.5]
+translate = [0.9, 0.0, 0.0]
+"#,
+    // Orthographic, screen interpolation, MSAA.
+    r#"
+[output]
+width = 48
+height = 48
+msaa = 4
+[camera]
+projection = "orthographic"
+view_height = 3.0
+[[light]]
+type = "directional"
+[[object]]
+mesh = "sphere"
+shading = "SHADING"
+interpolation = "screen"
+"#,
+    // A single plane: no depth target at all.
+    r#"
+[output]
+width = 48
+height = 48
+[camera]
+position = [0.0, 3.0, 3.0]
+[[light]]
+type = "point"
+position = [0.0, 1.0, 0.0]
+[[object]]
+mesh = "plane"
+shading = "SHADING"
+subdivisions = 4
+"#,
+];
+
+#[test]
+fn specialized_and_generic_pipelines_give_identical_images() {
+    let (spec, generic) = (renderer(false), renderer(true));
+    for (i, text) in SCENES.iter().enumerate() {
+        for shading in ["flat", "gouraud", "phong"] {
+            let s = scene(&text.replace("SHADING", shading));
+            for format in [Format::Png, Format::Exr] {
+                let a = spec
+                    .render(&s, format)
+                    .unwrap_or_else(|e| panic!("scene {i} {shading}: {e}"));
+                let b = generic
+                    .render(&s, format)
+                    .unwrap_or_else(|e| panic!("scene {i} {shading}: {e}"));
+                if a.image != b.image {
+                    let dir =
+                        save_artifacts(&format!("specialize-{i}-{shading}"), &a.image, &b.image);
+                    panic!("scene {i} {shading} {format:?}: specialized and generic images differ; see {}", dir.display());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn specialization_follows_the_scene_and_is_reported() {
+    let r = renderer(false);
+    let out = r
+        .render(
+            &scene(&SCENES[0].replace("SHADING", "gouraud")),
+            Format::Png,
+        )
+        .unwrap();
+    let json = serde_json::to_value(&out.report).unwrap();
+    let pipelines = json["pipelines"].as_array().unwrap();
+    assert_eq!(
+        pipelines.len(),
+        1,
+        "only the gouraud pipeline is built: {json}"
+    );
+    let spec = &pipelines[0]["specialization"];
+    assert_eq!(spec["point_lights"], 1);
+    assert_eq!(spec["directional_lights"], 0);
+    assert_eq!(spec["specular"], false);
+    assert_eq!(spec["attenuation"], false);
+    let left_out: Vec<&str> = json["left_out"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    for needle in [
+        "flat pipeline",
+        "phong pipeline",
+        "specular term",
+        "attenuation",
+        "multisampled",
+        "float colour target",
+    ] {
+        assert!(
+            left_out.iter().any(|l| l.contains(needle)),
+            "left_out lacks {needle:?}: {left_out:?}"
+        );
+    }
+    let resources = json["resources"].as_array().unwrap();
+    assert!(
+        resources.iter().any(|r| r["name"] == "depth"),
+        "a sphere needs depth"
+    );
+    assert!(!resources
+        .iter()
+        .any(|r| r["name"].as_str().unwrap().contains("multisampled")));
+
+    // Second scene: everything on, and blinn + phong in one pipeline.
+    let out = r
+        .render(&scene(&SCENES[1].replace("SHADING", "phong")), Format::Exr)
+        .unwrap();
+    let json = serde_json::to_value(&out.report).unwrap();
+    let spec = &json["pipelines"][0]["specialization"];
+    assert_eq!(
+        (
+            spec["point_lights"].as_u64(),
+            spec["directional_lights"].as_u64(),
+            spec["rect_samples"].as_u64(),
+            spec["tube_samples"].as_u64()
+        ),
+        (Some(1), Some(1), Some(4), Some(5))
+    );
+    assert_eq!(spec["specular_model"], "per-object");
+    assert_eq!(spec["attenuation"], true);
+
+    // The lone plane draws without a depth target.
+    let out = r
+        .render(&scene(&SCENES[3].replace("SHADING", "flat")), Format::Png)
+        .unwrap();
+    let json = serde_json::to_value(&out.report).unwrap();
+    assert!(
+        !json["resources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|r| r["name"] == "depth"),
+        "{json}"
+    );
+}
+
+#[test]
+fn frames_in_flight_match_frames_rendered_one_by_one() {
+    let text = r#"
+[output]
+width = 64
+height = 48
+[[light]]
+type = "point"
+position = [2.0, 2.0, 3.0]
+[[object]]
+mesh = "torus"
+shading = "phong"
+rotate_degrees = [40.0, 0.0, 0.0]
+[animation]
+frames = 5
+[[animation.key]]
+frame = 0
+position = [0.0, 1.0, 4.0]
+[[animation.key]]
+frame = 4
+position = [3.0, 2.0, 2.0]
+"#;
+    let s = scene(text);
+    let r = renderer(false);
+    let dir = std::env::temp_dir().join(format!("sheen-batch-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let stats =
+        sheen::batch::render_animation(&r, &s, 0..5, &dir.join("f-##.png"), |_| ()).unwrap();
+    assert_eq!(stats.frames, 5);
+    let anim = s.animation.clone().unwrap();
+    let mut previous: Option<Image> = None;
+    for k in 0..5u32 {
+        let mut one = s.clone();
+        one.camera = anim.camera_at(&s.camera, k);
+        one.animation = None;
+        let expect = r.render(&one, Format::Png).unwrap().image;
+        let got = Image::load(&dir.join(format!("f-{k:02}.png"))).unwrap();
+        assert_eq!(
+            got.rgba8(),
+            expect.rgba8(),
+            "frame {k} differs from a single render of its camera"
+        );
+        if let Some(p) = &previous {
+            assert_ne!(p.rgba8(), got.rgba8(), "the camera moves, so frames differ");
+        }
+        previous = Some(got);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn pipeline_cache_persists_between_renderers() {
+    let dir = std::env::temp_dir().join(format!("sheen-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // No other test of this binary reads SHEEN_CACHE_DIR (they all use no_cache), so
+    // setting it here races with nothing.
+    std::env::set_var("SHEEN_CACHE_DIR", &dir);
+    let options = RenderOptions {
+        validate: true,
+        ..RenderOptions::default()
+    };
+    let s: Scene = scene(&SCENES[0].replace("SHADING", "phong"));
+    let first = Renderer::new(&options)
+        .unwrap()
+        .render(&s, Format::Png)
+        .unwrap();
+    let second = Renderer::new(&options)
+        .unwrap()
+        .render(&s, Format::Png)
+        .unwrap();
+    let cache =
+        |r: &sheen::Rendered| serde_json::to_value(&r.report).unwrap()["pipeline_cache"].clone();
+    assert_eq!(
+        cache(&first)["loaded_bytes"],
+        0,
+        "a fresh cache folder starts cold"
+    );
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
+    assert_eq!(files.len(), 1, "one cache file per device and driver");
+    let written = files[0].metadata().unwrap().len();
+    assert!(written >= 32, "the cache file holds at least its header");
+    assert_eq!(
+        cache(&second)["loaded_bytes"].as_u64(),
+        Some(written),
+        "the second renderer loads what the first saved"
+    );
+    assert_eq!(first.image, second.image);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,164 @@
+//! `sheen study` and the analytic backend through the command line: the files a study
+//! writes, and one-line errors that leave nothing behind.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn sheen() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sheen"));
+    c.env("SHEEN_VALIDATE", "1");
+    c
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("target/test-artifacts")
+        .join(format!("{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("target/ is writable");
+    d
+}
+
+const SCENE: &str = r#"
+[output]
+width = 48
+height = 36
+[[light]]
+type = "point"
+position = [2.0, 3.0, 4.0]
+[[light]]
+type = "tube"
+from = [-1.0, 3.0, 1.0]
+to = [1.0, 3.0, 1.0]
+samples = 4
+[[object]]
+mesh = "sphere"
+[study]
+subdivisions = [8, 16]
+samples = [1, 8]
+msaa = [1]
+frames = 1
+warmup = 0
+ss = 2
+"#;
+
+#[test]
+fn study_writes_the_table_the_json_the_diagram_and_every_image() {
+    let dir = scratch("study");
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, SCENE).unwrap();
+    let out = dir.join("out");
+    let r = sheen()
+        .args([
+            "study",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{}\n{stdout}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(stdout.contains("studied 12 points"), "{stdout}");
+    assert!(stdout.contains("cheapest at PSNR"), "{stdout}");
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "{csv}");
+    assert!(
+        csv.lines().skip(1).any(|l| l.contains(",true,")),
+        "a Pareto point"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let points = json["points"].as_array().unwrap();
+    assert_eq!(points.len(), 12);
+    for p in points {
+        assert!(p["gpu_ms"].as_f64().is_some_and(|g| g > 0.0), "{p}");
+        assert!(p["triangles"].as_u64().unwrap() > 0);
+        assert!(out.join(p["image"].as_str().unwrap()).is_file());
+    }
+    // Finer tessellation is closer to the truth for Phong at equal samples.
+    let rmse = |sh: &str, s: u64| {
+        points
+            .iter()
+            .find(|p| p["shading"] == sh && p["subdivisions"] == s && p["samples"] == 8)
+            .map(|p| p["error"]["all"]["rmse"].as_f64().unwrap())
+            .unwrap()
+    };
+    assert!(rmse("phong", 16) < rmse("phong", 8));
+    let png = image::open(out.join("study.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (900, 600));
+    let svg = std::fs::read_to_string(out.join("study.svg")).unwrap();
+    assert!(
+        svg.contains("<svg") && svg.contains("GPU time"),
+        "axis label in the SVG"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_study_values_and_obj_scenes_fail_in_one_line_without_output() {
+    let dir = scratch("study-bad");
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, SCENE.replace("msaa = [1]", "msaa = [3]")).unwrap();
+    let out = dir.join("out");
+    let r = sheen()
+        .args([
+            "study",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(err.contains("study.msaa: 3 is not 1, 2, 4 or 8"), "{err}");
+    assert!(!out.exists());
+
+    let obj = dir.join("o.toml");
+    std::fs::write(
+        &obj,
+        format!(
+            "[[object]]\nmesh = {:?}\n",
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("assets/pyramid.obj")
+                .display()
+                .to_string()
+        ),
+    )
+    .unwrap();
+    let png = dir.join("o.png");
+    std::fs::write(&png, b"old").unwrap();
+    let r = sheen()
+        .args([
+            "render",
+            obj.to_str().unwrap(),
+            "--backend",
+            "analytic",
+            "-o",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1));
+    assert_eq!(
+        err.trim()
+            .lines()
+            .filter(|l| !l.contains("conformant"))
+            .count(),
+        1,
+        "{err}"
+    );
+    assert!(
+        err.contains("object[0].mesh:")
+            && err.contains("the analytic backend draws only built-in shapes"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(&png).unwrap(), b"old");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
