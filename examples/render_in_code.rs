@@ -9,12 +9,26 @@ use sheen::scene::{Light, Material, Object, Output, Shading, SpecularModel};
 use sheen::{Backend, RenderOptions, Renderer, Scene};
 
 fn main() -> Result<(), sheen::Error> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "render_in_code.png".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "render_in_code.png".into());
     let mut scene = Scene {
-        output: Output { width: 320, height: 200, background: [0.02, 0.02, 0.05], ..Output::default() },
+        output: Output {
+            width: 320,
+            height: 200,
+            background: [0.02, 0.02, 0.05],
+            ..Output::default()
+        },
         lights: vec![
-            Light::Point { position: [2.0, 3.0, 4.0], intensity: [1.0, 0.95, 0.9], attenuation: [1.0, 0.0, 0.01] },
-            Light::Directional { direction: [-1.0, -0.5, -0.8], intensity: [0.2, 0.25, 0.35] },
+            Light::Point {
+                position: [2.0, 3.0, 4.0],
+                intensity: [1.0, 0.95, 0.9],
+                attenuation: [1.0, 0.0, 0.01],
+            },
+            Light::Directional {
+                direction: [-1.0, -0.5, -0.8],
+                intensity: [0.2, 0.25, 0.35],
+            },
         ],
         ..Scene::default()
     };
@@ -23,16 +37,28 @@ fn main() -> Result<(), sheen::Error> {
             shading,
             subdivisions: 16,
             translate: [-2.2 + 2.2 * i as f64, 0.0, 0.0],
-            material: Material { kd: [0.2, 0.5, 0.8], specular: SpecularModel::Blinn, shininess: 64.0, ..Material::default() },
+            material: Material {
+                kd: [0.2, 0.5, 0.8],
+                specular: SpecularModel::Blinn,
+                shininess: 64.0,
+                ..Material::default()
+            },
             ..Object::new("torus")
         });
-        scene.objects.last_mut().expect("just pushed").rotate_degrees = [60.0, 0.0, 0.0];
+        scene
+            .objects
+            .last_mut()
+            .expect("just pushed")
+            .rotate_degrees = [60.0, 0.0, 0.0];
     }
     scene.validate()?;
 
     // One renderer, many renders: the device is created once.
     let gpu = Renderer::new(&RenderOptions::default())?;
-    let cpu = Renderer::new(&RenderOptions { backend: Backend::Cpu, ..RenderOptions::default() })?;
+    let cpu = Renderer::new(&RenderOptions {
+        backend: Backend::Cpu,
+        ..RenderOptions::default()
+    })?;
     let a = gpu.render(&scene, Format::Exr)?;
     let b = cpu.render(&scene, Format::Exr)?;
     let c = compare(&a.image, &b.image)?;
@@ -52,7 +78,10 @@ fn main() -> Result<(), sheen::Error> {
     png.save(out.as_ref())?;
     println!("wrote {out}");
     if c.interior.max_abs > 1e-4 {
-        return Err(sheen::Error::Usage(format!("GPU and reference disagree by {:.2e}", c.interior.max_abs)));
+        return Err(sheen::Error::Usage(format!(
+            "GPU and reference disagree by {:.2e}",
+            c.interior.max_abs
+        )));
     }
     Ok(())
 }

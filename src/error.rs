@@ -160,3 +160,30 @@ impl Error {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ash::vk::Result as R;
+
+    #[test]
+    fn vulkan_failures_say_what_to_do() {
+        let msg = |result: R| {
+            Error::Vulkan {
+                call: "vkAllocateMemory",
+                result: result.into(),
+            }
+            .to_string()
+        };
+        assert!(msg(R::ERROR_OUT_OF_DEVICE_MEMORY).contains("lower the resolution"));
+        assert!(msg(R::ERROR_OUT_OF_HOST_MEMORY).contains("lower the resolution"));
+        assert!(msg(R::ERROR_DEVICE_LOST).contains("--device"));
+        assert!(msg(R::ERROR_INCOMPATIBLE_DRIVER).contains("mesa-vulkan-drivers"));
+        assert!(msg(R::ERROR_DEVICE_LOST).starts_with("vkAllocateMemory failed: "));
+        let alloc = Error::Allocation {
+            what: "colour target".into(),
+            message: "out of memory".into(),
+        };
+        assert!(alloc.to_string().contains("lower the resolution"));
+    }
+}

@@ -165,9 +165,22 @@ impl Image {
         };
         match format {
             Format::Png => {
-                let buf = image::RgbaImage::from_raw(self.width, self.height, self.rgba8())
-                    .expect("invariant: pixel buffer matches the image size");
-                buf.write_to(&mut out, image::ImageFormat::Png)
+                use image::ImageEncoder as _;
+                // Fast deflate with adaptive filters, stated rather than left to the crate's
+                // default: encoding is a large part of a frame's host cost (8-17 ms at 1080p
+                // here), and renders of gradients on a flat background compress well anyway.
+                let encoder = image::codecs::png::PngEncoder::new_with_quality(
+                    &mut out,
+                    image::codecs::png::CompressionType::Fast,
+                    image::codecs::png::FilterType::Adaptive,
+                );
+                encoder
+                    .write_image(
+                        &self.rgba8(),
+                        self.width,
+                        self.height,
+                        image::ExtendedColorType::Rgba8,
+                    )
                     .map_err(err)?;
             }
             Format::Exr => {

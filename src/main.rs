@@ -217,7 +217,10 @@ impl ThresholdArgs {
             Some(s) => {
                 let bad = || anyhow!("--flip-percentile {s:?}: expected P:T, e.g. 99:0.1");
                 let (p, t) = s.split_once(':').ok_or_else(bad)?;
-                let (p, t): (f64, f64) = (p.trim().parse().map_err(|_| bad())?, t.trim().parse().map_err(|_| bad())?);
+                let (p, t): (f64, f64) = (
+                    p.trim().parse().map_err(|_| bad())?,
+                    t.trim().parse().map_err(|_| bad())?,
+                );
                 if !(0.0..=100.0).contains(&p) {
                     return Err(bad());
                 }
@@ -236,7 +239,11 @@ impl ThresholdArgs {
     }
 
     fn any(&self) -> bool {
-        self.max_abs.is_some() || self.max_rmse.is_some() || self.min_psnr.is_some() || self.flip_mean.is_some() || self.flip_percentile.is_some()
+        self.max_abs.is_some()
+            || self.max_rmse.is_some()
+            || self.min_psnr.is_some()
+            || self.flip_mean.is_some()
+            || self.flip_percentile.is_some()
     }
 }
 
@@ -260,7 +267,11 @@ fn main() {
     if let Err(e) = run(cli, start) {
         let msg = format!("{e:#}").replace('\n', " ");
         eprintln!("sheen: {msg}");
-        let code = if e.downcast_ref::<Failed>().is_some() || !checks { 1 } else { 2 };
+        let code = if e.downcast_ref::<Failed>().is_some() || !checks {
+            1
+        } else {
+            2
+        };
         std::process::exit(code);
     }
 }
@@ -448,12 +459,23 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             }
             Ok(())
         }
-        Command::Compare { a, b, diff, report, thresholds, artifacts } => {
+        Command::Compare {
+            a,
+            b,
+            diff,
+            report,
+            thresholds,
+            artifacts,
+        } => {
             let (ia, ib) = (Image::load(&a)?, Image::load(&b)?);
             let limits = thresholds.thresholds()?;
             let c = compare_images(&ia, &ib)?;
             print_comparison(&b.display().to_string(), &c);
-            let verdict = if thresholds.any() { Some(sheen::golden::evaluate(&ia, &ib, &limits)?) } else { None };
+            let verdict = if thresholds.any() {
+                Some(sheen::golden::evaluate(&ia, &ib, &limits)?)
+            } else {
+                None
+            };
             if let Some(d) = diff {
                 let heat = sheen::heatmap::heatmap_with_legend(&ia, &ib)?;
                 heat.save(&d)?;
@@ -467,10 +489,21 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             }
             match verdict {
                 Some(v) if !v.pass => {
-                    let name = a.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "image".into());
+                    let name = a
+                        .file_stem()
+                        .map(|s| s.to_string_lossy().into_owned())
+                        .unwrap_or_else(|| "image".into());
                     let files = sheen::golden::write_artifacts(&artifacts, &name, &ia, &ib)?;
-                    let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
-                    Err(Failed(format!("{} vs {}: {} (artifacts: {})", a.display(), b.display(), v.line(), names.join(", "))).into())
+                    let names: Vec<String> =
+                        files.iter().map(|f| f.display().to_string()).collect();
+                    Err(Failed(format!(
+                        "{} vs {}: {} (artifacts: {})",
+                        a.display(),
+                        b.display(),
+                        v.line(),
+                        names.join(", ")
+                    ))
+                    .into())
                 }
                 Some(v) => {
                     println!("{}", v.line());
@@ -479,24 +512,50 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 None => Ok(()),
             }
         }
-        Command::Test { dir, bless, junit, artifacts, device, cpu } => {
+        Command::Test {
+            dir,
+            bless,
+            junit,
+            artifacts,
+            device,
+            cpu,
+        } => {
             if let Some(j) = &junit {
                 check_writable(j)?;
             }
-            let options = RenderOptions { backend: if cpu { Backend::Cpu } else { Backend::Gpu }, device, ..RenderOptions::default() };
+            let options = RenderOptions {
+                backend: if cpu { Backend::Cpu } else { Backend::Gpu },
+                device,
+                ..RenderOptions::default()
+            };
             let renderer = Renderer::new(&options)?;
             let bless = bless || sheen::golden::bless_from_env();
-            let cases = sheen::suite::run(&dir, &renderer, bless, &artifacts, |c| eprintln!("sheen: {}: {}", c.name, c.line()))?;
+            let cases = sheen::suite::run(&dir, &renderer, bless, &artifacts, |c| {
+                eprintln!("sheen: {}: {}", c.name, c.line())
+            })?;
             print!("{}", sheen::suite::table(&cases));
             if let Some(j) = junit {
-                let suite = dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "sheen".into());
+                let suite = dir
+                    .file_name()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "sheen".into());
                 write_atomic(&j, sheen::suite::junit(&suite, &cases).as_bytes())?;
             }
-            let failed: Vec<&str> = cases.iter().filter(|c| !c.passed()).map(|c| c.name.as_str()).collect();
+            let failed: Vec<&str> = cases
+                .iter()
+                .filter(|c| !c.passed())
+                .map(|c| c.name.as_str())
+                .collect();
             if failed.is_empty() {
                 Ok(())
             } else {
-                Err(Failed(format!("{} of {} scenes failed: {}", failed.len(), cases.len(), failed.join(", "))).into())
+                Err(Failed(format!(
+                    "{} of {} scenes failed: {}",
+                    failed.len(),
+                    cases.len(),
+                    failed.join(", ")
+                ))
+                .into())
             }
         }
         Command::Study {
@@ -580,7 +639,7 @@ fn render_one(
                 },
                 ..options.clone()
             };
-            let r = Renderer::new(&ref_options)?.render(&scene_data, format)?;
+            let r = Renderer::new(&ref_options)?.render(scene_data, format)?;
             Some((word.to_string(), r.image))
         }
         Some(path) => Some((path.to_string(), Image::load(Path::new(path))?)),

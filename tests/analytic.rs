@@ -341,3 +341,70 @@ mesh = "pyramid.obj"
         "{e}"
     );
 }
+
+#[test]
+fn each_pixel_sees_the_object_a_fine_tessellation_shows_in_perspective() {
+    // Ambient only, one colour per object, so the colour names the object a pixel sees.
+    // Overlapping shapes, a tilted perspective view and a plane seen from above test the ray
+    // set-up, the object-space transforms and nearest-hit selection against the rasterizer.
+    let obj = |mesh: &str, t: [f64; 3], r: [f64; 3], s: f64, c: [f64; 3]| {
+        format!(
+            "[[object]]\nmesh = \"{mesh}\"\nsubdivisions = 256\ntranslate = {t:?}\n\
+             rotate_degrees = {r:?}\nscale = [{s}, {s}, {s}]\n[object.material]\nka = {c:?}\n\
+             kd = [0.0, 0.0, 0.0]\nks = [0.0, 0.0, 0.0]\n"
+        )
+    };
+    let text = [
+        "[output]\nwidth = 80\nheight = 60\n[camera]\nposition = [1.5, 2.5, 5.0]\n\
+         fov_y_degrees = 40.0\n[ambient]\nintensity = [1.0, 1.0, 1.0]\n"
+            .to_string(),
+        obj(
+            "plane",
+            [0.0, -1.0, 0.0],
+            [0.0, 20.0, 0.0],
+            3.0,
+            [1.0, 0.0, 0.0],
+        ),
+        obj(
+            "cube",
+            [-0.8, -0.4, -0.5],
+            [0.0, 30.0, 10.0],
+            0.6,
+            [0.0, 1.0, 0.0],
+        ),
+        obj("sphere", [0.3, 0.0, 0.2], [0.0; 3], 0.8, [0.0, 0.0, 1.0]),
+        obj(
+            "torus",
+            [0.6, 0.1, 0.6],
+            [70.0, 0.0, 20.0],
+            1.0,
+            [1.0, 1.0, 0.0],
+        ),
+    ]
+    .concat();
+    let s = scene(&text);
+    let truth = analytic(&s, 1);
+    let raster = cpu(&s, Format::Exr);
+    let (w, h) = (80i64, 60i64);
+    let colour = |img: &Image, x: i64, y: i64| img.pixel(x as u32, y as u32);
+    let mut checked = 0;
+    let mut seen = std::collections::HashMap::new();
+    for y in 1..h - 1 {
+        for x in 1..w - 1 {
+            // Only where the truth's 3x3 neighbourhood shows one object: a fine tessellation
+            // may move an edge by a fraction of a pixel, never further.
+            let c = colour(&truth, x, y);
+            let uniform = (-1..=1).all(|dy| (-1..=1).all(|dx| colour(&truth, x + dx, y + dy) == c));
+            if !uniform {
+                continue;
+            }
+            checked += 1;
+            *seen.entry(c.map(f32::to_bits)).or_insert(0) += 1;
+            assert_eq!(colour(&raster, x, y), c, "pixel ({x}, {y})");
+        }
+    }
+    assert!(checked > 2000, "{checked}");
+    // Every object and the background are seen somewhere.
+    assert_eq!(seen.len(), 5, "{seen:?}");
+    assert!(seen.values().all(|&n| n >= 30), "{seen:?}");
+}

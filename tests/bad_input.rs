@@ -86,6 +86,7 @@ fn bad_scene_values_name_key_and_value() {
         ("near0.toml", "[camera]\nnear = 0.0\n".into(), &["camera.near", "0"]),
         ("nearneg.toml", "[camera]\nnear = -1.0\n".into(), &["camera.near", "-1"]),
         ("nearfar.toml", "[camera]\nnear = 10.0\nfar = 10.0\n".into(), &["camera.far", "10"]),
+        ("tinynear.toml", "[camera]\nnear = 1e-40\n".into(), &["camera.near", "underflows"]),
         ("msaa.toml", "[output]\nmsaa = 3\n".into(), &["output.msaa", "3"]),
         ("width0.toml", "[output]\nwidth = 0\n".into(), &["output.width", "0"]),
         ("width.toml", "[output]\nwidth = 16385\n".into(), &["output.width", "16385", "16384"]),

@@ -7,7 +7,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn sheen(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sheen")).args(args).current_dir(dir).env("NODEVICE_SELECT", "1").env_remove("SHEEN_BLESS").output().expect("sheen runs")
+    Command::new(env!("CARGO_BIN_EXE_sheen"))
+        .args(args)
+        .current_dir(dir)
+        .env("NODEVICE_SELECT", "1")
+        .env_remove("SHEEN_BLESS")
+        .output()
+        .expect("sheen runs")
 }
 
 fn tempdir(name: &str) -> PathBuf {
@@ -18,15 +24,28 @@ fn tempdir(name: &str) -> PathBuf {
 }
 
 fn text(o: &Output) -> String {
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 /// A 16x16 grey image, and the same with one channel of one pixel raised by 20 codes.
 fn pair(dir: &Path) -> f64 {
-    let a = vec![128u8, 128, 128, 255].repeat(256);
+    let a = [128u8, 128, 128, 255].repeat(256);
     let mut b = a.clone();
     b[(5 * 16 + 7) * 4] = 148;
-    let save = |name: &str, px: Vec<u8>| Image { width: 16, height: 16, pixels: sheen::image::Pixels::Rgba8(px), encoding: Encoding::Linear }.save(&dir.join(name)).unwrap();
+    let save = |name: &str, px: Vec<u8>| {
+        Image {
+            width: 16,
+            height: 16,
+            pixels: sheen::image::Pixels::Rgba8(px),
+            encoding: Encoding::Linear,
+        }
+        .save(&dir.join(name))
+        .unwrap()
+    };
     save("a.png", a);
     save("b.png", b);
     20.0 / 255.0
@@ -47,22 +66,62 @@ fn compare_thresholds_just_inside_pass_and_just_outside_fail() {
         ("--min-psnr".into(), format!("{}", psnr + 0.001), "psnr"),
     ];
     for (flag, value, expect) in &cases {
-        let o = sheen(&d, &["compare", "a.png", "b.png", flag, value, "--artifacts", "art"]);
+        let o = sheen(
+            &d,
+            &[
+                "compare",
+                "a.png",
+                "b.png",
+                flag,
+                value,
+                "--artifacts",
+                "art",
+            ],
+        );
         if *expect == "pass" {
             assert_eq!(o.status.code(), Some(0), "{flag} {value}: {}", text(&o));
         } else {
             assert_eq!(o.status.code(), Some(1), "{flag} {value}: {}", text(&o));
-            let line = String::from_utf8_lossy(&o.stderr).lines().find(|l| l.starts_with("sheen: ")).unwrap_or_default().to_string();
-            assert!(line.contains(expect) && (line.contains("exceeds") || line.contains("below")), "{line}");
+            let line = String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .find(|l| l.starts_with("sheen: "))
+                .unwrap_or_default()
+                .to_string();
+            assert!(
+                line.contains(expect) && (line.contains("exceeds") || line.contains("below")),
+                "{line}"
+            );
         }
     }
     for f in ["a-actual.png", "a-expected.png", "a-diff.png"] {
         assert!(d.join("art").join(f).exists(), "{f} not written on failure");
     }
     // FLIP: identical images have mean 0; these differ in one pixel.
-    let o = sheen(&d, &["compare", "a.png", "a.png", "--flip-mean", "0", "--artifacts", "art2"]);
+    let o = sheen(
+        &d,
+        &[
+            "compare",
+            "a.png",
+            "a.png",
+            "--flip-mean",
+            "0",
+            "--artifacts",
+            "art2",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    let o = sheen(&d, &["compare", "a.png", "b.png", "--flip-percentile", "100:0.0001", "--artifacts", "art2"]);
+    let o = sheen(
+        &d,
+        &[
+            "compare",
+            "a.png",
+            "b.png",
+            "--flip-percentile",
+            "100:0.0001",
+            "--artifacts",
+            "art2",
+        ],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     // Usage and I/O errors exit 2.
     let o = sheen(&d, &["compare", "a.png", "missing.png", "--max-abs", "0.1"]);
@@ -79,16 +138,31 @@ fn copy_suite(to: &Path) {
     }
     // The suite's OBJ path is relative to examples/suite; keep it resolvable.
     let scene = to.join("pyramid_tube.toml");
-    let fixed = std::fs::read_to_string(&scene).unwrap().replace("../../assets/", &format!("{}/assets/", env!("CARGO_MANIFEST_DIR")));
+    let fixed = std::fs::read_to_string(&scene).unwrap().replace(
+        "../../assets/",
+        &format!("{}/assets/", env!("CARGO_MANIFEST_DIR")),
+    );
     std::fs::write(&scene, fixed).unwrap();
 }
 
 #[test]
 fn the_example_suite_passes_fails_when_perturbed_and_bless_repairs_it() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let o = sheen(&root, &["test", "examples/suite", "--artifacts", "target/sheen-artifacts"]);
+    let o = sheen(
+        &root,
+        &[
+            "test",
+            "examples/suite",
+            "--artifacts",
+            "target/sheen-artifacts",
+        ],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("3 passed, 0 failed"), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("3 passed, 0 failed"),
+        "{}",
+        text(&o)
+    );
 
     let d = tempdir("suite");
     let suite = d.join("suite");
@@ -106,16 +180,29 @@ fn the_example_suite_passes_fails_when_perturbed_and_bless_repairs_it() {
         }
     }
     img.save(&golden).unwrap();
-    let o = sheen(&d, &["test", "suite", "--junit", "j.xml", "--artifacts", "art"]);
+    let o = sheen(
+        &d,
+        &["test", "suite", "--junit", "j.xml", "--artifacts", "art"],
+    );
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     let out = text(&o);
-    assert!(out.contains("spheres") && out.contains("max_abs") && out.contains("exceeds"), "{out}");
+    assert!(
+        out.contains("spheres") && out.contains("max_abs") && out.contains("exceeds"),
+        "{out}"
+    );
     assert!(out.contains("2 passed, 1 failed"), "{out}");
-    for f in ["spheres-actual.png", "spheres-expected.png", "spheres-diff.png"] {
+    for f in [
+        "spheres-actual.png",
+        "spheres-expected.png",
+        "spheres-diff.png",
+    ] {
         assert!(d.join("art").join(f).exists(), "{f} missing");
     }
     let junit = std::fs::read_to_string(d.join("j.xml")).unwrap();
-    assert!(junit.contains("tests=\"3\" failures=\"1\"") && junit.contains("<failure"), "{junit}");
+    assert!(
+        junit.contains("tests=\"3\" failures=\"1\"") && junit.contains("<failure"),
+        "{junit}"
+    );
     // Bless rewrites the golden; then the suite passes again.
     let o = sheen(&d, &["test", "suite", "--bless"]);
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
@@ -135,7 +222,10 @@ fn assert_matches_passes_on_a_match_and_panics_with_artifacts_on_a_mismatch() {
     let d = tempdir("assert");
     pair(&d);
     let a = Image::load(&d.join("a.png")).unwrap();
-    let t = sheen::testing::Thresholds { max_abs: Some(0.01), ..Default::default() };
+    let t = sheen::testing::Thresholds {
+        max_abs: Some(0.01),
+        ..Default::default()
+    };
     sheen::testing::assert_matches(&a, d.join("a.png"), &t);
     std::env::set_var("SHEEN_ARTIFACTS", d.join("art"));
     let r = std::panic::catch_unwind(|| sheen::testing::assert_matches(&a, d.join("b.png"), &t));
@@ -143,7 +233,10 @@ fn assert_matches_passes_on_a_match_and_panics_with_artifacts_on_a_mismatch() {
         Err(e) => e.downcast_ref::<String>().cloned().unwrap_or_default(),
         Ok(()) => panic!("a 20-code difference passed a 0.01 threshold"),
     };
-    assert!(msg.contains("max_abs") && msg.contains("b-diff.png"), "{msg}");
+    assert!(
+        msg.contains("max_abs") && msg.contains("b-diff.png"),
+        "{msg}"
+    );
     assert!(d.join("art/b-diff.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }

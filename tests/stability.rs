@@ -499,7 +499,16 @@ fn a_mesh_of_two_million_triangles() {
     // A UV sphere of 1448 segments: 1448 x 724 polygons, 2,093,808 triangles, most smaller
     // than a pixel at 64 x 64. Expected: the same image as the reference, within the f32
     // bound, and coverage agreeing away from the silhouette.
-    let b = Backends::new();
+    let (d, mismatch) = two_million_triangles(&Backends::new());
+    assert!(
+        d <= F32_BOUND && mismatch == 0,
+        "max {d:.3e}, {mismatch} mismatches"
+    );
+}
+
+/// Renders the 2,093,808-triangle sphere on both sides: (max interior difference, interior
+/// coverage mismatches).
+fn two_million_triangles(b: &Backends) -> (f64, usize) {
     let s = scene_of(
         &sphere(
             "gouraud",
@@ -510,12 +519,8 @@ fn a_mesh_of_two_million_triangles() {
     );
     let r = b.gpu.render(&s, Format::Exr).expect("GPU render");
     assert_eq!(r.report.triangles, 2_093_808);
-    assert_stored_values(&r.image, "GPU");
-    let (d, mismatch) = diff(&r.image, &b.cpu(&s, "s"));
-    assert!(
-        d <= F32_BOUND && mismatch == 0,
-        "max {d:.3e}, {mismatch} mismatches"
-    );
+    assert_stored_values(&r.image, "GPU, 2M triangles");
+    diff(&r.image, &b.cpu(&s, "2M triangles"))
 }
 
 #[test]
@@ -579,7 +584,7 @@ fn write_stability_table() {
         for case in cases {
             let m = measure(&b, case);
             md.push_str(&format!(
-                "| {} | {} | {:.2e} | {} | {} (≤ {}) | {:.0e} |\n",
+                "| {} | {} | {:.2e} | {} | {} (≤ {}) | {:.1e} |\n",
                 case.name, case.expect, m.max_abs, m.pixels, m.over, case.outliers, case.bound
             ));
         }
@@ -600,7 +605,7 @@ fn write_stability_table() {
         let (dg, mg) = diff(&b.gpu(&s, Format::Exr, "s"), &g0);
         let (dc, mc) = diff(&b.cpu(&s, "s"), &c0);
         md.push_str(&format!(
-            "| {name} | {dg:.2e} | {dc:.2e} | {mg}, {mc} | {bound:.0e} |\n"
+            "| {name} | {dg:.2e} | {dc:.2e} | {mg}, {mc} | {bound:.1e} |\n"
         ));
     }
     md.push_str("\n### Depth (near 1e-3, far 1e3: ratio 1e-6; reverse-Z, D32_SFLOAT)\n\n| distance | smallest gap resolved on the GPU (halving from distance/100) | relative | gap 1e-5 × distance: far-plane pixels GPU, CPU |\n|---|---|---|---|\n");
@@ -612,6 +617,12 @@ fn write_stability_table() {
             gap / far_d
         ));
     }
+    let t = std::time::Instant::now();
+    let (d, mismatch) = two_million_triangles(&b);
+    md.push_str(&format!(
+        "\n### A large mesh\n\n| case | max abs GPU−f64 | interior coverage mismatches | bound | wall time, both renders |\n|---|---|---|---|---|\n| UV sphere, 1448 segments: 2,093,808 triangles at 64x64, Gouraud | {d:.2e} | {mismatch} | {F32_BOUND:.1e} | {:.1} s |\n",
+        t.elapsed().as_secs_f64()
+    ));
     md.push_str(include_str!("stability/footer.md"));
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/stability.md");
     sheen::image::write_atomic(&out, md.as_bytes()).expect("docs/ is writable");

@@ -162,3 +162,40 @@ fn bad_study_values_and_obj_scenes_fail_in_one_line_without_output() {
     assert_eq!(std::fs::read(&png).unwrap(), b"old");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn compare_diff_writes_a_heatmap_with_a_legend_and_reports_flip() {
+    use sheen::image::Image;
+    use sheen::scene::Encoding;
+    let dir = scratch("diff");
+    let a = Image::from_f32(
+        40,
+        20,
+        [0.5f32, 0.5, 0.5, 1.0].repeat(800),
+        Encoding::Linear,
+    );
+    let mut px = a.linear();
+    px[4 * 45] = 0.9;
+    let b = Image::from_f32(40, 20, px, Encoding::Linear);
+    let (pa, pb, heat) = (dir.join("a.exr"), dir.join("b.exr"), dir.join("h.png"));
+    a.save(&pa).unwrap();
+    b.save(&pb).unwrap();
+    let r = sheen()
+        .arg("compare")
+        .args([&pa, &pb])
+        .arg("--diff")
+        .arg(&heat)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(
+        stdout.contains("mean_abs") && stdout.contains("flip"),
+        "{stdout}"
+    );
+    let h = image::open(&heat).unwrap();
+    // The 40 x 20 body, widened for the labels, with the 32-pixel legend strip below.
+    assert_eq!(h.height(), 20 + 32);
+    assert!(h.width() >= 40);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -114,7 +114,10 @@ impl Distributed {
                     integrate_unit_square(
                         &mut |s, t| {
                             let q = corner + s * u + t * v;
-                            point_terms(p, n, view, q, Some(normal), k, m)
+                            let [d, sp] = point_terms(p, n, view, q, Some(normal), k, m);
+                            // The exact diffuse term is not integrated: only the specular
+                            // term then steers the subdivision.
+                            [if exact_diffuse { 0.0 } else { d }, sp]
                         },
                         tol,
                     )

@@ -11,6 +11,7 @@
 //! graphics pipelines from your SPIR-V with push constants, and one offscreen pass. `vk`
 //! (ash's Vulkan types) is re-exported here, and only here, for formats and vertex layouts.
 
+use super::barrier::{image_barrier, pipeline_barrier, record_readback};
 use super::buffer::Buffer;
 use super::commands::{CommandPool, Fence};
 use super::context::{ContextOptions, Device, DeviceInfo};
@@ -35,7 +36,11 @@ impl Context {
     /// Creates the instance and device (validation and device choice as for rendering).
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let device = Device::new(options)?;
-        Ok(Context { fence: Fence::new(&device)?, pool: CommandPool::new(&device)?, device })
+        Ok(Context {
+            fence: Fence::new(&device)?,
+            pool: CommandPool::new(&device)?,
+            device,
+        })
     }
 
     /// The device in use.
@@ -56,8 +61,19 @@ pub struct HostBuffer {
 
 impl HostBuffer {
     /// A buffer holding `data`, usable as `usage`.
-    pub fn new(ctx: &Context, name: &str, usage: vk::BufferUsageFlags, data: &[u8]) -> Result<Self> {
-        let mut buffer = Buffer::new(&ctx.device, name, data.len() as u64, usage, MemoryLocation::CpuToGpu)?;
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        data: &[u8],
+    ) -> Result<Self> {
+        let mut buffer = Buffer::new(
+            &ctx.device,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
         buffer.mapped_mut()[..data.len()].copy_from_slice(data);
         Ok(HostBuffer { buffer })
     }
@@ -76,7 +92,11 @@ impl Target {
         let texel = match format {
             vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => 4,
             vk::Format::R32G32B32A32_SFLOAT => 16,
-            other => return Err(Error::Usage(format!("target format {other:?}: use R8G8B8A8_UNORM, R8G8B8A8_SRGB or R32G32B32A32_SFLOAT"))),
+            other => {
+                return Err(Error::Usage(format!(
+                "target format {other:?}: use R8G8B8A8_UNORM, R8G8B8A8_SRGB or R32G32B32A32_SFLOAT"
+            )))
+            }
         };
         let desc = ImageDesc {
             width,
@@ -87,8 +107,18 @@ impl Target {
             aspect: vk::ImageAspectFlags::COLOR,
         };
         let image = Image::new(&ctx.device, "target", desc)?;
-        let readback = Buffer::new(&ctx.device, "target readback", u64::from(width) * u64::from(height) * texel, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        Ok(Target { readback, image, format })
+        let readback = Buffer::new(
+            &ctx.device,
+            "target readback",
+            u64::from(width) * u64::from(height) * texel,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        Ok(Target {
+            readback,
+            image,
+            format,
+        })
     }
 }
 
@@ -121,17 +151,38 @@ impl ShaderPipeline {
     pub fn new(ctx: &Context, spec: &PipelineSpec<'_>) -> Result<Self> {
         let device = &ctx.device;
         if spec.push_constant_bytes > device.properties.limits.max_push_constants_size {
-            return Err(Error::Usage(format!("{} push-constant bytes exceed the device's {}", spec.push_constant_bytes, device.properties.limits.max_push_constants_size)));
+            return Err(Error::Usage(format!(
+                "{} push-constant bytes exceed the device's {}",
+                spec.push_constant_bytes, device.properties.limits.max_push_constants_size
+            )));
         }
         let stages_flags = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let ranges = [vk::PushConstantRange::default().stage_flags(stages_flags).offset(0).size(spec.push_constant_bytes)];
-        let layout_info = if spec.push_constant_bytes > 0 { vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&ranges) } else { vk::PipelineLayoutCreateInfo::default() };
+        let ranges = [vk::PushConstantRange::default()
+            .stage_flags(stages_flags)
+            .offset(0)
+            .size(spec.push_constant_bytes)];
+        let layout_info = if spec.push_constant_bytes > 0 {
+            vk::PipelineLayoutCreateInfo::default().push_constant_ranges(&ranges)
+        } else {
+            vk::PipelineLayoutCreateInfo::default()
+        };
         // SAFETY: valid create info; wrapped at once into `pipeline` below, whose Drop frees it.
-        let layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }.ctx("vkCreatePipelineLayout")?;
-        let mut pipeline = ShaderPipeline { raw: vk::Pipeline::null(), layout, push_bytes: spec.push_constant_bytes, device: device.clone() };
+        let layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }
+            .ctx("vkCreatePipelineLayout")?;
+        let mut pipeline = ShaderPipeline {
+            raw: vk::Pipeline::null(),
+            layout,
+            push_bytes: spec.push_constant_bytes,
+            device: device.clone(),
+        };
         let module = |code: &[u32]| -> Result<vk::ShaderModule> {
             // SAFETY: the caller's SPIR-V; the driver validates it and the module is destroyed below.
-            unsafe { device.raw.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None) }.ctx("vkCreateShaderModule")
+            unsafe {
+                device
+                    .raw
+                    .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None)
+            }
+            .ctx("vkCreateShaderModule")
         };
         let vs = module(spec.vertex)?;
         let fs = match module(spec.fragment) {
@@ -143,25 +194,47 @@ impl ShaderPipeline {
             }
         };
         let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs)
+                .name(c"main"),
         ];
-        let bindings = [vk::VertexInputBindingDescription { binding: 0, stride: spec.vertex_stride, input_rate: vk::VertexInputRate::VERTEX }];
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: spec.vertex_stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
         let vertex_input = if spec.vertex_stride > 0 {
-            vk::PipelineVertexInputStateCreateInfo::default().vertex_binding_descriptions(&bindings).vertex_attribute_descriptions(&spec.attributes)
+            vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&bindings)
+                .vertex_attribute_descriptions(&spec.attributes)
         } else {
             vk::PipelineVertexInputStateCreateInfo::default()
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
-        let raster = vk::PipelineRasterizationStateCreateInfo::default().polygon_mode(vk::PolygonMode::FILL).cull_mode(vk::CullModeFlags::NONE).line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA)];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
         let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
         let formats = [spec.color_format];
-        let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+        let mut rendering =
+            vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
         let info = vk::GraphicsPipelineCreateInfo::default()
             .stages(&stages)
             .vertex_input_state(&vertex_input)
@@ -174,12 +247,19 @@ impl ShaderPipeline {
             .layout(layout)
             .push_next(&mut rendering);
         // SAFETY: every pointer in `info` refers to locals alive for the call.
-        let created = unsafe { device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) };
+        let created = unsafe {
+            device
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        };
         // SAFETY: modules may be destroyed once pipeline creation returned.
         unsafe { device.raw.destroy_shader_module(vs, None) };
         // SAFETY: as above.
         unsafe { device.raw.destroy_shader_module(fs, None) };
-        pipeline.raw = created.map_err(|(_, result)| Error::Vulkan { call: "vkCreateGraphicsPipelines", result: result.into() })?[0];
+        pipeline.raw = created.map_err(|(_, result)| Error::Vulkan {
+            call: "vkCreateGraphicsPipelines",
+            result: result.into(),
+        })?[0];
         Ok(pipeline)
     }
 }
@@ -209,46 +289,79 @@ pub struct DrawCall<'a> {
 
 impl Context {
     /// Clears `target` to `clear`, runs `draws` in order, waits, and reads the target back.
-    pub fn draw(&self, target: &mut Target, clear: [f32; 4], draws: &[DrawCall<'_>]) -> Result<OutImage> {
+    pub fn draw(
+        &self,
+        target: &mut Target,
+        clear: [f32; 4],
+        draws: &[DrawCall<'_>],
+    ) -> Result<OutImage> {
         let device = &self.device;
         let raw = &device.raw;
         for d in draws {
             if d.push_constants.len() != d.pipeline.push_bytes as usize {
-                return Err(Error::Usage(format!("{} push-constant bytes for a pipeline that declares {}", d.push_constants.len(), d.pipeline.push_bytes)));
+                return Err(Error::Usage(format!(
+                    "{} push-constant bytes for a pipeline that declares {}",
+                    d.push_constants.len(),
+                    d.pipeline.push_bytes
+                )));
             }
         }
         let (w, h) = (target.image.desc.width, target.image.desc.height);
         let cb = self.pool.begin()?;
-        let range = Image::range(vk::ImageAspectFlags::COLOR);
-        let barrier = |old, new, ss, sa, ds, da| {
-            vk::ImageMemoryBarrier2::default()
-                .src_stage_mask(ss)
-                .src_access_mask(sa)
-                .dst_stage_mask(ds)
-                .dst_access_mask(da)
-                .old_layout(old)
-                .new_layout(new)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(target.image.raw())
-                .subresource_range(range)
-        };
         let color = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
         let write = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
-        let to_attachment = [barrier(vk::ImageLayout::UNDEFINED, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::PipelineStageFlags2::COPY | color, write, color, write)];
-        // SAFETY: cb is recording; the barrier names the live target.
-        unsafe { raw.cmd_pipeline_barrier2(cb, &vk::DependencyInfo::default().image_memory_barriers(&to_attachment)) };
+        // Contents are discarded; the source scope orders this pass after the target's
+        // previous copy out and attachment writes.
+        let to_attachment = image_barrier(
+            &target.image,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            vk::PipelineStageFlags2::COPY | color,
+            write,
+            color,
+            write,
+        );
+        pipeline_barrier(device, cb, &[to_attachment], &[]);
         let attachments = [vk::RenderingAttachmentInfo::default()
             .image_view(target.image.view())
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear } })];
-        let area = vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent: vk::Extent2D { width: w, height: h } };
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue { float32: clear },
+            })];
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: vk::Extent2D {
+                width: w,
+                height: h,
+            },
+        };
         // SAFETY: the target is in COLOR_ATTACHMENT_OPTIMAL.
-        unsafe { raw.cmd_begin_rendering(cb, &vk::RenderingInfo::default().render_area(area).layer_count(1).color_attachments(&attachments)) };
+        unsafe {
+            raw.cmd_begin_rendering(
+                cb,
+                &vk::RenderingInfo::default()
+                    .render_area(area)
+                    .layer_count(1)
+                    .color_attachments(&attachments),
+            )
+        };
         // SAFETY: dynamic viewport and scissor are declared by every ShaderPipeline.
-        unsafe { raw.cmd_set_viewport(cb, 0, &[vk::Viewport { x: 0.0, y: 0.0, width: w as f32, height: h as f32, min_depth: 0.0, max_depth: 1.0 }]) };
+        unsafe {
+            raw.cmd_set_viewport(
+                cb,
+                0,
+                &[vk::Viewport {
+                    x: 0.0,
+                    y: 0.0,
+                    width: w as f32,
+                    height: h as f32,
+                    min_depth: 0.0,
+                    max_depth: 1.0,
+                }],
+            )
+        };
         // SAFETY: as above.
         unsafe { raw.cmd_set_scissor(cb, 0, &[area]) };
         for d in draws {
@@ -256,7 +369,15 @@ impl Context {
             unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, d.pipeline.raw) };
             if !d.push_constants.is_empty() {
                 // SAFETY: the length matches the declared range (checked above).
-                unsafe { raw.cmd_push_constants(cb, d.pipeline.layout, vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT, 0, d.push_constants) };
+                unsafe {
+                    raw.cmd_push_constants(
+                        cb,
+                        d.pipeline.layout,
+                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                        0,
+                        d.push_constants,
+                    )
+                };
             }
             if let Some(v) = d.vertices {
                 // SAFETY: host writes before submission are visible to the device.
@@ -267,31 +388,24 @@ impl Context {
         }
         // SAFETY: matches cmd_begin_rendering.
         unsafe { raw.cmd_end_rendering(cb) };
-        let to_copy = [barrier(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, color, write, vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ)];
-        // SAFETY: outside rendering; names the live target.
-        unsafe { raw.cmd_pipeline_barrier2(cb, &vk::DependencyInfo::default().image_memory_barriers(&to_copy)) };
-        let region = vk::BufferImageCopy {
-            image_subresource: vk::ImageSubresourceLayers { aspect_mask: vk::ImageAspectFlags::COLOR, mip_level: 0, base_array_layer: 0, layer_count: 1 },
-            image_extent: vk::Extent3D { width: w, height: h, depth: 1 },
-            ..Default::default()
-        };
-        // SAFETY: the target is in TRANSFER_SRC_OPTIMAL; the buffer holds it with tight rows.
-        unsafe { raw.cmd_copy_image_to_buffer(cb, target.image.raw(), vk::ImageLayout::TRANSFER_SRC_OPTIMAL, target.readback.raw(), &[region]) };
-        let to_host = [vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .buffer(target.readback.raw())
-            .size(vk::WHOLE_SIZE)];
-        // SAFETY: outside rendering; names the live readback buffer.
-        unsafe { raw.cmd_pipeline_barrier2(cb, &vk::DependencyInfo::default().buffer_memory_barriers(&to_host)) };
+        record_readback(device, cb, &target.image, &target.readback);
         self.pool.submit_and_wait(cb, &self.fence)?;
         let bytes = target.readback.mapped();
-        let pixels = if target.format == vk::Format::R32G32B32A32_SFLOAT { Pixels::Rgba32F(bytemuck::pod_collect_to_vec(bytes)) } else { Pixels::Rgba8(bytes.to_vec()) };
-        let encoding = if target.format == vk::Format::R8G8B8A8_SRGB { crate::scene::Encoding::Srgb } else { crate::scene::Encoding::Linear };
-        Ok(OutImage { width: w, height: h, pixels, encoding })
+        let pixels = if target.format == vk::Format::R32G32B32A32_SFLOAT {
+            Pixels::Rgba32F(bytemuck::pod_collect_to_vec(bytes))
+        } else {
+            Pixels::Rgba8(bytes.to_vec())
+        };
+        let encoding = if target.format == vk::Format::R8G8B8A8_SRGB {
+            crate::scene::Encoding::Srgb
+        } else {
+            crate::scene::Encoding::Linear
+        };
+        Ok(OutImage {
+            width: w,
+            height: h,
+            pixels,
+            encoding,
+        })
     }
 }

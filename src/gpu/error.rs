@@ -11,7 +11,10 @@ pub(crate) trait VkResultExt<T> {
 
 impl<T> VkResultExt<T> for std::result::Result<T, vk::Result> {
     fn ctx(self, call: &'static str) -> Result<T> {
-        self.map_err(|result| Error::Vulkan { call, result: result.into() })
+        self.map_err(|result| Error::Vulkan {
+            call,
+            result: result.into(),
+        })
     }
 }
 

@@ -199,3 +199,13 @@ impl FrameSlot {
         self.objects.mapped_mut()[..o.len()].copy_from_slice(o);
     }
 }
+
+impl Drop for FrameSlot {
+    fn drop(&mut self) {
+        // A frame still in flight (an error between submit and harvest) must finish before
+        // its command buffer, targets and buffers are freed by the fields' drops.
+        if self.in_flight.take().is_some() {
+            let _ = self.fence.wait();
+        }
+    }
+}

@@ -26,6 +26,7 @@
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
+mod barrier;
 mod bindings;
 mod buffer;
 mod cache;

@@ -1,6 +1,7 @@
 //! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
 //! geometry and frame slots built once), frames rendered many times.
 
+use super::barrier::{image_barrier, pipeline_barrier, record_readback};
 use super::bindings::{
     LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
 };
@@ -10,7 +11,6 @@ use super::context::{ContextOptions, Device, DeviceInfo};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
-use super::image::Image;
 use super::layout::{FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use crate::image::{Format, Image as OutImage, Pixels};
@@ -554,55 +554,7 @@ impl GpuScene<'_> {
         if let Some(ts) = &s.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
-        let to_transfer = image_barrier(
-            &s.target,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            color_stage,
-            color_access,
-            vk::PipelineStageFlags2::COPY,
-            vk::AccessFlags2::TRANSFER_READ,
-        );
-        pipeline_barrier(device, cb, &[to_transfer], &[]);
-        let region = vk::BufferImageCopy {
-            buffer_offset: 0,
-            buffer_row_length: 0,
-            buffer_image_height: 0,
-            image_subresource: vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            },
-            image_offset: vk::Offset3D::default(),
-            image_extent: vk::Extent3D {
-                width: w,
-                height: h,
-                depth: 1,
-            },
-        };
-        // SAFETY: the image is in TRANSFER_SRC_OPTIMAL (barrier above); the buffer fits it
-        // with tight rows.
-        unsafe {
-            raw.cmd_copy_image_to_buffer(
-                cb,
-                s.target.raw(),
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                s.readback.raw(),
-                &[region],
-            )
-        };
-        let to_host = vk::BufferMemoryBarrier2::default()
-            .src_stage_mask(vk::PipelineStageFlags2::COPY)
-            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-            .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-            .dst_access_mask(vk::AccessFlags2::HOST_READ)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .buffer(s.readback.raw())
-            .offset(0)
-            .size(vk::WHOLE_SIZE);
-        pipeline_barrier(device, cb, &[], &[to_host]);
+        record_readback(device, cb, &s.target, &s.readback);
         s.pool.submit(cb, &s.fence)?;
         s.in_flight = Some((k, start));
         Ok(())
@@ -716,39 +668,4 @@ fn ms(t: Instant) -> f64 {
 
 fn v4(v: DVec3, w: f32) -> [f32; 4] {
     [v.x as f32, v.y as f32, v.z as f32, w]
-}
-
-fn image_barrier(
-    img: &Image,
-    old: vk::ImageLayout,
-    new: vk::ImageLayout,
-    src_stage: vk::PipelineStageFlags2,
-    src_access: vk::AccessFlags2,
-    dst_stage: vk::PipelineStageFlags2,
-    dst_access: vk::AccessFlags2,
-) -> vk::ImageMemoryBarrier2<'static> {
-    vk::ImageMemoryBarrier2::default()
-        .src_stage_mask(src_stage)
-        .src_access_mask(src_access)
-        .dst_stage_mask(dst_stage)
-        .dst_access_mask(dst_access)
-        .old_layout(old)
-        .new_layout(new)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .image(img.raw())
-        .subresource_range(Image::range(img.desc.aspect))
-}
-
-fn pipeline_barrier(
-    device: &Device,
-    cb: vk::CommandBuffer,
-    images: &[vk::ImageMemoryBarrier2<'_>],
-    buffers: &[vk::BufferMemoryBarrier2<'_>],
-) {
-    let dep = vk::DependencyInfo::default()
-        .image_memory_barriers(images)
-        .buffer_memory_barriers(buffers);
-    // SAFETY: cb is recording outside a rendering scope; the barriers name live resources.
-    unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
 }

@@ -161,6 +161,9 @@ mod tests {
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n",
             "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
             "v 0 0 0\nv 1 0 0\nf 1 2\n",
+            "v 0 0 0\nv 2e15 0 0\nv 0 1 0\nf 1 2 3\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn inf 0 0\nf 1//1 2//1 3//1\n",
+            "\u{0}\u{7f}garbage\nf x y z\n",
         ] {
             let e = parse_str(bad).unwrap_err().to_string();
             assert!(e.starts_with("m.obj: "), "{bad:?} -> {e}");

@@ -13,6 +13,9 @@ pub const MAX_F32: f64 = f32::MAX as f64;
 /// The largest coordinate, translation or scale magnitude. Beyond it f64 positions are
 /// coarser than 1/8 unit, and camera-relative f32 distances could overflow when squared.
 pub const MAX_COORD: f64 = 1e15;
+/// The smallest `camera.near` and `near / far`: reverse-Z depth is about near / z, which must
+/// stay a normal f32 (>= 1.2e-38) with room to spare.
+pub const MIN_NEAR: f64 = 1e-30;
 
 pub fn scene(s: &Scene) -> Result<()> {
     let fail =
@@ -152,6 +155,18 @@ fn camera(c: &Camera) -> Check {
         return Err((
             "camera.far".into(),
             format!("{} must be greater than near ({})", c.far, c.near),
+        ));
+    }
+    // Reverse-Z stores depth ~ near / z in f32: below ~1e-38 it is subnormal or 0 and the
+    // depth test (and, at near < FLT_MIN, the projection itself) loses everything.
+    if c.near < MIN_NEAR || c.near / c.far < MIN_NEAR {
+        return Err((
+            "camera.near".into(),
+            format!(
+                "{}: near and near / far ({:e}) must be at least {MIN_NEAR:e}, or f32 depth underflows",
+                c.near,
+                c.near / c.far
+            ),
         ));
     }
     match c.projection {
@@ -313,5 +328,23 @@ mod tests {
         assert!(err("[[object]]\nmesh = \"sphere\"\nsubdivisions = 2")
             .contains("object[0].subdivisions"));
         assert!(err("[ambient]\nintensity = [nan, 0.0, 0.0]").contains("ambient.intensity"));
+    }
+
+    #[test]
+    fn values_the_gpu_cannot_hold_are_refused() {
+        let e = err("[[light]]\ntype = \"point\"\nintensity = [3.5e38, 1.0, 1.0]");
+        assert!(e.contains("light[0].intensity") && e.contains("f32"), "{e}");
+        let e = err("[[light]]\ntype = \"point\"\nattenuation = [1.0, 1e300, 0.0]");
+        assert!(e.contains("light[0].attenuation"), "{e}");
+        let e = err("[camera]\nposition = [0.0, 0.0, 2e15]");
+        assert!(e.contains("camera.position") && e.contains("1e15"), "{e}");
+        let e = err("[[object]]\nmesh = \"sphere\"\nscale = [1e16, 1.0, 1.0]");
+        assert!(e.contains("object[0].scale"), "{e}");
+        // The largest f32 itself and 1e15 are accepted.
+        let ok = "[[light]]\ntype = \"point\"\nposition = [1e15, 0.0, 0.0]\nintensity = [3.4028234e38, 0.0, 0.0]\nattenuation = [3.4028234e38, 0.0, 0.0]";
+        assert!(Scene::from_toml(ok, None).is_ok());
+        assert!(err("[camera]\nnear = 1e-40\nfar = 1.0").contains("camera.near"));
+        assert!(err("[camera]\nnear = 1e-3\nfar = 1e28").contains("near / far"));
+        assert!(Scene::from_toml("[camera]\nnear = 1e-30\nfar = 1.0", None).is_ok());
     }
 }

@@ -82,7 +82,8 @@ pub fn specular_term(n: DVec3, l: DVec3, v: DVec3, ndotl: f64, m: &SurfaceMateri
 }
 
 /// The contribution of one light at `p` (camera-relative) with unit normal `n` and unit
-/// view vector `v`, before clamping.
+/// view vector `v`, saturated at 1 per channel (see the end of the function) but otherwise
+/// before clamping.
 pub fn light_contribution(
     p: DVec3,
     n: DVec3,
@@ -210,13 +211,13 @@ mod tests {
 
     #[test]
     fn hand_computed_blinn_directional() {
-        // Light travelling along (0, -1, 0) from above: L = +y. N = normalize(0, 1, 1).
+        // Light travelling along (0, -1, 0) from above: L = +y. N = normalize(0, 1, 1). I_p = 0.5.
         // N.L = 1/sqrt2. V = +z: H = normalize(0, 1, 1) = N, N.H = 1, S = 1.
         let n = DVec3::new(0.0, 1.0, 1.0).normalize();
         let l = LightSample {
             kind: SampleKind::Directional,
             position: DVec3::Y,
-            intensity: DVec3::splat(2.0),
+            intensity: DVec3::splat(0.5),
             attenuation: DVec3::X,
             panel_normal: None,
         };
@@ -228,7 +229,7 @@ mod tests {
             &mat(SpecularModel::Blinn),
         );
         let ndl = std::f64::consts::FRAC_1_SQRT_2;
-        let expect = 2.0 * (DVec3::new(0.8, 0.4, 0.2) * ndl + DVec3::splat(0.5));
+        let expect = 0.5 * (DVec3::new(0.8, 0.4, 0.2) * ndl + DVec3::splat(0.5));
         assert!((i - expect).abs().max_element() < 1e-15);
     }
 
@@ -262,11 +263,51 @@ mod tests {
         let mut l = point(DVec3::new(0.0, 0.0, 2.0), DVec3::X);
         l.panel_normal = Some(-DVec3::Z);
         let full = light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m);
-        assert_eq!(full, DVec3::new(0.8, 0.4, 0.2) + DVec3::splat(0.5));
+        // K_d + K_s = (1.3, 0.9, 0.7): red saturates at 1 (a term >= 1 stores 1 anyway).
+        assert_eq!(full, DVec3::new(1.0, 0.9, 0.7));
         l.panel_normal = Some(DVec3::Z);
         assert_eq!(
             light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m),
             DVec3::ZERO
+        );
+    }
+
+    #[test]
+    fn extreme_terms_saturate_and_never_form_nan_or_infinity() {
+        let mut m = mat(SpecularModel::Phong);
+        m.kd = DVec3::new(1.0, 0.0, 0.5);
+        m.ks = DVec3::new(0.0, 0.0, 0.5);
+        let mut l = point(DVec3::new(0.0, 0.0, 1.0), DVec3::X);
+        // I_p at f32's maximum: the term saturates at 1, the dark channel stays 0.
+        l.intensity = DVec3::splat(MAX);
+        let t = light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m);
+        assert_eq!(t, DVec3::new(1.0, 0.0, 1.0));
+        // With a denominator of 1e38 the quotient is 3.4 x (K_d + K_s S): still saturated,
+        // where multiplying by a subnormal f_att = 1e-38 would have lost it on a GPU.
+        l.attenuation = DVec3::new(1e38, 0.0, 0.0);
+        let t = light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m);
+        assert_eq!(t, DVec3::new(1.0, 0.0, 1.0));
+        // A 1e39 denominator: 0.34 x (K_d + K_s S) exactly (not saturated).
+        l.attenuation = DVec3::new(1e39, 0.0, 0.0);
+        let t = light_contribution(DVec3::ZERO, DVec3::Z, DVec3::Z, &l, &m);
+        assert!((t.x - MAX / 1e39).abs() < 1e-12 && t.y == 0.0, "{t:?}");
+        // Ninety-six saturated lights sum to a finite value that stores 1.
+        l.attenuation = DVec3::new(0.0, 0.0, 1.0);
+        l.position = DVec3::ZERO;
+        let lights = vec![l; 96];
+        let i = shade(
+            DVec3::ZERO,
+            DVec3::Z,
+            DVec3::Z,
+            &m,
+            DVec3::splat(MAX),
+            &lights,
+        );
+        assert!(i.is_finite(), "{i:?}");
+        assert_eq!(store(i), DVec3::ONE);
+        assert_eq!(
+            attenuation_denominator(DVec3::new(1.0, 2.0, 3.0), 2.0),
+            17.0
         );
     }
 

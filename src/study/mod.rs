@@ -60,18 +60,7 @@ pub struct Outcome {
     pub summary: Vec<Summary>,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
+use crate::bench::median;
 
 /// Runs the study of `scene` (its `[study]` table, or `study` where given) on `renderer`,
 /// writing into `out` (created if missing).

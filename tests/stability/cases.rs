@@ -134,8 +134,10 @@ pub fn specular_cases() -> Vec<Case> {
 }
 
 /// The bound on |S_f32 - S_f64| for exponent n at S ~ 1/e: x^n turns an error dx in x into
-/// n x^(n-1) dx, and dx is the f32 rounding of the light direction (half an ulp of a value
-/// near 1, 3e-8, twice); plus the default bound for the rest.
+/// n x^(n-1) dx. In f32, x near 1 is known to half an ulp (3e-8), and `pow` = exp2(n log2 x)
+/// adds an absolute error of the same order in log2 x; so |dS| ~ n x 3e-8 x S, plus the default
+/// bound for the rest. (The sphere cases rarely put the peak on a pixel centre; the
+/// highlight cases put it on every pixel.)
 pub fn exponent_bound(n: f64) -> f64 {
     F32_BOUND + n * 6e-8 * 0.5
 }
@@ -152,7 +154,7 @@ pub fn highlight_cases() -> Vec<Case> {
             for shading in ["flat", "phong"] {
                 out.push(Case::new(
                     format!("highlight peak, n = {n:e}, {model}, {shading}"),
-                    format!("S = 1/e on every pixel; |dS| <= n x 3e-8 (f32 rounding of L): bound 1e-4 + n x 3e-8 = {:.1e}", exponent_bound(n)),
+                    format!("S = 1/e on every pixel; |dS| <= n x 3e-8 x S (f32 rounding of x near 1, and pow = exp2(n log2 x) near x = 1): bound 1e-4 + n x 3e-8 = {:.1e}", exponent_bound(n)),
                     plane_top_down(shading, &highlight_material(n, model), &directional(dir)),
                     exponent_bound(n),
                 ));
