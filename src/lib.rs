@@ -45,6 +45,9 @@ use crate::scene::Shading;
 use crate::shading::Prepared;
 use std::time::Instant;
 
+/// The most memory the CPU reference may use for one image (8 GiB).
+pub const CPU_MEMORY_LIMIT: u64 = 8 << 30;
+
 /// Which renderer draws the image.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Backend {
@@ -205,6 +208,21 @@ impl Renderer {
                 (frame.image, gpu_scene.plan.pipelines.clone())
             }
             None => {
+                // The reference keeps f64 colour and depth per sample: refuse what cannot fit
+                // rather than abort on allocation.
+                let bytes = u64::from(prepared.width)
+                    * u64::from(prepared.height)
+                    * (u64::from(prepared.msaa) * 40 + 16);
+                if bytes > CPU_MEMORY_LIMIT {
+                    return Err(Error::Usage(format!(
+                        "{}x{} with msaa {} needs {} GiB in the CPU reference (limit {} GiB): lower the resolution or msaa",
+                        prepared.width,
+                        prepared.height,
+                        prepared.msaa,
+                        bytes >> 30,
+                        CPU_MEMORY_LIMIT >> 30
+                    )));
+                }
                 let t = Instant::now();
                 let image = cpu::render(&prepared);
                 timings.draw = t.elapsed().as_secs_f64() * 1e3;

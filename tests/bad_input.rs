@@ -281,9 +281,14 @@ fn unwritable_outputs_fail_cleanly_and_leave_files_alone() {
 fn no_vulkan_driver_says_what_to_install() {
     let d = tempdir("novk");
     std::fs::write(d.join("out.png"), PRECIOUS).unwrap();
-    // Without validation: with it, the layer's messenger also echoes the loader's own
-    // complaints (`sheen: vulkan: ...` lines) before the error.
+    // With and without validation: the messenger takes validation messages only, so the
+    // loader's own complaint about the missing driver adds no line before the error.
     for env in [
+        [
+            ("VK_ICD_FILENAMES", "/nonexistent.json"),
+            ("VK_DRIVER_FILES", "/nonexistent.json"),
+            ("SHEEN_VALIDATE", "1"),
+        ],
         [
             ("VK_ICD_FILENAMES", "/nonexistent.json"),
             ("VK_DRIVER_FILES", "/nonexistent.json"),

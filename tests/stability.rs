@@ -562,6 +562,11 @@ fn a_4096_square_image_and_an_error_beyond_the_limit() {
     assert!(e.contains("output.width") && e.contains("16385"), "{e}");
 }
 
+/// Text for a Markdown table cell: `|` would end the cell.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
 /// Measures every case and writes `docs/stability.md`.
 #[test]
 #[ignore = "writes docs/stability.md; run with --ignored write_stability_table"]
@@ -585,7 +590,13 @@ fn write_stability_table() {
             let m = measure(&b, case);
             md.push_str(&format!(
                 "| {} | {} | {:.2e} | {} | {} (≤ {}) | {:.1e} |\n",
-                case.name, case.expect, m.max_abs, m.pixels, m.over, case.outliers, case.bound
+                cell(&case.name),
+                cell(&case.expect),
+                m.max_abs,
+                m.pixels,
+                m.over,
+                case.outliers,
+                case.bound
             ));
         }
     }

@@ -48,6 +48,8 @@ pub(crate) unsafe extern "system" fn callback(
             .to_string_lossy()
             .into_owned()
     };
+    // Printed as they come (the object tracker reports leaks at vkDestroyDevice, after the
+    // last render could fail on them) and collected for Error::Validation.
     let line = format!("[{severity:?} {types:?}] {text}");
     eprintln!("sheen: vulkan: {line}");
     // SAFETY: user_data is the MessageLog the instance keeps alive (see above).

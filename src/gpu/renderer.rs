@@ -224,8 +224,14 @@ impl GpuRenderer {
             .collect::<Result<_>>()?;
         let pipelines_ms = ms(t);
         if !pipelines.is_empty() {
+            // A cache that cannot be saved only costs the next run its warm start, so it is
+            // reported only where the user chose the folder (SHEEN_CACHE_DIR).
             if let Err(e) = self.cache.save() {
-                eprintln!("sheen: pipeline cache not saved ({e}); the next run starts cold");
+                if std::env::var_os("SHEEN_CACHE_DIR").is_some() {
+                    eprintln!(
+                        "sheen: warning: pipeline cache not saved ({e}); the next run starts cold"
+                    );
+                }
             }
         }
 
