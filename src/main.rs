@@ -416,6 +416,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             let options = sheen::bench::BenchOptions {
                 frames: frames.max(1),
                 device,
+                validate: RenderOptions::default().validation_enabled(),
                 ..Default::default()
             };
             let result = sheen::bench::run(&scene_data, &options, process_start)?;

@@ -269,6 +269,7 @@ fn bench_reports_the_documented_keys() {
         .args(["bench", "--frames", "2", "--report", "b.json"])
         .current_dir(&d)
         .env("NODEVICE_SELECT", "1")
+        .env("SHEEN_VALIDATE", "1")
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));

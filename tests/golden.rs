@@ -11,6 +11,7 @@ fn sheen(dir: &Path, args: &[&str]) -> Output {
         .args(args)
         .current_dir(dir)
         .env("NODEVICE_SELECT", "1")
+        .env("SHEEN_VALIDATE", "1")
         .env_remove("SHEEN_BLESS")
         .output()
         .expect("sheen runs")
