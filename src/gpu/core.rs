@@ -17,6 +17,7 @@ use super::commands::{CommandPool, Fence};
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::error::VkResultExt;
 use super::image::{Image, ImageDesc};
+use super::pipeline::{create_graphics_pipeline, GraphicsState, ShaderModule};
 use crate::image::{Image as OutImage, Pixels};
 use crate::{Error, Result};
 use gpu_allocator::MemoryLocation;
@@ -175,32 +176,16 @@ impl ShaderPipeline {
             push_bytes: spec.push_constant_bytes,
             device: device.clone(),
         };
-        let module = |code: &[u32]| -> Result<vk::ShaderModule> {
-            // SAFETY: the caller's SPIR-V; the driver validates it and the module is destroyed below.
-            unsafe {
-                device
-                    .raw
-                    .create_shader_module(&vk::ShaderModuleCreateInfo::default().code(code), None)
-            }
-            .ctx("vkCreateShaderModule")
-        };
-        let vs = module(spec.vertex)?;
-        let fs = match module(spec.fragment) {
-            Ok(fs) => fs,
-            Err(e) => {
-                // SAFETY: vs was created above and is used by nothing.
-                unsafe { device.raw.destroy_shader_module(vs, None) };
-                return Err(e);
-            }
-        };
+        let vs = ShaderModule::new(device, spec.vertex)?;
+        let fs = ShaderModule::new(device, spec.fragment)?;
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
-                .module(vs)
+                .module(vs.raw)
                 .name(c"main"),
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::FRAGMENT)
-                .module(fs)
+                .module(fs.raw)
                 .name(c"main"),
         ];
         let bindings = [vk::VertexInputBindingDescription {
@@ -215,51 +200,18 @@ impl ShaderPipeline {
         } else {
             vk::PipelineVertexInputStateCreateInfo::default()
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
-        let raster = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
-            .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend =
-            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let formats = [spec.color_format];
-        let mut rendering =
-            vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&raster)
-            .multisample_state(&multisample)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(layout)
-            .push_next(&mut rendering);
-        // SAFETY: every pointer in `info` refers to locals alive for the call.
-        let created = unsafe {
-            device
-                .raw
-                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
-        };
-        // SAFETY: modules may be destroyed once pipeline creation returned.
-        unsafe { device.raw.destroy_shader_module(vs, None) };
-        // SAFETY: as above.
-        unsafe { device.raw.destroy_shader_module(fs, None) };
-        pipeline.raw = created.map_err(|(_, result)| Error::Vulkan {
-            call: "vkCreateGraphicsPipelines",
-            result: result.into(),
-        })?[0];
+        pipeline.raw = create_graphics_pipeline(
+            device,
+            &GraphicsState {
+                stages: &stages,
+                vertex_input: &vertex_input,
+                samples: vk::SampleCountFlags::TYPE_1,
+                color_format: spec.color_format,
+                depth_format: None,
+                layout,
+                cache: vk::PipelineCache::null(),
+            },
+        )?;
         Ok(pipeline)
     }
 }

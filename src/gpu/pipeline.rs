@@ -106,15 +106,16 @@ pub(crate) struct PipelineDesc {
 }
 
 /// A shader module, kept only while pipelines are built from it.
-struct ShaderModule {
-    raw: vk::ShaderModule,
+pub(crate) struct ShaderModule {
+    pub raw: vk::ShaderModule,
     device: Arc<Device>,
 }
 
 impl ShaderModule {
-    fn new(device: &Arc<Device>, code: &[u32]) -> Result<Self> {
+    pub fn new(device: &Arc<Device>, code: &[u32]) -> Result<Self> {
         let info = vk::ShaderModuleCreateInfo::default().code(code);
-        // SAFETY: code is SPIR-V from build.rs; wrapped at once.
+        // SAFETY: code is SPIR-V (from build.rs, or an engine's through gpu::core; the driver
+        // validates it); wrapped at once.
         let raw =
             unsafe { device.raw.create_shader_module(&info, None) }.ctx("vkCreateShaderModule")?;
         Ok(ShaderModule {
@@ -254,53 +255,18 @@ impl Pipeline {
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default()
-            .viewport_count(1)
-            .scissor_count(1);
-        // Back faces are drawn and lit with their own normal, as the spec says.
-        let raster = vk::PipelineRasterizationStateCreateInfo::default()
-            .polygon_mode(vk::PolygonMode::FILL)
-            .cull_mode(vk::CullModeFlags::NONE)
-            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
-            .line_width(1.0);
-        let multisample =
-            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(desc.samples);
-        // Reverse-Z: cleared to 0, nearer fragments have greater depth.
-        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
-            .depth_test_enable(desc.depth_format.is_some())
-            .depth_write_enable(desc.depth_format.is_some())
-            .depth_compare_op(vk::CompareOp::GREATER);
-        let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-            .color_write_mask(vk::ColorComponentFlags::RGBA)];
-        let blend =
-            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-        let color_formats = [desc.color_format];
-        let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&color_formats)
-            .depth_attachment_format(desc.depth_format.unwrap_or(vk::Format::UNDEFINED));
-        let info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
-            .vertex_input_state(&vertex_input)
-            .input_assembly_state(&assembly)
-            .viewport_state(&viewport)
-            .rasterization_state(&raster)
-            .multisample_state(&multisample)
-            .depth_stencil_state(&depth)
-            .color_blend_state(&blend)
-            .dynamic_state(&dynamic)
-            .layout(layout.raw())
-            .push_next(&mut rendering);
-        // SAFETY: every pointer in `info` refers to locals alive for the call.
-        let raw = unsafe { device.raw.create_graphics_pipelines(cache, &[info], None) }.map_err(
-            |(_, result)| crate::Error::Vulkan {
-                call: "vkCreateGraphicsPipelines",
-                result: result.into(),
+        let raw = create_graphics_pipeline(
+            device,
+            &GraphicsState {
+                stages: &stages,
+                vertex_input: &vertex_input,
+                samples: desc.samples,
+                color_format: desc.color_format,
+                depth_format: desc.depth_format,
+                layout: layout.raw(),
+                cache,
             },
-        )?[0];
+        )?;
         Ok(Pipeline {
             raw,
             desc,
@@ -400,4 +366,72 @@ impl Drop for Descriptors {
         // SAFETY: no pending submission uses the set; destroying the pool frees it.
         unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
     }
+}
+
+/// What differs between graphics pipelines; the rest is the same for sheen's own pipelines
+/// and an engine's (`gpu::core`): triangle lists, one dynamic viewport and scissor, filled
+/// polygons without culling (back faces are drawn and lit with their own normal, as the spec
+/// says), no blending, dynamic rendering into one colour target.
+pub(crate) struct GraphicsState<'a> {
+    pub stages: &'a [vk::PipelineShaderStageCreateInfo<'a>],
+    pub vertex_input: &'a vk::PipelineVertexInputStateCreateInfo<'a>,
+    pub samples: vk::SampleCountFlags,
+    pub color_format: vk::Format,
+    /// `None`: no depth target, and no depth test.
+    pub depth_format: Option<vk::Format>,
+    pub layout: vk::PipelineLayout,
+    pub cache: vk::PipelineCache,
+}
+
+/// Creates one graphics pipeline from `s`; the caller owns (and destroys) the handle.
+pub(crate) fn create_graphics_pipeline(
+    device: &Device,
+    s: &GraphicsState<'_>,
+) -> Result<vk::Pipeline> {
+    let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default()
+        .viewport_count(1)
+        .scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(vk::CullModeFlags::NONE)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(s.samples);
+    // Reverse-Z: cleared to 0, nearer fragments have greater depth.
+    let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+        .depth_test_enable(s.depth_format.is_some())
+        .depth_write_enable(s.depth_format.is_some())
+        .depth_compare_op(vk::CompareOp::GREATER);
+    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
+        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let color_formats = [s.color_format];
+    let mut rendering = vk::PipelineRenderingCreateInfo::default()
+        .color_attachment_formats(&color_formats)
+        .depth_attachment_format(s.depth_format.unwrap_or(vk::Format::UNDEFINED));
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(s.stages)
+        .vertex_input_state(s.vertex_input)
+        .input_assembly_state(&assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .depth_stencil_state(&depth)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(s.layout)
+        .push_next(&mut rendering);
+    // SAFETY: every pointer in `info` refers to locals and to `s`, alive for the call.
+    let created = unsafe { device.raw.create_graphics_pipelines(s.cache, &[info], None) };
+    created
+        .map(|p| p[0])
+        .map_err(|(_, result)| crate::Error::Vulkan {
+            call: "vkCreateGraphicsPipelines",
+            result: result.into(),
+        })
 }
