@@ -16,5 +16,5 @@ void main() {
     gl_Position = frame.view_proj * (o.model * vec4(in_position, 1.0));
     vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
-    out_color = store(shade(c, n, view_dir(c), object_material(o), frame.ambient.rgb));
+    out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));
 }

@@ -14,5 +14,5 @@ void main() {
     vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
     gl_Position = frame.view_proj * vec4(p, 1.0);
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
-    out_color = store(shade(p, n, view_dir(p), object_material(o), frame.ambient.rgb));
+    out_color = store(shade(p, n, view_dir(p), object_material(), frame.ambient.rgb));
 }

@@ -7,7 +7,6 @@ layout(location = 1) INTERP in vec3 in_normal;
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    Object o = objects[push.object_index];
     vec3 n = normalize_or_zero(in_normal);
-    out_color = vec4(store(shade(in_position, n, view_dir(in_position), object_material(o), frame.ambient.rgb)), 1.0);
+    out_color = vec4(store(shade(in_position, n, view_dir(in_position), object_material(), frame.ambient.rgb)), 1.0);
 }

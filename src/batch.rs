@@ -4,6 +4,7 @@
 
 #![forbid(unsafe_code)]
 
+use crate::gpu::PixelPool;
 use crate::image::{write_atomic, Format, Image};
 use crate::scene::Scene;
 use crate::{cpu, Error, Renderer, Result};
@@ -68,12 +69,16 @@ pub fn render_animation(
     let mut prepared = renderer.prepare_scene(scene)?;
     let (tx, rx) = mpsc::sync_channel::<(u32, Image)>(2);
     let writer_pattern = pattern.to_path_buf();
+    // The GPU scene's pool, if any: the writer gives each image back once it is on disk.
+    let pool = PixelPool::default();
+    let writer_pool = pool.clone();
     let writer = std::thread::spawn(move || -> Result<usize> {
         let mut done = 0;
         for (k, img) in rx {
             let path = frame_path(&writer_pattern, k);
             let bytes = img.encode(format, &path)?;
             write_atomic(&path, &bytes)?;
+            writer_pool.recycle(img);
             done += 1;
         }
         Ok(done)
@@ -87,8 +92,9 @@ pub fn render_animation(
     };
     let rendered: Result<()> = match renderer.gpu() {
         Some(g) => {
-            let mut scene_gpu =
-                g.prepare(&prepared, format, !renderer.options().no_specialize, 2)?;
+            let mut scene_gpu = g
+                .prepare(&prepared, format, !renderer.options().no_specialize, 2)?
+                .with_pixel_pool(pool);
             scene_gpu.render_frames(
                 frames.len(),
                 &mut prepared,

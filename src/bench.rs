@@ -144,7 +144,8 @@ fn measure(
     cached: f64,
 ) -> Result<BenchBlock> {
     for _ in 0..o.warmup {
-        scene.render(p)?;
+        let f = scene.render(p)?;
+        scene.pixel_pool().recycle(f.image);
     }
     let (mut frame, mut gpu, mut over, mut readback, mut encode) =
         (vec![], vec![], vec![], vec![], vec![]);
@@ -157,6 +158,7 @@ fn measure(
             over.push(f.timings.frame - g);
         }
         encode.push(encode_png(&f.image)?);
+        scene.pixel_pool().recycle(f.image);
     }
     let frame_ms_median = median(frame);
     Ok(BenchBlock {
@@ -215,14 +217,17 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     for _ in 0..o.frames {
         let f = single.render(&p)?;
         encode_png(&f.image)?;
+        single.pixel_pool().recycle(f.image);
     }
     let fps_one_at_a_time = o.frames as f64 / t.elapsed().as_secs_f64();
     drop(single);
     let mut batch = renderer.prepare(&p, Format::Png, true, 2)?;
     let (tx, rx) = mpsc::sync_channel::<Image>(2);
+    let pool = batch.pixel_pool();
     let encoder = std::thread::spawn(move || -> Result<()> {
         for img in rx {
             encode_png(&img)?;
+            pool.recycle(img);
         }
         Ok(())
     });

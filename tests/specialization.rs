@@ -19,7 +19,7 @@ fn renderer(no_specialize: bool) -> Renderer {
         .expect("a Vulkan device (install mesa-vulkan-drivers and vulkan-validationlayers)")
 }
 
-const SCENES: [&str; 4] = [
+const SCENES: [&str; 6] = [
     // One point light, no specular, no attenuation: most is compiled out.
     r#"
 [output]
@@ -35,7 +35,7 @@ subdivisions = 10
 [object.material]
 ks = [0.0, 0.0, 0.0]
 "#,
-    // Every light kind, attenuation, mixed specular models in one pipeline.
+    // Every light kind, attenuation, two materials with mixed specular models in one pipeline.
     r#"
 [output]
 width = 64
@@ -72,6 +72,8 @@ shading = "SHADING"
 subdivisions = 3
 scale = [0.5, 0.5, 0.5]
 translate = [0.9, 0.0, 0.0]
+[object.material]
+kd = [0.3, 0.6, 0.3]
 "#,
     // Orthographic, screen interpolation, MSAA.
     r#"
@@ -103,6 +105,82 @@ position = [0.0, 1.0, 0.0]
 mesh = "plane"
 shading = "SHADING"
 subdivisions = 4
+"#,
+    // Three point and two directional lights, each with its own values, and one material:
+    // all of it baked into the pipeline as constants, each light's from its own slot.
+    r#"
+[output]
+width = 64
+height = 48
+[[light]]
+type = "point"
+position = [2.0, 1.0, 3.0]
+intensity = [0.9, 0.3, 0.2]
+attenuation = [1.0, 0.0, 0.05]
+[[light]]
+type = "point"
+position = [-2.0, 2.0, 2.0]
+intensity = [0.1, 0.8, 0.3]
+attenuation = [0.5, 0.25, 0.0]
+[[light]]
+type = "point"
+position = [0.0, -2.0, 2.5]
+intensity = [0.2, 0.2, 0.9]
+[[light]]
+type = "directional"
+direction = [1.0, -0.5, -1.0]
+intensity = [0.3, 0.1, 0.0]
+[[light]]
+type = "directional"
+direction = [-1.0, -0.2, -1.0]
+intensity = [0.0, 0.2, 0.4]
+[[object]]
+mesh = "torus"
+shading = "SHADING"
+[object.material]
+ka = [0.2, 0.3, 0.4]
+kd = [0.7, 0.6, 0.5]
+ks = [0.4, 0.3, 0.2]
+shininess = 12.5
+"#,
+    // Five point lights (one more than is baked) and 300 rect samples (more than the
+    // uniform block holds): values and samples are read from the storage buffer.
+    r#"
+[output]
+width = 64
+height = 48
+[[light]]
+type = "point"
+position = [2.0, 1.0, 3.0]
+intensity = [0.3, 0.1, 0.1]
+[[light]]
+type = "point"
+position = [-2.0, 1.0, 3.0]
+intensity = [0.1, 0.3, 0.1]
+attenuation = [1.0, 0.1, 0.0]
+[[light]]
+type = "point"
+position = [0.0, 2.0, 3.0]
+intensity = [0.1, 0.1, 0.3]
+[[light]]
+type = "point"
+position = [0.0, -2.0, 3.0]
+intensity = [0.2, 0.2, 0.2]
+[[light]]
+type = "point"
+position = [1.0, 1.0, 1.0]
+intensity = [0.2, 0.1, 0.2]
+[[light]]
+type = "rect"
+center = [0.0, 3.0, 2.0]
+edge_u = [1.0, 0.0, 0.0]
+edge_v = [0.0, 0.0, 1.0]
+samples = 300
+intensity = [0.5, 0.5, 0.5]
+[[object]]
+mesh = "sphere"
+shading = "SHADING"
+subdivisions = 12
 "#,
 ];
 
@@ -150,6 +228,9 @@ fn specialization_follows_the_scene_and_is_reported() {
     assert_eq!(spec["directional_lights"], 0);
     assert_eq!(spec["specular"], false);
     assert_eq!(spec["attenuation"], false);
+    assert_eq!(spec["baked_lights"], true);
+    assert_eq!(spec["baked_material"], true);
+    assert_eq!(spec["lights"], "uniform");
     let left_out: Vec<&str> = json["left_out"]
         .as_array()
         .unwrap()
@@ -163,6 +244,8 @@ fn specialization_follows_the_scene_and_is_reported() {
         "attenuation",
         "multisampled",
         "float colour target",
+        "material loads",
+        "intensity and attenuation loads",
     ] {
         assert!(
             left_out.iter().any(|l| l.contains(needle)),
@@ -195,6 +278,30 @@ fn specialization_follows_the_scene_and_is_reported() {
     );
     assert_eq!(spec["specular_model"], "per-object");
     assert_eq!(spec["attenuation"], true);
+    assert_eq!(
+        spec["baked_material"], false,
+        "two materials (kd, specular model) share the pipeline"
+    );
+    assert_eq!(spec["baked_lights"], true);
+    assert_eq!(spec["lights"], "uniform");
+
+    // Many lights: nothing baked, the samples in the storage buffer.
+    let out = r
+        .render(&scene(&SCENES[5].replace("SHADING", "phong")), Format::Png)
+        .unwrap();
+    let json = serde_json::to_value(&out.report).unwrap();
+    let spec = &json["pipelines"][0]["specialization"];
+    assert_eq!(spec["point_lights"], 5);
+    assert_eq!(spec["rect_samples"], 300);
+    assert_eq!(
+        spec["baked_lights"], false,
+        "five point lights are one too many"
+    );
+    assert_eq!(spec["baked_material"], true);
+    assert_eq!(
+        spec["lights"], "storage",
+        "305 samples exceed the uniform block"
+    );
 
     // The lone plane draws without a depth target.
     let out = r

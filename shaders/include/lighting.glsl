@@ -13,8 +13,15 @@ struct SurfaceMaterial {
     uint specular;
 };
 
-SurfaceMaterial object_material(Object o) {
-    return SurfaceMaterial(o.ka.rgb, o.kd.rgb, o.ks.rgb, o.params.x, uint(o.params.y));
+// The material of the object being drawn: baked, or from the push constants.
+SurfaceMaterial object_material() {
+    if (BAKED_MATERIAL) {
+        return SurfaceMaterial(vec3(MATERIAL_KA_R, MATERIAL_KA_G, MATERIAL_KA_B),
+                               vec3(MATERIAL_KD_R, MATERIAL_KD_G, MATERIAL_KD_B),
+                               vec3(MATERIAL_KS_R, MATERIAL_KS_G, MATERIAL_KS_B),
+                               MATERIAL_N, uint(push.params.y));
+    }
+    return SurfaceMaterial(push.ka.rgb, push.kd.rgb, push.ks.rgb, push.params.x, uint(push.params.y));
 }
 
 vec3 normalize_or_zero(vec3 v) {
@@ -95,16 +102,17 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
     vec3 i = m.ka * ambient;
     if (SPECIALIZED) {
         uint base = 0u;
-        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_POINT);
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += light_contribution(p, n, v, point_light(base + k, k), m, LIGHT_POINT);
         base += POINT_LIGHTS;
-        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_DIRECTIONAL);
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL);
         base += DIRECTIONAL_LIGHTS;
-        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_PANEL);
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_PANEL);
         base += RECT_SAMPLES;
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, lights[base + k], m, LIGHT_POINT);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_POINT);
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
-            i += light_contribution(p, n, v, lights[k], m, uint(lights[k].position.w));
+            Light light = lights[k];
+            i += light_contribution(p, n, v, light, m, uint(light.position.w));
         }
     }
     return i;

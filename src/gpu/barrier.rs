@@ -1,4 +1,5 @@
-//! Synchronization2 barriers and the readback sequence every offscreen pass ends with.
+//! Synchronization2 barriers and the readback sequences an offscreen pass ends with: a copy
+//! into a readback buffer, or (for a host-readable target) a barrier to host reads.
 
 use super::buffer::Buffer;
 use super::context::Device;
@@ -100,4 +101,19 @@ pub(crate) fn record_readback(
         .offset(0)
         .size(vk::WHOLE_SIZE);
     pipeline_barrier(device, cb, &[], &[to_host]);
+}
+
+/// After rendering into a host-readable (linear, host-visible) `target`: make the attachment
+/// writes visible to host reads, in the `GENERAL` layout host access needs.
+pub(crate) fn record_host_read(device: &Device, cb: vk::CommandBuffer, target: &Image) {
+    let to_host = image_barrier(
+        target,
+        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        vk::ImageLayout::GENERAL,
+        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+        vk::PipelineStageFlags2::HOST,
+        vk::AccessFlags2::HOST_READ,
+    );
+    pipeline_barrier(device, cb, &[to_host], &[]);
 }

@@ -6,8 +6,14 @@
 pub const BINDING_FRAME: u32 = 0;
 /// Descriptor binding of the light-sample storage buffer.
 pub const BINDING_LIGHTS: u32 = 1;
-/// Descriptor binding of the per-object storage buffer (transforms, materials).
+/// Descriptor binding of the per-object storage buffer (transforms).
 pub const BINDING_OBJECTS: u32 = 2;
+/// Descriptor binding of the same light samples as a uniform block, read by specialized
+/// pipelines when they fit: lavapipe loads uniforms far faster than storage buffers.
+pub const BINDING_LIGHTS_UNIFORM: u32 = 3;
+/// Light samples the uniform block holds: 256 x 64 bytes, the 16 KiB every Vulkan device
+/// guarantees for `maxUniformBufferRange`.
+pub const LIGHT_UNIFORM_CAPACITY: u32 = 256;
 
 /// Specialization constant: 1 for the scene-specialized path, 0 for the generic one (light
 /// counts and kinds read at run time, every term on).
@@ -27,6 +33,24 @@ pub const SPEC_SPECULAR: u32 = 5;
 pub const SPEC_SPECULAR_MODEL: u32 = 6;
 /// Specialization constant: 1 if any light's attenuation differs from `[1, 0, 0]`.
 pub const SPEC_ATTENUATION: u32 = 7;
+/// Specialization constant: 1 if the light samples are read from the uniform block (at most
+/// `LIGHT_UNIFORM_CAPACITY` of them), 0 for the storage buffer.
+pub const SPEC_LIGHTS_UNIFORM: u32 = 8;
+/// Specialization constant: 1 if the intensities and attenuation coefficients of the point
+/// and directional lights are the `BAKED_*` constants below (at most `MAX_BAKED_LIGHTS` of
+/// each kind) rather than loaded per fragment.
+pub const SPEC_BAKED_LIGHTS: u32 = 9;
+/// Specialization constant: 1 if every object the pipeline draws has one material, baked as
+/// constants.
+pub const SPEC_BAKED_MATERIAL: u32 = 10;
+/// Point and directional lights whose values can be baked, per kind.
+pub const MAX_BAKED_LIGHTS: u32 = 4;
+/// First constant ID of point light k's baked `I_p` (rgb) and `K_c, K_l, K_q`: six IDs each.
+pub const SPEC_BAKED_POINT: u32 = 16;
+/// First constant ID of directional light k's baked `I_p` (rgb): three IDs each.
+pub const SPEC_BAKED_DIRECTIONAL: u32 = SPEC_BAKED_POINT + 6 * MAX_BAKED_LIGHTS;
+/// First constant ID of the baked material: `K_a`, `K_d`, `K_s` (rgb each) and `n`.
+pub const SPEC_BAKED_MATERIAL_VALUES: u32 = SPEC_BAKED_DIRECTIONAL + 3 * MAX_BAKED_LIGHTS;
 
 /// `Light.position.w` of a point sample (point lights and tube samples).
 pub const LIGHT_POINT: u32 = 0;
@@ -47,6 +71,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_FRAME", BINDING_FRAME),
     ("BINDING_LIGHTS", BINDING_LIGHTS),
     ("BINDING_OBJECTS", BINDING_OBJECTS),
+    ("BINDING_LIGHTS_UNIFORM", BINDING_LIGHTS_UNIFORM),
+    ("LIGHT_UNIFORM_CAPACITY", LIGHT_UNIFORM_CAPACITY),
     ("SPEC_SPECIALIZED", SPEC_SPECIALIZED),
     ("SPEC_POINT_LIGHTS", SPEC_POINT_LIGHTS),
     ("SPEC_DIRECTIONAL_LIGHTS", SPEC_DIRECTIONAL_LIGHTS),
@@ -55,6 +81,13 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPEC_SPECULAR", SPEC_SPECULAR),
     ("SPEC_SPECULAR_MODEL", SPEC_SPECULAR_MODEL),
     ("SPEC_ATTENUATION", SPEC_ATTENUATION),
+    ("SPEC_LIGHTS_UNIFORM", SPEC_LIGHTS_UNIFORM),
+    ("SPEC_BAKED_LIGHTS", SPEC_BAKED_LIGHTS),
+    ("SPEC_BAKED_MATERIAL", SPEC_BAKED_MATERIAL),
+    ("MAX_BAKED_LIGHTS", MAX_BAKED_LIGHTS),
+    ("SPEC_BAKED_POINT", SPEC_BAKED_POINT),
+    ("SPEC_BAKED_DIRECTIONAL", SPEC_BAKED_DIRECTIONAL),
+    ("SPEC_BAKED_MATERIAL_VALUES", SPEC_BAKED_MATERIAL_VALUES),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_PANEL", LIGHT_PANEL),

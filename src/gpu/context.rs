@@ -222,6 +222,7 @@ pub(crate) struct Device {
     pub queue_family: u32,
     /// Whether the queue supports timestamp queries.
     pub timestamps: bool,
+    physical: vk::PhysicalDevice,
     // Declared last: the instance must outlive the device.
     pub instance: Arc<Instance>,
 }
@@ -318,8 +319,34 @@ impl Device {
             queue,
             queue_family,
             timestamps,
+            physical,
             instance,
         }))
+    }
+
+    /// Whether single-sampled colour targets of `format` should be rendered straight into
+    /// host-visible linear memory and read in place, skipping the copy into a readback buffer.
+    /// Only on a CPU device (lavapipe, SwiftShader): there "device" memory is host memory and
+    /// the copy is pure overhead (about 0.45 ms of a 2.6 ms 512x512 frame here), while a GPU
+    /// renders far slower into linear host memory than into its own optimal tiling.
+    pub fn renders_into_host_memory(&self, format: vk::Format, usage: vk::ImageUsageFlags) -> bool {
+        if self.properties.device_type != vk::PhysicalDeviceType::CPU {
+            return false;
+        }
+        // SAFETY: physical is this device's physical device; the query has no side effects.
+        let supported = unsafe {
+            self.instance
+                .raw
+                .get_physical_device_image_format_properties(
+                    self.physical,
+                    format,
+                    vk::ImageType::TYPE_2D,
+                    vk::ImageTiling::LINEAR,
+                    usage,
+                    vk::ImageCreateFlags::empty(),
+                )
+        };
+        supported.is_ok_and(|p| p.sample_counts.contains(vk::SampleCountFlags::TYPE_1))
     }
 
     /// The allocator, even if a panic poisoned its lock (its state stays consistent: every

@@ -106,6 +106,7 @@ impl Target {
             samples: vk::SampleCountFlags::TYPE_1,
             usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
+            host_readable: false,
         };
         let image = Image::new(&ctx.device, "target", desc)?;
         let readback = Buffer::new(

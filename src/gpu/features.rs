@@ -8,10 +8,13 @@
 
 #![forbid(unsafe_code)]
 
-use super::bindings::{SPECULAR_BLINN, SPECULAR_PER_OBJECT, SPECULAR_PHONG};
+use super::bindings::{
+    LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, SPECULAR_BLINN, SPECULAR_PER_OBJECT, SPECULAR_PHONG,
+};
 use super::layout::Specialization;
 use crate::scene::{sample_counts, Interpolation, Light, Shading, SpecularModel};
-use crate::shading::Prepared;
+use crate::shading::{Prepared, SurfaceMaterial};
+use glam::DVec3;
 use serde::Serialize;
 
 /// One pipeline to build.
@@ -52,6 +55,55 @@ fn attenuates(l: &Light) -> bool {
     }
 }
 
+const MAX_BAKED: usize = MAX_BAKED_LIGHTS as usize;
+
+/// `f32` bits of `v`, rounded as the light and push-constant buffers round it.
+fn bits(v: DVec3) -> [u32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32].map(f32::to_bits)
+}
+
+type BakedLights = ([[u32; 6]; MAX_BAKED], [[u32; 3]; MAX_BAKED]);
+
+/// The intensities and attenuation coefficients of the point and directional lights (the
+/// first two groups of `p.lights`), if there are few enough of each to bake.
+fn bake_lights(p: &Prepared, point: u32, directional: u32) -> Option<BakedLights> {
+    if point > MAX_BAKED_LIGHTS || directional > MAX_BAKED_LIGHTS {
+        return None;
+    }
+    let (point, directional) = (point as usize, directional as usize);
+    let mut baked = ([[0; 6]; MAX_BAKED], [[0; 3]; MAX_BAKED]);
+    for (k, l) in p.lights[..point].iter().enumerate() {
+        let [r, g, b] = bits(l.intensity);
+        let [c, lin, q] = bits(l.attenuation);
+        baked.0[k] = [r, g, b, c, lin, q];
+    }
+    for (k, l) in p.lights[point..point + directional].iter().enumerate() {
+        baked.1[k] = bits(l.intensity);
+    }
+    Some(baked)
+}
+
+/// The one material every object of a pipeline shares, if they do.
+fn bake_material(materials: &[SurfaceMaterial]) -> Option<[u32; 10]> {
+    let baked = |m: &SurfaceMaterial| {
+        let (ka, kd, ks) = (bits(m.ka), bits(m.kd), bits(m.ks));
+        [
+            ka[0],
+            ka[1],
+            ka[2],
+            kd[0],
+            kd[1],
+            kd[2],
+            ks[0],
+            ks[1],
+            ks[2],
+            (m.shininess as f32).to_bits(),
+        ]
+    };
+    let first = baked(materials.first()?);
+    materials.iter().all(|m| baked(m) == first).then_some(first)
+}
+
 /// Derives the features of `p`. With `specialize` false every pipeline is the generic one.
 pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     let mut keys: Vec<(Shading, Interpolation)> = p
@@ -68,6 +120,8 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     keys.dedup();
     let [point, directional, rect, tube] = sample_counts(&p.scene_lights);
     let attenuation = p.scene_lights.iter().any(attenuates);
+    let lights_uniform = p.lights.len() <= LIGHT_UNIFORM_CAPACITY as usize;
+    let baked_lights = bake_lights(p, point, directional);
     let mut left_out = Vec::new();
     for s in Shading::ALL {
         if !keys.iter().any(|k| k.0 == s) {
@@ -87,6 +141,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                 .map(|o| o.material)
                 .collect();
             let specular = materials.iter().any(|m| m.ks.max_element() > 0.0);
+            let baked_material = bake_material(&materials);
             let model = if materials.iter().all(|m| m.specular == SpecularModel::Phong) {
                 SPECULAR_PHONG
             } else if materials.iter().all(|m| m.specular == SpecularModel::Blinn) {
@@ -101,6 +156,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                         shading.name()
                     ));
                 }
+                if baked_material.is_some() {
+                    left_out.push(format!(
+                        "{} material loads: its objects share one material, baked in",
+                        shading.name()
+                    ));
+                }
                 Specialization {
                     specialized: 1,
                     point_lights: point,
@@ -110,6 +171,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     specular: u32::from(specular),
                     specular_model: model,
                     attenuation: u32::from(attenuation),
+                    lights_uniform: u32::from(lights_uniform),
+                    baked_lights: u32::from(baked_lights.is_some()),
+                    baked_material: u32::from(baked_material.is_some()),
+                    baked_point: baked_lights.map_or([[0; 6]; MAX_BAKED], |b| b.0),
+                    baked_directional: baked_lights.map_or([[0; 3]; MAX_BAKED], |b| b.1),
+                    baked_material_values: baked_material.unwrap_or([0; 10]),
                 }
             } else {
                 Specialization {
@@ -121,6 +188,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     specular: 1,
                     specular_model: SPECULAR_PER_OBJECT,
                     attenuation: 1,
+                    lights_uniform: 0,
+                    baked_lights: 0,
+                    baked_material: 0,
+                    baked_point: [[0; 6]; MAX_BAKED],
+                    baked_directional: [[0; 3]; MAX_BAKED],
+                    baked_material_values: [0; 10],
                 }
             };
             PipelineKey {
@@ -133,6 +206,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     if specialize {
         if !attenuation {
             left_out.push("attenuation: every light has [1, 0, 0]".into());
+        }
+        if baked_lights.is_some() && point + directional > 0 {
+            left_out.push(format!(
+                "point and directional light intensity and attenuation loads: baked in \
+                 (at most {MAX_BAKED_LIGHTS} of each kind)"
+            ));
         }
         for (n, what) in [
             (point, "point-light"),
@@ -188,5 +267,8 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
         "specular": s.specular != 0,
         "specular_model": match s.specular_model { SPECULAR_PHONG => "phong", SPECULAR_BLINN => "blinn", _ => "per-object" },
         "attenuation": s.attenuation != 0,
+        "lights": if s.lights_uniform != 0 { "uniform" } else { "storage" },
+        "baked_lights": s.baked_lights != 0,
+        "baked_material": s.baked_material != 0,
     })
 }

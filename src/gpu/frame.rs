@@ -5,7 +5,7 @@ use super::commands::{CommandPool, Fence, Timestamps};
 use super::context::Device;
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
-use super::layout::{FrameUniforms, GpuLight, GpuObject};
+use super::layout::{FrameUniforms, GpuLight, GpuObject, LIGHT_UNIFORM_BYTES};
 use super::pipeline::{Descriptors, Layout};
 use crate::Result;
 use ash::vk;
@@ -37,7 +37,8 @@ pub(crate) struct FrameSlot {
     pub target: Image,
     pub msaa: Option<Image>,
     pub depth: Option<Image>,
-    pub readback: Buffer,
+    /// `None` where the target itself is host-readable.
+    pub readback: Option<Buffer>,
     pub timestamps: Option<Timestamps>,
     pub fence: Fence,
     /// The frame index in flight on this slot and when it was submitted.
@@ -61,16 +62,14 @@ impl FrameSlot {
             })
         };
         let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
-        let light_bytes = (lights.max(1) * std::mem::size_of::<GpuLight>()) as u64;
+        // At least the uniform block's size, so that its binding is always in range.
+        let light_bytes =
+            ((lights * std::mem::size_of::<GpuLight>()) as u64).max(LIGHT_UNIFORM_BYTES);
         let object_bytes = (objects.max(1) * std::mem::size_of::<GpuObject>()) as u64;
         let readback_bytes = u64::from(t.width) * u64::from(t.height) * t.texel_bytes;
         note_buffer("frame uniforms", frame_bytes);
         note_buffer("light samples", light_bytes);
         note_buffer("objects", object_bytes);
-        note_buffer(
-            "readback (host-visible, cached where available)",
-            readback_bytes,
-        );
         let frame = Buffer::new(
             device,
             "frame uniforms",
@@ -82,7 +81,7 @@ impl FrameSlot {
             device,
             "light samples",
             light_bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
         let object_buf = Buffer::new(
@@ -100,12 +99,22 @@ impl FrameSlot {
                 size: format!("{}x{} {format:?} x{}", t.width, t.height, samples.as_raw()),
             })
         };
-        let color_usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC;
-        note_image(
-            "colour target",
-            t.color_format,
-            vk::SampleCountFlags::TYPE_1,
-        );
+        // Single-sampled on a CPU device: render into host memory and read it in place.
+        let host_readable = t.samples == vk::SampleCountFlags::TYPE_1
+            && device
+                .renders_into_host_memory(t.color_format, vk::ImageUsageFlags::COLOR_ATTACHMENT);
+        let (name, color_usage) = if host_readable {
+            (
+                "colour target (linear, host-visible: read in place)",
+                vk::ImageUsageFlags::COLOR_ATTACHMENT,
+            )
+        } else {
+            (
+                "colour target",
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+            )
+        };
+        note_image(name, t.color_format, vk::SampleCountFlags::TYPE_1);
         let target = Image::new(
             device,
             "colour target",
@@ -116,6 +125,7 @@ impl FrameSlot {
                 samples: vk::SampleCountFlags::TYPE_1,
                 usage: color_usage,
                 aspect: vk::ImageAspectFlags::COLOR,
+                host_readable,
             },
         )?;
         let msaa = if t.samples != vk::SampleCountFlags::TYPE_1 {
@@ -130,6 +140,7 @@ impl FrameSlot {
                     samples: t.samples,
                     usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
                     aspect: vk::ImageAspectFlags::COLOR,
+                    host_readable: false,
                 },
             )?)
         } else {
@@ -148,18 +159,28 @@ impl FrameSlot {
                         samples: t.samples,
                         usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
                         aspect: vk::ImageAspectFlags::DEPTH,
+                        host_readable: false,
                     },
                 )?)
             }
             None => None,
         };
-        let readback = Buffer::new(
-            device,
-            "readback",
-            readback_bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
+        let readback = if host_readable {
+            None
+        } else {
+            resources.push(ResourceInfo {
+                kind: "buffer",
+                name: "readback (host-visible, cached where available)".into(),
+                size: format!("{readback_bytes} bytes"),
+            });
+            Some(Buffer::new(
+                device,
+                "readback",
+                readback_bytes,
+                vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?)
+        };
         let timestamps = if device.timestamps {
             Some(Timestamps::new(device)?)
         } else {
@@ -182,6 +203,15 @@ impl FrameSlot {
             fence: Fence::new(device)?,
             in_flight: None,
         })
+    }
+
+    /// The finished frame's texels (the slot's fence waited for) and their row pitch; rows
+    /// of the readback buffer are `row_bytes` apart.
+    pub fn texels(&self, row_bytes: usize) -> Option<(&[u8], usize)> {
+        match &self.readback {
+            Some(b) => Some((b.mapped(), row_bytes)),
+            None => self.target.mapped_texels(),
+        }
     }
 
     /// Writes this frame's uniforms; the slot must not be in flight.

@@ -8,7 +8,7 @@ use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 
-/// What to create: a 2D optimal-tiling image.
+/// What to create: a 2D image, optimal-tiling in device memory unless `host_readable`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ImageDesc {
     pub width: u32,
@@ -17,6 +17,9 @@ pub(crate) struct ImageDesc {
     pub samples: vk::SampleCountFlags,
     pub usage: vk::ImageUsageFlags,
     pub aspect: vk::ImageAspectFlags,
+    /// Linear tiling in mapped host-visible memory, so the host reads the texels in place
+    /// (see [`Device::renders_into_host_memory`]).
+    pub host_readable: bool,
 }
 
 /// A `VkImage`, its allocation and a view of the whole image.
@@ -24,6 +27,8 @@ pub(crate) struct Image {
     view: vk::ImageView,
     raw: vk::Image,
     allocation: Option<Allocation>,
+    /// Where the texels lie in the allocation, for host-readable images.
+    row_layout: Option<vk::SubresourceLayout>,
     pub desc: ImageDesc,
     // Declared last: the device must outlive the image.
     device: Arc<Device>,
@@ -42,7 +47,11 @@ impl Image {
             .mip_levels(1)
             .array_layers(1)
             .samples(desc.samples)
-            .tiling(vk::ImageTiling::OPTIMAL)
+            .tiling(if desc.host_readable {
+                vk::ImageTiling::LINEAR
+            } else {
+                vk::ImageTiling::OPTIMAL
+            })
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
@@ -64,6 +73,7 @@ impl Image {
             view: vk::ImageView::null(),
             raw,
             allocation: None,
+            row_layout: None,
             desc,
             device: device.clone(),
         };
@@ -74,8 +84,12 @@ impl Image {
             .allocate(&AllocationCreateDesc {
                 name,
                 requirements,
-                location: MemoryLocation::GpuOnly,
-                linear: false,
+                location: if desc.host_readable {
+                    MemoryLocation::GpuToCpu
+                } else {
+                    MemoryLocation::GpuOnly
+                },
+                linear: desc.host_readable,
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
             .map_err(|e| allocation(&format!("{name} ({}x{})", desc.width, desc.height), e))?;
@@ -87,6 +101,16 @@ impl Image {
         };
         image.allocation = Some(alloc);
         bound.ctx("vkBindImageMemory")?;
+        if desc.host_readable {
+            let subresource = vk::ImageSubresource {
+                aspect_mask: desc.aspect,
+                mip_level: 0,
+                array_layer: 0,
+            };
+            // SAFETY: the image is linear-tiled and bound; the subresource exists.
+            image.row_layout =
+                Some(unsafe { device.raw.get_image_subresource_layout(raw, subresource) });
+        }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
@@ -114,6 +138,18 @@ impl Image {
 
     pub fn view(&self) -> vk::ImageView {
         self.view
+    }
+
+    /// A host-readable image's texels as mapped, and the bytes from one row to the next.
+    pub fn mapped_texels(&self) -> Option<(&[u8], usize)> {
+        let layout = self.row_layout?;
+        let bytes = self.allocation.as_ref()?.mapped_slice()?;
+        let start = usize::try_from(layout.offset).ok()?;
+        let end = start.checked_add(usize::try_from(layout.size).ok()?)?;
+        Some((
+            bytes.get(start..end)?,
+            usize::try_from(layout.row_pitch).ok()?,
+        ))
     }
 }
 

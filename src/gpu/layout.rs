@@ -26,18 +26,32 @@ pub(crate) struct GpuLight {
 }
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 
+/// Bytes of the `LightsUniform` block; the light buffer is never smaller.
+pub(crate) const LIGHT_UNIFORM_BYTES: u64 =
+    super::bindings::LIGHT_UNIFORM_CAPACITY as u64 * std::mem::size_of::<GpuLight>() as u64;
+
 /// One element of the `Objects` buffer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct GpuObject {
     pub model: [[f32; 4]; 4],
     pub normal_matrix: [[f32; 4]; 4],
+}
+const _: () = assert!(std::mem::size_of::<GpuObject>() == 128);
+
+/// The `Push` block of one draw: the object's index and its material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct DrawConstants {
+    pub object_index: u32,
+    pub _pad: [u32; 3],
     pub ka: [f32; 4],
     pub kd: [f32; 4],
     pub ks: [f32; 4],
     pub params: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<GpuObject>() == 192);
+// 80 bytes: inside the 128 every device guarantees for push constants.
+const _: () = assert!(std::mem::size_of::<DrawConstants>() == 80);
 
 /// Vertex of the Gouraud and Phong pipelines.
 #[repr(C)]
@@ -79,4 +93,18 @@ pub(crate) struct Specialization {
     pub specular_model: u32,
     /// `HAS_ATTENUATION`.
     pub attenuation: u32,
+    /// `LIGHTS_UNIFORM`.
+    pub lights_uniform: u32,
+    /// `BAKED_LIGHTS`.
+    pub baked_lights: u32,
+    /// `BAKED_MATERIAL`.
+    pub baked_material: u32,
+    /// `POINTk_IR ..= POINTk_KQ`, as `f32` bits (so that keys compare exactly).
+    pub baked_point: [[u32; 6]; MAX_BAKED],
+    /// `DIRECTIONALk_IR ..= DIRECTIONALk_IB`, as `f32` bits.
+    pub baked_directional: [[u32; 3]; MAX_BAKED],
+    /// `MATERIAL_KA_R ..= MATERIAL_N`, as `f32` bits.
+    pub baked_material_values: [u32; 10],
 }
+
+const MAX_BAKED: usize = super::bindings::MAX_BAKED_LIGHTS as usize;

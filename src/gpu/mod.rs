@@ -12,6 +12,7 @@
 //! | `geometry` | vertex/index data, uploaded once through a staging buffer |
 //! | `frame` | one frame slot: targets, uniforms, readback buffer, command buffer, fence |
 //! | `layout` | `#[repr(C)]` structs the shaders read |
+//! | `pixel_pool` | pixel buffers given back after use, reused by later readbacks |
 //! | `core` | the public, standalone layer: `Context`, buffers, targets, your own pipelines |
 //! | `renderer` | `GpuRenderer` (per device) and `GpuScene` (per scene): record, submit, read back |
 //!
@@ -41,12 +42,14 @@ mod geometry;
 mod image;
 mod layout;
 mod pipeline;
+mod pixel_pool;
 mod renderer;
 mod shaders;
 
 pub(crate) use buffer::Buffer;
 pub use context::{list_devices, ContextOptions, DeviceInfo};
 pub use features::ResourceInfo;
+pub use pixel_pool::PixelPool;
 pub use renderer::{
     FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, SceneTimings,
 };

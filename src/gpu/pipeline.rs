@@ -1,13 +1,15 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_LIGHTS, BINDING_OBJECTS, SPEC_ATTENUATION, SPEC_DIRECTIONAL_LIGHTS,
+    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS, MAX_BAKED_LIGHTS,
+    SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL,
+    SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT, SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM,
     SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
     SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
-use super::layout::{FlatVertex, SmoothVertex, Specialization};
+use super::layout::{DrawConstants, FlatVertex, SmoothVertex, Specialization, LIGHT_UNIFORM_BYTES};
 use super::shaders;
 use crate::scene::{Interpolation, Shading};
 use crate::Result;
@@ -41,6 +43,11 @@ impl Layout {
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .descriptor_count(1)
                 .stage_flags(stages),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(BINDING_LIGHTS_UNIFORM)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
         ];
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create info; wrapped at once below.
@@ -54,7 +61,7 @@ impl Layout {
         let push = [vk::PushConstantRange::default()
             .stage_flags(stages)
             .offset(0)
-            .size(size_of::<u32>() as u32)];
+            .size(size_of::<DrawConstants>() as u32)];
         let sets = [set_layout];
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&sets)
@@ -171,7 +178,7 @@ impl Pipeline {
             offset: offset as u32,
             size: size_of::<u32>(),
         };
-        let entries = [
+        let mut entries = vec![
             entry(SPEC_SPECIALIZED, offset_of!(Specialization, specialized)),
             entry(SPEC_POINT_LIGHTS, offset_of!(Specialization, point_lights)),
             entry(
@@ -186,7 +193,38 @@ impl Pipeline {
                 offset_of!(Specialization, specular_model),
             ),
             entry(SPEC_ATTENUATION, offset_of!(Specialization, attenuation)),
+            entry(
+                SPEC_LIGHTS_UNIFORM,
+                offset_of!(Specialization, lights_uniform),
+            ),
+            entry(SPEC_BAKED_LIGHTS, offset_of!(Specialization, baked_lights)),
+            entry(
+                SPEC_BAKED_MATERIAL,
+                offset_of!(Specialization, baked_material),
+            ),
         ];
+        // The baked values: consecutive IDs over consecutive u32s.
+        for (first_id, offset, count) in [
+            (
+                SPEC_BAKED_POINT,
+                offset_of!(Specialization, baked_point),
+                6 * MAX_BAKED_LIGHTS,
+            ),
+            (
+                SPEC_BAKED_DIRECTIONAL,
+                offset_of!(Specialization, baked_directional),
+                3 * MAX_BAKED_LIGHTS,
+            ),
+            (
+                SPEC_BAKED_MATERIAL_VALUES,
+                offset_of!(Specialization, baked_material_values),
+                10,
+            ),
+        ] {
+            for i in 0..count {
+                entries.push(entry(first_id + i, offset + 4 * i as usize));
+            }
+        }
         let spec_data = bytemuck::bytes_of(&desc.specialization);
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
@@ -305,7 +343,7 @@ impl Descriptors {
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 1,
+                descriptor_count: 2,
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -338,6 +376,12 @@ impl Descriptors {
             }]
         };
         let (fi, li, oi) = (info(frame), info(lights), info(objects));
+        // The buffer is at least the block's 16 KiB (FrameSlot sizes it so).
+        let lui = [vk::DescriptorBufferInfo {
+            buffer: lights.raw(),
+            offset: 0,
+            range: LIGHT_UNIFORM_BYTES,
+        }];
         let writes = [
             vk::WriteDescriptorSet::default()
                 .dst_set(d.set)
@@ -354,6 +398,11 @@ impl Descriptors {
                 .dst_binding(BINDING_OBJECTS)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&oi),
+            vk::WriteDescriptorSet::default()
+                .dst_set(d.set)
+                .dst_binding(BINDING_LIGHTS_UNIFORM)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&lui),
         ];
         // SAFETY: the set and the buffers are live; no submission uses the set yet.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };

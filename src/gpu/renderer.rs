@@ -1,7 +1,7 @@
 //! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
 //! geometry and frame slots built once), frames rendered many times.
 
-use super::barrier::{image_barrier, pipeline_barrier, record_readback};
+use super::barrier::{image_barrier, pipeline_barrier, record_host_read, record_readback};
 use super::bindings::{
     LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
 };
@@ -11,9 +11,10 @@ use super::context::{ContextOptions, Device, DeviceInfo};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
-use super::layout::{FrameUniforms, GpuLight, GpuObject};
+use super::layout::{DrawConstants, FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
-use crate::image::{Format, Image as OutImage, Pixels};
+use super::pixel_pool::{PixelPool, Rows};
+use crate::image::{Format, Image as OutImage};
 use crate::scene::{Encoding, SampleKind, Shading, SpecularModel};
 use crate::shading::Prepared;
 use crate::{Error, Result};
@@ -254,6 +255,12 @@ impl GpuRenderer {
                 )
             })
             .collect::<Result<Vec<_>>>()?;
+        if slots.iter().all(|s| s.readback.is_none()) {
+            left_out.push(
+                "readback buffer and copy: a CPU device renders into host memory, read in place"
+                    .into(),
+            );
+        }
         let targets_ms = ms(t);
         let plan = Plan {
             pipelines: pipelines
@@ -286,6 +293,7 @@ impl GpuRenderer {
             },
             plan,
             next: 0,
+            pool: PixelPool::default(),
             renderer: self,
         })
     }
@@ -307,10 +315,24 @@ pub struct GpuScene<'r> {
     /// What was built and left out.
     pub plan: Plan,
     next: usize,
+    pool: PixelPool,
     renderer: &'r GpuRenderer,
 }
 
 impl GpuScene<'_> {
+    /// The pool this scene's frames take their pixel buffers from. Give finished images back
+    /// with [`PixelPool::recycle`] (from any thread) and later frames reuse their memory.
+    pub fn pixel_pool(&self) -> PixelPool {
+        self.pool.clone()
+    }
+
+    /// Takes pixel buffers from `pool` instead, one made before the scene was (a writer thread
+    /// may already hold it).
+    pub fn with_pixel_pool(mut self, pool: PixelPool) -> Self {
+        self.pool = pool;
+        self
+    }
+
     /// Renders one frame of `p` and waits for it.
     pub fn render(&mut self, p: &Prepared) -> Result<GpuFrame> {
         let slot = self.next % self.slots.len();
@@ -529,14 +551,15 @@ impl GpuScene<'_> {
             };
             // SAFETY: the pipeline is compatible with the bound layout and rendering formats.
             unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.raw()) };
-            // SAFETY: the push range covers 4 bytes for both stages.
+            let constants = draw_constants(p, draw.object);
+            // SAFETY: the push range is DrawConstants for both stages.
             unsafe {
                 raw.cmd_push_constants(
                     cb,
                     r.layout.raw(),
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                     0,
-                    &draw.object.to_ne_bytes(),
+                    bytemuck::bytes_of(&constants),
                 )
             };
             // SAFETY: the buffers are live and were made visible to vertex input by the upload barrier.
@@ -560,7 +583,10 @@ impl GpuScene<'_> {
         if let Some(ts) = &s.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
-        record_readback(device, cb, &s.target, &s.readback);
+        match &s.readback {
+            Some(readback) => record_readback(device, cb, &s.target, readback),
+            None => record_host_read(device, cb, &s.target),
+        }
         s.pool.submit(cb, &s.fence)?;
         s.in_flight = Some((k, start));
         Ok(())
@@ -578,13 +604,19 @@ impl GpuScene<'_> {
             None => None,
         };
         let t = Instant::now();
-        let bytes = s.readback.mapped();
-        let len = (u64::from(self.target.width)
-            * u64::from(self.target.height)
-            * self.target.texel_bytes) as usize;
+        let row_bytes = (u64::from(self.target.width) * self.target.texel_bytes) as usize;
+        let (bytes, pitch) = s
+            .texels(row_bytes)
+            .ok_or_else(|| Error::Usage("the colour target is not host-readable".into()))?;
+        let rows = Rows {
+            bytes,
+            pitch,
+            row_bytes,
+            height: self.target.height as usize,
+        };
         let pixels = match self.format {
-            Format::Exr => Pixels::Rgba32F(bytemuck::pod_collect_to_vec::<u8, f32>(&bytes[..len])),
-            Format::Png => Pixels::Rgba8(bytes[..len].to_vec()),
+            Format::Exr => self.pool.rgba32f(rows),
+            Format::Png => self.pool.rgba8(rows),
         };
         let readback = ms(t);
         let encoding = if self.target.color_format == vk::Format::R8G8B8A8_SRGB {
@@ -651,21 +683,30 @@ fn frame_data(p: &Prepared) -> (FrameUniforms, Vec<GpuLight>, Vec<GpuObject>) {
             normal_matrix: DMat4::from_mat3(o.normal_matrix)
                 .as_mat4()
                 .to_cols_array_2d(),
-            ka: v4(o.material.ka, 0.0),
-            kd: v4(o.material.kd, 0.0),
-            ks: v4(o.material.ks, 0.0),
-            params: [
-                o.material.shininess as f32,
-                match o.material.specular {
-                    SpecularModel::Phong => SPECULAR_PHONG,
-                    SpecularModel::Blinn => SPECULAR_BLINN,
-                } as f32,
-                0.0,
-                0.0,
-            ],
         })
         .collect();
     (frame, lights, objects)
+}
+
+/// The push constants of the draw of object `index` of `p`.
+fn draw_constants(p: &Prepared, index: u32) -> DrawConstants {
+    let m = &p.objects[index as usize].material;
+    DrawConstants {
+        object_index: index,
+        _pad: [0; 3],
+        ka: v4(m.ka, 0.0),
+        kd: v4(m.kd, 0.0),
+        ks: v4(m.ks, 0.0),
+        params: [
+            m.shininess as f32,
+            match m.specular {
+                SpecularModel::Phong => SPECULAR_PHONG,
+                SpecularModel::Blinn => SPECULAR_BLINN,
+            } as f32,
+            0.0,
+            0.0,
+        ],
+    }
 }
 
 fn ms(t: Instant) -> f64 {
