@@ -12,7 +12,7 @@ layout(location = 2) in vec3 in_normal;
 layout(location = 0) flat out vec3 out_color;
 
 void main() {
-    Object o = objects[push.object_index];
+    Object o = object_data();
     gl_Position = frame.view_proj * (o.model * vec4(in_position, 1.0));
     vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);

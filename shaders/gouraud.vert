@@ -10,7 +10,7 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 0) INTERP out vec3 out_color;
 
 void main() {
-    Object o = objects[push.object_index];
+    Object o = object_data();
     vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
     gl_Position = frame.view_proj * vec4(p, 1.0);
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);

@@ -10,7 +10,7 @@ layout(location = 0) INTERP out vec3 out_position;
 layout(location = 1) INTERP out vec3 out_normal;
 
 void main() {
-    Object o = objects[push.object_index];
+    Object o = object_data();
     vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
     gl_Position = frame.view_proj * vec4(p, 1.0);
     out_position = p;

@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use sheen::image::{Format, Image};
+use sheen::image::{Format, Image, Pixels};
 use sheen::{Backend, RenderOptions, Renderer, Scene};
 
 fn renderer(no_specialize: bool) -> Renderer {
@@ -231,6 +231,7 @@ fn specialization_follows_the_scene_and_is_reported() {
     assert_eq!(spec["baked_lights"], true);
     assert_eq!(spec["baked_material"], true);
     assert_eq!(spec["lights"], "uniform");
+    assert_eq!(spec["objects"], "uniform");
     let left_out: Vec<&str> = json["left_out"]
         .as_array()
         .unwrap()
@@ -406,4 +407,36 @@ fn pipeline_cache_persists_between_renderers() {
     );
     assert_eq!(first.image, second.image);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn more_objects_than_the_uniform_block_holds_are_read_from_storage() {
+    // 130 small cubes (the block holds 128), each with its own diffuse colour.
+    let mut text = String::from(
+        "[output]\nwidth = 64\nheight = 64\n[[light]]\ntype = \"point\"\nposition = [1.0, 2.0, 4.0]\n",
+    );
+    for i in 0..130 {
+        let (x, y) = ((i % 13) as f64 * 0.3 - 1.8, (i / 13) as f64 * 0.3 - 1.35);
+        text += &format!(
+            "[[object]]\nmesh = \"cube\"\nshading = \"phong\"\nscale = [0.1, 0.1, 0.1]\n\
+             translate = [{x}, {y}, 0.0]\n[object.material]\nkd = [{:.3}, 0.5, 0.5]\n",
+            i as f64 / 130.0
+        );
+    }
+    let s = scene(&text);
+    let a = renderer(false).render(&s, Format::Png).unwrap();
+    let b = renderer(true).render(&s, Format::Png).unwrap();
+    let json = serde_json::to_value(&a.report).unwrap();
+    let spec = &json["pipelines"][0]["specialization"];
+    assert_eq!(spec["objects"], "storage", "{spec}");
+    assert_eq!(spec["baked_material"], false, "130 materials");
+    let covered = match &a.image.pixels {
+        Pixels::Rgba8(v) => v.chunks(4).filter(|p| p[3] > 0).count(),
+        Pixels::Rgba32F(_) => 0,
+    };
+    assert!(covered > 300, "only {covered} pixels covered");
+    assert!(
+        a.image == b.image,
+        "specialized and generic images differ with 130 objects"
+    );
 }

@@ -33,6 +33,11 @@ layout(set = 0, binding = BINDING_OBJECTS, std430) readonly buffer Objects {
     Object objects[];
 };
 
+// The same objects as a uniform block (its first OBJECT_UNIFORM_CAPACITY).
+layout(set = 0, binding = BINDING_OBJECTS_UNIFORM, std140) uniform ObjectsUniform {
+    Object objects_uniform[OBJECT_UNIFORM_CAPACITY];
+};
+
 // Per draw: the object's index and its material. The material is here rather than in the
 // Objects buffer because fragment shaders read it for every fragment, and push constants are
 // the cheapest memory a shader can read on every device.
@@ -56,6 +61,13 @@ layout(constant_id = SPEC_SPECULAR) const bool HAS_SPECULAR = true;
 layout(constant_id = SPEC_SPECULAR_MODEL) const uint SPECULAR_MODEL = SPECULAR_PER_OBJECT;
 layout(constant_id = SPEC_ATTENUATION) const bool HAS_ATTENUATION = true;
 layout(constant_id = SPEC_LIGHTS_UNIFORM) const bool LIGHTS_UNIFORM = false;
+layout(constant_id = SPEC_OBJECTS_UNIFORM) const bool OBJECTS_UNIFORM = false;
+
+// The object being drawn, from whichever binding the pipeline was specialized for.
+Object object_data() {
+    if (OBJECTS_UNIFORM) return objects_uniform[push.object_index];
+    return objects[push.object_index];
+}
 
 // Light sample i, from whichever binding the pipeline was specialized for; the branch on the
 // constant folds away.

@@ -14,6 +14,11 @@ pub const BINDING_LIGHTS_UNIFORM: u32 = 3;
 /// Light samples the uniform block holds: 256 x 64 bytes, the 16 KiB every Vulkan device
 /// guarantees for `maxUniformBufferRange`.
 pub const LIGHT_UNIFORM_CAPACITY: u32 = 256;
+/// Descriptor binding of the same objects as a uniform block, read (per vertex) by
+/// specialized pipelines when they fit.
+pub const BINDING_OBJECTS_UNIFORM: u32 = 4;
+/// Objects the uniform block holds: 128 x 128 bytes, the guaranteed 16 KiB.
+pub const OBJECT_UNIFORM_CAPACITY: u32 = 128;
 
 /// Specialization constant: 1 for the scene-specialized path, 0 for the generic one (light
 /// counts and kinds read at run time, every term on).
@@ -43,6 +48,9 @@ pub const SPEC_BAKED_LIGHTS: u32 = 9;
 /// Specialization constant: 1 if every object the pipeline draws has one material, baked as
 /// constants.
 pub const SPEC_BAKED_MATERIAL: u32 = 10;
+/// Specialization constant: 1 if the objects are read from their uniform block (at most
+/// `OBJECT_UNIFORM_CAPACITY` of them), 0 for the storage buffer.
+pub const SPEC_OBJECTS_UNIFORM: u32 = 11;
 /// Point and directional lights whose values can be baked, per kind.
 pub const MAX_BAKED_LIGHTS: u32 = 4;
 /// First constant ID of point light k's baked `I_p` (rgb) and `K_c, K_l, K_q`: six IDs each.
@@ -73,6 +81,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_OBJECTS", BINDING_OBJECTS),
     ("BINDING_LIGHTS_UNIFORM", BINDING_LIGHTS_UNIFORM),
     ("LIGHT_UNIFORM_CAPACITY", LIGHT_UNIFORM_CAPACITY),
+    ("BINDING_OBJECTS_UNIFORM", BINDING_OBJECTS_UNIFORM),
+    ("OBJECT_UNIFORM_CAPACITY", OBJECT_UNIFORM_CAPACITY),
     ("SPEC_SPECIALIZED", SPEC_SPECIALIZED),
     ("SPEC_POINT_LIGHTS", SPEC_POINT_LIGHTS),
     ("SPEC_DIRECTIONAL_LIGHTS", SPEC_DIRECTIONAL_LIGHTS),
@@ -84,6 +94,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPEC_LIGHTS_UNIFORM", SPEC_LIGHTS_UNIFORM),
     ("SPEC_BAKED_LIGHTS", SPEC_BAKED_LIGHTS),
     ("SPEC_BAKED_MATERIAL", SPEC_BAKED_MATERIAL),
+    ("SPEC_OBJECTS_UNIFORM", SPEC_OBJECTS_UNIFORM),
     ("MAX_BAKED_LIGHTS", MAX_BAKED_LIGHTS),
     ("SPEC_BAKED_POINT", SPEC_BAKED_POINT),
     ("SPEC_BAKED_DIRECTIONAL", SPEC_BAKED_DIRECTIONAL),

@@ -9,7 +9,8 @@
 #![forbid(unsafe_code)]
 
 use super::bindings::{
-    LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, SPECULAR_BLINN, SPECULAR_PER_OBJECT, SPECULAR_PHONG,
+    LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, OBJECT_UNIFORM_CAPACITY, SPECULAR_BLINN,
+    SPECULAR_PER_OBJECT, SPECULAR_PHONG,
 };
 use super::layout::Specialization;
 use crate::scene::{sample_counts, Interpolation, Light, Shading, SpecularModel};
@@ -121,6 +122,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     let [point, directional, rect, tube] = sample_counts(&p.scene_lights);
     let attenuation = p.scene_lights.iter().any(attenuates);
     let lights_uniform = p.lights.len() <= LIGHT_UNIFORM_CAPACITY as usize;
+    let objects_uniform = p.objects.len() <= OBJECT_UNIFORM_CAPACITY as usize;
     let baked_lights = bake_lights(p, point, directional);
     let mut left_out = Vec::new();
     for s in Shading::ALL {
@@ -172,6 +174,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     specular_model: model,
                     attenuation: u32::from(attenuation),
                     lights_uniform: u32::from(lights_uniform),
+                    objects_uniform: u32::from(objects_uniform),
                     baked_lights: u32::from(baked_lights.is_some()),
                     baked_material: u32::from(baked_material.is_some()),
                     baked_point: baked_lights.map_or([[0; 6]; MAX_BAKED], |b| b.0),
@@ -189,6 +192,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     specular_model: SPECULAR_PER_OBJECT,
                     attenuation: 1,
                     lights_uniform: 0,
+                    objects_uniform: 0,
                     baked_lights: 0,
                     baked_material: 0,
                     baked_point: [[0; 6]; MAX_BAKED],
@@ -268,6 +272,7 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
         "specular_model": match s.specular_model { SPECULAR_PHONG => "phong", SPECULAR_BLINN => "blinn", _ => "per-object" },
         "attenuation": s.attenuation != 0,
         "lights": if s.lights_uniform != 0 { "uniform" } else { "storage" },
+        "objects": if s.objects_uniform != 0 { "uniform" } else { "storage" },
         "baked_lights": s.baked_lights != 0,
         "baked_material": s.baked_material != 0,
     })

@@ -5,7 +5,9 @@ use super::commands::{CommandPool, Fence, Timestamps};
 use super::context::Device;
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
-use super::layout::{FrameUniforms, GpuLight, GpuObject, LIGHT_UNIFORM_BYTES};
+use super::layout::{
+    FrameUniforms, GpuLight, GpuObject, LIGHT_UNIFORM_BYTES, OBJECT_UNIFORM_BYTES,
+};
 use super::pipeline::{Descriptors, Layout};
 use crate::Result;
 use ash::vk;
@@ -65,7 +67,8 @@ impl FrameSlot {
         // At least the uniform block's size, so that its binding is always in range.
         let light_bytes =
             ((lights * std::mem::size_of::<GpuLight>()) as u64).max(LIGHT_UNIFORM_BYTES);
-        let object_bytes = (objects.max(1) * std::mem::size_of::<GpuObject>()) as u64;
+        let object_bytes =
+            ((objects * std::mem::size_of::<GpuObject>()) as u64).max(OBJECT_UNIFORM_BYTES);
         let readback_bytes = u64::from(t.width) * u64::from(t.height) * t.texel_bytes;
         note_buffer("frame uniforms", frame_bytes);
         note_buffer("light samples", light_bytes);
@@ -88,7 +91,7 @@ impl FrameSlot {
             device,
             "objects",
             object_bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
         let descriptors = Descriptors::new(device, layout, &frame, &light_buf, &object_buf)?;

@@ -39,6 +39,10 @@ pub(crate) struct GpuObject {
 }
 const _: () = assert!(std::mem::size_of::<GpuObject>() == 128);
 
+/// Bytes of the `ObjectsUniform` block; the object buffer is never smaller.
+pub(crate) const OBJECT_UNIFORM_BYTES: u64 =
+    super::bindings::OBJECT_UNIFORM_CAPACITY as u64 * std::mem::size_of::<GpuObject>() as u64;
+
 /// The `Push` block of one draw: the object's index and its material.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -95,6 +99,8 @@ pub(crate) struct Specialization {
     pub attenuation: u32,
     /// `LIGHTS_UNIFORM`.
     pub lights_uniform: u32,
+    /// `OBJECTS_UNIFORM`.
+    pub objects_uniform: u32,
     /// `BAKED_LIGHTS`.
     pub baked_lights: u32,
     /// `BAKED_MATERIAL`.

@@ -1,15 +1,18 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS, MAX_BAKED_LIGHTS,
-    SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL,
-    SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT, SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
-    SPEC_TUBE_SAMPLES,
+    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
+    BINDING_OBJECTS_UNIFORM, MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL,
+    SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT,
+    SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM, SPEC_POINT_LIGHTS,
+    SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
-use super::layout::{DrawConstants, FlatVertex, SmoothVertex, Specialization, LIGHT_UNIFORM_BYTES};
+use super::layout::{
+    DrawConstants, FlatVertex, SmoothVertex, Specialization, LIGHT_UNIFORM_BYTES,
+    OBJECT_UNIFORM_BYTES,
+};
 use super::shaders;
 use crate::scene::{Interpolation, Shading};
 use crate::Result;
@@ -45,6 +48,11 @@ impl Layout {
                 .stage_flags(stages),
             vk::DescriptorSetLayoutBinding::default()
                 .binding(BINDING_LIGHTS_UNIFORM)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(BINDING_OBJECTS_UNIFORM)
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                 .descriptor_count(1)
                 .stage_flags(stages),
@@ -197,6 +205,10 @@ impl Pipeline {
                 SPEC_LIGHTS_UNIFORM,
                 offset_of!(Specialization, lights_uniform),
             ),
+            entry(
+                SPEC_OBJECTS_UNIFORM,
+                offset_of!(Specialization, objects_uniform),
+            ),
             entry(SPEC_BAKED_LIGHTS, offset_of!(Specialization, baked_lights)),
             entry(
                 SPEC_BAKED_MATERIAL,
@@ -343,7 +355,7 @@ impl Descriptors {
         let sizes = [
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 2,
+                descriptor_count: 3,
             },
             vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
@@ -376,11 +388,16 @@ impl Descriptors {
             }]
         };
         let (fi, li, oi) = (info(frame), info(lights), info(objects));
-        // The buffer is at least the block's 16 KiB (FrameSlot sizes it so).
+        // The buffers are at least the blocks' 16 KiB (FrameSlot sizes them so).
         let lui = [vk::DescriptorBufferInfo {
             buffer: lights.raw(),
             offset: 0,
             range: LIGHT_UNIFORM_BYTES,
+        }];
+        let oui = [vk::DescriptorBufferInfo {
+            buffer: objects.raw(),
+            offset: 0,
+            range: OBJECT_UNIFORM_BYTES,
         }];
         let writes = [
             vk::WriteDescriptorSet::default()
@@ -403,6 +420,11 @@ impl Descriptors {
                 .dst_binding(BINDING_LIGHTS_UNIFORM)
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
                 .buffer_info(&lui),
+            vk::WriteDescriptorSet::default()
+                .dst_set(d.set)
+                .dst_binding(BINDING_OBJECTS_UNIFORM)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&oui),
         ];
         // SAFETY: the set and the buffers are live; no submission uses the set yet.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
