@@ -258,6 +258,28 @@ fn specialization_follows_the_scene_and_is_reported() {
         resources.iter().any(|r| r["name"] == "depth"),
         "a sphere needs depth"
     );
+    // Either the target is read in place (CPU devices) and no readback buffer exists, or the
+    // copy path is used and reported as a buffer; lavapipe must take the first.
+    let names: Vec<&str> = resources
+        .iter()
+        .map(|r| r["name"].as_str().unwrap())
+        .collect();
+    let in_place = left_out
+        .iter()
+        .any(|l| l.contains("readback buffer and copy"));
+    assert_eq!(
+        in_place,
+        names.iter().any(|n| n.contains("read in place")),
+        "{names:?} / {left_out:?}"
+    );
+    assert_eq!(
+        in_place,
+        !names.iter().any(|n| n.starts_with("readback")),
+        "{names:?}"
+    );
+    if json["device"].as_str().unwrap().contains("llvmpipe") {
+        assert!(in_place, "lavapipe renders into host memory: {names:?}");
+    }
     assert!(!resources
         .iter()
         .any(|r| r["name"].as_str().unwrap().contains("multisampled")));

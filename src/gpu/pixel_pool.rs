@@ -25,7 +25,7 @@ pub(crate) struct Rows<'a> {
 
 impl Rows<'_> {
     /// Calls `f` on each row, top to bottom; one call where the rows are contiguous. Rows
-    /// that would run past `bytes` are not visited.
+    /// that would run past `bytes` are not visited (the renderer checks the size first).
     fn each(&self, mut f: impl FnMut(&[u8])) {
         if self.pitch == self.row_bytes {
             let len = (self.row_bytes * self.height).min(self.bytes.len());

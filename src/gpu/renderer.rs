@@ -449,10 +449,13 @@ impl GpuScene<'_> {
                 color_access,
             ));
         }
-        pipeline_barrier(device, cb, &barriers, &[]);
+        // The start timestamp goes before the barrier: lavapipe records a timestamp when it
+        // rasterizes the batch it was binned into, and its barriers close a batch, so here the
+        // start is taken before the draws' vertex processing and binning rather than after.
         if let Some(ts) = &s.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
         }
+        pipeline_barrier(device, cb, &barriers, &[]);
         let bg = p.background;
         let clear = vk::ClearValue {
             color: vk::ClearColorValue {
@@ -608,11 +611,19 @@ impl GpuScene<'_> {
         let (bytes, pitch) = s
             .texels(row_bytes)
             .ok_or_else(|| Error::Usage("the colour target is not host-readable".into()))?;
+        let height = self.target.height as usize;
+        let needed = pitch * height.saturating_sub(1) + row_bytes;
+        if pitch < row_bytes || bytes.len() < needed {
+            return Err(Error::Usage(format!(
+                "the frame's texels are {} bytes with rows {pitch} apart; {needed} were expected",
+                bytes.len()
+            )));
+        }
         let rows = Rows {
             bytes,
             pitch,
             row_bytes,
-            height: self.target.height as usize,
+            height,
         };
         let pixels = match self.format {
             Format::Exr => self.pool.rgba32f(rows),
