@@ -21,6 +21,21 @@ use std::mem::{offset_of, size_of};
 use std::sync::Arc;
 
 /// The set layout and pipeline layout every sheen pipeline shares.
+/// The one descriptor set every pipeline binds: each binding and its type. The light and
+/// object buffers are bound twice, as storage buffers and (their first 16 KiB) as uniform
+/// blocks; a pipeline's specialization picks which it reads.
+const BINDINGS: [(u32, vk::DescriptorType); 5] = [
+    (BINDING_FRAME, vk::DescriptorType::UNIFORM_BUFFER),
+    (BINDING_LIGHTS, vk::DescriptorType::STORAGE_BUFFER),
+    (BINDING_OBJECTS, vk::DescriptorType::STORAGE_BUFFER),
+    (BINDING_LIGHTS_UNIFORM, vk::DescriptorType::UNIFORM_BUFFER),
+    (BINDING_OBJECTS_UNIFORM, vk::DescriptorType::UNIFORM_BUFFER),
+];
+
+fn binding_count(ty: vk::DescriptorType) -> u32 {
+    BINDINGS.iter().filter(|b| b.1 == ty).count() as u32
+}
+
 pub(crate) struct Layout {
     pipeline_layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
@@ -30,33 +45,13 @@ pub(crate) struct Layout {
 impl Layout {
     pub fn new(device: &Arc<Device>) -> Result<Self> {
         let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let bindings = [
+        let bindings = BINDINGS.map(|(binding, ty)| {
             vk::DescriptorSetLayoutBinding::default()
-                .binding(BINDING_FRAME)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .binding(binding)
+                .descriptor_type(ty)
                 .descriptor_count(1)
-                .stage_flags(stages),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(BINDING_LIGHTS)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(stages),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(BINDING_OBJECTS)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(stages),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(BINDING_LIGHTS_UNIFORM)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(stages),
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(BINDING_OBJECTS_UNIFORM)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .descriptor_count(1)
-                .stage_flags(stages),
-        ];
+                .stage_flags(stages)
+        });
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
         // SAFETY: valid create info; wrapped at once below.
         let set_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
@@ -353,15 +348,13 @@ impl Descriptors {
         objects: &super::Buffer,
     ) -> Result<Self> {
         let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 3,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 2,
-            },
-        ];
+            vk::DescriptorType::UNIFORM_BUFFER,
+            vk::DescriptorType::STORAGE_BUFFER,
+        ]
+        .map(|ty| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count: binding_count(ty),
+        });
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
@@ -380,52 +373,34 @@ impl Descriptors {
         // SAFETY: the pool has room for exactly this set.
         d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
             .ctx("vkAllocateDescriptorSets")?[0];
-        let info = |b: &super::Buffer| {
+        // The buffer and range behind each binding; the light and object buffers are at least
+        // their blocks' 16 KiB (FrameSlot sizes them so).
+        let infos = BINDINGS.map(|(binding, _)| {
+            let (buffer, range) = match binding {
+                BINDING_FRAME => (frame, vk::WHOLE_SIZE),
+                BINDING_LIGHTS => (lights, vk::WHOLE_SIZE),
+                BINDING_OBJECTS => (objects, vk::WHOLE_SIZE),
+                BINDING_LIGHTS_UNIFORM => (lights, LIGHT_UNIFORM_BYTES),
+                // BINDING_OBJECTS_UNIFORM, the last of BINDINGS.
+                _ => (objects, OBJECT_UNIFORM_BYTES),
+            };
             [vk::DescriptorBufferInfo {
-                buffer: b.raw(),
+                buffer: buffer.raw(),
                 offset: 0,
-                range: vk::WHOLE_SIZE,
+                range,
             }]
-        };
-        let (fi, li, oi) = (info(frame), info(lights), info(objects));
-        // The buffers are at least the blocks' 16 KiB (FrameSlot sizes them so).
-        let lui = [vk::DescriptorBufferInfo {
-            buffer: lights.raw(),
-            offset: 0,
-            range: LIGHT_UNIFORM_BYTES,
-        }];
-        let oui = [vk::DescriptorBufferInfo {
-            buffer: objects.raw(),
-            offset: 0,
-            range: OBJECT_UNIFORM_BYTES,
-        }];
-        let writes = [
-            vk::WriteDescriptorSet::default()
-                .dst_set(d.set)
-                .dst_binding(BINDING_FRAME)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&fi),
-            vk::WriteDescriptorSet::default()
-                .dst_set(d.set)
-                .dst_binding(BINDING_LIGHTS)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&li),
-            vk::WriteDescriptorSet::default()
-                .dst_set(d.set)
-                .dst_binding(BINDING_OBJECTS)
-                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                .buffer_info(&oi),
-            vk::WriteDescriptorSet::default()
-                .dst_set(d.set)
-                .dst_binding(BINDING_LIGHTS_UNIFORM)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&lui),
-            vk::WriteDescriptorSet::default()
-                .dst_set(d.set)
-                .dst_binding(BINDING_OBJECTS_UNIFORM)
-                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
-                .buffer_info(&oui),
-        ];
+        });
+        let writes: Vec<_> = BINDINGS
+            .iter()
+            .zip(&infos)
+            .map(|(&(binding, ty), info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(d.set)
+                    .dst_binding(binding)
+                    .descriptor_type(ty)
+                    .buffer_info(info)
+            })
+            .collect();
         // SAFETY: the set and the buffers are live; no submission uses the set yet.
         unsafe { device.raw.update_descriptor_sets(&writes, &[]) };
         Ok(d)
