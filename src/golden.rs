@@ -305,55 +305,24 @@ mod tests {
             "{fail:?}"
         );
         let rmse = (err * err / (3.0 * 64.0)).sqrt();
-        assert!(
-            evaluate(
-                &b,
-                &a,
-                &Thresholds {
-                    max_rmse: Some(rmse * 1.0001),
-                    ..Default::default()
-                }
-            )
-            .unwrap()
-            .pass
-        );
-        assert!(
-            !evaluate(
-                &b,
-                &a,
-                &Thresholds {
-                    max_rmse: Some(rmse * 0.9999),
-                    ..Default::default()
-                }
-            )
-            .unwrap()
-            .pass
-        );
+        let passes = |t: Thresholds| evaluate(&b, &a, &t).unwrap().pass;
+        assert!(passes(Thresholds {
+            max_rmse: Some(rmse * 1.0001),
+            ..Default::default()
+        }));
+        assert!(!passes(Thresholds {
+            max_rmse: Some(rmse * 0.9999),
+            ..Default::default()
+        }));
         let psnr = 10.0 * (1.0 / (rmse * rmse)).log10();
-        assert!(
-            evaluate(
-                &b,
-                &a,
-                &Thresholds {
-                    min_psnr: Some(psnr - 1e-6),
-                    ..Default::default()
-                }
-            )
-            .unwrap()
-            .pass
-        );
-        assert!(
-            !evaluate(
-                &b,
-                &a,
-                &Thresholds {
-                    min_psnr: Some(psnr + 1e-6),
-                    ..Default::default()
-                }
-            )
-            .unwrap()
-            .pass
-        );
+        assert!(passes(Thresholds {
+            min_psnr: Some(psnr - 1e-6),
+            ..Default::default()
+        }));
+        assert!(!passes(Thresholds {
+            min_psnr: Some(psnr + 1e-6),
+            ..Default::default()
+        }));
     }
 
     #[test]

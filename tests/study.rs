@@ -10,6 +10,17 @@ fn sheen() -> Command {
     c
 }
 
+/// Runs `sheen study SCENE --out OUT`.
+fn study(scene: &std::path::Path, out: &std::path::Path) -> std::process::Output {
+    sheen()
+        .arg("study")
+        .arg(scene)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("target/test-artifacts")
@@ -48,15 +59,7 @@ fn study_writes_the_table_the_json_the_diagram_and_every_image() {
     let scene = dir.join("s.toml");
     std::fs::write(&scene, SCENE).unwrap();
     let out = dir.join("out");
-    let r = sheen()
-        .args([
-            "study",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let r = study(&scene, &out);
     let stdout = String::from_utf8_lossy(&r.stdout);
     assert!(
         r.status.success(),
@@ -105,15 +108,7 @@ fn bad_study_values_and_obj_scenes_fail_in_one_line_without_output() {
     let scene = dir.join("s.toml");
     std::fs::write(&scene, SCENE.replace("msaa = [1]", "msaa = [3]")).unwrap();
     let out = dir.join("out");
-    let r = sheen()
-        .args([
-            "study",
-            scene.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let r = study(&scene, &out);
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(1));
     assert!(err.contains("study.msaa: 3 is not 1, 2, 4 or 8"), "{err}");

@@ -12,10 +12,9 @@ use super::bindings::{
     LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, OBJECT_UNIFORM_CAPACITY, SPECULAR_BLINN,
     SPECULAR_PER_OBJECT, SPECULAR_PHONG,
 };
-use super::layout::Specialization;
+use super::layout::{DrawConstants, GpuLight, Specialization};
 use crate::scene::{sample_counts, Interpolation, Light, Shading, SpecularModel};
 use crate::shading::{Prepared, SurfaceMaterial};
-use glam::DVec3;
 use serde::Serialize;
 
 /// One pipeline to build.
@@ -58,48 +57,48 @@ fn attenuates(l: &Light) -> bool {
 
 const MAX_BAKED: usize = MAX_BAKED_LIGHTS as usize;
 
-/// `f32` bits of `v`, rounded as the light and push-constant buffers round it.
-fn bits(v: DVec3) -> [u32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32].map(f32::to_bits)
-}
-
 type BakedLights = ([[u32; 6]; MAX_BAKED], [[u32; 3]; MAX_BAKED]);
 
+fn bits<const N: usize>(v: [f32; N]) -> [u32; N] {
+    v.map(f32::to_bits)
+}
+
 /// The intensities and attenuation coefficients of the point and directional lights (the
-/// first two groups of `p.lights`), if there are few enough of each to bake.
+/// first two groups of `p.lights`), if there are few enough of each to bake. Taken from the
+/// `GpuLight`s the buffer would hold, so the constants equal the loads they replace.
 fn bake_lights(p: &Prepared, point: u32, directional: u32) -> Option<BakedLights> {
     if point > MAX_BAKED_LIGHTS || directional > MAX_BAKED_LIGHTS {
         return None;
     }
     let (point, directional) = (point as usize, directional as usize);
     let mut baked = ([[0; 6]; MAX_BAKED], [[0; 3]; MAX_BAKED]);
-    for (k, l) in p.lights[..point].iter().enumerate() {
-        let [r, g, b] = bits(l.intensity);
-        let [c, lin, q] = bits(l.attenuation);
+    for (k, l) in p.lights[..point].iter().map(GpuLight::new).enumerate() {
+        let [r, g, b, _] = bits(l.intensity);
+        let [c, lin, q, _] = bits(l.attenuation);
         baked.0[k] = [r, g, b, c, lin, q];
     }
-    for (k, l) in p.lights[point..point + directional].iter().enumerate() {
-        baked.1[k] = bits(l.intensity);
+    for (k, l) in p.lights[point..point + directional]
+        .iter()
+        .map(GpuLight::new)
+        .enumerate()
+    {
+        let [r, g, b, _] = bits(l.intensity);
+        baked.1[k] = [r, g, b];
     }
     Some(baked)
 }
 
-/// The one material every object of a pipeline shares, if they do.
+/// The one material every object of a pipeline shares, if they do: `K_a`, `K_d`, `K_s` and
+/// `n` as the push constants would carry them.
 fn bake_material(materials: &[SurfaceMaterial]) -> Option<[u32; 10]> {
     let baked = |m: &SurfaceMaterial| {
-        let (ka, kd, ks) = (bits(m.ka), bits(m.kd), bits(m.ks));
-        [
-            ka[0],
-            ka[1],
-            ka[2],
-            kd[0],
-            kd[1],
-            kd[2],
-            ks[0],
-            ks[1],
-            ks[2],
-            (m.shininess as f32).to_bits(),
-        ]
+        let c = DrawConstants::new(0, m);
+        let mut out = [0; 10];
+        for (k, v) in [c.ka, c.kd, c.ks].iter().enumerate() {
+            out[3 * k..3 * k + 3].copy_from_slice(&bits(*v)[..3]);
+        }
+        out[9] = c.params[0].to_bits();
+        out
     };
     let first = baked(materials.first()?);
     materials.iter().all(|m| baked(m) == first).then_some(first)

@@ -56,13 +56,6 @@ impl FrameSlot {
         objects: usize,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
-        let mut note_buffer = |name: &str, bytes: u64| {
-            resources.push(ResourceInfo {
-                kind: "buffer",
-                name: name.to_string(),
-                size: format!("{bytes} bytes"),
-            })
-        };
         let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
         // At least the uniform block's size, so that its binding is always in range.
         let light_bytes =
@@ -70,9 +63,9 @@ impl FrameSlot {
         let object_bytes =
             ((objects * std::mem::size_of::<GpuObject>()) as u64).max(OBJECT_UNIFORM_BYTES);
         let readback_bytes = u64::from(t.width) * u64::from(t.height) * t.texel_bytes;
-        note_buffer("frame uniforms", frame_bytes);
-        note_buffer("light samples", light_bytes);
-        note_buffer("objects", object_bytes);
+        note_buffer(resources, "frame uniforms", frame_bytes);
+        note_buffer(resources, "light samples", light_bytes);
+        note_buffer(resources, "objects", object_bytes);
         let frame = Buffer::new(
             device,
             "frame uniforms",
@@ -95,13 +88,6 @@ impl FrameSlot {
             MemoryLocation::CpuToGpu,
         )?;
         let descriptors = Descriptors::new(device, layout, &frame, &light_buf, &object_buf)?;
-        let mut note_image = |name: &str, format: vk::Format, samples: vk::SampleCountFlags| {
-            resources.push(ResourceInfo {
-                kind: "image",
-                name: name.to_string(),
-                size: format!("{}x{} {format:?} x{}", t.width, t.height, samples.as_raw()),
-            })
-        };
         // Single-sampled on a CPU device: render into host memory and read it in place.
         let host_readable = t.samples == vk::SampleCountFlags::TYPE_1
             && device
@@ -117,7 +103,13 @@ impl FrameSlot {
                 vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             )
         };
-        note_image(name, t.color_format, vk::SampleCountFlags::TYPE_1);
+        note_image(
+            resources,
+            t,
+            name,
+            t.color_format,
+            vk::SampleCountFlags::TYPE_1,
+        );
         let target = Image::new(
             device,
             "colour target",
@@ -132,7 +124,13 @@ impl FrameSlot {
             },
         )?;
         let msaa = if t.samples != vk::SampleCountFlags::TYPE_1 {
-            note_image("multisampled colour", t.color_format, t.samples);
+            note_image(
+                resources,
+                t,
+                "multisampled colour",
+                t.color_format,
+                t.samples,
+            );
             Some(Image::new(
                 device,
                 "multisampled colour",
@@ -151,7 +149,7 @@ impl FrameSlot {
         };
         let depth = match t.depth_format {
             Some(format) => {
-                note_image("depth", format, t.samples);
+                note_image(resources, t, "depth", format, t.samples);
                 Some(Image::new(
                     device,
                     "depth",
@@ -171,11 +169,11 @@ impl FrameSlot {
         let readback = if host_readable {
             None
         } else {
-            resources.push(ResourceInfo {
-                kind: "buffer",
-                name: "readback (host-visible, cached where available)".into(),
-                size: format!("{readback_bytes} bytes"),
-            });
+            note_buffer(
+                resources,
+                "readback (host-visible, cached where available)",
+                readback_bytes,
+            );
             Some(Buffer::new(
                 device,
                 "readback",
@@ -231,6 +229,28 @@ impl FrameSlot {
         let o: &[u8] = bytemuck::cast_slice(objects);
         self.objects.mapped_mut()[..o.len()].copy_from_slice(o);
     }
+}
+
+fn note_buffer(resources: &mut Vec<ResourceInfo>, name: &str, bytes: u64) {
+    resources.push(ResourceInfo {
+        kind: "buffer",
+        name: name.to_string(),
+        size: format!("{bytes} bytes"),
+    })
+}
+
+fn note_image(
+    resources: &mut Vec<ResourceInfo>,
+    t: &TargetDesc,
+    name: &str,
+    format: vk::Format,
+    samples: vk::SampleCountFlags,
+) {
+    resources.push(ResourceInfo {
+        kind: "image",
+        name: name.to_string(),
+        size: format!("{}x{} {format:?} x{}", t.width, t.height, samples.as_raw()),
+    })
 }
 
 impl Drop for FrameSlot {

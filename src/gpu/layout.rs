@@ -2,7 +2,19 @@
 //!
 //! Built from vec4s and mat4s only, so std140 and std430 agree with `#[repr(C)]`.
 
+use super::bindings::{
+    LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
+};
+use crate::scene::{LightSample, SampleKind, SpecularModel};
+use crate::shading::SurfaceMaterial;
 use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+
+/// `v` rounded to `f32`, with `w`: the one rounding every f64 scene value gets on its way to
+/// the GPU (buffers, push constants and baked specialization constants alike).
+pub(crate) fn v4(v: DVec3, w: f32) -> [f32; 4] {
+    [v.x as f32, v.y as f32, v.z as f32, w]
+}
 
 /// The `Frame` uniform block.
 #[repr(C)]
@@ -25,6 +37,25 @@ pub(crate) struct GpuLight {
     pub panel: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
+
+impl GpuLight {
+    pub fn new(l: &LightSample) -> Self {
+        let kind = match (l.kind, l.panel_normal) {
+            (SampleKind::Directional, _) => LIGHT_DIRECTIONAL,
+            (SampleKind::Point, Some(_)) => LIGHT_PANEL,
+            (SampleKind::Point, None) => LIGHT_POINT,
+        };
+        GpuLight {
+            position: v4(l.position, kind as f32),
+            intensity: v4(l.intensity, 0.0),
+            attenuation: v4(l.attenuation, 0.0),
+            panel: match l.panel_normal {
+                Some(n) => v4(n, 1.0),
+                None => [0.0; 4],
+            },
+        }
+    }
+}
 
 /// Bytes of the `LightsUniform` block; the light buffer is never smaller.
 pub(crate) const LIGHT_UNIFORM_BYTES: u64 =
@@ -56,6 +87,28 @@ pub(crate) struct DrawConstants {
 }
 // 80 bytes: inside the 128 every device guarantees for push constants.
 const _: () = assert!(std::mem::size_of::<DrawConstants>() == 80);
+
+impl DrawConstants {
+    /// The push constants of the draw of object `object_index`, made of `m`.
+    pub fn new(object_index: u32, m: &SurfaceMaterial) -> Self {
+        DrawConstants {
+            object_index,
+            _pad: [0; 3],
+            ka: v4(m.ka, 0.0),
+            kd: v4(m.kd, 0.0),
+            ks: v4(m.ks, 0.0),
+            params: [
+                m.shininess as f32,
+                match m.specular {
+                    SpecularModel::Phong => SPECULAR_PHONG,
+                    SpecularModel::Blinn => SPECULAR_BLINN,
+                } as f32,
+                0.0,
+                0.0,
+            ],
+        }
+    }
+}
 
 /// Vertex of the Gouraud and Phong pipelines.
 #[repr(C)]

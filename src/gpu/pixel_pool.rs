@@ -58,13 +58,10 @@ impl PixelPool {
 
     /// `rows` as 8-bit pixels, in a recycled buffer where there is one.
     pub(crate) fn rgba8(&self, rows: Rows<'_>) -> Pixels {
-        let mut v = self
-            .take(|p| matches!(p, Pixels::Rgba8(_)))
-            .and_then(|p| match p {
-                Pixels::Rgba8(v) => Some(v),
-                Pixels::Rgba32F(_) => None,
-            })
-            .unwrap_or_default();
+        let mut v = self.take(|p| match p {
+            Pixels::Rgba8(v) => Some(v),
+            Pixels::Rgba32F(_) => None,
+        });
         v.clear();
         rows.each(|row| v.extend_from_slice(row));
         Pixels::Rgba8(v)
@@ -72,13 +69,10 @@ impl PixelPool {
 
     /// `rows` (native-endian `f32`s) as float pixels, in a recycled buffer where there is one.
     pub(crate) fn rgba32f(&self, rows: Rows<'_>) -> Pixels {
-        let mut v = self
-            .take(|p| matches!(p, Pixels::Rgba32F(_)))
-            .and_then(|p| match p {
-                Pixels::Rgba32F(v) => Some(v),
-                Pixels::Rgba8(_) => None,
-            })
-            .unwrap_or_default();
+        let mut v = self.take(|p| match p {
+            Pixels::Rgba32F(v) => Some(v),
+            Pixels::Rgba8(_) => None,
+        });
         v.clear();
         rows.each(|row| match bytemuck::try_cast_slice::<u8, f32>(row) {
             Ok(floats) => v.extend_from_slice(floats),
@@ -90,10 +84,16 @@ impl PixelPool {
         Pixels::Rgba32F(v)
     }
 
-    fn take(&self, want: impl Fn(&Pixels) -> bool) -> Option<Pixels> {
-        let mut spare = self.0.lock().ok()?;
-        let i = spare.iter().position(want)?;
-        Some(spare.swap_remove(i))
+    /// A spare buffer of the kind `pick` accepts, or a new empty one.
+    fn take<T>(&self, pick: impl Fn(&mut Pixels) -> Option<&mut Vec<T>>) -> Vec<T> {
+        let Ok(mut spare) = self.0.lock() else {
+            return Vec::new();
+        };
+        spare
+            .iter_mut()
+            .position(|p| pick(p).is_some())
+            .and_then(|i| pick(&mut spare.swap_remove(i)).map(std::mem::take))
+            .unwrap_or_default()
     }
 }
 

@@ -2,24 +2,21 @@
 //! geometry and frame slots built once), frames rendered many times.
 
 use super::barrier::{image_barrier, pipeline_barrier, record_host_read, record_readback};
-use super::bindings::{
-    LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
-};
 use super::cache::PipelineCache;
 use super::commands::{CommandPool, Fence};
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
-use super::layout::{DrawConstants, FrameUniforms, GpuLight, GpuObject};
+use super::layout::{v4, DrawConstants, FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
 use crate::image::{Format, Image as OutImage};
-use crate::scene::{Encoding, SampleKind, Shading, SpecularModel};
+use crate::scene::{Encoding, Shading};
 use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
-use glam::{DMat4, DVec3};
+use glam::DMat4;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
@@ -293,6 +290,12 @@ impl GpuRenderer {
             },
             plan,
             next: 0,
+            draw_constants: p
+                .objects
+                .iter()
+                .zip(0..)
+                .map(|(o, i)| DrawConstants::new(i, &o.material))
+                .collect(),
             pool: PixelPool::default(),
             renderer: self,
         })
@@ -315,6 +318,8 @@ pub struct GpuScene<'r> {
     /// What was built and left out.
     pub plan: Plan,
     next: usize,
+    /// Each object's push constants; materials, like lights, are fixed once prepared.
+    draw_constants: Vec<DrawConstants>,
     pool: PixelPool,
     renderer: &'r GpuRenderer,
 }
@@ -554,7 +559,7 @@ impl GpuScene<'_> {
             };
             // SAFETY: the pipeline is compatible with the bound layout and rendering formats.
             unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.raw()) };
-            let constants = draw_constants(p, draw.object);
+            let constants = &self.draw_constants[draw.object as usize];
             // SAFETY: the push range is DrawConstants for both stages.
             unsafe {
                 raw.cmd_push_constants(
@@ -562,7 +567,7 @@ impl GpuScene<'_> {
                     r.layout.raw(),
                     vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                     0,
-                    bytemuck::bytes_of(&constants),
+                    bytemuck::bytes_of(constants),
                 )
             };
             // SAFETY: the buffers are live and were made visible to vertex input by the upload barrier.
@@ -666,26 +671,7 @@ fn frame_data(p: &Prepared) -> (FrameUniforms, Vec<GpuLight>, Vec<GpuObject>) {
         },
         counts: [p.lights.len() as u32, 0, 0, 0],
     };
-    let lights = p
-        .lights
-        .iter()
-        .map(|l| {
-            let kind = match (l.kind, l.panel_normal) {
-                (SampleKind::Directional, _) => LIGHT_DIRECTIONAL,
-                (SampleKind::Point, Some(_)) => LIGHT_PANEL,
-                (SampleKind::Point, None) => LIGHT_POINT,
-            };
-            GpuLight {
-                position: v4(l.position, kind as f32),
-                intensity: v4(l.intensity, 0.0),
-                attenuation: v4(l.attenuation, 0.0),
-                panel: match l.panel_normal {
-                    Some(n) => v4(n, 1.0),
-                    None => [0.0; 4],
-                },
-            }
-        })
-        .collect();
+    let lights = p.lights.iter().map(GpuLight::new).collect();
     let objects = p
         .objects
         .iter()
@@ -699,31 +685,6 @@ fn frame_data(p: &Prepared) -> (FrameUniforms, Vec<GpuLight>, Vec<GpuObject>) {
     (frame, lights, objects)
 }
 
-/// The push constants of the draw of object `index` of `p`.
-fn draw_constants(p: &Prepared, index: u32) -> DrawConstants {
-    let m = &p.objects[index as usize].material;
-    DrawConstants {
-        object_index: index,
-        _pad: [0; 3],
-        ka: v4(m.ka, 0.0),
-        kd: v4(m.kd, 0.0),
-        ks: v4(m.ks, 0.0),
-        params: [
-            m.shininess as f32,
-            match m.specular {
-                SpecularModel::Phong => SPECULAR_PHONG,
-                SpecularModel::Blinn => SPECULAR_BLINN,
-            } as f32,
-            0.0,
-            0.0,
-        ],
-    }
-}
-
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
-}
-
-fn v4(v: DVec3, w: f32) -> [f32; 4] {
-    [v.x as f32, v.y as f32, v.z as f32, w]
 }
