@@ -1,16 +1,19 @@
 //! Batch rendering: many frames of one scene along its `[animation]` camera path, on one
 //! device with one set of pipelines and buffers, two frames in flight, and PNG/EXR encoding
-//! on a separate thread so frame k+1 renders while frame k is read back and written.
+//! on an idle-priority thread (see [`crate::writer`]) so frame k+1 renders while frame k is
+//! read back and written.
 
 #![forbid(unsafe_code)]
 
 use crate::gpu::PixelPool;
 use crate::image::{write_atomic, Format, Image};
 use crate::scene::Scene;
+use crate::writer::BackgroundWriter;
 use crate::{cpu, Error, Renderer, Result};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The file of frame `k` for an output pattern: a run of `#` becomes the zero-padded frame
@@ -67,34 +70,33 @@ pub fn render_animation(
     }
     let format = Format::of(pattern)?;
     let mut prepared = renderer.prepare_scene(scene)?;
-    let (tx, rx) = mpsc::sync_channel::<(u32, Image)>(2);
     let writer_pattern = pattern.to_path_buf();
     // The GPU scene's pool, if any: the writer gives each image back once it is on disk.
     let pool = PixelPool::default();
     let writer_pool = pool.clone();
-    let writer = std::thread::spawn(move || -> Result<usize> {
-        let mut done = 0;
-        for (k, img) in rx {
-            let path = frame_path(&writer_pattern, k);
-            let bytes = img.encode(format, &path)?;
-            write_atomic(&path, &bytes)?;
-            writer_pool.recycle(img);
-            done += 1;
-        }
-        Ok(done)
+    let written = Arc::new(AtomicUsize::new(0));
+    let counter = written.clone();
+    let writer = BackgroundWriter::new(2, move |(k, img): (u32, Image)| {
+        let path = frame_path(&writer_pattern, k);
+        let bytes = img.encode(format, &path)?;
+        write_atomic(&path, &bytes)?;
+        writer_pool.recycle(img);
+        counter.fetch_add(1, Ordering::SeqCst);
+        Ok(())
     });
     let start = Instant::now();
     let frames: Vec<u32> = range.collect();
     let mut send = |k: u32, img: Image| {
         progress(k);
-        tx.send((k, img))
-            .map_err(|_| Error::Usage("the image writer stopped".into()))
+        writer.write((k, img))
     };
     let rendered: Result<()> = match renderer.gpu() {
         Some(g) => {
             let mut scene_gpu = g
                 .prepare(&prepared, format, !renderer.options().no_specialize, 2)?
                 .with_pixel_pool(pool);
+            // A batch reports no GPU time, and timestamps cost time on CPU devices.
+            scene_gpu.set_timing(false);
             scene_gpu.render_frames(
                 frames.len(),
                 &mut prepared,
@@ -110,12 +112,10 @@ pub fn render_animation(
             send(k, cpu::render(&prepared))
         }),
     };
-    drop(tx);
-    let written = writer
-        .join()
-        .map_err(|_| Error::Usage("the image writer panicked".into()))?;
+    let finished = writer.finish();
     rendered?;
-    let written = written?;
+    finished?;
+    let written = written.load(Ordering::SeqCst);
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     Ok(BatchStats {
         frames: written,

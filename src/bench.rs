@@ -11,9 +11,9 @@ use crate::gpu::{ContextOptions, GpuRenderer, GpuScene};
 use crate::image::{Format, Image};
 use crate::scene::{Object, Scene};
 use crate::shading::Prepared;
+use crate::writer::BackgroundWriter;
 use crate::Result;
 use serde::Serialize;
-use std::sync::mpsc;
 use std::time::Instant;
 
 /// What to measure.
@@ -45,11 +45,14 @@ impl Default for BenchOptions {
 pub struct BenchBlock {
     /// Measured frames.
     pub frames: usize,
-    /// Wall time of one frame: record, submit, wait, pixels into host memory.
+    /// Wall time of one frame: record, submit, wait, pixels into host memory. Measured
+    /// without timestamp queries, which cost time of their own on some devices.
     pub frame_ms_median: f64,
+    /// The same, in a second run of frames that records timestamp queries.
+    pub frame_ms_median_timed: f64,
     /// GPU time of the draws (timestamp queries).
     pub gpu_ms_median: Option<f64>,
-    /// `frame - gpu`: what the host adds around the GPU work.
+    /// `frame - gpu` of each timestamped frame: what the host adds around the GPU work.
     pub cpu_overhead_ms_median: Option<f64>,
     /// Copying pixels out of the mapped readback buffer.
     pub readback_ms_median: f64,
@@ -135,7 +138,10 @@ fn encode_png(img: &Image) -> Result<f64> {
     Ok(ms(t))
 }
 
-/// Renders `frames` frames one at a time (after `warmup`), collecting medians.
+/// Renders `frames` frames one at a time (after `warmup`), collecting medians, and as many
+/// again with timestamp queries, alternating so that neither set gets the warmer state: the
+/// untimed ones give wall, readback and encoding, the timed ones GPU time and what the host
+/// adds to it.
 fn measure(
     scene: &mut GpuScene<'_>,
     p: &Prepared,
@@ -147,23 +153,31 @@ fn measure(
         let f = scene.render(p)?;
         scene.pixel_pool().recycle(f.image);
     }
-    let (mut frame, mut gpu, mut over, mut readback, mut encode) =
-        (vec![], vec![], vec![], vec![], vec![]);
-    for _ in 0..o.frames {
+    let (mut frame, mut readback, mut encode) = (vec![], vec![], vec![]);
+    let (mut timed, mut gpu, mut over) = (vec![], vec![], vec![]);
+    for i in 0..2 * o.frames {
+        let timing = i % 2 == 1;
+        scene.set_timing(timing);
         let f = scene.render(p)?;
-        frame.push(f.timings.frame);
-        readback.push(f.timings.readback);
-        if let Some(g) = f.timings.gpu {
-            gpu.push(g);
-            over.push(f.timings.frame - g);
+        if timing {
+            timed.push(f.timings.frame);
+            if let Some(g) = f.timings.gpu {
+                gpu.push(g);
+                over.push(f.timings.frame - g);
+            }
+        } else {
+            frame.push(f.timings.frame);
+            readback.push(f.timings.readback);
+            encode.push(encode_png(&f.image)?);
         }
-        encode.push(encode_png(&f.image)?);
         scene.pixel_pool().recycle(f.image);
     }
+    scene.set_timing(true);
     let frame_ms_median = median(frame);
     Ok(BenchBlock {
         frames: o.frames,
         frame_ms_median,
+        frame_ms_median_timed: median(timed),
         gpu_ms_median: (!gpu.is_empty()).then(|| median(gpu)),
         cpu_overhead_ms_median: (!over.is_empty()).then(|| median(over)),
         readback_ms_median: median(readback),
@@ -213,6 +227,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     // Throughput: render + encode, one frame at a time, then two in flight with an encoder
     // thread.
     let mut single = renderer.prepare(&p, Format::Png, true, 1)?;
+    single.set_timing(false);
     let t = Instant::now();
     for _ in 0..o.frames {
         let f = single.render(&p)?;
@@ -222,13 +237,11 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     let fps_one_at_a_time = o.frames as f64 / t.elapsed().as_secs_f64();
     drop(single);
     let mut batch = renderer.prepare(&p, Format::Png, true, 2)?;
-    let (tx, rx) = mpsc::sync_channel::<Image>(2);
+    batch.set_timing(false);
     let pool = batch.pixel_pool();
-    let encoder = std::thread::spawn(move || -> Result<()> {
-        for img in rx {
-            encode_png(&img)?;
-            pool.recycle(img);
-        }
+    let writer = BackgroundWriter::new(2, move |img: Image| {
+        encode_png(&img)?;
+        pool.recycle(img);
         Ok(())
     });
     let t = Instant::now();
@@ -237,15 +250,9 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         o.frames,
         &mut frame,
         |_, _| Ok(()),
-        |_, f| {
-            tx.send(f.image)
-                .map_err(|_| crate::Error::Usage("the encoder thread stopped".into()))
-        },
+        |_, f| writer.write(f.image),
     );
-    drop(tx);
-    let encoded = encoder
-        .join()
-        .map_err(|_| crate::Error::Usage("the encoder thread panicked".into()))?;
+    let encoded = writer.finish();
     sent?;
     encoded?;
     let fps_batch = o.frames as f64 / t.elapsed().as_secs_f64();
@@ -307,13 +314,19 @@ impl BenchReport {
             ratio(s.frame_ms_median, u.frame_ms_median),
         );
         out += &row(
+            "frame (timestamped)",
+            format!("{:.3}", s.frame_ms_median_timed),
+            format!("{:.3}", u.frame_ms_median_timed),
+            ratio(s.frame_ms_median_timed, u.frame_ms_median_timed),
+        );
+        out += &row(
             "gpu (timestamps)",
             opt(s.gpu_ms_median),
             opt(u.gpu_ms_median),
             self.speedup.gpu.map_or("-".into(), |r| format!("{r:.2}x")),
         );
         out += &row(
-            "cpu overhead",
+            "cpu overhead (timed)",
             opt(s.cpu_overhead_ms_median),
             opt(u.cpu_overhead_ms_median),
             String::new(),

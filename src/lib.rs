@@ -35,6 +35,7 @@ pub mod shading;
 pub mod study;
 pub mod suite;
 pub mod testing;
+pub mod writer;
 
 pub use error::{Error, Result, VkCode};
 pub use scene::Scene;

@@ -6,6 +6,7 @@ use sheen::compare::{compare, Comparison};
 use sheen::image::{write_atomic, Format, Image};
 use sheen::report::ErrorReport;
 use sheen::scene::Shading;
+use sheen::writer::BackgroundWriter;
 use sheen::{Backend, RenderOptions, Renderer, Scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -262,6 +263,8 @@ impl std::error::Error for Failed {}
 
 fn main() {
     let start = Instant::now();
+    // Before any thread or driver allocates: lavapipe's per-frame storage comes from our heap.
+    sheen::gpu::host::keep_freed_heap();
     let cli = Cli::parse();
     let checks = matches!(cli.command, Command::Compare { .. } | Command::Test { .. });
     if let Err(e) = run(cli, start) {
@@ -335,21 +338,27 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     .map(|p| Scene::load(p))
                     .collect::<sheen::Result<Vec<_>>>()?;
                 let renderer = Renderer::new(&options)?;
+                // Scene k+1 renders while scene k is encoded and written.
+                let writer =
+                    BackgroundWriter::new(2, |(out, image, done): (PathBuf, Image, Done)| {
+                        let bytes = image.encode(Format::Png, &out)?;
+                        write_atomic(&out, &bytes)?;
+                        println!("{}", done.line(&out));
+                        Ok(())
+                    });
                 for (path, scene) in scenes.iter().zip(&loaded) {
+                    let start = Instant::now();
                     let out = dir.join(
                         PathBuf::from(path.file_stem().unwrap_or_default()).with_extension("png"),
                     );
-                    render_one(
-                        &renderer,
-                        &options,
-                        scene,
-                        &out,
-                        None,
-                        None,
-                        explain,
-                        Instant::now(),
-                    )?;
+                    let rendered = renderer.render(scene, Format::Png)?;
+                    if explain {
+                        print_explain(&rendered.report);
+                    }
+                    let done = Done::new(&rendered.report, start);
+                    writer.write((out, rendered.image, done))?;
                 }
+                writer.finish()?;
                 return Ok(());
             }
             let scene = scenes.first();
@@ -621,13 +630,7 @@ fn render_one(
     let format = Format::of(out)?;
     let mut rendered = renderer.render(scene_data, format)?;
     if explain {
-        match &rendered.report.explain {
-            Some(e) => print!("{}", e.text(&rendered.report.pipelines)),
-            None => println!(
-                "--explain: the {} backend builds no GPU resources",
-                rendered.report.backend
-            ),
-        }
+        print_explain(&rendered.report);
     }
     let reference = match compare {
         None => None,
@@ -650,16 +653,7 @@ fn render_one(
     write_atomic(out, &bytes)?;
     rendered.report.timings_ms.write = t.elapsed().as_secs_f64() * 1e3;
     rendered.report.timings_ms.total = start.elapsed().as_secs_f64() * 1e3;
-    println!(
-        "sheen: wrote {} ({}x{}, {} triangles, {} on {}, {:.1} ms)",
-        out.display(),
-        rendered.report.width,
-        rendered.report.height,
-        rendered.report.triangles,
-        rendered.report.backend,
-        rendered.report.device,
-        rendered.report.timings_ms.total
-    );
+    println!("{}", Done::new(&rendered.report, start).line(out));
     if let Some((name, image)) = reference {
         let c = compare_images(&rendered.image, &image)
             .with_context(|| format!("comparing with {name}"))?;
@@ -671,6 +665,44 @@ fn render_one(
         write_atomic(r, json.as_bytes())?;
     }
     Ok(())
+}
+
+fn print_explain(report: &sheen::report::Report) {
+    match &report.explain {
+        Some(e) => print!("{}", e.text(&report.pipelines)),
+        None => println!(
+            "--explain: the {} backend builds no GPU resources",
+            report.backend
+        ),
+    }
+}
+
+/// What the `sheen: wrote ...` line says of a rendered image; the time runs to when the line
+/// is printed, after the file is written.
+struct Done {
+    summary: String,
+    start: Instant,
+}
+
+impl Done {
+    fn new(r: &sheen::report::Report, start: Instant) -> Self {
+        Done {
+            summary: format!(
+                "{}x{}, {} triangles, {} on {}",
+                r.width, r.height, r.triangles, r.backend, r.device
+            ),
+            start,
+        }
+    }
+
+    fn line(&self, out: &Path) -> String {
+        format!(
+            "sheen: wrote {} ({}, {:.1} ms)",
+            out.display(),
+            self.summary,
+            self.start.elapsed().as_secs_f64() * 1e3
+        )
+    }
 }
 
 fn shading_of(s: ShadingArg) -> Shading {

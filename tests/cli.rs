@@ -356,3 +356,33 @@ fn frames_of_an_animation_are_written_and_bad_ranges_refused() {
     assert!(!d.join("g-0002.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn several_scenes_each_give_the_image_of_a_single_render() {
+    let d = tempdir("several");
+    let scene =
+        |mesh: &str| format!("[output]\nwidth = 40\nheight = 30\n[[object]]\nmesh = \"{mesh}\"\n");
+    for (name, mesh) in [("a", "cube"), ("b", "sphere"), ("c", "torus")] {
+        std::fs::write(d.join(format!("{name}.toml")), scene(mesh)).unwrap();
+    }
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    let o = sheen(&d, &["render", "a.toml", "b.toml", "c.toml", "-o", "out"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    for name in ["a", "b", "c"] {
+        let single = format!("{name}-single.png");
+        let one = sheen(&d, &["render", &format!("{name}.toml"), "-o", &single]);
+        assert!(one.status.success(), "{}", stderr(&one));
+        let batch = std::fs::read(d.join("out").join(format!("{name}.png"))).unwrap();
+        assert_eq!(batch, std::fs::read(d.join(&single)).unwrap(), "{name}");
+        assert!(stdout.contains(&format!("out/{name}.png")), "{stdout}");
+    }
+    // One bad scene among them: one line naming it, and no image written at all.
+    std::fs::write(d.join("bad.toml"), "[output]\nwidth = -3\n").unwrap();
+    std::fs::create_dir_all(d.join("out2")).unwrap();
+    let o = sheen(&d, &["render", "a.toml", "bad.toml", "-o", "out2"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(error_line(&o).contains("bad.toml"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_dir(d.join("out2")).unwrap().count(), 0);
+    std::fs::remove_dir_all(&d).unwrap();
+}

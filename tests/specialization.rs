@@ -279,6 +279,10 @@ fn specialization_follows_the_scene_and_is_reported() {
     );
     if json["device"].as_str().unwrap().contains("llvmpipe") {
         assert!(in_place, "lavapipe renders into host memory: {names:?}");
+        assert!(
+            left_out.iter().any(|l| l.contains("staging buffer")),
+            "lavapipe's vertices are written in place: {left_out:?}"
+        );
     }
     assert!(!resources
         .iter()
@@ -407,10 +411,29 @@ fn pipeline_cache_persists_between_renderers() {
         .unwrap()
         .render(&s, Format::Png)
         .unwrap();
+    let file = || {
+        let f = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .next()
+            .unwrap()
+            .path();
+        let ino = std::os::unix::fs::MetadataExt::ino(&std::fs::metadata(&f).unwrap());
+        (std::fs::read(&f).unwrap(), ino)
+    };
+    let before = file();
     let second = Renderer::new(&options)
         .unwrap()
         .render(&s, Format::Png)
         .unwrap();
+    let after = file();
+    if after.0 == before.0 {
+        // Every save is a new file renamed into place, so the same inode means no write.
+        assert_eq!(
+            after.1, before.1,
+            "unchanged cache data is not written again"
+        );
+    }
     let cache =
         |r: &sheen::Rendered| serde_json::to_value(&r.report).unwrap()["pipeline_cache"].clone();
     assert_eq!(
@@ -461,4 +484,31 @@ fn more_objects_than_the_uniform_block_holds_are_read_from_storage() {
         a.image == b.image,
         "specialized and generic images differ with 130 objects"
     );
+}
+
+#[test]
+fn frames_without_timestamps_report_no_gpu_time_and_draw_the_same_pixels() {
+    let r = renderer(false);
+    let g = r.gpu().expect("the GPU backend");
+    let p = r
+        .prepare_scene(&scene(&SCENES[1].replace("SHADING", "phong")))
+        .unwrap();
+    let mut s = g.prepare(&p, Format::Png, true, 1).unwrap();
+    let timed = s.render(&p).unwrap();
+    s.set_timing(false);
+    let untimed = s.render(&p).unwrap();
+    s.set_timing(true);
+    let again = s.render(&p).unwrap();
+    assert_eq!(untimed.timings.gpu, None, "no queries, no GPU time");
+    // lavapipe and every GPU sheen targets have timestamps on the graphics queue.
+    for f in [&timed, &again] {
+        let gpu = f.timings.gpu.expect("a timed frame's GPU time");
+        assert!(
+            gpu > 0.0 && gpu <= f.timings.frame,
+            "{gpu} ms of a {} ms frame",
+            f.timings.frame
+        );
+    }
+    assert_eq!(timed.image, untimed.image);
+    assert_eq!(timed.image, again.image);
 }

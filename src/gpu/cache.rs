@@ -9,8 +9,9 @@ use super::context::Device;
 use super::error::VkResultExt;
 use crate::Result;
 use ash::vk;
+use std::hash::{Hash, Hasher};
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 /// The pipeline cache and where it persists.
 pub(crate) struct PipelineCache {
@@ -18,7 +19,15 @@ pub(crate) struct PipelineCache {
     path: Option<PathBuf>,
     /// Bytes of valid cache data loaded from disk at start (0: a cold cache).
     pub loaded_bytes: usize,
+    /// A hash of what the file holds now, so that unchanged data is not written again.
+    on_disk: Mutex<Option<u64>>,
     device: Arc<Device>,
+}
+
+fn digest(data: &[u8]) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    data.hash(&mut h);
+    h.finish()
 }
 
 fn cache_dir() -> Option<PathBuf> {
@@ -65,6 +74,7 @@ impl PipelineCache {
             raw,
             path,
             loaded_bytes: data.len(),
+            on_disk: Mutex::new((!data.is_empty()).then(|| digest(&data))),
             device: device.clone(),
         })
     }
@@ -78,8 +88,10 @@ impl PipelineCache {
         self.path.as_ref()
     }
 
-    /// Writes the cache back (atomically). A failure only costs the next run its warm start,
-    /// so it is reported, not fatal.
+    /// Writes the cache back (atomically) if its data changed. A failure only costs the next
+    /// run its warm start, so it is reported, not fatal. Skipping unchanged data matters on
+    /// drivers that cache nothing (lavapipe returns the 32-byte header): the write and its
+    /// fsync would otherwise sit between the pipelines and the first image of every run.
     pub fn save(&self) -> std::result::Result<(), String> {
         let Some(path) = &self.path else {
             return Ok(());
@@ -87,10 +99,17 @@ impl PipelineCache {
         // SAFETY: the cache is live; no pipeline creation is running concurrently.
         let data = unsafe { self.device.raw.get_pipeline_cache_data(self.raw) }
             .map_err(|e| e.to_string())?;
+        let mut on_disk = self.on_disk.lock().unwrap_or_else(|p| p.into_inner());
+        let d = digest(&data);
+        if *on_disk == Some(d) {
+            return Ok(());
+        }
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
         }
-        crate::image::write_atomic(path, &data).map_err(|e| e.to_string())
+        crate::image::write_atomic(path, &data).map_err(|e| e.to_string())?;
+        *on_disk = Some(d);
+        Ok(())
     }
 }
 

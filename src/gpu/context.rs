@@ -324,13 +324,19 @@ impl Device {
         }))
     }
 
+    /// Whether the device is the CPU (lavapipe, SwiftShader), whose "device" memory is host
+    /// memory: data is written in place there rather than staged and copied.
+    pub fn is_cpu(&self) -> bool {
+        self.properties.device_type == vk::PhysicalDeviceType::CPU
+    }
+
     /// Whether single-sampled colour targets of `format` should be rendered straight into
     /// host-visible linear memory and read in place, skipping the copy into a readback buffer.
     /// Only on a CPU device (lavapipe, SwiftShader): there "device" memory is host memory and
     /// the copy is pure overhead (about 0.45 ms of a 2.6 ms 512x512 frame here), while a GPU
     /// renders far slower into linear host memory than into its own optimal tiling.
     pub fn renders_into_host_memory(&self, format: vk::Format, usage: vk::ImageUsageFlags) -> bool {
-        if self.properties.device_type != vk::PhysicalDeviceType::CPU {
+        if !self.is_cpu() {
             return false;
         }
         // SAFETY: physical is this device's physical device; the query has no side effects.

@@ -43,8 +43,8 @@ pub(crate) struct FrameSlot {
     pub readback: Option<Buffer>,
     pub timestamps: Option<Timestamps>,
     pub fence: Fence,
-    /// The frame index in flight on this slot and when it was submitted.
-    pub in_flight: Option<(usize, Instant)>,
+    /// The frame index in flight on this slot, when it was submitted and whether it is timed.
+    pub in_flight: Option<(usize, Instant, bool)>,
 }
 
 impl FrameSlot {

@@ -1,4 +1,5 @@
-//! Vertex and index data for a whole scene, uploaded once through a staging buffer.
+//! Vertex and index data for a whole scene, uploaded once: through a staging buffer to a
+//! GPU, written in place on a CPU device.
 
 use super::buffer::Buffer;
 use super::commands::{CommandPool, Fence};
@@ -140,7 +141,9 @@ impl Geometry {
         g
     }
 
-    /// Copies everything through one staging buffer into device-local buffers.
+    /// Copies everything through one staging buffer into device-local buffers, or on a CPU
+    /// device straight into host-visible ones: there the staging buffer is a second copy of
+    /// the same memory and the copy command a memcpy (about half of a 500k-triangle upload).
     pub fn upload(
         &self,
         device: &Arc<Device>,
@@ -176,6 +179,30 @@ impl Geometry {
                 smooth_indices: None,
                 flat_vertices: None,
                 flat_indices: None,
+            });
+        }
+        if device.is_cpu() {
+            let mut it = parts.into_iter().map(|(bytes, usage, name)| {
+                if bytes.is_empty() {
+                    return Ok(None);
+                }
+                let mut b = Buffer::new(
+                    device,
+                    name,
+                    bytes.len() as u64,
+                    usage,
+                    MemoryLocation::CpuToGpu,
+                )?;
+                // Host-coherent memory, written before the submission that first reads it.
+                b.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
+                Ok(Some(b))
+            });
+            let mut next = || it.next().unwrap_or(Ok(None));
+            return Ok(Uploaded {
+                smooth_vertices: next()?,
+                smooth_indices: next()?,
+                flat_vertices: next()?,
+                flat_indices: next()?,
             });
         }
         let mut staging = Buffer::new(

@@ -13,6 +13,7 @@
 //! | `frame` | one frame slot: targets, uniforms, readback buffer, command buffer, fence |
 //! | `layout` | `#[repr(C)]` structs the shaders read |
 //! | `pixel_pool` | pixel buffers given back after use, reused by later readbacks |
+//! | `host` | what a CPU device shares with the process: heap policy, thread priority |
 //! | `core` | the public, standalone layer: `Context`, buffers, targets, your own pipelines |
 //! | `renderer` | `GpuRenderer` (per device) and `GpuScene` (per scene): record, submit, read back |
 //!
@@ -23,7 +24,8 @@
 //! `FrameSlot` whose fence is waited for before the slot is reused or dropped, so even with
 //! two frames in flight nothing needs deferred release.
 //!
-//! Only this module uses `unsafe`; each block makes one Vulkan call and says why it is sound.
+//! Only this module uses `unsafe`; each block makes one Vulkan call (or, in `host`, one libc
+//! call) and says why it is sound.
 
 #![deny(unsafe_op_in_unsafe_fn)]
 
@@ -39,6 +41,7 @@ mod error;
 mod features;
 mod frame;
 mod geometry;
+pub mod host;
 mod image;
 mod layout;
 mod pipeline;

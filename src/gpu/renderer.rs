@@ -238,6 +238,13 @@ impl GpuRenderer {
         let uploaded = geometry.upload(device, &self.pool, &self.fence)?;
         let upload_ms = ms(t);
         let mut resources = uploaded.describe();
+        if device.is_cpu() {
+            left_out.push(
+                "staging buffer and copy for vertices and indices: a CPU device's memory is \
+                 host memory, written in place"
+                    .into(),
+            );
+        }
 
         let t = Instant::now();
         let slots = (0..slots.max(1))
@@ -290,6 +297,7 @@ impl GpuRenderer {
             },
             plan,
             next: 0,
+            timing: true,
             draw_constants: p
                 .objects
                 .iter()
@@ -321,6 +329,8 @@ pub struct GpuScene<'r> {
     /// Each object's push constants; materials, like lights, are fixed once prepared.
     draw_constants: Vec<DrawConstants>,
     pool: PixelPool,
+    /// Whether frames record timestamp queries (see [`GpuScene::set_timing`]).
+    timing: bool,
     renderer: &'r GpuRenderer,
 }
 
@@ -336,6 +346,14 @@ impl GpuScene<'_> {
     pub fn with_pixel_pool(mut self, pool: PixelPool) -> Self {
         self.pool = pool;
         self
+    }
+
+    /// Whether later frames time their drawing with timestamp queries (on by default, where
+    /// the queue has them; [`FrameTimings::gpu`] is `None` without). On lavapipe each
+    /// timestamp ends a rasterizer batch and waits for it, about 0.35 ms of a 2 ms frame, so
+    /// batches and throughput measurements that report no GPU time turn them off.
+    pub fn set_timing(&mut self, on: bool) {
+        self.timing = on;
     }
 
     /// Renders one frame of `p` and waits for it.
@@ -412,7 +430,8 @@ impl GpuScene<'_> {
         s.write_uniforms(&frame, &lights, &objects);
         let cb = s.cb;
         s.pool.record(cb)?;
-        if let Some(ts) = &s.timestamps {
+        let timestamps = s.timestamps.as_ref().filter(|_| self.timing);
+        if let Some(ts) = timestamps {
             ts.reset(cb);
         }
         let color_stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
@@ -457,7 +476,7 @@ impl GpuScene<'_> {
         // The start timestamp goes before the barrier: lavapipe records a timestamp when it
         // rasterizes the batch it was binned into, and its barriers close a batch, so here the
         // start is taken before the draws' vertex processing and binning rather than after.
-        if let Some(ts) = &s.timestamps {
+        if let Some(ts) = timestamps {
             ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
         }
         pipeline_barrier(device, cb, &barriers, &[]);
@@ -588,26 +607,27 @@ impl GpuScene<'_> {
         }
         // SAFETY: matches cmd_begin_rendering above.
         unsafe { raw.cmd_end_rendering(cb) };
-        if let Some(ts) = &s.timestamps {
+        if let Some(ts) = timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
+        let timed = timestamps.is_some();
         match &s.readback {
             Some(readback) => record_readback(device, cb, &s.target, readback),
             None => record_host_read(device, cb, &s.target),
         }
         s.pool.submit(cb, &s.fence)?;
-        s.in_flight = Some((k, start));
+        s.in_flight = Some((k, start, timed));
         Ok(())
     }
 
     /// Waits for the frame in flight on `slot`, if any, and reads it back.
     fn harvest(&mut self, slot: usize) -> Result<Option<(usize, GpuFrame)>> {
         let s = &mut self.slots[slot];
-        let Some((k, start)) = s.in_flight.take() else {
+        let Some((k, start, timed)) = s.in_flight.take() else {
             return Ok(None);
         };
         s.fence.wait()?;
-        let gpu = match &s.timestamps {
+        let gpu = match s.timestamps.as_ref().filter(|_| timed) {
             Some(ts) => Some(ts.elapsed_ms()?),
             None => None,
         };

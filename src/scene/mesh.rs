@@ -9,6 +9,7 @@ use super::{shapes, Normals, Object, Scene};
 use crate::{Error, Result};
 use glam::DVec3;
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 
 /// Marks a corner without a source normal.
 pub const NO_NORMAL: u32 = u32::MAX;
@@ -66,6 +67,70 @@ pub struct RenderMesh {
     pub polygon_vertices: Vec<u32>,
 }
 
+/// Newell's method over `len` corners given by `at`, as [`Mesh::newell_normal`] describes.
+fn newell(len: usize, at: impl Fn(usize) -> DVec3) -> DVec3 {
+    let mut n = DVec3::ZERO;
+    for i in 0..len {
+        let (a, b) = (at(i), at((i + 1) % len));
+        n += (a - b).cross(a + b) * 0.5;
+    }
+    n.try_normalize().unwrap_or(DVec3::ZERO)
+}
+
+/// The vertex made for each `[position, normal]` corner key, at its first use.
+///
+/// Nearly every position carries one normal, so a table indexed by position answers almost
+/// every lookup; a map keeps the other normals of positions that have several (a cube's
+/// corners). A `HashMap` with SipHash for every corner was a third of preparing a
+/// 500k-triangle sphere.
+struct VertexTable {
+    /// Per position: its first normal index and that corner's vertex (`u32::MAX`: unused).
+    first: Vec<(u32, u32)>,
+    more: HashMap<u64, u32, BuildHasherDefault<IndexHasher>>,
+}
+
+impl VertexTable {
+    fn new(positions: usize) -> Self {
+        VertexTable {
+            first: vec![(0, u32::MAX); positions],
+            more: HashMap::default(),
+        }
+    }
+
+    fn get_or_insert(&mut self, [pos, normal]: [u32; 2], make: impl FnOnce() -> u32) -> u32 {
+        let slot = &mut self.first[pos as usize];
+        if slot.1 == u32::MAX {
+            *slot = (normal, make());
+            return slot.1;
+        }
+        if slot.0 == normal {
+            return slot.1;
+        }
+        let key = u64::from(pos) << 32 | u64::from(normal);
+        *self.more.entry(key).or_insert_with(make)
+    }
+}
+
+/// A multiplicative hash for integer keys that no adversary chooses.
+#[derive(Default)]
+struct IndexHasher(u64);
+
+impl Hasher for IndexHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
 impl Mesh {
     /// Number of polygons.
     pub fn polygon_count(&self) -> usize {
@@ -75,12 +140,7 @@ impl Mesh {
     /// Geometric unit normal of a polygon given by its corner positions (Newell's method,
     /// exact for planar polygons and well defined for warped ones); zero if it has no area.
     pub fn newell_normal(points: &[DVec3]) -> DVec3 {
-        let mut n = DVec3::ZERO;
-        for (i, a) in points.iter().enumerate() {
-            let b = points[(i + 1) % points.len()];
-            n += (*a - b).cross(*a + b) * 0.5;
-        }
-        n.try_normalize().unwrap_or(DVec3::ZERO)
+        newell(points.len(), |i| points[i])
     }
 
     /// Chooses vertex normals (`source` or `average`) and fans polygons into triangles.
@@ -98,18 +158,15 @@ impl Mesh {
             .iter()
             .zip(&offsets)
             .map(|(&n, &o)| {
-                let pts: Vec<DVec3> = self.corners[o..o + n as usize]
-                    .iter()
-                    .map(|c| self.positions[c[0] as usize])
-                    .collect();
-                Self::newell_normal(&pts)
+                let corners = &self.corners[o..o + n as usize];
+                newell(corners.len(), |i| self.positions[corners[i][0] as usize])
             })
             .collect();
         let averaged = match normals {
             NormalSource::Average => Some(self.average_normals(&poly_normals, &offsets)),
             NormalSource::Source => None,
         };
-        let mut vertex_of: HashMap<[u32; 2], u32> = HashMap::new();
+        let mut vertex_of = VertexTable::new(self.positions.len());
         for (p, (&n, &o)) in self.arities.iter().zip(&offsets).enumerate() {
             let first = out.polygon_vertices.len() as u32;
             let mut centroid = DVec3::ZERO;
@@ -118,7 +175,7 @@ impl Mesh {
                     NormalSource::Average => [corner[0], NO_NORMAL],
                     NormalSource::Source => *corner,
                 };
-                let v = *vertex_of.entry(key).or_insert_with(|| {
+                let v = vertex_of.get_or_insert(key, || {
                     let pos = self.positions[corner[0] as usize];
                     let nrm = match &averaged {
                         Some(avg) => avg[corner[0] as usize],
