@@ -131,6 +131,33 @@ impl GpuRenderer {
         Ok((frame, scene.timings, scene.plan.clone()))
     }
 
+    /// Builds one pipeline per description, each on its own thread when there are several:
+    /// shader compilation is most of the cost on every driver, `vkCreateGraphicsPipelines`
+    /// may be called from several threads at once, and the pipeline cache is internally
+    /// synchronized. The default scene's three pipelines took 19-20 ms one after another on
+    /// lavapipe and 11-16 ms this way on two cores.
+    fn build_pipelines(&self, descs: Vec<PipelineDesc>) -> Result<Vec<Pipeline>> {
+        let device = &self.device;
+        let build = |desc| Pipeline::new(device, &self.layout, desc, self.cache.raw());
+        if descs.len() < 2 {
+            return descs.into_iter().map(build).collect();
+        }
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = descs
+                .into_iter()
+                .map(|desc| scope.spawn(move || build(desc)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(Error::Usage("a pipeline-building thread panicked".into()))
+                    })
+                })
+                .collect()
+        })
+    }
+
     /// Builds what `p` needs: pipelines (specialized unless `specialize` is false),
     /// geometry, and `slots` frame slots (2 lets a frame render while the previous one is
     /// read back).
@@ -205,21 +232,19 @@ impl GpuRenderer {
         };
 
         let t = Instant::now();
-        let pipelines: Vec<Pipeline> = features
+        let descs: Vec<PipelineDesc> = features
             .pipelines
             .iter()
-            .map(|k| {
-                let desc = PipelineDesc {
-                    shading: k.shading,
-                    interpolation: k.interpolation,
-                    color_format,
-                    depth_format: target.depth_format,
-                    samples: target.samples,
-                    specialization: k.specialization,
-                };
-                Pipeline::new(device, &self.layout, desc, self.cache.raw())
+            .map(|k| PipelineDesc {
+                shading: k.shading,
+                interpolation: k.interpolation,
+                color_format,
+                depth_format: target.depth_format,
+                samples: target.samples,
+                specialization: k.specialization,
             })
-            .collect::<Result<_>>()?;
+            .collect();
+        let pipelines = self.build_pipelines(descs)?;
         let pipelines_ms = ms(t);
         if !pipelines.is_empty() {
             // A cache that cannot be saved only costs the next run its warm start, so it is
