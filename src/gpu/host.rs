@@ -9,11 +9,10 @@
 /// glibc trims a heap whose free top exceeds the trim threshold (and, on its dynamic
 /// default, serves blocks above 128 KiB to 32 MiB with `mmap`); lavapipe frees its vertex and
 /// bin storage at the end of each frame, so the next frame faults all of it back in, page by
-/// page. At 100k triangles and 512x512 that was 2,800 page faults and about 10 ms of a 26 ms
-/// frame.
-/// Fixed thresholds keep the storage for reuse; the cost is that a process keeps its peak
-/// heap until it exits, which suits a renderer. A user's own `GLIBC_TUNABLES` or
-/// `MALLOC_*_` settings win: nothing is changed then.
+/// page: about 3,300 page faults a frame at 100k triangles and 512x512, where frames of
+/// 24-28 ms take 15-16 ms with the memory kept. Fixed thresholds keep the storage for reuse;
+/// the cost is that a process keeps its peak heap until it exits, which suits a renderer. A
+/// user's own `GLIBC_TUNABLES` or `MALLOC_*` settings win: nothing is changed then.
 pub fn keep_freed_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {
