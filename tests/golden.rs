@@ -241,3 +241,28 @@ fn assert_matches_passes_on_a_match_and_panics_with_artifacts_on_a_mismatch() {
     assert!(d.join("art/b-diff.png").exists());
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn the_benchmark_scenes_are_what_the_readme_says() {
+    // examples/bench/: the README's Performance figures name these sizes.
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/bench");
+    for (name, (w, h), triangles) in [
+        ("sphere_2k", (512, 512), 2_000),
+        ("sphere_2k_one_light", (512, 512), 2_000),
+        ("sphere_100k", (512, 512), 100_000),
+        ("sphere_500k_1080p", (1920, 1080), 500_000),
+    ] {
+        let scene = sheen::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
+        let p = sheen::shading::Prepared::new(&scene, None).unwrap();
+        assert_eq!((p.width, p.height), (w, h), "{name}");
+        let n = p.triangle_count() as f64;
+        assert!(
+            (n / triangles as f64 - 1.0).abs() < 0.02,
+            "{name}: {n} triangles"
+        );
+        assert_eq!(
+            p.lights.len(),
+            if name.ends_with("one_light") { 1 } else { 2 }
+        );
+    }
+}
