@@ -48,7 +48,7 @@ pub struct BenchBlock {
     /// Wall time of one frame: record, submit, wait, pixels into host memory. Measured
     /// without timestamp queries, which cost time of their own on some devices.
     pub frame_ms_median: f64,
-    /// The same, in a second run of frames that records timestamp queries.
+    /// The same over as many frames, alternating with those, that record timestamp queries.
     pub frame_ms_median_timed: f64,
     /// GPU time of the draws (timestamp queries).
     pub gpu_ms_median: Option<f64>,

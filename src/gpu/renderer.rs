@@ -375,7 +375,7 @@ impl GpuScene<'_> {
 
     /// Whether later frames time their drawing with timestamp queries (on by default, where
     /// the queue has them; [`FrameTimings::gpu`] is `None` without). On lavapipe each
-    /// timestamp ends a rasterizer batch and waits for it, about 0.35 ms of a 2 ms frame, so
+    /// timestamp ends a rasterizer batch and waits for it, 0.15-0.3 ms of a 2 ms frame, so
     /// batches and throughput measurements that report no GPU time turn them off.
     pub fn set_timing(&mut self, on: bool) {
         self.timing = on;
