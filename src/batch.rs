@@ -12,8 +12,6 @@ use crate::writer::BackgroundWriter;
 use crate::{cpu, Error, Renderer, Result};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// The file of frame `k` for an output pattern: a run of `#` becomes the zero-padded frame
@@ -74,14 +72,11 @@ pub fn render_animation(
     // The GPU scene's pool, if any: the writer gives each image back once it is on disk.
     let pool = PixelPool::default();
     let writer_pool = pool.clone();
-    let written = Arc::new(AtomicUsize::new(0));
-    let counter = written.clone();
     let writer = BackgroundWriter::new(2, move |(k, img): (u32, Image)| {
         let path = frame_path(&writer_pattern, k);
         let bytes = img.encode(format, &path)?;
         write_atomic(&path, &bytes)?;
         writer_pool.recycle(img);
-        counter.fetch_add(1, Ordering::SeqCst);
         Ok(())
     });
     let start = Instant::now();
@@ -115,7 +110,8 @@ pub fn render_animation(
     let finished = writer.finish();
     rendered?;
     finished?;
-    let written = written.load(Ordering::SeqCst);
+    // Both succeeded, so every frame was handed over and written.
+    let written = frames.len();
     let wall_ms = start.elapsed().as_secs_f64() * 1e3;
     Ok(BatchStats {
         frames: written,

@@ -62,6 +62,25 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// A host-visible buffer holding `data`. The memory is host-coherent, so the bytes are
+    /// visible to every submission made after this returns.
+    pub fn with_data(
+        device: &Arc<Device>,
+        name: &str,
+        usage: vk::BufferUsageFlags,
+        data: &[u8],
+    ) -> Result<Self> {
+        let mut b = Buffer::new(
+            device,
+            name,
+            data.len() as u64,
+            usage,
+            MemoryLocation::CpuToGpu,
+        )?;
+        b.mapped_mut()[..data.len()].copy_from_slice(data);
+        Ok(b)
+    }
+
     pub fn raw(&self) -> vk::Buffer {
         self.raw
     }

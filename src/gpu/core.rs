@@ -68,15 +68,9 @@ impl HostBuffer {
         usage: vk::BufferUsageFlags,
         data: &[u8],
     ) -> Result<Self> {
-        let mut buffer = Buffer::new(
-            &ctx.device,
-            name,
-            data.len() as u64,
-            usage,
-            MemoryLocation::CpuToGpu,
-        )?;
-        buffer.mapped_mut()[..data.len()].copy_from_slice(data);
-        Ok(HostBuffer { buffer })
+        Ok(HostBuffer {
+            buffer: Buffer::with_data(&ctx.device, name, usage, data)?,
+        })
     }
 }
 

@@ -64,6 +64,9 @@ impl Uploaded {
     }
 }
 
+/// The bytes, usage and name of one buffer to upload.
+type Part<'a> = (&'a [u8], vk::BufferUsageFlags, &'static str);
+
 fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
@@ -150,7 +153,7 @@ impl Geometry {
         pool: &CommandPool,
         fence: &Fence,
     ) -> Result<Uploaded> {
-        let parts: [(&[u8], vk::BufferUsageFlags, &str); 4] = [
+        let parts: [Part<'_>; 4] = [
             (
                 bytemuck::cast_slice(&self.smooth),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
@@ -173,38 +176,39 @@ impl Geometry {
             ),
         ];
         let total: usize = parts.iter().map(|p| p.0.len()).sum();
-        if total == 0 {
-            return Ok(Uploaded {
-                smooth_vertices: None,
-                smooth_indices: None,
-                flat_vertices: None,
-                flat_indices: None,
-            });
-        }
-        if device.is_cpu() {
-            let mut it = parts.into_iter().map(|(bytes, usage, name)| {
-                if bytes.is_empty() {
-                    return Ok(None);
-                }
-                let mut b = Buffer::new(
-                    device,
-                    name,
-                    bytes.len() as u64,
-                    usage,
-                    MemoryLocation::CpuToGpu,
-                )?;
-                // Host-coherent memory, written before the submission that first reads it.
-                b.mapped_mut()[..bytes.len()].copy_from_slice(bytes);
-                Ok(Some(b))
-            });
-            let mut next = || it.next().unwrap_or(Ok(None));
-            return Ok(Uploaded {
-                smooth_vertices: next()?,
-                smooth_indices: next()?,
-                flat_vertices: next()?,
-                flat_indices: next()?,
-            });
-        }
+        let out = if total == 0 {
+            vec![]
+        } else if device.is_cpu() {
+            parts
+                .into_iter()
+                .map(|(bytes, usage, name)| {
+                    (!bytes.is_empty())
+                        .then(|| Buffer::with_data(device, name, usage, bytes))
+                        .transpose()
+                })
+                .collect::<Result<Vec<_>>>()?
+        } else {
+            Self::staged(device, pool, fence, parts, total)?
+        };
+        let mut it = out.into_iter();
+        let mut next = || it.next().flatten();
+        Ok(Uploaded {
+            smooth_vertices: next(),
+            smooth_indices: next(),
+            flat_vertices: next(),
+            flat_indices: next(),
+        })
+    }
+
+    /// The GPU path: one staging buffer, one copy per part into device-local memory, waited
+    /// for. `None` for an empty part.
+    fn staged(
+        device: &Arc<Device>,
+        pool: &CommandPool,
+        fence: &Fence,
+        parts: [Part<'_>; 4],
+        total: usize,
+    ) -> Result<Vec<Option<Buffer>>> {
         let mut staging = Buffer::new(
             device,
             "staging",
@@ -257,12 +261,6 @@ impl Geometry {
         // SAFETY: cb is recording outside a rendering scope.
         unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
         pool.submit_and_wait(cb, fence)?;
-        let mut it = out.into_iter();
-        Ok(Uploaded {
-            smooth_vertices: it.next().flatten(),
-            smooth_indices: it.next().flatten(),
-            flat_vertices: it.next().flatten(),
-            flat_indices: it.next().flatten(),
-        })
+        Ok(out)
     }
 }
