@@ -28,13 +28,14 @@ pub enum Error {
         /// What is wrong with it.
         message: String,
     },
-    /// Reading or writing a file failed.
-    #[error("{}: {source}", .path.display())]
+    /// Reading or writing a file failed. The OS error is part of the message and not
+    /// also a `source()`, so that printing the error chain names it once.
+    #[error("{}: {error}", .path.display())]
     Io {
         /// The file or directory.
         path: PathBuf,
         /// The operating system's error.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// An image could not be decoded or encoded.
     #[error("{}: {message}", .path.display())]
@@ -51,7 +52,7 @@ pub enum Error {
     #[error("{0}")]
     MissingFeature(String),
     /// A Vulkan call failed.
-    #[error("{call} failed: {result}{}", hint(.result.0))]
+    #[error("{call} failed: {result}{}", hint(*.result))]
     Vulkan {
         /// The Vulkan entry point that failed.
         call: &'static str,
@@ -79,32 +80,62 @@ pub enum Error {
     Usage(String),
 }
 
-/// A `VkResult` code, kept opaque so that no ash type appears in the library's API.
+/// A `VkResult` code, kept opaque so that no ash type appears in the library's API (and the
+/// scene layer, which shares this error type, does not depend on ash).
 #[derive(Clone, Copy, PartialEq, Eq)]
-pub struct VkCode(ash::vk::Result);
+pub struct VkCode(i32);
 
 impl VkCode {
+    /// The code of a raw `VkResult` value.
+    pub fn from_raw(raw: i32) -> Self {
+        VkCode(raw)
+    }
+
     /// The raw `VkResult` value (e.g. -2 for `VK_ERROR_OUT_OF_DEVICE_MEMORY`).
     pub fn as_raw(self) -> i32 {
-        self.0.as_raw()
+        self.0
     }
-}
 
-impl From<ash::vk::Result> for VkCode {
-    fn from(r: ash::vk::Result) -> Self {
-        VkCode(r)
+    /// The name of the code, as the Vulkan headers spell it (without `VK_`).
+    pub fn name(self) -> Option<&'static str> {
+        Some(match self.0 {
+            0 => "SUCCESS",
+            1 => "NOT_READY",
+            2 => "TIMEOUT",
+            5 => "INCOMPLETE",
+            -1 => "ERROR_OUT_OF_HOST_MEMORY",
+            -2 => "ERROR_OUT_OF_DEVICE_MEMORY",
+            -3 => "ERROR_INITIALIZATION_FAILED",
+            -4 => "ERROR_DEVICE_LOST",
+            -5 => "ERROR_MEMORY_MAP_FAILED",
+            -6 => "ERROR_LAYER_NOT_PRESENT",
+            -7 => "ERROR_EXTENSION_NOT_PRESENT",
+            -8 => "ERROR_FEATURE_NOT_PRESENT",
+            -9 => "ERROR_INCOMPATIBLE_DRIVER",
+            -10 => "ERROR_TOO_MANY_OBJECTS",
+            -11 => "ERROR_FORMAT_NOT_SUPPORTED",
+            -12 => "ERROR_FRAGMENTED_POOL",
+            -13 => "ERROR_UNKNOWN",
+            -1000069000 => "ERROR_OUT_OF_POOL_MEMORY",
+            -1000072003 => "ERROR_INVALID_EXTERNAL_HANDLE",
+            -1000161000 => "ERROR_FRAGMENTATION",
+            _ => return None,
+        })
     }
 }
 
 impl std::fmt::Display for VkCode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        std::fmt::Display::fmt(&self.0, f)
+        match self.name() {
+            Some(n) => f.write_str(n),
+            None => write!(f, "VkResult {}", self.0),
+        }
     }
 }
 
 impl std::fmt::Debug for VkCode {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        std::fmt::Debug::fmt(&self.0, f)
+        std::fmt::Display::fmt(self, f)
     }
 }
 
@@ -126,17 +157,16 @@ fn line_label(line: Option<usize>, column: Option<usize>) -> String {
     }
 }
 
-fn hint(result: ash::vk::Result) -> &'static str {
-    use ash::vk::Result as R;
-    match result {
-        R::ERROR_OUT_OF_DEVICE_MEMORY | R::ERROR_OUT_OF_HOST_MEMORY => {
+fn hint(result: VkCode) -> &'static str {
+    match result.name().unwrap_or("") {
+        "ERROR_OUT_OF_DEVICE_MEMORY" | "ERROR_OUT_OF_HOST_MEMORY" => {
             " (out of memory: lower the resolution, msaa or mesh size)"
         }
-        R::ERROR_DEVICE_LOST => " (the device was lost: the driver crashed or reset; try again, or pick another device with --device)",
-        R::ERROR_INITIALIZATION_FAILED | R::ERROR_INCOMPATIBLE_DRIVER => {
+        "ERROR_DEVICE_LOST" => " (the device was lost: the driver crashed or reset; try again, or pick another device with --device)",
+        "ERROR_INITIALIZATION_FAILED" | "ERROR_INCOMPATIBLE_DRIVER" => {
             " (no working Vulkan driver: install mesa-vulkan-drivers, or pick another device with --device)"
         }
-        R::ERROR_LAYER_NOT_PRESENT => " (install vulkan-validationlayers, or run without --validate)",
+        "ERROR_LAYER_NOT_PRESENT" => " (install vulkan-validationlayers, or run without --validate)",
         _ => "",
     }
 }
@@ -156,7 +186,7 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            error: source,
         }
     }
 }
@@ -171,7 +201,7 @@ mod tests {
         let msg = |result: R| {
             Error::Vulkan {
                 call: "vkAllocateMemory",
-                result: result.into(),
+                result: VkCode::from_raw(result.as_raw()),
             }
             .to_string()
         };
@@ -179,7 +209,16 @@ mod tests {
         assert!(msg(R::ERROR_OUT_OF_HOST_MEMORY).contains("lower the resolution"));
         assert!(msg(R::ERROR_DEVICE_LOST).contains("--device"));
         assert!(msg(R::ERROR_INCOMPATIBLE_DRIVER).contains("mesa-vulkan-drivers"));
-        assert!(msg(R::ERROR_DEVICE_LOST).starts_with("vkAllocateMemory failed: "));
+        assert!(msg(R::ERROR_DEVICE_LOST).starts_with("vkAllocateMemory failed: ERROR_DEVICE_LOST"));
+        // The names agree with ash's for every code in the table.
+        for r in [
+            R::ERROR_OUT_OF_POOL_MEMORY,
+            R::ERROR_FRAGMENTATION,
+            R::TIMEOUT,
+            R::ERROR_UNKNOWN,
+        ] {
+            assert_eq!(VkCode::from_raw(r.as_raw()).to_string(), format!("{r:?}"));
+        }
         let alloc = Error::Allocation {
             what: "colour target".into(),
             message: "out of memory".into(),

@@ -2,12 +2,11 @@
 
 use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand, ValueEnum};
-use sheen::compare::{compare, Comparison};
+use sheen::compare::{compare, Comparison, Reference};
 use sheen::image::{write_atomic, Format, Image};
 use sheen::report::ErrorReport;
 use sheen::scene::Shading;
-use sheen::writer::BackgroundWriter;
-use sheen::{Backend, RenderOptions, Renderer, Scene};
+use sheen::{Backend, MemoryPath, RenderOptions, Renderer, Scene};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -27,6 +26,26 @@ enum BackendArg {
     Gpu,
     Cpu,
     Analytic,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MemoryArg {
+    /// Host memory on a CPU device (lavapipe), staged on every other.
+    Auto,
+    /// Staged upload, optimal-tiled target, copy to a readback buffer (the GPU path).
+    Staged,
+    /// Written and read in place in host-visible memory.
+    Host,
+}
+
+impl MemoryArg {
+    fn path(self) -> MemoryPath {
+        match self {
+            MemoryArg::Auto => MemoryPath::Auto,
+            MemoryArg::Staged => MemoryPath::Staged,
+            MemoryArg::Host => MemoryPath::Host,
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -88,6 +107,9 @@ enum Command {
         /// Analytic backend (and `--compare analytic`): N x N stratified samples per pixel.
         #[arg(long, value_name = "N", default_value_t = 1)]
         ss: u32,
+        /// GPU memory path [default: SHEEN_MEMORY, else auto].
+        #[arg(long, value_enum)]
+        memory: Option<MemoryArg>,
     },
     /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
     /// time vs two in flight, cold vs cached pipelines.
@@ -110,6 +132,12 @@ enum Command {
         /// With --scaling: stop the triangle axis at this many triangles.
         #[arg(long, default_value_t = 1e7)]
         max_triangles: f64,
+        /// Also measure N threads rendering at once with one shared renderer, against one.
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// GPU memory path [default: SHEEN_MEMORY, else auto].
+        #[arg(long, value_enum)]
+        memory: Option<MemoryArg>,
     },
     /// Compare two images: max abs error, RMSE and PSNR, all and interior pixels.
     Compare {
@@ -148,6 +176,9 @@ enum Command {
         /// Render with the f64 CPU reference instead of the GPU.
         #[arg(long)]
         cpu: bool,
+        /// GPU memory path [default: SHEEN_MEMORY, else auto].
+        #[arg(long, value_enum)]
+        memory: Option<MemoryArg>,
     },
     /// Sweep techniques and settings against the analytic ground truth: error vs GPU time.
     Study {
@@ -180,6 +211,9 @@ enum Command {
         /// Enable the Vulkan validation layer (also SHEEN_VALIDATE=1).
         #[arg(long)]
         validate: bool,
+        /// GPU memory path [default: SHEEN_MEMORY, else auto].
+        #[arg(long, value_enum)]
+        memory: Option<MemoryArg>,
     },
     /// List the Vulkan devices the loader sees.
     Devices,
@@ -297,6 +331,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             no_cache,
             frames,
             ss,
+            memory,
         } => {
             let options = RenderOptions {
                 backend: match backend {
@@ -316,6 +351,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 no_specialize,
                 no_cache,
                 supersample: ss,
+                memory: memory.map(MemoryArg::path),
             };
             if let Some(r) = &report {
                 check_writable(r)?;
@@ -335,30 +371,20 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 }
                 let loaded = scenes
                     .iter()
-                    .map(|p| Scene::load(p))
+                    .map(|p| Ok((p.clone(), Scene::load(p)?)))
                     .collect::<sheen::Result<Vec<_>>>()?;
                 let renderer = Renderer::new(&options)?;
-                // Scene k+1 renders while scene k is encoded and written.
-                let writer =
-                    BackgroundWriter::new(2, |(out, image, done): (PathBuf, Image, Done)| {
-                        let bytes = image.encode(Format::Png, &out)?;
-                        write_atomic(&out, &bytes)?;
-                        println!("{}", done.line(&out));
-                        Ok(())
-                    });
-                for (path, scene) in scenes.iter().zip(&loaded) {
-                    let start = Instant::now();
-                    let out = dir.join(
-                        PathBuf::from(path.file_stem().unwrap_or_default()).with_extension("png"),
-                    );
-                    let rendered = renderer.render(scene, Format::Png)?;
-                    if explain {
-                        print_explain(&rendered.report);
-                    }
-                    let done = Done::new(&rendered.report, start);
-                    writer.write((out, rendered.image, done))?;
-                }
-                writer.finish()?;
+                sheen::batch::render_scenes(
+                    &renderer,
+                    &loaded,
+                    &dir,
+                    |report| {
+                        if explain {
+                            print_explain(report)
+                        }
+                    },
+                    |report, out, start| println!("{}", Done::new(report, start).line(out)),
+                )?;
                 return Ok(());
             }
             let scene = scenes.first();
@@ -414,6 +440,8 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             device,
             scaling,
             max_triangles,
+            threads,
+            memory,
         } => {
             let scene_data = match &scene {
                 Some(p) => Scene::load(p)?,
@@ -426,6 +454,11 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 frames: frames.max(1),
                 device,
                 validate: RenderOptions::default().validation_enabled(),
+                memory: RenderOptions {
+                    memory: memory.map(MemoryArg::path),
+                    ..RenderOptions::default()
+                }
+                .memory_path()?,
                 ..Default::default()
             };
             let result = sheen::bench::run(&scene_data, &options, process_start)?;
@@ -439,30 +472,18 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 let o = sheen::bench::BenchOptions {
                     frames: frames.clamp(1, 10),
                     warmup: 1,
-                    ..options
+                    ..options.clone()
                 };
                 let s = sheen::bench::scaling(&o, &tris, &[256, 512, 1024, 2048, 4096], |line| {
                     eprintln!("sheen: {line}")
                 })?;
-                println!(
-                    "{:<12}{:>12}{:>8}{:>14}{:>12}",
-                    "axis", "triangles", "side", "frame ms", "gpu ms"
-                );
-                for r in &s.rows {
-                    println!(
-                        "{:<12}{:>12}{:>8}{:>14.3}{:>12}",
-                        r.axis,
-                        r.triangles,
-                        r.side,
-                        r.frame_ms_median,
-                        r.gpu_ms_median.map_or("-".into(), |g| format!("{g:.3}"))
-                    );
-                }
-                println!(
-                    "fitted log-log slopes: {:.2} per triangle axis, {:.2} per pixel axis",
-                    s.slope_triangles, s.slope_pixels
-                );
+                print!("{}", s.table());
                 json["scaling"] = serde_json::to_value(&s)?;
+            }
+            if let Some(n) = threads {
+                let t = sheen::bench::threads(&scene_data, &options, n)?;
+                print!("{}", t.line());
+                json["threads"] = serde_json::to_value(&t)?;
             }
             if let Some(r) = report {
                 write_atomic(&r, serde_json::to_string_pretty(&json)?.as_bytes())?;
@@ -491,10 +512,12 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 heat.save(&d)?;
             }
             if let Some(r) = report {
-                let json = serde_json::to_string_pretty(&serde_json::json!({
-                    "a": a, "b": b, "all": c.all, "interior": c.interior,
-                    "coverage_mismatch": c.coverage_mismatch, "verdict": verdict,
-                }))?;
+                let json = serde_json::to_string_pretty(&sheen::compare::comparison_json(
+                    &a,
+                    &b,
+                    &c,
+                    verdict.as_ref(),
+                ))?;
                 write_atomic(&r, json.as_bytes())?;
             }
             match verdict {
@@ -529,6 +552,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             artifacts,
             device,
             cpu,
+            memory,
         } => {
             if let Some(j) = &junit {
                 check_writable(j)?;
@@ -536,6 +560,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             let options = RenderOptions {
                 backend: if cpu { Backend::Cpu } else { Backend::Gpu },
                 device,
+                memory: memory.map(MemoryArg::path),
                 ..RenderOptions::default()
             };
             let renderer = Renderer::new(&options)?;
@@ -579,6 +604,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             ss,
             device,
             validate,
+            memory,
         } => {
             let scene_data = Scene::load(&scene)?;
             let mut study = scene_data.study.clone().unwrap_or_default();
@@ -590,7 +616,14 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             study.msaa = msaa.unwrap_or(study.msaa);
             study.frames = frames.unwrap_or(study.frames);
             study.ss = ss.unwrap_or(study.ss);
-            run_study(&scene_data, &study, &out, device, validate)
+            let options = RenderOptions {
+                backend: Backend::Gpu,
+                validate,
+                device,
+                memory: memory.map(MemoryArg::path),
+                ..RenderOptions::default()
+            };
+            run_study(&scene_data, &study, &out, &options)
         }
         Command::Devices => {
             let devices = sheen::gpu::list_devices()?;
@@ -632,21 +665,9 @@ fn render_one(
     if explain {
         print_explain(&rendered.report);
     }
-    let reference = match compare {
+    let reference = match compare.map(Reference::parse) {
         None => None,
-        Some(word @ ("cpu" | "analytic")) => {
-            let ref_options = RenderOptions {
-                backend: if word == "cpu" {
-                    Backend::Cpu
-                } else {
-                    Backend::Analytic
-                },
-                ..options.clone()
-            };
-            let r = Renderer::new(&ref_options)?.render(scene_data, format)?;
-            Some((word.to_string(), r.image))
-        }
-        Some(path) => Some((path.to_string(), Image::load(Path::new(path))?)),
+        Some(r) => Some((r.name(), r.image(options, scene_data, format)?)),
     };
     let t = Instant::now();
     let bytes = rendered.image.encode(format, out)?;
@@ -718,16 +739,9 @@ fn run_study(
     scene: &Scene,
     study: &sheen::scene::Study,
     out: &Path,
-    device: Option<String>,
-    validate: bool,
+    options: &RenderOptions,
 ) -> Result<()> {
-    let options = RenderOptions {
-        backend: Backend::Gpu,
-        validate,
-        device,
-        ..RenderOptions::default()
-    };
-    let renderer = Renderer::new(&options)?;
+    let renderer = Renderer::new(options)?;
     let bar = indicatif::ProgressBar::new(1);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")

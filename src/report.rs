@@ -2,7 +2,6 @@
 
 #![forbid(unsafe_code)]
 
-use crate::compare::{Comparison, Stats};
 use crate::gpu::{PipelineInfo, Plan, ResourceInfo};
 use serde::Serialize;
 
@@ -27,6 +26,24 @@ pub struct Timings {
     pub total: f64,
 }
 
+/// Error statistics over a set of pixels.
+#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+pub struct Stats {
+    /// Pixels counted.
+    pub pixels: usize,
+    /// Largest absolute difference of any channel.
+    pub max_abs: f64,
+    /// Root mean square difference over channels.
+    pub rmse: f64,
+    /// `10 log10(1 / mse)`; `null` in JSON (infinite) for identical images.
+    pub psnr_db: Option<f64>,
+    /// Mean absolute difference over channels.
+    pub mean_abs: f64,
+    /// Mean FLIP error ([`crate::flip::flip_map`], 67 pixels per degree, the second image as
+    /// the reference); 0 where no pixel is counted.
+    pub flip_mean: f64,
+}
+
 /// The `error` block: errors against a reference on linear values in [0, 1].
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorReport {
@@ -48,22 +65,6 @@ pub struct ErrorReport {
     pub coverage_mismatch: usize,
 }
 
-impl ErrorReport {
-    /// The block for a comparison against `reference`.
-    pub fn new(reference: &str, c: &Comparison) -> Self {
-        ErrorReport {
-            reference: reference.to_string(),
-            rmse: c.all.rmse,
-            max_abs: c.all.max_abs,
-            psnr_db: c.all.psnr_db,
-            mean_abs: c.all.mean_abs,
-            flip_mean: c.all.flip_mean,
-            interior: c.interior,
-            coverage_mismatch: c.coverage_mismatch,
-        }
-    }
-}
-
 /// The whole report.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -71,6 +72,10 @@ pub struct Report {
     pub device: String,
     /// "gpu", "cpu" or "analytic".
     pub backend: &'static str,
+    /// GPU only: the memory path that ran, "staged" or "host" (extension; see
+    /// `--memory`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub memory: Option<&'static str>,
     /// Image width.
     pub width: u32,
     /// Image height.
@@ -99,6 +104,9 @@ pub struct Explain {
     /// The persistent pipeline cache file and the bytes of it that were valid at start
     /// (`null` with `--no-cache`).
     pub pipeline_cache: Option<PipelineCacheInfo>,
+    /// The memory path: "staged" or "host". Serialized as the report's `memory` key.
+    #[serde(skip)]
+    pub memory: &'static str,
 }
 
 /// The pipeline cache as the report shows it.
@@ -121,6 +129,7 @@ impl From<&Plan> for Explain {
                     loaded_bytes: *loaded_bytes,
                 }
             }),
+            memory: p.memory,
         }
     }
 }
@@ -128,7 +137,8 @@ impl From<&Plan> for Explain {
 impl Explain {
     /// The text `--explain` prints.
     pub fn text(&self, pipelines: &[PipelineInfo]) -> String {
-        let mut out = String::from("pipelines:\n");
+        let mut out = format!("memory path: {}\n", memory_line(self.memory));
+        out += "pipelines:\n";
         for p in pipelines {
             out += &format!(
                 "  {} ({}): {}\n",
@@ -150,5 +160,14 @@ impl Explain {
             );
         }
         out
+    }
+}
+
+/// What a memory path does, for `--explain`.
+fn memory_line(memory: &str) -> String {
+    match memory {
+        "host" => "host (vertices written in place in host-visible memory; single-sampled targets rendered linear and read in place)".into(),
+        "staged" => "staged (vertices copied through a staging buffer into device-local memory; an optimal-tiled target copied out to a readback buffer)".into(),
+        other => other.to_string(),
     }
 }

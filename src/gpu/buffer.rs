@@ -31,6 +31,7 @@ impl Buffer {
             .size(size)
             .usage(usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
+        device.fault("vkCreateBuffer")?;
         // SAFETY: valid create info; the handle is wrapped at once so any later `?` frees it.
         let raw = unsafe { device.raw.create_buffer(&info, None) }.ctx("vkCreateBuffer")?;
         let mut buffer = Buffer {
@@ -41,6 +42,7 @@ impl Buffer {
         };
         // SAFETY: raw is a live buffer of this device.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
+        device.fault("allocate buffer memory")?;
         let alloc = device
             .allocator()
             .allocate(&AllocationCreateDesc {
@@ -51,13 +53,15 @@ impl Buffer {
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
             .map_err(|e| allocation(name, e))?;
+        buffer.allocation = Some(alloc);
+        device.fault("vkBindBufferMemory")?;
+        let alloc = buffer.allocation.as_ref().expect("invariant: set above");
         // SAFETY: the allocation satisfies the buffer's requirements and is bound once.
         let bound = unsafe {
             device
                 .raw
                 .bind_buffer_memory(raw, alloc.memory(), alloc.offset())
         };
-        buffer.allocation = Some(alloc);
         bound.ctx("vkBindBufferMemory")?;
         Ok(buffer)
     }

@@ -68,6 +68,7 @@ impl PipelineCache {
         let info = vk::PipelineCacheCreateInfo::default().initial_data(&data);
         // SAFETY: the initial data passed the header check for this device; drivers also
         // validate it and start empty on a mismatch.
+        device.fault("vkCreatePipelineCache")?;
         let raw = unsafe { device.raw.create_pipeline_cache(&info, None) }
             .ctx("vkCreatePipelineCache")?;
         Ok(PipelineCache {

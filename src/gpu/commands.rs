@@ -1,19 +1,32 @@
-//! Command pools and buffers, fences and timestamp queries.
+//! Command buffers with their pool and fence, one-off submissions, and timestamp queries.
+//!
+//! Ownership and threads: a command pool, and every command buffer allocated from it, is
+//! externally synchronized (Vulkan spec, "Threading Behavior"). sheen gives each pool exactly
+//! one command buffer and one owner, [`Commands`], whose every method takes `&mut self`, so
+//! the borrow checker is the lock: two threads can never record into one pool. A frame slot
+//! owns its `Commands`; one-off work (uploads, `gpu::core` passes) takes a `Commands` from a
+//! free list ([`OneShots`]) for the length of one submission and gives it back.
+//!
+//! A recording is a guard, [`Recording`]: dropped without being submitted (an error inside
+//! the recording code, a failed `vkEndCommandBuffer` or `vkQueueSubmit`), it resets the
+//! command buffer, so the owner is reusable and nothing is left half-recorded. A `Commands`
+//! dropped while its submission is pending waits for it first, then frees the buffer.
 
 use super::context::Device;
 use super::error::VkResultExt;
 use crate::Result;
 use ash::vk;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
-/// A command pool; its command buffers are freed with it.
-pub(crate) struct CommandPool {
+/// A command pool for one command buffer.
+struct CommandPool {
     raw: vk::CommandPool,
     device: Arc<Device>,
 }
 
 impl CommandPool {
-    pub fn new(device: &Arc<Device>) -> Result<Self> {
+    fn new(device: &Arc<Device>) -> Result<Self> {
+        device.fault("vkCreateCommandPool")?;
         let info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(device.queue_family)
             .flags(
@@ -28,63 +41,178 @@ impl CommandPool {
             device: device.clone(),
         })
     }
-
-    /// Allocates a primary command buffer, freed with the pool.
-    pub fn allocate(&self) -> Result<vk::CommandBuffer> {
-        let info = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.raw)
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: the pool is live; the buffer is freed with the pool (or by submit_and_wait).
-        Ok(unsafe { self.device.raw.allocate_command_buffers(&info) }
-            .ctx("vkAllocateCommandBuffers")?[0])
-    }
-
-    /// Begins recording `cb` for one submission (resetting what it held).
-    pub fn record(&self, cb: vk::CommandBuffer) -> Result<()> {
-        let begin = vk::CommandBufferBeginInfo::default()
-            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-        // SAFETY: cb is not pending (its fence was waited for); the pool allows resets.
-        unsafe { self.device.raw.begin_command_buffer(cb, &begin) }.ctx("vkBeginCommandBuffer")
-    }
-
-    /// Allocates a command buffer and begins recording it for one submission.
-    pub fn begin(&self) -> Result<vk::CommandBuffer> {
-        let cb = self.allocate()?;
-        self.record(cb)?;
-        Ok(cb)
-    }
-
-    /// Ends `cb` and submits it, signalling `fence`; does not wait.
-    pub fn submit(&self, cb: vk::CommandBuffer, fence: &Fence) -> Result<()> {
-        // SAFETY: cb is in the recording state.
-        unsafe { self.device.raw.end_command_buffer(cb) }.ctx("vkEndCommandBuffer")?;
-        let cbs = [cb];
-        let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
-        // SAFETY: the fence is unsignalled (reset after every wait); cb is executable.
-        unsafe {
-            self.device
-                .raw
-                .queue_submit(self.device.queue, &submit, fence.raw)
-        }
-        .ctx("vkQueueSubmit")
-    }
-
-    /// Ends `cb`, submits it, waits for it on `fence` and frees it.
-    pub fn submit_and_wait(&self, cb: vk::CommandBuffer, fence: &Fence) -> Result<()> {
-        self.submit(cb, fence)?;
-        fence.wait()?;
-        let cbs = [cb];
-        // SAFETY: the submission that used cb has completed (the fence was waited for).
-        unsafe { self.device.raw.free_command_buffers(self.raw, &cbs) };
-        Ok(())
-    }
 }
 
 impl Drop for CommandPool {
     fn drop(&mut self) {
-        // SAFETY: every submission from this pool was waited for.
+        // SAFETY: the one command buffer from this pool is not pending (Commands waits).
         unsafe { self.device.raw.destroy_command_pool(self.raw, None) };
+    }
+}
+
+/// One primary command buffer, the pool it was allocated from, and the fence its
+/// submission signals.
+pub(crate) struct Commands {
+    cb: vk::CommandBuffer,
+    /// A submission of `cb` has not been waited for yet.
+    pending: bool,
+    fence: Fence,
+    // Declared last: `Drop` frees `cb` back into the pool before the pool is destroyed.
+    pool: CommandPool,
+}
+
+impl Commands {
+    pub fn new(device: &Arc<Device>) -> Result<Self> {
+        let pool = CommandPool::new(device)?;
+        let fence = Fence::new(device)?;
+        device.fault("vkAllocateCommandBuffers")?;
+        let info = vk::CommandBufferAllocateInfo::default()
+            .command_pool(pool.raw)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        // SAFETY: the pool is live and owned here; the buffer is wrapped at once below.
+        let cb = unsafe { device.raw.allocate_command_buffers(&info) }
+            .ctx("vkAllocateCommandBuffers")?[0];
+        Ok(Commands {
+            cb,
+            pending: false,
+            fence,
+            pool,
+        })
+    }
+
+    /// Waits for the last submission (if any) and begins a new recording.
+    pub fn begin(&mut self) -> Result<Recording<'_>> {
+        self.wait()?;
+        let device = &self.pool.device;
+        device.fault("vkBeginCommandBuffer")?;
+        let begin = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: cb is not pending (waited for above); its pool allows implicit resets.
+        unsafe { device.raw.begin_command_buffer(self.cb, &begin) }.ctx("vkBeginCommandBuffer")?;
+        Ok(Recording {
+            commands: self,
+            submitted: false,
+        })
+    }
+
+    /// Waits for the last submission, if one is pending.
+    pub fn wait(&mut self) -> Result<()> {
+        if self.pending {
+            self.fence.wait()?;
+            self.pending = false;
+        }
+        Ok(())
+    }
+
+    pub fn is_pending(&self) -> bool {
+        self.pending
+    }
+}
+
+impl Drop for Commands {
+    fn drop(&mut self) {
+        if self.pending {
+            // A lost device returns at once; either way the buffer is no longer executing.
+            let _ = self.fence.wait();
+        }
+        let cbs = [self.cb];
+        // SAFETY: cb came from this pool and is not pending (waited for above).
+        unsafe {
+            self.pool
+                .device
+                .raw
+                .free_command_buffers(self.pool.raw, &cbs)
+        };
+    }
+}
+
+/// A command buffer being recorded. Submit it, or drop it to discard what was recorded.
+pub(crate) struct Recording<'a> {
+    commands: &'a mut Commands,
+    submitted: bool,
+}
+
+impl Recording<'_> {
+    pub fn raw(&self) -> vk::CommandBuffer {
+        self.commands.cb
+    }
+
+    /// Ends the recording and submits it, signalling the owner's fence; does not wait
+    /// (the owner's `wait` or next `begin` does).
+    pub fn submit(mut self) -> Result<()> {
+        let cb = self.commands.cb;
+        let device = &self.commands.pool.device;
+        device.fault("vkEndCommandBuffer")?;
+        // SAFETY: cb is in the recording state.
+        unsafe { device.raw.end_command_buffer(cb) }.ctx("vkEndCommandBuffer")?;
+        device.fault("vkQueueSubmit")?;
+        device.submit(cb, self.commands.fence.raw)?;
+        self.commands.pending = true;
+        self.submitted = true;
+        Ok(())
+    }
+}
+
+impl Drop for Recording<'_> {
+    fn drop(&mut self) {
+        if !self.submitted {
+            let device = &self.commands.pool.device;
+            // SAFETY: cb is recording or executable (end or submit failed), never pending;
+            // its pool allows resetting single buffers.
+            let _ = unsafe {
+                device
+                    .raw
+                    .reset_command_buffer(self.commands.cb, vk::CommandBufferResetFlags::empty())
+            };
+        }
+    }
+}
+
+/// Command buffers for one-off submissions, each taken by one caller for one submission
+/// and given back: threads that upload or draw at once each get their own.
+pub(crate) struct OneShots {
+    free: Mutex<Vec<Commands>>,
+    device: Arc<Device>,
+}
+
+/// Idle command buffers kept for reuse; more are made when more threads submit at once.
+const KEEP_ONE_SHOTS: usize = 4;
+
+impl OneShots {
+    pub fn new(device: &Arc<Device>) -> Self {
+        OneShots {
+            free: Mutex::new(Vec::new()),
+            device: device.clone(),
+        }
+    }
+
+    fn free(&self) -> std::sync::MutexGuard<'_, Vec<Commands>> {
+        // A panic while the lock was held leaves a valid list (push and pop are whole).
+        self.free.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Records with `record`, submits, and waits.
+    pub fn run(&self, record: impl FnOnce(vk::CommandBuffer) -> Result<()>) -> Result<()> {
+        let taken = self.free().pop();
+        let mut commands = match taken {
+            Some(c) => c,
+            None => Commands::new(&self.device)?,
+        };
+        let result = (|| {
+            let recording = commands.begin()?;
+            record(recording.raw())?;
+            recording.submit()?;
+            commands.wait()
+        })();
+        // A buffer whose wait failed is still pending: dropping it waits again and frees it.
+        if !commands.is_pending() {
+            let mut free = self.free();
+            if free.len() < KEEP_ONE_SHOTS {
+                free.push(commands);
+            }
+        }
+        result
     }
 }
 
@@ -96,6 +224,7 @@ pub(crate) struct Fence {
 
 impl Fence {
     pub fn new(device: &Arc<Device>) -> Result<Self> {
+        device.fault("vkCreateFence")?;
         // SAFETY: default create info; wrapped at once.
         let raw = unsafe {
             device
@@ -111,6 +240,7 @@ impl Fence {
 
     /// Waits for the fence, then resets it for the next submission.
     pub fn wait(&self) -> Result<()> {
+        self.device.fault("vkWaitForFences")?;
         let fences = [self.raw];
         // SAFETY: the fence belongs to this device.
         unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }
@@ -135,6 +265,7 @@ pub(crate) struct Timestamps {
 
 impl Timestamps {
     pub fn new(device: &Arc<Device>) -> Result<Self> {
+        device.fault("vkCreateQueryPool")?;
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(2);

@@ -16,6 +16,41 @@ use std::sync::{Arc, Mutex};
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
+/// Where vertex data and the rendered image live, and so which upload and readback run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MemoryPath {
+    /// `Host` on a CPU device (lavapipe, SwiftShader), `Staged` on every other.
+    #[default]
+    Auto,
+    /// The GPU path: vertices and indices copied through a staging buffer into device-local
+    /// buffers, rendering into an optimal-tiled target, copied out to a readback buffer.
+    Staged,
+    /// Vertices written in place into host-visible buffers, rendering into a linear,
+    /// host-visible target read in place (where the device can render into one).
+    Host,
+}
+
+impl MemoryPath {
+    /// The name used on the command line, in reports and in `SHEEN_MEMORY`.
+    pub fn name(self) -> &'static str {
+        match self {
+            MemoryPath::Auto => "auto",
+            MemoryPath::Staged => "staged",
+            MemoryPath::Host => "host",
+        }
+    }
+
+    /// Parses `auto`, `staged` or `host`.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "auto" => Some(MemoryPath::Auto),
+            "staged" => Some(MemoryPath::Staged),
+            "host" => Some(MemoryPath::Host),
+            _ => None,
+        }
+    }
+}
+
 /// How to set up Vulkan.
 #[derive(Clone, Debug, Default)]
 pub struct ContextOptions {
@@ -26,6 +61,8 @@ pub struct ContextOptions {
     pub device: Option<String>,
     /// Keep the pipeline cache on disk between runs.
     pub pipeline_cache: bool,
+    /// Which memory path runs (`Auto`: by device type).
+    pub memory: MemoryPath,
 }
 
 /// What the loader sees of one physical device.
@@ -213,13 +250,24 @@ impl Drop for Instance {
 }
 
 /// The logical device, its one queue and the allocator.
+///
+/// Threads: the device is shared (`Arc`) by every object made from it and by every thread
+/// that renders. What Vulkan requires to be externally synchronized here has one lock each:
+/// the queue (`vkQueueSubmit`, [`Device::submit`]) and the allocator. Command pools are
+/// never shared (see `commands`); the pipeline cache is internally synchronized.
 pub(crate) struct Device {
     allocator: ManuallyDrop<Mutex<Allocator>>,
     pub raw: ash::Device,
     pub properties: vk::PhysicalDeviceProperties,
     pub info: DeviceInfo,
-    pub queue: vk::Queue,
+    /// The one queue; holding the lock is holding the right to submit.
+    queue: Mutex<vk::Queue>,
     pub queue_family: u32,
+    /// Whether vertices are written in place and single-sampled targets read in place
+    /// (the resolved [`MemoryPath`]), rather than staged and copied.
+    pub host_memory: bool,
+    /// Failure points armed by tests (empty outside them).
+    pub faults: super::fault::Faults,
     /// Whether the queue supports timestamp queries.
     pub timestamps: bool,
     physical: vk::PhysicalDevice,
@@ -311,32 +359,51 @@ impl Device {
                 return Err(super::error::allocation("the allocator", e));
             }
         };
+        let host_memory = match options.memory {
+            MemoryPath::Auto => properties.device_type == vk::PhysicalDeviceType::CPU,
+            MemoryPath::Staged => false,
+            MemoryPath::Host => true,
+        };
         Ok(Arc::new(Device {
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             raw,
             properties,
             info,
-            queue,
+            queue: Mutex::new(queue),
             queue_family,
+            host_memory,
+            faults: Default::default(),
             timestamps,
             physical,
             instance,
         }))
     }
 
-    /// Whether the device is the CPU (lavapipe, SwiftShader), whose "device" memory is host
-    /// memory: data is written in place there rather than staged and copied.
-    pub fn is_cpu(&self) -> bool {
-        self.properties.device_type == vk::PhysicalDeviceType::CPU
+    /// Submits one command buffer, signalling `fence`, under the queue's lock.
+    pub fn submit(&self, cb: vk::CommandBuffer, fence: vk::Fence) -> Result<()> {
+        let cbs = [cb];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
+        // A panic while the lock was held cannot leave the queue handle inconsistent.
+        let queue = self.queue.lock().unwrap_or_else(|p| p.into_inner());
+        // SAFETY: the queue is externally synchronized by the lock held here; the caller
+        // passes an executable command buffer and an unsignalled fence of this device.
+        unsafe { self.raw.queue_submit(*queue, &submit, fence) }.ctx("vkQueueSubmit")
+    }
+
+    /// A test-armed failure point (see `fault`): `Ok` outside tests.
+    #[inline(always)]
+    pub fn fault(&self, step: &'static str) -> Result<()> {
+        self.faults.check(step)
     }
 
     /// Whether single-sampled colour targets of `format` should be rendered straight into
     /// host-visible linear memory and read in place, skipping the copy into a readback buffer.
-    /// Only on a CPU device (lavapipe, SwiftShader): there "device" memory is host memory and
-    /// the copy is pure overhead (about 0.45 ms of a 2.6 ms 512x512 frame here), while a GPU
-    /// renders far slower into linear host memory than into its own optimal tiling.
+    /// By default only on a CPU device (lavapipe, SwiftShader): there "device" memory is host
+    /// memory and the copy is pure overhead (about 0.45 ms of a 2.6 ms 512x512 frame here),
+    /// while a GPU renders far slower into linear host memory than into its own optimal
+    /// tiling. `MemoryPath` overrides the choice either way.
     pub fn renders_into_host_memory(&self, format: vk::Format, usage: vk::ImageUsageFlags) -> bool {
-        if !self.is_cpu() {
+        if !self.host_memory {
             return false;
         }
         // SAFETY: physical is this device's physical device; the query has no side effects.
@@ -419,7 +486,7 @@ mod tests {
     /// The validation hook must catch a real mistake, or "validation silent" means nothing.
     #[test]
     fn validation_messages_are_caught() {
-        let device = Device::new(&ContextOptions { validate: true, device: None, pipeline_cache: false }).expect("a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
+        let device = Device::new(&ContextOptions { validate: true, ..Default::default() }).expect("a Vulkan device with validation (install mesa-vulkan-drivers and vulkan-validationlayers)");
         assert!(
             device.take_messages().is_empty(),
             "clean set-up must be silent"

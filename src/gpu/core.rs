@@ -11,12 +11,12 @@
 //! graphics pipelines from your SPIR-V with push constants, and one offscreen pass. `vk`
 //! (ash's Vulkan types) is re-exported here, and only here, for formats and vertex layouts.
 
-use super::barrier::{image_barrier, pipeline_barrier, record_readback};
 use super::buffer::Buffer;
-use super::commands::{CommandPool, Fence};
+use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::error::VkResultExt;
 use super::image::{Image, ImageDesc};
+use super::pass::{Pass, Readback};
 use super::pipeline::{create_graphics_pipeline, GraphicsState, ShaderModule};
 use crate::image::{Image as OutImage, Pixels};
 use crate::{Error, Result};
@@ -27,19 +27,28 @@ use std::sync::Arc;
 pub use ash::vk;
 
 /// A Vulkan device with its queue and allocator.
+///
+/// `Send + Sync`: share it between threads freely. Each [`Context::draw`] records into a
+/// command buffer of its own and submits under the queue's lock.
 pub struct Context {
-    fence: Fence,
-    pool: CommandPool,
+    one_shots: OneShots,
     device: Arc<Device>,
 }
+
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    shared::<Context>();
+    shared::<HostBuffer>();
+    shared::<Target>();
+    shared::<ShaderPipeline>();
+};
 
 impl Context {
     /// Creates the instance and device (validation and device choice as for rendering).
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let device = Device::new(options)?;
         Ok(Context {
-            fence: Fence::new(&device)?,
-            pool: CommandPool::new(&device)?,
+            one_shots: OneShots::new(&device),
             device,
         })
     }
@@ -162,6 +171,7 @@ impl ShaderPipeline {
         } else {
             vk::PipelineLayoutCreateInfo::default()
         };
+        device.fault("vkCreatePipelineLayout")?;
         // SAFETY: valid create info; wrapped at once into `pipeline` below, whose Drop frees it.
         let layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }
             .ctx("vkCreatePipelineLayout")?;
@@ -254,89 +264,43 @@ impl Context {
             }
         }
         let (w, h) = (target.image.desc.width, target.image.desc.height);
-        let cb = self.pool.begin()?;
-        let color = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
-        let write = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
-        // Contents are discarded; the source scope orders this pass after the target's
-        // previous copy out and attachment writes.
-        let to_attachment = image_barrier(
-            &target.image,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::PipelineStageFlags2::COPY | color,
-            write,
-            color,
-            write,
-        );
-        pipeline_barrier(device, cb, &[to_attachment], &[]);
-        let attachments = [vk::RenderingAttachmentInfo::default()
-            .image_view(target.image.view())
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue {
-                color: vk::ClearColorValue { float32: clear },
-            })];
-        let area = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent: vk::Extent2D {
-                width: w,
-                height: h,
-            },
+        let pass = Pass {
+            target: &target.image,
+            msaa: None,
+            depth: None,
+            clear,
+            readback: Readback::Copy(&target.readback),
+            timestamps: None,
         };
-        // SAFETY: the target is in COLOR_ATTACHMENT_OPTIMAL.
-        unsafe {
-            raw.cmd_begin_rendering(
-                cb,
-                &vk::RenderingInfo::default()
-                    .render_area(area)
-                    .layer_count(1)
-                    .color_attachments(&attachments),
-            )
-        };
-        // SAFETY: dynamic viewport and scissor are declared by every ShaderPipeline.
-        unsafe {
-            raw.cmd_set_viewport(
-                cb,
-                0,
-                &[vk::Viewport {
-                    x: 0.0,
-                    y: 0.0,
-                    width: w as f32,
-                    height: h as f32,
-                    min_depth: 0.0,
-                    max_depth: 1.0,
-                }],
-            )
-        };
-        // SAFETY: as above.
-        unsafe { raw.cmd_set_scissor(cb, 0, &[area]) };
-        for d in draws {
-            // SAFETY: the pipeline renders to this target's format (the caller's spec).
-            unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, d.pipeline.raw) };
-            if !d.push_constants.is_empty() {
-                // SAFETY: the length matches the declared range (checked above).
-                unsafe {
-                    raw.cmd_push_constants(
-                        cb,
-                        d.pipeline.layout,
-                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                        0,
-                        d.push_constants,
-                    )
-                };
-            }
-            if let Some(v) = d.vertices {
-                // SAFETY: host writes before submission are visible to the device.
-                unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[v.buffer.raw()], &[0]) };
-            }
-            // SAFETY: the draw reads only the bound buffer.
-            unsafe { raw.cmd_draw(cb, d.vertex_count, 1, 0, 0) };
-        }
-        // SAFETY: matches cmd_begin_rendering.
-        unsafe { raw.cmd_end_rendering(cb) };
-        record_readback(device, cb, &target.image, &target.readback);
-        self.pool.submit_and_wait(cb, &self.fence)?;
+        self.one_shots.run(|cb| {
+            pass.record(device, cb, || {
+                for d in draws {
+                    // SAFETY: the pipeline renders to this target's format (the caller's spec).
+                    unsafe {
+                        raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, d.pipeline.raw)
+                    };
+                    if !d.push_constants.is_empty() {
+                        // SAFETY: the length matches the declared range (checked above).
+                        unsafe {
+                            raw.cmd_push_constants(
+                                cb,
+                                d.pipeline.layout,
+                                vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                                0,
+                                d.push_constants,
+                            )
+                        };
+                    }
+                    if let Some(v) = d.vertices {
+                        // SAFETY: host writes before submission are visible to the device.
+                        unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[v.buffer.raw()], &[0]) };
+                    }
+                    // SAFETY: the draw reads only the bound buffer.
+                    unsafe { raw.cmd_draw(cb, d.vertex_count, 1, 0, 0) };
+                }
+            });
+            Ok(())
+        })?;
         let bytes = target.readback.mapped();
         let pixels = if target.format == vk::Format::R32G32B32A32_SFLOAT {
             Pixels::Rgba32F(bytemuck::pod_collect_to_vec(bytes))

@@ -18,6 +18,12 @@ impl<T> VkResultExt<T> for std::result::Result<T, vk::Result> {
     }
 }
 
+impl From<vk::Result> for crate::VkCode {
+    fn from(r: vk::Result) -> Self {
+        crate::VkCode::from_raw(r.as_raw())
+    }
+}
+
 /// Maps gpu-allocator's errors, which are about memory, not about a Vulkan call.
 pub(crate) fn allocation(what: &str, e: gpu_allocator::AllocationError) -> Error {
     Error::Allocation {

@@ -1,7 +1,7 @@
 //! One frame slot: everything a frame in flight owns, so two frames can be in flight at once.
 
 use super::buffer::Buffer;
-use super::commands::{CommandPool, Fence, Timestamps};
+use super::commands::{Commands, Timestamps};
 use super::context::Device;
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
@@ -9,9 +9,12 @@ use super::layout::{
     FrameUniforms, GpuLight, GpuObject, LIGHT_UNIFORM_BYTES, OBJECT_UNIFORM_BYTES,
 };
 use super::pipeline::{Descriptors, Layout};
-use crate::Result;
+use crate::shading::Prepared;
+use crate::{Error, Result};
 use ash::vk;
+use glam::DVec3;
 use gpu_allocator::MemoryLocation;
+use std::mem::size_of;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -27,11 +30,10 @@ pub(crate) struct TargetDesc {
 }
 
 /// Targets, uniforms, readback buffer, command buffer and fence of one frame in flight.
-/// Fields drop top to bottom: the descriptor set before the buffers it points at, the
-/// command pool before the resources its buffer recorded.
+/// Fields drop top to bottom: the command buffer first (its drop waits for a pending
+/// submission), then the descriptor set before the buffers it points at.
 pub(crate) struct FrameSlot {
-    pub pool: CommandPool,
-    pub cb: vk::CommandBuffer,
+    pub commands: Commands,
     pub descriptors: Descriptors,
     pub frame: Buffer,
     pub lights: Buffer,
@@ -42,9 +44,11 @@ pub(crate) struct FrameSlot {
     /// `None` where the target itself is host-readable.
     pub readback: Option<Buffer>,
     pub timestamps: Option<Timestamps>,
-    pub fence: Fence,
     /// The frame index in flight on this slot, when it was submitted and whether it is timed.
     pub in_flight: Option<(usize, Instant, bool)>,
+    /// The eye the light and object buffers were last written for: they are relative to
+    /// it, so they change only when the eye moves.
+    written_eye: Option<DVec3>,
 }
 
 impl FrameSlot {
@@ -187,11 +191,8 @@ impl FrameSlot {
         } else {
             None
         };
-        let pool = CommandPool::new(device)?;
-        let cb = pool.allocate()?;
         Ok(FrameSlot {
-            pool,
-            cb,
+            commands: Commands::new(device)?,
             descriptors,
             frame,
             lights: light_buf,
@@ -201,8 +202,8 @@ impl FrameSlot {
             depth,
             readback,
             timestamps,
-            fence: Fence::new(device)?,
             in_flight: None,
+            written_eye: None,
         })
     }
 
@@ -215,19 +216,39 @@ impl FrameSlot {
         }
     }
 
-    /// Writes this frame's uniforms; the slot must not be in flight.
-    pub fn write_uniforms(
-        &mut self,
-        frame: &FrameUniforms,
-        lights: &[GpuLight],
-        objects: &[GpuObject],
-    ) {
-        let f = bytemuck::bytes_of(frame);
+    /// Writes the uniforms of a frame of `p`; the slot must not be in flight. Lights and
+    /// objects are converted straight into the mapped buffers, and only when the eye moved
+    /// since this slot last wrote them (they are eye-relative and otherwise fixed).
+    pub fn write_uniforms(&mut self, p: &Prepared) -> Result<()> {
+        let light_bytes = p.lights.len() * size_of::<GpuLight>();
+        let object_bytes = p.objects.len() * size_of::<GpuObject>();
+        if light_bytes > self.lights.mapped().len() || object_bytes > self.objects.mapped().len() {
+            return Err(Error::Usage(
+                "a frame may move the camera, not add lights or objects".into(),
+            ));
+        }
+        let frame = FrameUniforms::new(p);
+        let f = bytemuck::bytes_of(&frame);
         self.frame.mapped_mut()[..f.len()].copy_from_slice(f);
-        let l: &[u8] = bytemuck::cast_slice(lights);
-        self.lights.mapped_mut()[..l.len()].copy_from_slice(l);
-        let o: &[u8] = bytemuck::cast_slice(objects);
-        self.objects.mapped_mut()[..o.len()].copy_from_slice(o);
+        if self.written_eye != Some(p.camera.eye) {
+            write_each(
+                &mut self.lights.mapped_mut()[..light_bytes],
+                p.lights.iter().map(GpuLight::new),
+            );
+            write_each(
+                &mut self.objects.mapped_mut()[..object_bytes],
+                p.objects.iter().map(GpuObject::new),
+            );
+            self.written_eye = Some(p.camera.eye);
+        }
+        Ok(())
+    }
+}
+
+/// Writes each item of `items` after the other into `dst`, which holds exactly as many.
+fn write_each<T: bytemuck::Pod>(dst: &mut [u8], items: impl Iterator<Item = T>) {
+    for (chunk, item) in dst.chunks_exact_mut(size_of::<T>()).zip(items) {
+        chunk.copy_from_slice(bytemuck::bytes_of(&item));
     }
 }
 
@@ -251,14 +272,4 @@ fn note_image(
         name: name.to_string(),
         size: format!("{}x{} {format:?} x{}", t.width, t.height, samples.as_raw()),
     })
-}
-
-impl Drop for FrameSlot {
-    fn drop(&mut self) {
-        // A frame still in flight (an error between submit and harvest) must finish before
-        // its command buffer, targets and buffers are freed by the fields' drops.
-        if self.in_flight.take().is_some() {
-            let _ = self.fence.wait();
-        }
-    }
 }

@@ -2,7 +2,7 @@
 //! GPU, written in place on a CPU device.
 
 use super::buffer::Buffer;
-use super::commands::{CommandPool, Fence};
+use super::commands::OneShots;
 use super::context::Device;
 use super::layout::{FlatVertex, SmoothVertex};
 use crate::scene::{Interpolation, Shading};
@@ -32,8 +32,10 @@ pub(crate) struct Geometry {
     pub draws: Vec<Draw>,
 }
 
-/// Device-local vertex and index buffers (absent where a layout has no data).
+/// Device-local vertex and index buffers (absent where a layout has no data) and the draws
+/// that read them; the CPU-side vertex data is not kept once it is on the device.
 pub(crate) struct Uploaded {
+    pub draws: Vec<Draw>,
     pub smooth_vertices: Option<Buffer>,
     pub smooth_indices: Option<Buffer>,
     pub flat_vertices: Option<Buffer>,
@@ -144,15 +146,11 @@ impl Geometry {
         g
     }
 
-    /// Copies everything through one staging buffer into device-local buffers, or on a CPU
-    /// device straight into host-visible ones: there the staging buffer is a second copy of
-    /// the same memory and the copy command a memcpy (about half of a 500k-triangle upload).
-    pub fn upload(
-        &self,
-        device: &Arc<Device>,
-        pool: &CommandPool,
-        fence: &Fence,
-    ) -> Result<Uploaded> {
+    /// Copies everything through one staging buffer into device-local buffers, or on the
+    /// host memory path (a CPU device's default) straight into host-visible ones: there the
+    /// staging buffer is a second copy of the same memory and the copy command a memcpy
+    /// (about half of a 500k-triangle upload). Consumes the CPU-side data.
+    pub fn upload(self, device: &Arc<Device>, one_shots: &OneShots) -> Result<Uploaded> {
         let parts: [Part<'_>; 4] = [
             (
                 bytemuck::cast_slice(&self.smooth),
@@ -178,7 +176,7 @@ impl Geometry {
         let total: usize = parts.iter().map(|p| p.0.len()).sum();
         let out = if total == 0 {
             vec![]
-        } else if device.is_cpu() {
+        } else if device.host_memory {
             parts
                 .into_iter()
                 .map(|(bytes, usage, name)| {
@@ -188,63 +186,73 @@ impl Geometry {
                 })
                 .collect::<Result<Vec<_>>>()?
         } else {
-            Self::staged(device, pool, fence, parts, total)?
+            staged(device, one_shots, parts, total)?
         };
         let mut it = out.into_iter();
         let mut next = || it.next().flatten();
         Ok(Uploaded {
+            draws: self.draws,
             smooth_vertices: next(),
             smooth_indices: next(),
             flat_vertices: next(),
             flat_indices: next(),
         })
     }
+}
 
-    /// The GPU path: one staging buffer, one copy per part into device-local memory, waited
-    /// for. `None` for an empty part.
-    fn staged(
-        device: &Arc<Device>,
-        pool: &CommandPool,
-        fence: &Fence,
-        parts: [Part<'_>; 4],
-        total: usize,
-    ) -> Result<Vec<Option<Buffer>>> {
-        let mut staging = Buffer::new(
+/// The GPU path: one staging buffer, one copy per part into device-local memory, waited
+/// for. `None` for an empty part.
+fn staged(
+    device: &Arc<Device>,
+    one_shots: &OneShots,
+    parts: [Part<'_>; 4],
+    total: usize,
+) -> Result<Vec<Option<Buffer>>> {
+    let mut staging = Buffer::new(
+        device,
+        "staging",
+        total as u64,
+        vk::BufferUsageFlags::TRANSFER_SRC,
+        MemoryLocation::CpuToGpu,
+    )?;
+    // Every destination exists before anything is recorded, so an error while creating
+    // one leaves no recording behind.
+    let mut out: Vec<Option<Buffer>> = Vec::new();
+    let mut copies = Vec::new();
+    let mut offset = 0usize;
+    for (bytes, usage, name) in parts {
+        if bytes.is_empty() {
+            out.push(None);
+            continue;
+        }
+        staging.mapped_mut()[offset..offset + bytes.len()].copy_from_slice(bytes);
+        let dst = Buffer::new(
             device,
-            "staging",
-            total as u64,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
+            name,
+            bytes.len() as u64,
+            usage | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
         )?;
-        let mut out: Vec<Option<Buffer>> = Vec::new();
-        let cb = pool.begin()?;
-        let mut offset = 0usize;
-        for (bytes, usage, name) in parts {
-            if bytes.is_empty() {
-                out.push(None);
-                continue;
-            }
-            staging.mapped_mut()[offset..offset + bytes.len()].copy_from_slice(bytes);
-            let dst = Buffer::new(
-                device,
-                name,
-                bytes.len() as u64,
-                usage | vk::BufferUsageFlags::TRANSFER_DST,
-                MemoryLocation::GpuOnly,
-            )?;
-            let region = vk::BufferCopy {
+        copies.push((
+            dst.raw(),
+            vk::BufferCopy {
                 src_offset: offset as u64,
                 dst_offset: 0,
                 size: bytes.len() as u64,
-            };
-            // SAFETY: both buffers are live and the region lies inside each.
+            },
+        ));
+        offset += bytes.len();
+        out.push(Some(dst));
+    }
+    one_shots.run(|cb| {
+        for (dst, region) in &copies {
+            // SAFETY: both buffers are live (owned by `staging` and `out`) and the region
+            // lies inside each.
             unsafe {
                 device
                     .raw
-                    .cmd_copy_buffer(cb, staging.raw(), dst.raw(), &[region])
+                    .cmd_copy_buffer(cb, staging.raw(), *dst, &[*region])
             };
-            offset += bytes.len();
-            out.push(Some(dst));
         }
         let barrier = vk::MemoryBarrier2::default()
             .src_stage_mask(vk::PipelineStageFlags2::COPY)
@@ -260,7 +268,7 @@ impl Geometry {
         let dep = vk::DependencyInfo::default().memory_barriers(&barriers);
         // SAFETY: cb is recording outside a rendering scope.
         unsafe { device.raw.cmd_pipeline_barrier2(cb, &dep) };
-        pool.submit_and_wait(cb, fence)?;
-        Ok(out)
-    }
+        Ok(())
+    })?;
+    Ok(out)
 }

@@ -55,6 +55,7 @@ impl Image {
             .usage(desc.usage)
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
+        device.fault("vkCreateImage")?;
         // SAFETY: valid create info; wrapped at once so a later `?` frees it.
         let raw =
             unsafe { device.raw.create_image(&info, None) }.map_err(|result| match result {
@@ -79,6 +80,7 @@ impl Image {
         };
         // SAFETY: raw is a live image of this device.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
+        device.fault("allocate image memory")?;
         let alloc = device
             .allocator()
             .allocate(&AllocationCreateDesc {
@@ -93,13 +95,15 @@ impl Image {
                 allocation_scheme: AllocationScheme::GpuAllocatorManaged,
             })
             .map_err(|e| allocation(&format!("{name} ({}x{})", desc.width, desc.height), e))?;
+        image.allocation = Some(alloc);
+        device.fault("vkBindImageMemory")?;
+        let alloc = image.allocation.as_ref().expect("invariant: set above");
         // SAFETY: the allocation satisfies the image's requirements and is bound once.
         let bound = unsafe {
             device
                 .raw
                 .bind_image_memory(raw, alloc.memory(), alloc.offset())
         };
-        image.allocation = Some(alloc);
         bound.ctx("vkBindImageMemory")?;
         if desc.host_readable {
             let subresource = vk::ImageSubresource {
@@ -116,6 +120,7 @@ impl Image {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
             .subresource_range(Self::range(desc.aspect));
+        device.fault("vkCreateImageView")?;
         // SAFETY: the image is bound to memory; the view is destroyed before it in Drop.
         image.view =
             unsafe { device.raw.create_image_view(&view_info, None) }.ctx("vkCreateImageView")?;

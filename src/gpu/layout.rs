@@ -6,9 +6,9 @@ use super::bindings::{
     LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
 };
 use crate::scene::{LightSample, SampleKind, SpecularModel};
-use crate::shading::SurfaceMaterial;
+use crate::shading::{Prepared, PreparedObject, SurfaceMaterial};
 use bytemuck::{Pod, Zeroable};
-use glam::DVec3;
+use glam::{DMat4, DVec3};
 
 /// `v` rounded to `f32`, with `w`: the one rounding every f64 scene value gets on its way to
 /// the GPU (buffers, push constants and baked specialization constants alike).
@@ -26,6 +26,22 @@ pub(crate) struct FrameUniforms {
     pub counts: [u32; 4],
 }
 const _: () = assert!(std::mem::size_of::<FrameUniforms>() == 112);
+
+impl FrameUniforms {
+    /// The frame block of `p`: the camera relative to the eye, the ambient term, the
+    /// orthographic view direction (w = 1) or none (w = 0), and the light count.
+    pub fn new(p: &Prepared) -> Self {
+        FrameUniforms {
+            view_proj: p.camera.view_proj.as_mat4().to_cols_array_2d(),
+            ambient: v4(p.ambient, 0.0),
+            view_dir: match p.camera.ortho_view_dir {
+                Some(v) => v4(v, 1.0),
+                None => [0.0; 4],
+            },
+            counts: [p.lights.len() as u32, 0, 0, 0],
+        }
+    }
+}
 
 /// One element of the `Lights` buffer.
 #[repr(C)]
@@ -69,6 +85,18 @@ pub(crate) struct GpuObject {
     pub normal_matrix: [[f32; 4]; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuObject>() == 128);
+
+impl GpuObject {
+    /// The eye-relative model matrix and the normal matrix of `o`.
+    pub fn new(o: &PreparedObject) -> Self {
+        GpuObject {
+            model: o.model.as_mat4().to_cols_array_2d(),
+            normal_matrix: DMat4::from_mat3(o.normal_matrix)
+                .as_mat4()
+                .to_cols_array_2d(),
+        }
+    }
+}
 
 /// Bytes of the `ObjectsUniform` block; the object buffer is never smaller.
 pub(crate) const OBJECT_UNIFORM_BYTES: u64 =

@@ -6,10 +6,12 @@
 //! | `buffer` | `VkBuffer` + its gpu-allocator allocation |
 //! | `image` | `VkImage` + allocation + its one `VkImageView` |
 //! | `pipeline` | set layout, pipeline layout, descriptor pool/set, graphics pipelines |
-//! | `commands` | command pool, fence, timestamp query pool |
+//! | `commands` | a command buffer with its own pool and fence, its recording guard, one-off submissions, timestamp queries |
+//! | `pass` | one offscreen pass described once: barriers, attachments, viewport, readback |
+//! | `fault` | failure points that tests arm to walk every error path |
 //! | `cache` | the persistent `VkPipelineCache` |
 //! | `features` | what a scene needs: pipelines, specialization, depth (pure logic) |
-//! | `geometry` | vertex/index data, uploaded once through a staging buffer |
+//! | `geometry` | vertex/index data, uploaded once (staged, or written in place) |
 //! | `frame` | one frame slot: targets, uniforms, readback buffer, command buffer, fence |
 //! | `layout` | `#[repr(C)]` structs the shaders read |
 //! | `pixel_pool` | pixel buffers given back after use, reused by later readbacks |
@@ -38,19 +40,21 @@ mod context;
 pub mod core;
 mod debug;
 mod error;
+mod fault;
 mod features;
 mod frame;
 mod geometry;
 pub mod host;
 mod image;
 mod layout;
+mod pass;
 mod pipeline;
 mod pixel_pool;
 mod renderer;
 mod shaders;
 
 pub(crate) use buffer::Buffer;
-pub use context::{list_devices, ContextOptions, DeviceInfo};
+pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
 pub use features::ResourceInfo;
 pub use pixel_pool::PixelPool;
 pub use renderer::{

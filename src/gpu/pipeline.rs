@@ -53,6 +53,7 @@ impl Layout {
                 .stage_flags(stages)
         });
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        device.fault("vkCreateDescriptorSetLayout")?;
         // SAFETY: valid create info; wrapped at once below.
         let set_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
             .ctx("vkCreateDescriptorSetLayout")?;
@@ -69,6 +70,7 @@ impl Layout {
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&sets)
             .push_constant_ranges(&push);
+        device.fault("vkCreatePipelineLayout")?;
         // SAFETY: the set layout is live.
         layout.pipeline_layout = unsafe { device.raw.create_pipeline_layout(&info, None) }
             .ctx("vkCreatePipelineLayout")?;
@@ -126,6 +128,7 @@ impl ShaderModule {
         let info = vk::ShaderModuleCreateInfo::default().code(code);
         // SAFETY: code is SPIR-V (from build.rs, or an engine's through gpu::core; the driver
         // validates it); wrapped at once.
+        device.fault("vkCreateShaderModule")?;
         let raw =
             unsafe { device.raw.create_shader_module(&info, None) }.ctx("vkCreateShaderModule")?;
         Ok(ShaderModule {
@@ -358,6 +361,7 @@ impl Descriptors {
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(1)
             .pool_sizes(&sizes);
+        device.fault("vkCreateDescriptorPool")?;
         // SAFETY: valid create info; wrapped at once.
         let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
             .ctx("vkCreateDescriptorPool")?;
@@ -370,6 +374,7 @@ impl Descriptors {
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(pool)
             .set_layouts(&layouts);
+        device.fault("vkAllocateDescriptorSets")?;
         // SAFETY: the pool has room for exactly this set.
         d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
             .ctx("vkAllocateDescriptorSets")?[0];
@@ -472,6 +477,7 @@ pub(crate) fn create_graphics_pipeline(
         .dynamic_state(&dynamic)
         .layout(s.layout)
         .push_next(&mut rendering);
+    device.fault("vkCreateGraphicsPipelines")?;
     // SAFETY: every pointer in `info` refers to locals and to `s`, alive for the call.
     let created = unsafe { device.raw.create_graphics_pipelines(s.cache, &[info], None) };
     created

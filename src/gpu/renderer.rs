@@ -1,14 +1,14 @@
 //! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
 //! geometry and frame slots built once), frames rendered many times.
 
-use super::barrier::{image_barrier, pipeline_barrier, record_host_read, record_readback};
 use super::cache::PipelineCache;
-use super::commands::{CommandPool, Fence};
+use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
-use super::layout::{v4, DrawConstants, FrameUniforms, GpuLight, GpuObject};
+use super::layout::{DrawConstants, GpuLight, GpuObject};
+use super::pass::{Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
 use crate::image::{Format, Image as OutImage};
@@ -16,7 +16,6 @@ use crate::scene::{Encoding, Shading};
 use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
-use glam::DMat4;
 use serde::Serialize;
 use std::sync::Arc;
 use std::time::Instant;
@@ -43,6 +42,10 @@ pub struct Plan {
     pub left_out: Vec<String>,
     /// The pipeline cache file, if persistent, and how many bytes of it were valid at start.
     pub pipeline_cache: Option<(String, usize)>,
+    /// Which memory path ran: "staged" (device-local buffers through a staging copy, an
+    /// optimal-tiled target copied to a readback buffer) or "host" (written and read in
+    /// place in host-visible memory).
+    pub memory: &'static str,
 }
 
 /// Set-up costs of a scene, in milliseconds.
@@ -76,14 +79,25 @@ pub struct GpuFrame {
 }
 
 /// A Vulkan device ready to render scenes.
+///
+/// `Send + Sync`, and correct when shared: every method takes `&self`, and what Vulkan
+/// requires to be externally synchronized is locked or owned inside (the queue and the
+/// allocator behind locks, a command pool per frame slot or per one-off submission, the
+/// pipeline cache internally synchronized by the driver). Threads that render at once each
+/// make their own [`GpuScene`]s.
 pub struct GpuRenderer {
     cache: PipelineCache,
-    fence: Fence,
-    pool: CommandPool,
+    one_shots: OneShots,
     layout: Layout,
     validate: bool,
     device: Arc<Device>,
 }
+
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    shared::<GpuRenderer>();
+    shared::<GpuScene<'static>>();
+};
 
 impl GpuRenderer {
     /// Creates the instance, the device and the pipeline cache.
@@ -91,8 +105,7 @@ impl GpuRenderer {
         let device = Device::new(options)?;
         let renderer = GpuRenderer {
             cache: PipelineCache::new(&device, options.pipeline_cache)?,
-            fence: Fence::new(&device)?,
-            pool: CommandPool::new(&device)?,
+            one_shots: OneShots::new(&device),
             layout: Layout::new(&device)?,
             validate: options.validate,
             device,
@@ -259,14 +272,13 @@ impl GpuRenderer {
         }
 
         let t = Instant::now();
-        let geometry = Geometry::build(p);
-        let uploaded = geometry.upload(device, &self.pool, &self.fence)?;
+        let uploaded = Geometry::build(p).upload(device, &self.one_shots)?;
         let upload_ms = ms(t);
         let mut resources = uploaded.describe();
-        if device.is_cpu() {
+        if device.host_memory {
             left_out.push(
-                "staging buffer and copy for vertices and indices: a CPU device's memory is \
-                 host memory, written in place"
+                "staging buffer and copy for vertices and indices: the host memory path \
+                 writes them in place (a CPU device's memory is host memory)"
                     .into(),
             );
         }
@@ -286,7 +298,8 @@ impl GpuRenderer {
             .collect::<Result<Vec<_>>>()?;
         if slots.iter().all(|s| s.readback.is_none()) {
             left_out.push(
-                "readback buffer and copy: a CPU device renders into host memory, read in place"
+                "readback buffer and copy: the host memory path renders into host memory, \
+                 read in place"
                     .into(),
             );
         }
@@ -306,12 +319,12 @@ impl GpuRenderer {
                 .cache
                 .path()
                 .map(|path| (path.display().to_string(), self.cache.loaded_bytes)),
+            memory: if device.host_memory { "host" } else { "staged" },
         };
         Ok(GpuScene {
             slots,
             pipelines,
             uploaded,
-            geometry,
             features,
             target,
             format,
@@ -342,7 +355,6 @@ pub struct GpuScene<'r> {
     slots: Vec<FrameSlot>,
     pipelines: Vec<Pipeline>,
     uploaded: Uploaded,
-    geometry: Geometry,
     features: Features,
     target: TargetDesc,
     format: Format,
@@ -427,10 +439,11 @@ impl GpuScene<'_> {
             Ok(())
         })();
         if result.is_err() {
-            // Leave no submission pending on the error path: the slots are dropped next.
+            // Frames still in flight are abandoned: wait for them so the scene can render
+            // again (dropping it would wait too).
             for s in &mut self.slots {
                 if s.in_flight.take().is_some() {
-                    let _ = s.fence.wait();
+                    let _ = s.commands.wait();
                 }
             }
         }
@@ -440,207 +453,99 @@ impl GpuScene<'_> {
 
     fn submit(&mut self, slot: usize, k: usize, p: &Prepared) -> Result<()> {
         let start = Instant::now();
-        let (frame, lights, objects) = frame_data(p);
         let r = self.renderer;
         let device = &r.device;
         let raw = &device.raw;
         let s = &mut self.slots[slot];
-        if lights.len() * std::mem::size_of::<GpuLight>() > s.lights.mapped().len()
-            || objects.len() > s.objects.mapped().len() / std::mem::size_of::<GpuObject>()
-        {
-            return Err(Error::Usage(
-                "a frame may move the camera, not add lights or objects".into(),
-            ));
-        }
-        s.write_uniforms(&frame, &lights, &objects);
-        let cb = s.cb;
-        s.pool.record(cb)?;
+        s.write_uniforms(p)?;
         let timestamps = s.timestamps.as_ref().filter(|_| self.timing);
-        if let Some(ts) = timestamps {
-            ts.reset(cb);
-        }
-        let color_stage = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
-        let color_access = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
-        let depth_stage = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
-        let depth_access = vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
-            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
-        // Contents are discarded (UNDEFINED); the source scopes order this frame after the
-        // previous one on the same slot (its copy out and its attachment writes).
-        let mut barriers = vec![image_barrier(
-            &s.target,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::PipelineStageFlags2::COPY | color_stage,
-            color_access,
-            color_stage,
-            color_access,
-        )];
-        if let Some(d) = &s.depth {
-            barriers.push(image_barrier(
-                d,
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-                depth_stage,
-                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
-                depth_stage,
-                depth_access,
-            ));
-        }
-        if let Some(m) = &s.msaa {
-            barriers.push(image_barrier(
-                m,
-                vk::ImageLayout::UNDEFINED,
-                vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                color_stage,
-                color_access,
-                color_stage,
-                color_access,
-            ));
-        }
-        // The start timestamp goes before the barrier: lavapipe records a timestamp when it
-        // rasterizes the batch it was binned into, and its barriers close a batch, so here the
-        // start is taken before the draws' vertex processing and binning rather than after.
-        if let Some(ts) = timestamps {
-            ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
-        }
-        pipeline_barrier(device, cb, &barriers, &[]);
-        let bg = p.background;
-        let clear = vk::ClearValue {
-            color: vk::ClearColorValue {
-                float32: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
-            },
-        };
-        let mut color_attachment = vk::RenderingAttachmentInfo::default()
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(clear);
-        color_attachment = match &s.msaa {
-            Some(m) => color_attachment
-                .image_view(m.view())
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(s.target.view())
-                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
-            None => color_attachment.image_view(s.target.view()),
-        };
-        let color_attachments = [color_attachment];
-        let depth_attachment = s.depth.as_ref().map(|d| {
-            vk::RenderingAttachmentInfo::default()
-                .image_view(d.view())
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
-                .clear_value(vk::ClearValue {
-                    depth_stencil: vk::ClearDepthStencilValue {
-                        depth: 0.0,
-                        stencil: 0,
-                    },
-                })
-        });
-        let (w, h) = (self.target.width, self.target.height);
-        let area = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent: vk::Extent2D {
-                width: w,
-                height: h,
-            },
-        };
-        let mut rendering = vk::RenderingInfo::default()
-            .render_area(area)
-            .layer_count(1)
-            .color_attachments(&color_attachments);
-        if let Some(d) = &depth_attachment {
-            rendering = rendering.depth_attachment(d);
-        }
-        // SAFETY: cb is recording; the attachments are in the layouts named above.
-        unsafe { raw.cmd_begin_rendering(cb, &rendering) };
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: w as f32,
-            height: h as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        // SAFETY: dynamic viewport state is declared by every pipeline.
-        unsafe { raw.cmd_set_viewport(cb, 0, &[viewport]) };
-        // SAFETY: as above, for the scissor.
-        unsafe { raw.cmd_set_scissor(cb, 0, &[area]) };
-        // SAFETY: the set matches the shared layout; its buffers live as long as the slot.
-        unsafe {
-            raw.cmd_bind_descriptor_sets(
-                cb,
-                vk::PipelineBindPoint::GRAPHICS,
-                r.layout.raw(),
-                0,
-                &[s.descriptors.set],
-                &[],
-            )
-        };
-        for draw in &self.geometry.draws {
-            let Some(index) =
-                self.features.pipelines.iter().position(|k| {
-                    k.shading == draw.shading && k.interpolation == draw.interpolation
-                })
-            else {
-                continue;
-            };
-            let pipeline = &self.pipelines[index];
-            let (vb, ib) = match draw.shading {
-                Shading::Flat => (
-                    self.uploaded.flat_vertices.as_ref(),
-                    self.uploaded.flat_indices.as_ref(),
-                ),
-                _ => (
-                    self.uploaded.smooth_vertices.as_ref(),
-                    self.uploaded.smooth_indices.as_ref(),
-                ),
-            };
-            let (Some(vb), Some(ib)) = (vb, ib) else {
-                continue;
-            };
-            // SAFETY: the pipeline is compatible with the bound layout and rendering formats.
-            unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.raw()) };
-            let constants = &self.draw_constants[draw.object as usize];
-            // SAFETY: the push range is DrawConstants for both stages.
-            unsafe {
-                raw.cmd_push_constants(
-                    cb,
-                    r.layout.raw(),
-                    vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
-                    0,
-                    bytemuck::bytes_of(constants),
-                )
-            };
-            // SAFETY: the buffers are live and were made visible to vertex input by the upload barrier.
-            unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
-            // SAFETY: as above.
-            unsafe { raw.cmd_bind_index_buffer(cb, ib.raw(), 0, vk::IndexType::UINT32) };
-            // SAFETY: the index range and vertex offset lie inside the uploaded buffers.
-            unsafe {
-                raw.cmd_draw_indexed(
-                    cb,
-                    draw.index_count,
-                    1,
-                    draw.first_index,
-                    draw.vertex_offset,
-                    0,
-                )
-            };
-        }
-        // SAFETY: matches cmd_begin_rendering above.
-        unsafe { raw.cmd_end_rendering(cb) };
-        if let Some(ts) = timestamps {
-            ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
-        }
         let timed = timestamps.is_some();
-        match &s.readback {
-            Some(readback) => record_readback(device, cb, &s.target, readback),
-            None => record_host_read(device, cb, &s.target),
-        }
-        s.pool.submit(cb, &s.fence)?;
+        let bg = p.background;
+        let pass = Pass {
+            target: &s.target,
+            msaa: s.msaa.as_ref(),
+            depth: s.depth.as_ref(),
+            clear: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
+            readback: match &s.readback {
+                Some(buffer) => Readback::Copy(buffer),
+                None => Readback::InPlace,
+            },
+            timestamps,
+        };
+        let recording = s.commands.begin()?;
+        let cb = recording.raw();
+        let (pipelines, features, uploaded) = (&self.pipelines, &self.features, &self.uploaded);
+        let draw_constants = &self.draw_constants;
+        pass.record(device, cb, || {
+            // SAFETY: the set matches the shared layout; its buffers live as long as the slot.
+            unsafe {
+                raw.cmd_bind_descriptor_sets(
+                    cb,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    r.layout.raw(),
+                    0,
+                    &[s.descriptors.set],
+                    &[],
+                )
+            };
+            for draw in &uploaded.draws {
+                let Some(index) = features.pipelines.iter().position(|k| {
+                    k.shading == draw.shading && k.interpolation == draw.interpolation
+                }) else {
+                    continue;
+                };
+                let (vb, ib) = match draw.shading {
+                    Shading::Flat => (
+                        uploaded.flat_vertices.as_ref(),
+                        uploaded.flat_indices.as_ref(),
+                    ),
+                    _ => (
+                        uploaded.smooth_vertices.as_ref(),
+                        uploaded.smooth_indices.as_ref(),
+                    ),
+                };
+                let (Some(vb), Some(ib)) = (vb, ib) else {
+                    continue;
+                };
+                // SAFETY: the pipeline is compatible with the bound layout and the pass's
+                // formats.
+                unsafe {
+                    raw.cmd_bind_pipeline(
+                        cb,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        pipelines[index].raw(),
+                    )
+                };
+                let constants = &draw_constants[draw.object as usize];
+                // SAFETY: the push range is DrawConstants for both stages.
+                unsafe {
+                    raw.cmd_push_constants(
+                        cb,
+                        r.layout.raw(),
+                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                        0,
+                        bytemuck::bytes_of(constants),
+                    )
+                };
+                // SAFETY: the buffers are live and were made visible to vertex input by the
+                // upload.
+                unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
+                // SAFETY: as above.
+                unsafe { raw.cmd_bind_index_buffer(cb, ib.raw(), 0, vk::IndexType::UINT32) };
+                // SAFETY: the index range and vertex offset lie inside the uploaded buffers.
+                unsafe {
+                    raw.cmd_draw_indexed(
+                        cb,
+                        draw.index_count,
+                        1,
+                        draw.first_index,
+                        draw.vertex_offset,
+                        0,
+                    )
+                };
+            }
+        });
+        recording.submit()?;
         s.in_flight = Some((k, start, timed));
         Ok(())
     }
@@ -651,7 +556,7 @@ impl GpuScene<'_> {
         let Some((k, start, timed)) = s.in_flight.take() else {
             return Ok(None);
         };
-        s.fence.wait()?;
+        s.commands.wait()?;
         let gpu = match s.timestamps.as_ref().filter(|_| timed) {
             Some(ts) => Some(ts.elapsed_ms()?),
             None => None,
@@ -703,31 +608,6 @@ impl GpuScene<'_> {
             },
         )))
     }
-}
-
-/// The per-frame GPU data of `p`: everything relative to the eye.
-fn frame_data(p: &Prepared) -> (FrameUniforms, Vec<GpuLight>, Vec<GpuObject>) {
-    let frame = FrameUniforms {
-        view_proj: p.camera.view_proj.as_mat4().to_cols_array_2d(),
-        ambient: v4(p.ambient, 0.0),
-        view_dir: match p.camera.ortho_view_dir {
-            Some(v) => v4(v, 1.0),
-            None => [0.0; 4],
-        },
-        counts: [p.lights.len() as u32, 0, 0, 0],
-    };
-    let lights = p.lights.iter().map(GpuLight::new).collect();
-    let objects = p
-        .objects
-        .iter()
-        .map(|o| GpuObject {
-            model: o.model.as_mat4().to_cols_array_2d(),
-            normal_matrix: DMat4::from_mat3(o.normal_matrix)
-                .as_mat4()
-                .to_cols_array_2d(),
-        })
-        .collect();
-    (frame, lights, objects)
 }
 
 fn ms(t: Instant) -> f64 {

@@ -21,7 +21,7 @@ pub mod table;
 use crate::compare::compare;
 use crate::image::{write_atomic, Format, Image};
 use crate::scene::{Scene, Study};
-use crate::{analytic, Error, Renderer, Result};
+use crate::{analytic, Backend, Error, RenderOptions, Renderer, Result};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
@@ -86,7 +86,13 @@ pub fn run(
         label: "ground truth",
     });
     let t = Instant::now();
-    let truth = analytic::render(scene, study.ss)?;
+    let truth = Renderer::new(&RenderOptions {
+        backend: Backend::Analytic,
+        supersample: study.ss,
+        ..RenderOptions::default()
+    })?
+    .render(scene, Format::Exr)?
+    .image;
     let ground_truth_ms = t.elapsed().as_secs_f64() * 1e3;
     truth.save(&out.join("ground_truth.exr"))?;
     truth.save(&out.join("ground_truth.png"))?;

@@ -7,7 +7,7 @@
 
 #![forbid(unsafe_code)]
 
-use crate::gpu::{ContextOptions, GpuRenderer, GpuScene};
+use crate::gpu::{ContextOptions, GpuRenderer, GpuScene, MemoryPath};
 use crate::image::{Format, Image};
 use crate::scene::{Object, Scene};
 use crate::shading::Prepared;
@@ -27,6 +27,8 @@ pub struct BenchOptions {
     pub validate: bool,
     /// Device name filter.
     pub device: Option<String>,
+    /// The memory path (`--memory`).
+    pub memory: MemoryPath,
 }
 
 impl Default for BenchOptions {
@@ -36,6 +38,19 @@ impl Default for BenchOptions {
             warmup: 3,
             validate: false,
             device: None,
+            memory: MemoryPath::Auto,
+        }
+    }
+}
+
+impl BenchOptions {
+    /// A cold, in-memory pipeline cache, so that "cold" figures are cold.
+    fn context_options(&self) -> ContextOptions {
+        ContextOptions {
+            validate: self.validate,
+            device: self.device.clone(),
+            pipeline_cache: false,
+            memory: self.memory,
         }
     }
 }
@@ -192,11 +207,7 @@ fn measure(
 /// Runs the benchmark on `scene`. `process_start` is taken at the top of `main`.
 pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<BenchReport> {
     let t = Instant::now();
-    let renderer = GpuRenderer::new(&ContextOptions {
-        validate: o.validate,
-        device: o.device.clone(),
-        pipeline_cache: false,
-    })?;
+    let renderer = GpuRenderer::new(&o.context_options())?;
     let setup_ms = ms(t);
     let p = Prepared::new(scene, None)?;
 
@@ -405,6 +416,101 @@ pub struct Scaling {
     pub slope_pixels: f64,
 }
 
+impl Scaling {
+    /// The table `sheen bench --scaling` prints.
+    pub fn table(&self) -> String {
+        let mut out = format!(
+            "{:<12}{:>12}{:>8}{:>14}{:>12}\n",
+            "axis", "triangles", "side", "frame ms", "gpu ms"
+        );
+        for r in &self.rows {
+            out += &format!(
+                "{:<12}{:>12}{:>8}{:>14.3}{:>12}\n",
+                r.axis,
+                r.triangles,
+                r.side,
+                r.frame_ms_median,
+                r.gpu_ms_median.map_or("-".into(), |g| format!("{g:.3}"))
+            );
+        }
+        out += &format!(
+            "fitted log-log slopes: {:.2} per triangle axis, {:.2} per pixel axis\n",
+            self.slope_triangles, self.slope_pixels
+        );
+        out
+    }
+}
+
+/// Throughput of one shared renderer rendering from several threads at once.
+#[derive(Clone, Debug, Serialize)]
+pub struct Threads {
+    /// Threads rendering at once.
+    pub threads: usize,
+    /// Frames each thread rendered.
+    pub frames_per_thread: usize,
+    /// Frames per second of one thread alone, measured in the same run.
+    pub fps_one_thread: f64,
+    /// Frames per second of all threads together.
+    pub fps_threads: f64,
+    /// `fps_threads / fps_one_thread`.
+    pub ratio: f64,
+}
+
+/// Renders `scene` with one shared [`GpuRenderer`], first on one thread and then on
+/// `threads` threads at once (each with its own [`GpuScene`], as any two users of one
+/// renderer would have), `frames` frames per thread after `warmup`, and compares the
+/// throughputs. Both runs are repeated three times, alternating, and the medians compared.
+pub fn threads(scene: &Scene, o: &BenchOptions, threads: usize) -> Result<Threads> {
+    let renderer = GpuRenderer::new(&o.context_options())?;
+    let p = Prepared::new(scene, None)?;
+    let run = |n: usize| -> Result<f64> {
+        let t = Instant::now();
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..n)
+                .map(|_| {
+                    scope.spawn(|| -> Result<()> {
+                        let mut g = renderer.prepare(&p, Format::Png, true, 1)?;
+                        g.set_timing(false);
+                        for _ in 0..o.warmup + o.frames {
+                            let f = g.render(&p)?;
+                            g.pixel_pool().recycle(f.image);
+                        }
+                        Ok(())
+                    })
+                })
+                .collect();
+            handles.into_iter().try_for_each(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(crate::Error::Usage("a bench thread panicked".into())))
+            })
+        })?;
+        Ok((n * (o.warmup + o.frames)) as f64 / t.elapsed().as_secs_f64())
+    };
+    let (mut one, mut many) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        one.push(run(1)?);
+        many.push(run(threads.max(1))?);
+    }
+    let (fps_one_thread, fps_threads) = (median(one), median(many));
+    Ok(Threads {
+        threads: threads.max(1),
+        frames_per_thread: o.warmup + o.frames,
+        fps_one_thread,
+        fps_threads,
+        ratio: fps_threads / fps_one_thread.max(1e-9),
+    })
+}
+
+impl Threads {
+    /// The line `sheen bench --threads N` prints.
+    pub fn line(&self) -> String {
+        format!(
+            "threads: one renderer shared by {} threads: {:.1} fps against {:.1} fps on one thread ({:.2}x; {} frames per thread, medians of 3 alternating runs)\n",
+            self.threads, self.fps_threads, self.fps_one_thread, self.ratio, self.frames_per_thread
+        )
+    }
+}
+
 /// Least-squares slope of `ln y` against `ln x`.
 pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
     let pts: Vec<(f64, f64)> = points
@@ -433,11 +539,7 @@ pub fn scaling(
     sides: &[u32],
     mut progress: impl FnMut(&str),
 ) -> Result<Scaling> {
-    let renderer = GpuRenderer::new(&ContextOptions {
-        validate: o.validate,
-        device: o.device.clone(),
-        pipeline_cache: false,
-    })?;
+    let renderer = GpuRenderer::new(&o.context_options())?;
     let base = Scene::from_toml(
         "[[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\nattenuation = [1.0, 0.0, 0.02]\n[[light]]\ntype = \"directional\"\n",
         None,

@@ -8,27 +8,15 @@
 
 #![forbid(unsafe_code)]
 
-use crate::image::Image;
-use crate::{Error, Result};
+use crate::golden::Verdict;
+use crate::image::{Format, Image};
+use crate::scene::Scene;
+use crate::{Backend, Error, RenderOptions, Renderer, Result};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
-/// Error statistics over a set of pixels.
-#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
-pub struct Stats {
-    /// Pixels counted.
-    pub pixels: usize,
-    /// Largest absolute difference of any channel.
-    pub max_abs: f64,
-    /// Root mean square difference over channels.
-    pub rmse: f64,
-    /// `10 log10(1 / mse)`; `null` in JSON (infinite) for identical images.
-    pub psnr_db: Option<f64>,
-    /// Mean absolute difference over channels.
-    pub mean_abs: f64,
-    /// Mean FLIP error ([`crate::flip::flip_map`], 67 pixels per degree, the second image as
-    /// the reference); 0 where no pixel is counted.
-    pub flip_mean: f64,
-}
+use crate::report::ErrorReport;
+pub use crate::report::Stats;
 
 /// The comparison of two images.
 #[derive(Clone, Debug, Serialize, PartialEq)]
@@ -177,6 +165,78 @@ pub fn heatmap(a: &Image, b: &Image) -> Result<Image> {
         px,
         crate::scene::Encoding::Linear,
     ))
+}
+
+impl ErrorReport {
+    /// The block for a comparison against `reference`.
+    pub fn new(reference: &str, c: &Comparison) -> Self {
+        ErrorReport {
+            reference: reference.to_string(),
+            rmse: c.all.rmse,
+            max_abs: c.all.max_abs,
+            psnr_db: c.all.psnr_db,
+            mean_abs: c.all.mean_abs,
+            flip_mean: c.all.flip_mean,
+            interior: c.interior,
+            coverage_mismatch: c.coverage_mismatch,
+        }
+    }
+}
+
+/// What `--compare REF` compares with: a backend rendered now, or an image file.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reference {
+    /// `cpu` or `analytic`: the same scene rendered by that backend.
+    Backend(Backend),
+    /// Any other word: an image file (.png or .exr).
+    File(PathBuf),
+}
+
+impl Reference {
+    /// `cpu` and `analytic` name backends; anything else is a path.
+    pub fn parse(s: &str) -> Self {
+        match Backend::parse(s) {
+            Some(b @ (Backend::Cpu | Backend::Analytic)) => Reference::Backend(b),
+            _ => Reference::File(PathBuf::from(s)),
+        }
+    }
+
+    /// The name the report gives the reference.
+    pub fn name(&self) -> String {
+        match self {
+            Reference::Backend(b) => b.name().to_string(),
+            Reference::File(p) => p.display().to_string(),
+        }
+    }
+
+    /// The reference image for `scene`: rendered by the reference's backend with `options`
+    /// otherwise unchanged (size, shading, supersampling), or loaded from the file.
+    pub fn image(&self, options: &RenderOptions, scene: &Scene, format: Format) -> Result<Image> {
+        match self {
+            Reference::Backend(backend) => {
+                let options = RenderOptions {
+                    backend: *backend,
+                    ..options.clone()
+                };
+                Ok(Renderer::new(&options)?.render(scene, format)?.image)
+            }
+            Reference::File(path) => Image::load(path),
+        }
+    }
+}
+
+/// The JSON `sheen compare --report` writes: both paths, both metric blocks, the coverage
+/// mismatch and the verdict of the thresholds, if any were given.
+pub fn comparison_json(
+    a: &Path,
+    b: &Path,
+    c: &Comparison,
+    verdict: Option<&Verdict>,
+) -> serde_json::Value {
+    serde_json::json!({
+        "a": a, "b": b, "all": c.all, "interior": c.interior,
+        "coverage_mismatch": c.coverage_mismatch, "verdict": verdict,
+    })
 }
 
 #[cfg(test)]

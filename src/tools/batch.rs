@@ -1,15 +1,17 @@
-//! Batch rendering: many frames of one scene along its `[animation]` camera path, on one
-//! device with one set of pipelines and buffers, two frames in flight, and PNG/EXR encoding
-//! on an idle-priority thread (see [`crate::writer`]) so frame k+1 renders while frame k is
-//! read back and written.
+//! Batch rendering: many frames of one scene along its `[animation]` camera path (through
+//! [`Renderer::render_cameras`]: on the GPU one set of pipelines and buffers with two
+//! frames in flight), and several scenes on one renderer, with PNG/EXR encoding on an
+//! idle-priority thread (see [`crate::writer`]) so the next image renders while the last
+//! is written.
 
 #![forbid(unsafe_code)]
 
 use crate::gpu::PixelPool;
 use crate::image::{write_atomic, Format, Image};
+use crate::report::Report;
 use crate::scene::Scene;
 use crate::writer::BackgroundWriter;
-use crate::{cpu, Error, Renderer, Result};
+use crate::{Error, Renderer, Result};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -45,8 +47,8 @@ pub struct BatchStats {
     pub fps: f64,
 }
 
-/// Renders frames `range` of `scene`'s animation to `pattern` (see [`frame_path`]).
-/// `progress` is called once per written frame.
+/// Renders frames `range` of `scene`'s animation to `pattern` (see [`frame_path`]), with
+/// whichever backend `renderer` has. `progress` is called once per rendered frame.
 pub fn render_animation(
     renderer: &Renderer,
     scene: &Scene,
@@ -67,9 +69,13 @@ pub fn render_animation(
         )));
     }
     let format = Format::of(pattern)?;
-    let mut prepared = renderer.prepare_scene(scene)?;
+    let frames: Vec<u32> = range.collect();
+    let cameras: Vec<_> = frames
+        .iter()
+        .map(|&k| animation.camera_at(&scene.camera, k))
+        .collect();
     let writer_pattern = pattern.to_path_buf();
-    // The GPU scene's pool, if any: the writer gives each image back once it is on disk.
+    // The writer gives each image back to the pool once it is on disk.
     let pool = PixelPool::default();
     let writer_pool = pool.clone();
     let writer = BackgroundWriter::new(2, move |(k, img): (u32, Image)| {
@@ -80,33 +86,10 @@ pub fn render_animation(
         Ok(())
     });
     let start = Instant::now();
-    let frames: Vec<u32> = range.collect();
-    let mut send = |k: u32, img: Image| {
-        progress(k);
-        writer.write((k, img))
-    };
-    let rendered: Result<()> = match renderer.gpu() {
-        Some(g) => {
-            let mut scene_gpu = g
-                .prepare(&prepared, format, !renderer.options().no_specialize, 2)?
-                .with_pixel_pool(pool);
-            // A batch reports no GPU time, and timestamps cost time on CPU devices.
-            scene_gpu.set_timing(false);
-            scene_gpu.render_frames(
-                frames.len(),
-                &mut prepared,
-                |i, p| {
-                    p.set_camera(&animation.camera_at(&scene.camera, frames[i]));
-                    Ok(())
-                },
-                |i, f| send(frames[i], f.image),
-            )
-        }
-        None => frames.iter().try_for_each(|&k| {
-            prepared.set_camera(&animation.camera_at(&scene.camera, k));
-            send(k, cpu::render(&prepared))
-        }),
-    };
+    let rendered = renderer.render_cameras(scene, &cameras, format, &pool, |i, img| {
+        progress(frames[i]);
+        writer.write((frames[i], img))
+    });
     let finished = writer.finish();
     rendered?;
     finished?;
@@ -118,6 +101,38 @@ pub fn render_animation(
         wall_ms,
         fps: written as f64 / (wall_ms / 1e3),
     })
+}
+
+/// Renders each of `scenes` (path and scene) to `dir/STEM.png` on one renderer; scene k+1
+/// renders while scene k is encoded and written. `done` is called with each scene's report
+/// and file once the file is on disk; `rendered` right after each render (for
+/// `--explain`). Every scene is loaded and checked by the caller first, so one bad scene
+/// writes nothing.
+pub fn render_scenes(
+    renderer: &Renderer,
+    scenes: &[(PathBuf, Scene)],
+    dir: &Path,
+    mut rendered: impl FnMut(&Report),
+    done: impl Fn(&Report, &Path, Instant) + Send + Sync + 'static,
+) -> Result<()> {
+    let writer = BackgroundWriter::new(
+        2,
+        move |(out, image, report, start): (PathBuf, Image, Report, Instant)| {
+            let bytes = image.encode(Format::Png, &out)?;
+            write_atomic(&out, &bytes)?;
+            done(&report, &out, start);
+            Ok(())
+        },
+    );
+    for (path, scene) in scenes {
+        let start = Instant::now();
+        let out =
+            dir.join(PathBuf::from(path.file_stem().unwrap_or_default()).with_extension("png"));
+        let r = renderer.render(scene, Format::Png)?;
+        rendered(&r.report);
+        writer.write((out, r.image, r.report, start))?;
+    }
+    writer.finish()
 }
 
 #[cfg(test)]

@@ -1,0 +1,391 @@
+//! The engine's front door: [`Renderer`] owns the choice of backend, and this module is the
+//! one place that dispatches over the backends.
+//!
+//! Every way of rendering — one image, a sequence of cameras (`--frames`), the reference of
+//! `--compare cpu|analytic`, a study's ground truth, a golden suite — is a call of
+//! [`Renderer::render`] or [`Renderer::render_cameras`], and both go through one private
+//! dispatch, `Renderer::run`, so a backend cannot be honoured by one entry point and
+//! bypassed by another. The tools (`bench`, `batch`, `study`, `suite`, `compare`) call
+//! these and never match on the backend themselves.
+
+#![forbid(unsafe_code)]
+
+use crate::gpu::{self, MemoryPath, PixelPool};
+use crate::image::{Format, Image};
+use crate::report::{Explain, Report, Timings};
+use crate::scene::{Camera, Scene, Shading};
+use crate::shading::Prepared;
+use crate::{analytic, cpu, Error, Result};
+use std::time::Instant;
+
+/// The most memory the CPU reference may use for one image (8 GiB).
+pub const CPU_MEMORY_LIMIT: u64 = 8 << 30;
+
+/// Which renderer draws the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// The Vulkan engine.
+    #[default]
+    Gpu,
+    /// The f64 reference rasterizer.
+    Cpu,
+    /// Ray casting of the exact shapes (ground truth).
+    Analytic,
+}
+
+impl Backend {
+    /// Every backend, in the order the command line lists them.
+    pub const ALL: [Backend; 3] = [Backend::Gpu, Backend::Cpu, Backend::Analytic];
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+            Backend::Analytic => "analytic",
+        }
+    }
+
+    /// The backend of a name (`gpu`, `cpu`, `analytic`).
+    pub fn parse(s: &str) -> Option<Self> {
+        Backend::ALL.into_iter().find(|b| b.name() == s)
+    }
+}
+
+/// How to render.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// The renderer.
+    pub backend: Backend,
+    /// Overrides every object's shading technique.
+    pub shading: Option<Shading>,
+    /// Overrides `output.width`.
+    pub width: Option<u32>,
+    /// Overrides `output.height`.
+    pub height: Option<u32>,
+    /// Vulkan validation on (also with `SHEEN_VALIDATE=1`).
+    pub validate: bool,
+    /// Device name filter (also `SHEEN_DEVICE`).
+    pub device: Option<String>,
+    /// Build the generic, everything-on pipelines instead of scene-specialized ones
+    /// (`--no-specialize`), to measure what specialization gains; images are identical.
+    pub no_specialize: bool,
+    /// Do not read or write the on-disk pipeline cache (`--no-cache`).
+    pub no_cache: bool,
+    /// Analytic backend: `n x n` stratified samples per pixel (`--ss`); 0 and 1 both mean
+    /// one sample at the pixel centre. Lets silhouette error be measured apart from shading.
+    pub supersample: u32,
+    /// GPU backend: which memory path runs (`--memory`); `None` reads `SHEEN_MEMORY`, and
+    /// without it chooses by device type.
+    pub memory: Option<MemoryPath>,
+}
+
+impl RenderOptions {
+    /// Whether validation is asked for here or by `SHEEN_VALIDATE=1`.
+    pub fn validation_enabled(&self) -> bool {
+        self.validate
+            || std::env::var("SHEEN_VALIDATE")
+                .is_ok_and(|v| v == "1" || v.eq_ignore_ascii_case("true"))
+    }
+
+    /// The memory path: `memory` if set, else `SHEEN_MEMORY`, else `auto`.
+    pub fn memory_path(&self) -> Result<MemoryPath> {
+        if let Some(m) = self.memory {
+            return Ok(m);
+        }
+        match std::env::var("SHEEN_MEMORY") {
+            Ok(v) if !v.is_empty() => MemoryPath::parse(&v).ok_or_else(|| {
+                Error::Usage(format!("SHEEN_MEMORY={v:?}: expected auto, staged or host"))
+            }),
+            _ => Ok(MemoryPath::Auto),
+        }
+    }
+
+    /// The Vulkan set-up these options ask for.
+    pub fn context_options(&self) -> Result<gpu::ContextOptions> {
+        Ok(gpu::ContextOptions {
+            validate: self.validation_enabled(),
+            device: self.device.clone(),
+            pipeline_cache: !self.no_cache,
+            memory: self.memory_path()?,
+        })
+    }
+}
+
+/// A rendered image and its report.
+pub struct Rendered {
+    /// The image, row 0 at the top, alpha = coverage.
+    pub image: Image,
+    /// What was rendered, how, and how long it took.
+    pub report: Report,
+}
+
+/// The backend's own state: the Vulkan device for the GPU; nothing for the others.
+enum Engine {
+    Gpu(gpu::GpuRenderer),
+    Cpu,
+    Analytic,
+}
+
+/// A renderer: for the GPU backend it holds the Vulkan device, so create it once and render
+/// many scenes with it.
+///
+/// `Send + Sync`, and correct when shared: keep one in an `Arc` or a `static` and render
+/// from any number of threads (each render builds its own pipelines' frame slots and command
+/// buffers; the queue and allocator are locked inside). Renders from several threads give
+/// the same images as one after another.
+pub struct Renderer {
+    engine: Engine,
+    options: RenderOptions,
+    setup_ms: f64,
+}
+
+const _: () = {
+    const fn shared<T: Send + Sync>() {}
+    shared::<Renderer>();
+};
+
+/// What one run of the dispatch made, besides its images.
+struct Run {
+    timings: Timings,
+    pipelines: Vec<gpu::PipelineInfo>,
+    explain: Option<Explain>,
+    triangles: usize,
+    width: u32,
+    height: u32,
+}
+
+impl Renderer {
+    /// Sets up the backend (for `Gpu`, the Vulkan instance and device).
+    pub fn new(options: &RenderOptions) -> Result<Self> {
+        let t = Instant::now();
+        let engine = match options.backend {
+            Backend::Gpu => Engine::Gpu(gpu::GpuRenderer::new(&options.context_options()?)?),
+            Backend::Cpu => Engine::Cpu,
+            Backend::Analytic => Engine::Analytic,
+        };
+        Ok(Renderer {
+            engine,
+            options: options.clone(),
+            setup_ms: t.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+
+    /// The backend that renders.
+    pub fn backend(&self) -> Backend {
+        match self.engine {
+            Engine::Gpu(_) => Backend::Gpu,
+            Engine::Cpu => Backend::Cpu,
+            Engine::Analytic => Backend::Analytic,
+        }
+    }
+
+    /// The GPU renderer, for tools that measure the GPU itself (`None` for the other
+    /// backends).
+    pub fn gpu(&self) -> Option<&gpu::GpuRenderer> {
+        match &self.engine {
+            Engine::Gpu(g) => Some(g),
+            _ => None,
+        }
+    }
+
+    /// The name of the device that renders.
+    pub fn device_name(&self) -> String {
+        match &self.engine {
+            Engine::Gpu(g) => g.device_info().name.clone(),
+            Engine::Analytic => "analytic ray caster (f64)".to_string(),
+            Engine::Cpu => "cpu reference (f64)".to_string(),
+        }
+    }
+
+    /// The options this renderer was made with.
+    pub fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    /// `scene` with this renderer's size overrides applied.
+    fn sized(&self, scene: &Scene) -> Scene {
+        let mut scene = scene.clone();
+        if let Some(w) = self.options.width {
+            scene.output.width = w;
+        }
+        if let Some(h) = self.options.height {
+            scene.output.height = h;
+        }
+        scene
+    }
+
+    /// Resolves `scene` with this renderer's overrides (size, shading) applied.
+    pub fn prepare_scene(&self, scene: &Scene) -> Result<Prepared> {
+        Prepared::new(&self.sized(scene), self.options.shading)
+    }
+
+    /// Renders `scene` for an output of `format`. Errors name the key, file or call at fault.
+    pub fn render(&self, scene: &Scene, format: Format) -> Result<Rendered> {
+        let t = Instant::now();
+        let mut image = None;
+        let run = self.run(scene, format, None, &mut |_, img| {
+            image = Some(img);
+            Ok(())
+        })?;
+        let image = image.ok_or_else(|| Error::Usage("no frame was rendered".into()))?;
+        let mut timings = run.timings;
+        timings.total = self.setup_ms + t.elapsed().as_secs_f64() * 1e3;
+        Ok(Rendered {
+            image,
+            report: Report {
+                device: self.device_name(),
+                backend: self.backend().name(),
+                memory: run.explain.as_ref().map(|e| e.memory),
+                width: run.width,
+                height: run.height,
+                triangles: run.triangles,
+                timings_ms: timings,
+                pipelines: run.pipelines,
+                explain: run.explain,
+                error: None,
+            },
+        })
+    }
+
+    /// Renders `scene` once per camera of `cameras`, handing frame `i` to `sink` in order.
+    /// On the GPU the scene's pipelines and buffers are built once and two frames are in
+    /// flight; images come from `pool` where it has buffers (give them back with
+    /// [`PixelPool::recycle`]).
+    pub fn render_cameras(
+        &self,
+        scene: &Scene,
+        cameras: &[Camera],
+        format: Format,
+        pool: &PixelPool,
+        mut sink: impl FnMut(usize, Image) -> Result<()>,
+    ) -> Result<()> {
+        self.run(scene, format, Some((cameras, pool)), &mut sink)
+            .map(|_| ())
+    }
+
+    /// The dispatch over the backends: renders `scene` (once at its own camera, or once per
+    /// camera of `frames`) and hands each image to `sink`.
+    fn run(
+        &self,
+        scene: &Scene,
+        format: Format,
+        frames: Option<(&[Camera], &PixelPool)>,
+        sink: &mut dyn FnMut(usize, Image) -> Result<()>,
+    ) -> Result<Run> {
+        let mut scene = self.sized(scene);
+        let mut timings = Timings {
+            setup: self.setup_ms,
+            ..Timings::default()
+        };
+        let t = Instant::now();
+        match &self.engine {
+            Engine::Analytic => {
+                let ss = self.options.supersample.max(1);
+                match frames {
+                    None => sink(0, analytic::render(&scene, ss)?)?,
+                    Some((cameras, _)) => {
+                        for (i, camera) in cameras.iter().enumerate() {
+                            scene.camera = camera.clone();
+                            sink(i, analytic::render(&scene, ss)?)?;
+                        }
+                    }
+                }
+                timings.draw = ms(t);
+                Ok(Run {
+                    timings,
+                    pipelines: Vec::new(),
+                    explain: None,
+                    triangles: 0,
+                    width: scene.output.width,
+                    height: scene.output.height,
+                })
+            }
+            Engine::Cpu => {
+                let mut p = Prepared::new(&scene, self.options.shading)?;
+                check_cpu_memory(&p)?;
+                let t = Instant::now();
+                match frames {
+                    None => sink(0, cpu::render(&p))?,
+                    Some((cameras, _)) => {
+                        for (i, camera) in cameras.iter().enumerate() {
+                            p.set_camera(camera);
+                            sink(i, cpu::render(&p))?;
+                        }
+                    }
+                }
+                timings.draw = ms(t);
+                Ok(Run {
+                    timings,
+                    pipelines: Vec::new(),
+                    explain: None,
+                    triangles: p.triangle_count(),
+                    width: p.width,
+                    height: p.height,
+                })
+            }
+            Engine::Gpu(g) => {
+                let mut p = Prepared::new(&scene, self.options.shading)?;
+                let specialize = !self.options.no_specialize;
+                let slots = if frames.is_some() { 2 } else { 1 };
+                let mut gpu_scene = g.prepare(&p, format, specialize, slots)?;
+                timings.pipelines = gpu_scene.timings.pipelines;
+                timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
+                match frames {
+                    None => {
+                        let frame = gpu_scene.render(&p)?;
+                        timings.gpu = frame.timings.gpu;
+                        timings.draw = frame.timings.frame - frame.timings.readback;
+                        timings.readback = frame.timings.readback;
+                        sink(0, frame.image)?;
+                    }
+                    Some((cameras, pool)) => {
+                        gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
+                        // A sequence reports no GPU time, and timestamps cost time on CPU
+                        // devices.
+                        gpu_scene.set_timing(false);
+                        gpu_scene.render_frames(
+                            cameras.len(),
+                            &mut p,
+                            |i, p| {
+                                p.set_camera(&cameras[i]);
+                                Ok(())
+                            },
+                            |i, f| sink(i, f.image),
+                        )?;
+                        timings.draw = ms(t);
+                    }
+                }
+                Ok(Run {
+                    timings,
+                    pipelines: gpu_scene.plan.pipelines.clone(),
+                    explain: Some(Explain::from(&gpu_scene.plan)),
+                    triangles: p.triangle_count(),
+                    width: p.width,
+                    height: p.height,
+                })
+            }
+        }
+    }
+}
+
+/// The reference keeps f64 colour and depth per sample: refuse what cannot fit rather than
+/// abort on allocation.
+fn check_cpu_memory(p: &Prepared) -> Result<()> {
+    let bytes = u64::from(p.width) * u64::from(p.height) * (u64::from(p.msaa) * 40 + 16);
+    if bytes > CPU_MEMORY_LIMIT {
+        return Err(Error::Usage(format!(
+            "{}x{} with msaa {} needs {} GiB in the CPU reference (limit {} GiB): lower the resolution or msaa",
+            p.width,
+            p.height,
+            p.msaa,
+            bytes >> 30,
+            CPU_MEMORY_LIMIT >> 30
+        )));
+    }
+    Ok(())
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}

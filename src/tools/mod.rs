@@ -1,0 +1,25 @@
+//! The tools built on the engine: measurement, sequences, studies, golden-image testing and
+//! image comparison. Each calls the engine's public API (`Renderer`, `GpuRenderer`,
+//! `Scene`, `Image`) and never re-does its dispatch over the backends.
+//!
+//! | module | what it is |
+//! |---|---|
+//! | `batch` | frames of a camera path, and several scenes, written off the render thread |
+//! | `bench` | `sheen bench`: where a frame's time goes, the scaling table, threads |
+//! | `study` | `sheen study`: error against time over a sweep, the Pareto front, the diagram |
+//! | `golden`, `suite`, `testing` | thresholds and verdicts, `sheen test` and JUnit, `assert_matches` |
+//! | `compare`, `flip`, `heatmap` | error metrics, FLIP, the `--diff` heatmap |
+//! | `writer` | encoding and writing on an idle-priority thread |
+
+#![forbid(unsafe_code)]
+
+pub mod batch;
+pub mod bench;
+pub mod compare;
+pub mod flip;
+pub mod golden;
+pub mod heatmap;
+pub mod study;
+pub mod suite;
+pub mod testing;
+pub mod writer;
