@@ -613,3 +613,112 @@ impl GpuScene<'_> {
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
+
+#[cfg(test)]
+mod fault_walk {
+    //! Every creation, recording and submit step of preparing and rendering a scene is made
+    //! to fail in turn; each failure must surface as an error naming the step, leave the
+    //! validation layer (its object tracker included) silent, and leave the renderer able
+    //! to render the same image again.
+
+    use super::*;
+    use crate::gpu::MemoryPath;
+    use crate::scene::Scene;
+    use std::collections::BTreeSet;
+
+    fn renderer(memory: MemoryPath) -> GpuRenderer {
+        GpuRenderer::new(&ContextOptions {
+            validate: true,
+            memory,
+            ..ContextOptions::default()
+        })
+        .expect("a Vulkan device with validation (mesa-vulkan-drivers, vulkan-validationlayers)")
+    }
+
+    /// Prepares `p` with two frame slots, renders it once and as a batch of three frames.
+    fn exercise(r: &GpuRenderer, p: &Prepared) -> Result<OutImage> {
+        let mut scene = r.prepare(p, Format::Png, true, 2)?;
+        let first = scene.render(p)?.image;
+        let mut q = p.clone();
+        scene.render_frames(3, &mut q, |_, _| Ok(()), |_, _| Ok(()))?;
+        Ok(first)
+    }
+
+    fn walk(scene: &Scene, memory: MemoryPath) -> BTreeSet<&'static str> {
+        let p = Prepared::new(scene, None).expect("a valid scene");
+        let expected = exercise(&renderer(memory), &p).expect("an unarmed render");
+        let mut steps = BTreeSet::new();
+        for n in 0.. {
+            let r = renderer(memory);
+            let log = r.device.instance.log.clone();
+            r.device.faults.arm(n);
+            let result = exercise(&r, &p);
+            let hit = r.device.faults.hit();
+            r.device.faults.disarm();
+            let Some(step) = hit else {
+                assert!(result.is_ok(), "no failure armed, yet: {:?}", result.err());
+                break;
+            };
+            steps.insert(step);
+            let err = result
+                .err()
+                .unwrap_or_else(|| panic!("step {n} ({step}) failed but the render succeeded"));
+            assert!(
+                err.to_string().contains(step),
+                "step {n} ({step}): the error does not name it: {err}"
+            );
+            let again = exercise(&r, &p)
+                .unwrap_or_else(|e| panic!("step {n} ({step}): cannot render again: {e}"));
+            assert!(
+                again.pixels == expected.pixels,
+                "step {n} ({step}): the image rendered after the failure differs"
+            );
+            drop(r);
+            let messages = log.take();
+            assert!(
+                messages.is_empty(),
+                "step {n} ({step}) with {memory:?}: {messages:?}"
+            );
+        }
+        steps
+    }
+
+    #[test]
+    fn every_failure_point_leaves_the_device_clean_and_usable() {
+        let scene = Scene::default_scene();
+        let mut msaa = Scene::default_scene();
+        msaa.output.msaa = 4;
+        msaa.output.width = 96;
+        msaa.output.height = 36;
+        for (scene, memory) in [
+            (&scene, MemoryPath::Staged),
+            (&scene, MemoryPath::Host),
+            (&msaa, MemoryPath::Auto),
+        ] {
+            let steps = walk(scene, memory);
+            for needed in [
+                "vkCreateBuffer",
+                "allocate buffer memory",
+                "vkBindBufferMemory",
+                "vkCreateImage",
+                "vkCreateImageView",
+                "vkCreateShaderModule",
+                "vkCreateGraphicsPipelines",
+                "vkCreateDescriptorPool",
+                "vkAllocateDescriptorSets",
+                "vkCreateCommandPool",
+                "vkAllocateCommandBuffers",
+                "vkCreateFence",
+                "vkBeginCommandBuffer",
+                "vkEndCommandBuffer",
+                "vkQueueSubmit",
+                "vkWaitForFences",
+            ] {
+                assert!(
+                    steps.contains(needed),
+                    "{memory:?}: no failure point at {needed}; seen: {steps:?}"
+                );
+            }
+        }
+    }
+}
