@@ -657,6 +657,7 @@ mod fault_walk {
             r.device.faults.disarm();
             let Some(step) = hit else {
                 assert!(result.is_ok(), "no failure armed, yet: {:?}", result.err());
+                eprintln!("fault walk, {memory:?}: {n} failure points, each failed in turn");
                 break;
             };
             steps.insert(step);
