@@ -322,3 +322,44 @@ fn sheen_test_renders_its_suite_with_the_backend_asked_for() {
     );
     std::fs::remove_dir_all(&d).expect("clean up");
 }
+
+#[test]
+fn the_cpu_memory_guard_holds_for_sequences_too() {
+    // 16384 x 16384 with msaa 4 needs about 44 GiB of f64 samples: refused by one line before
+    // any allocation, for a single render and for --frames alike.
+    let d = tempdir("guard");
+    let big = SCENE
+        .replace("width = 48", "width = 16384")
+        .replace("height = 32", "height = 16384\nmsaa = 4");
+    std::fs::write(d.join("big.toml"), big).expect("write");
+    for args in [
+        vec!["render", "big.toml", "--backend", "cpu", "-o", "big.png"],
+        vec![
+            "render",
+            "big.toml",
+            "--backend",
+            "cpu",
+            "--frames",
+            "0..2",
+            "-o",
+            "f-#.png",
+        ],
+    ] {
+        let o = sheen(&d, &args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        let line = err
+            .lines()
+            .find(|l| l.starts_with("sheen: "))
+            .expect("an error line");
+        assert!(
+            line.contains("CPU reference") && line.contains("GiB"),
+            "{args:?}: {line}"
+        );
+        assert!(
+            !d.join("big.png").exists() && !d.join("f-0.png").exists(),
+            "{args:?}: wrote output"
+        );
+    }
+    std::fs::remove_dir_all(&d).expect("clean up");
+}

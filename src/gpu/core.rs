@@ -320,3 +320,104 @@ impl Context {
         })
     }
 }
+
+#[cfg(test)]
+mod fault_walk {
+    //! The standalone layer's error paths, walked as `renderer`'s are: every creation,
+    //! recording, submit and wait step of building a pipeline, a vertex buffer and a target
+    //! and drawing into it fails in turn; each failure is an error naming the step, the
+    //! validation layer stays silent through the device's destruction, and the context
+    //! draws the same image again.
+
+    use super::*;
+
+    mod spirv {
+        #![allow(dead_code)]
+        include!(concat!(env!("OUT_DIR"), "/example_shaders.rs"));
+    }
+
+    fn draw_once(ctx: &Context) -> Result<OutImage> {
+        let format = vk::Format::R8G8B8A8_UNORM;
+        let pipeline = ShaderPipeline::new(
+            ctx,
+            &PipelineSpec {
+                vertex: spirv::GRADIENT_VERT,
+                fragment: spirv::GRADIENT_FRAG,
+                color_format: format,
+                vertex_stride: 0,
+                attributes: vec![],
+                push_constant_bytes: 16,
+            },
+        )?;
+        // Unused by the gradient shader, but made and bound like an engine's vertex buffer.
+        let unused = HostBuffer::new(
+            ctx,
+            "vertices",
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            &[0; 64],
+        )?;
+        let mut target = Target::new(ctx, 32, 16, format)?;
+        let push = [0u8; 16];
+        let draw = |vertices| DrawCall {
+            pipeline: &pipeline,
+            vertices,
+            vertex_count: 3,
+            push_constants: &push,
+        };
+        ctx.draw(&mut target, [0.0; 4], &[draw(None), draw(Some(&unused))])
+    }
+
+    #[test]
+    fn every_failure_point_of_the_standalone_layer_is_clean() {
+        let context = || {
+            Context::new(&ContextOptions {
+                validate: true,
+                ..ContextOptions::default()
+            })
+            .expect("a Vulkan device with validation")
+        };
+        let expected = draw_once(&context()).expect("an unarmed draw");
+        let mut steps = std::collections::BTreeSet::new();
+        for n in 0.. {
+            let ctx = context();
+            let log = ctx.device.instance.log.clone();
+            ctx.device.faults.arm(n);
+            let result = draw_once(&ctx);
+            let hit = ctx.device.faults.hit();
+            ctx.device.faults.disarm();
+            let Some(step) = hit else {
+                assert!(result.is_ok(), "{:?}", result.err());
+                break;
+            };
+            steps.insert(step);
+            let err = result
+                .err()
+                .unwrap_or_else(|| panic!("step {n} ({step}) did not fail"));
+            assert!(err.to_string().contains(step), "step {n} ({step}): {err}");
+            let again = draw_once(&ctx).unwrap_or_else(|e| panic!("step {n} ({step}): {e}"));
+            assert!(
+                again.pixels == expected.pixels,
+                "step {n} ({step}): image differs"
+            );
+            drop(ctx);
+            let messages = log.take();
+            assert!(messages.is_empty(), "step {n} ({step}): {messages:?}");
+        }
+        for needed in [
+            "vkCreatePipelineLayout",
+            "vkCreateShaderModule",
+            "vkCreateGraphicsPipelines",
+            "vkCreateBuffer",
+            "vkCreateImage",
+            "vkCreateCommandPool",
+            "vkBeginCommandBuffer",
+            "vkQueueSubmit",
+            "vkWaitForFences",
+        ] {
+            assert!(
+                steps.contains(needed),
+                "no failure point at {needed}: {steps:?}"
+            );
+        }
+    }
+}
