@@ -772,22 +772,7 @@ fn compare_images(a: &Image, b: &Image) -> Result<Comparison> {
 }
 
 fn print_comparison(reference: &str, c: &Comparison) {
-    let psnr = |p: Option<f64>| p.map_or("inf".to_string(), |v| format!("{v:.2}"));
-    println!(
-        "vs {reference}: all: max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | interior ({} px): max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | coverage mismatch {} px",
-        c.all.max_abs,
-        c.all.mean_abs,
-        c.all.rmse,
-        psnr(c.all.psnr_db),
-        c.all.flip_mean,
-        c.interior.pixels,
-        c.interior.max_abs,
-        c.interior.mean_abs,
-        c.interior.rmse,
-        psnr(c.interior.psnr_db),
-        c.interior.flip_mean,
-        c.coverage_mismatch
-    );
+    println!("{}", c.line(reference));
 }
 
 /// `A..B` (B excluded) or a single frame `A`.

@@ -6,6 +6,7 @@
 //! Outside `cfg(test)` the type is empty and `check` is an inlined `Ok(())`.
 
 #[cfg(test)]
+#[allow(clippy::items_after_test_module)]
 mod armed {
     use crate::{Error, Result};
     use std::sync::atomic::{AtomicI64, Ordering};

@@ -183,6 +183,29 @@ impl ErrorReport {
     }
 }
 
+impl Comparison {
+    /// The one line `sheen render --compare` and `sheen compare` print.
+    pub fn line(&self, reference: &str) -> String {
+        let psnr = |p: Option<f64>| p.map_or("inf".to_string(), |v| format!("{v:.2}"));
+        let (a, i) = (&self.all, &self.interior);
+        format!(
+            "vs {reference}: all: max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | interior ({} px): max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | coverage mismatch {} px",
+            a.max_abs,
+            a.mean_abs,
+            a.rmse,
+            psnr(a.psnr_db),
+            a.flip_mean,
+            i.pixels,
+            i.max_abs,
+            i.mean_abs,
+            i.rmse,
+            psnr(i.psnr_db),
+            i.flip_mean,
+            self.coverage_mismatch
+        )
+    }
+}
+
 /// What `--compare REF` compares with: a backend rendered now, or an image file.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Reference {
