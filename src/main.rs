@@ -205,6 +205,11 @@ enum Command {
         /// Ground truth supersampling (overrides study.ss).
         #[arg(long)]
         ss: Option<u32>,
+        /// The error metric of the diagram, the front and the summary (overrides
+        /// study.metric): rmse, interior_rmse, psnr, interior_psnr, max_abs, flip,
+        /// interior_flip, or `all` for one diagram per metric as well.
+        #[arg(long, value_name = "METRIC")]
+        metric: Option<String>,
         /// Pick the first Vulkan device whose name contains NAME (also SHEEN_DEVICE).
         #[arg(long, value_name = "NAME")]
         device: Option<String>,
@@ -602,6 +607,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             msaa,
             frames,
             ss,
+            metric,
             device,
             validate,
             memory,
@@ -616,6 +622,19 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             study.msaa = msaa.unwrap_or(study.msaa);
             study.frames = frames.unwrap_or(study.frames);
             study.ss = ss.unwrap_or(study.ss);
+            let mut diagrams = sheen::study::Diagrams::One;
+            match metric.as_deref() {
+                None => {}
+                Some("all") => diagrams = sheen::study::Diagrams::EveryMetric,
+                Some(name) => {
+                    study.metric = sheen::scene::Metric::parse(name).ok_or_else(|| {
+                        anyhow!(
+                            "--metric {name:?}: expected all or one of {}",
+                            sheen::scene::Metric::ALL.map(|m| m.name()).join(", ")
+                        )
+                    })?
+                }
+            }
             let options = RenderOptions {
                 backend: Backend::Gpu,
                 validate,
@@ -623,7 +642,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 memory: memory.map(MemoryArg::path),
                 ..RenderOptions::default()
             };
-            run_study(&scene_data, &study, &out, &options)
+            run_study(&scene_data, &study, &out, &options, diagrams)
         }
         Command::Devices => {
             let devices = sheen::gpu::list_devices()?;
@@ -740,6 +759,7 @@ fn run_study(
     study: &sheen::scene::Study,
     out: &Path,
     options: &RenderOptions,
+    diagrams: sheen::study::Diagrams,
 ) -> Result<()> {
     let renderer = Renderer::new(options)?;
     let bar = indicatif::ProgressBar::new(1);
@@ -747,7 +767,7 @@ fn run_study(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let outcome = sheen::study::run(scene, study, &renderer, out, &mut |p| {
+    let outcome = sheen::study::run(scene, study, &renderer, out, diagrams, &mut |p| {
         bar.set_length(p.total as u64);
         bar.set_position(p.done as u64);
         bar.set_message(p.label.to_string());

@@ -67,7 +67,9 @@ fn study_writes_the_table_the_json_the_diagram_and_every_image() {
         String::from_utf8_lossy(&r.stderr)
     );
     assert!(stdout.contains("studied 12 points"), "{stdout}");
-    assert!(stdout.contains("cheapest at PSNR"), "{stdout}");
+    // The summary speaks in the study's metric (RMSE by default, its target the RMSE of
+    // 40 dB: 10^(-40/20) = 0.01).
+    assert!(stdout.contains("cheapest at rmse <= 1.000e-2"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 2 * 2, "{csv}");
     assert!(
@@ -78,8 +80,14 @@ fn study_writes_the_table_the_json_the_diagram_and_every_image() {
         serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
     let points = json["points"].as_array().unwrap();
     assert_eq!(points.len(), 12);
+    assert_eq!(json["metric"], "rmse");
     for p in points {
         assert!(p["gpu_ms"].as_f64().is_some_and(|g| g > 0.0), "{p}");
+        // One timed frame: the interval is the frame itself, with no coverage to claim.
+        let i = &p["gpu_interval"];
+        assert_eq!(i["lo"], p["gpu_ms"]);
+        assert_eq!(i["hi"], p["gpu_ms"]);
+        assert_eq!(i["coverage"], 0.0);
         assert!(p["triangles"].as_u64().unwrap() > 0);
         assert!(out.join(p["image"].as_str().unwrap()).is_file());
     }
@@ -192,5 +200,97 @@ fn compare_diff_writes_a_heatmap_with_a_legend_and_reports_flip() {
     // The 40 x 20 body, widened for the labels, with the 32-pixel legend strip below.
     assert_eq!(h.height(), 20 + 32);
     assert!(h.width() >= 40);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn intervals_metrics_and_one_diagram_per_metric() {
+    let dir = scratch("study-metrics");
+    let scene = dir.join("s.toml");
+    // 6 timed frames: the smallest count whose whole range is a 95% interval (96.9%).
+    std::fs::write(
+        &scene,
+        SCENE
+            .replace("frames = 1", "frames = 6")
+            .replace("samples = [1, 8]", "samples = [8]"),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let r = sheen()
+        .arg("study")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .args(["--metric", "all", "--shading", "gouraud,phong"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for m in [
+        "rmse",
+        "interior_rmse",
+        "psnr",
+        "interior_psnr",
+        "max_abs",
+        "flip",
+        "interior_flip",
+    ] {
+        let png = image::open(out.join(format!("study-{m}.png"))).unwrap();
+        assert_eq!((png.width(), png.height()), (900, 600), "{m}");
+        let svg = std::fs::read_to_string(out.join(format!("study-{m}.svg"))).unwrap();
+        assert!(
+            svg.contains("cost interval"),
+            "{m}: the legend names the bars"
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    for p in json["points"].as_array().unwrap() {
+        let i = &p["gpu_interval"];
+        let (lo, med, hi) = (
+            i["lo"].as_f64().unwrap(),
+            i["median"].as_f64().unwrap(),
+            i["hi"].as_f64().unwrap(),
+        );
+        assert!(lo <= med && med <= hi && lo > 0.0, "{p}");
+        assert!(
+            (i["coverage"].as_f64().unwrap() - (1.0 - 2.0 / 64.0)).abs() < 1e-12,
+            "{p}"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    assert!(
+        csv.lines().next().unwrap().contains("gpu_ms_lo,gpu_ms_hi"),
+        "{csv}"
+    );
+
+    // A metric by name changes the summary's words; an unknown one is refused by name.
+    let r = sheen()
+        .arg("study")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("psnr"))
+        .args(["--metric", "interior_psnr"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success() && stdout.contains("cheapest at interior_psnr >= 40"),
+        "{stdout}"
+    );
+    let r = sheen()
+        .arg("study")
+        .arg(&scene)
+        .arg("--out")
+        .arg(dir.join("bad"))
+        .args(["--metric", "ssim"])
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        err.contains("--metric \"ssim\"") && err.contains("interior_flip"),
+        "{err}"
+    );
+    assert!(!dir.join("bad").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -21,7 +21,7 @@ pub use camera::{CameraFrame, Projection};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
 pub use mesh::{Mesh, NormalSource, Polygon, RenderMesh};
 pub use obj::parse as parse_obj;
-pub use study::Study;
+pub use study::{Metric, Study};
 pub use test_table::Thresholds;
 
 use serde::{Deserialize, Serialize};

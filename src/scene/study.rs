@@ -19,16 +19,90 @@ pub struct Study {
     pub samples: Vec<u32>,
     /// MSAA sample counts (1, 2, 4 or 8 each, as the device supports).
     pub msaa: Vec<u32>,
-    /// Timed frames per point; the median is reported (1 ..= 1000).
+    /// Timed frames per point; the median and its interval are reported (1 ..= 1000).
     pub frames: u32,
     /// Untimed frames before them (0 ..= 100).
     pub warmup: u32,
     /// Ground truth supersampling: `ss x ss` samples per pixel (1 ..= 64).
     pub ss: u32,
-    /// The summary's target: the cheapest point per technique reaching this PSNR (dB).
+    /// The summary's target as a PSNR (dB), used for every metric when `target` is not given.
     pub target_psnr_db: f64,
     /// The summary's budget: the smallest error per technique within this GPU time (ms).
     pub budget_ms: f64,
+    /// The error metric of the diagram's y axis, the Pareto front and the summary.
+    pub metric: Metric,
+    /// The summary's target in `metric`'s own unit (dB for the PSNRs); without it, the
+    /// target follows from `target_psnr_db` (see [`Metric::default_target`]).
+    pub target: Option<f64>,
+}
+
+/// An error metric of a study point against the ground truth.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Metric {
+    /// RMSE over all pixels and channels (silhouettes included).
+    #[default]
+    Rmse,
+    /// RMSE over interior pixels (3x3 neighbourhood covered in both): the shading error.
+    InteriorRmse,
+    /// PSNR over all pixels, dB.
+    Psnr,
+    /// PSNR over interior pixels, dB.
+    InteriorPsnr,
+    /// Largest absolute difference of any channel.
+    MaxAbs,
+    /// Mean FLIP over all pixels.
+    Flip,
+    /// Mean FLIP over interior pixels.
+    InteriorFlip,
+}
+
+impl Metric {
+    /// Every metric, in the order `--metric all` draws them.
+    pub const ALL: [Metric; 7] = [
+        Metric::Rmse,
+        Metric::InteriorRmse,
+        Metric::Psnr,
+        Metric::InteriorPsnr,
+        Metric::MaxAbs,
+        Metric::Flip,
+        Metric::InteriorFlip,
+    ];
+
+    /// The name on the command line, in `[study]` and in file names.
+    pub fn name(self) -> &'static str {
+        match self {
+            Metric::Rmse => "rmse",
+            Metric::InteriorRmse => "interior_rmse",
+            Metric::Psnr => "psnr",
+            Metric::InteriorPsnr => "interior_psnr",
+            Metric::MaxAbs => "max_abs",
+            Metric::Flip => "flip",
+            Metric::InteriorFlip => "interior_flip",
+        }
+    }
+
+    /// The metric of a name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Metric::ALL.into_iter().find(|m| m.name() == s)
+    }
+
+    /// PSNR grows as the image gets better; every other metric shrinks.
+    pub fn higher_is_better(self) -> bool {
+        matches!(self, Metric::Psnr | Metric::InteriorPsnr)
+    }
+
+    /// The target a PSNR in dB stands for in this metric: the PSNR itself, the RMSE of that
+    /// PSNR (`10^(-dB/20)`) for RMSE and largest error, and for FLIP (whose scale is
+    /// perceptual, not a signal ratio) 0.05 at 40 dB, scaled as the RMSE is.
+    pub fn default_target(self, target_psnr_db: f64) -> f64 {
+        let rmse = 10f64.powf(-target_psnr_db / 20.0);
+        match self {
+            Metric::Psnr | Metric::InteriorPsnr => target_psnr_db,
+            Metric::Rmse | Metric::InteriorRmse | Metric::MaxAbs => rmse,
+            Metric::Flip | Metric::InteriorFlip => 0.05 * rmse / 0.01,
+        }
+    }
 }
 
 impl Default for Study {
@@ -38,16 +112,24 @@ impl Default for Study {
             subdivisions: vec![8, 16, 32, 64, 128],
             samples: vec![1, 4, 16, 64, 256],
             msaa: vec![1, 4],
-            frames: 5,
-            warmup: 2,
+            frames: 15,
+            warmup: 3,
             ss: 4,
             target_psnr_db: 40.0,
             budget_ms: 1.0,
+            metric: Metric::Rmse,
+            target: None,
         }
     }
 }
 
 impl Study {
+    /// The summary's target in the study's metric.
+    pub fn target_value(&self) -> f64 {
+        self.target
+            .unwrap_or_else(|| self.metric.default_target(self.target_psnr_db))
+    }
+
     /// Range checks; the error is `(key, message)` naming the value.
     pub fn check(&self) -> Result<(), (String, String)> {
         let fail = |k: &str, m: String| Err((format!("study.{k}"), m));
@@ -91,6 +173,11 @@ impl Study {
                 "target_psnr_db",
                 format!("{} must be a positive number", self.target_psnr_db),
             );
+        }
+        if let Some(t) = self.target {
+            if !(t.is_finite() && t >= 0.0) {
+                return fail("target", format!("{t} must be a number >= 0"));
+            }
         }
         if !(self.budget_ms.is_finite() && self.budget_ms > 0.0) {
             return fail(

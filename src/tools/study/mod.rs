@@ -15,12 +15,13 @@
 #![forbid(unsafe_code)]
 
 pub mod plot;
+pub mod spread;
 pub mod sweep;
 pub mod table;
 
 use crate::compare::compare;
 use crate::image::{write_atomic, Format, Image};
-use crate::scene::{Scene, Study};
+use crate::scene::{Metric, Scene, Study};
 use crate::{analytic, Backend, Error, RenderOptions, Renderer, Result};
 use serde::Serialize;
 use std::path::Path;
@@ -54,6 +55,12 @@ pub struct Outcome {
     pub setup_ms: f64,
     /// What the x axis measures.
     pub cost: &'static str,
+    /// The metric of the y axis, the front and the summary.
+    pub metric: &'static str,
+    /// The summary's target in that metric.
+    pub target: f64,
+    /// What the cost intervals are.
+    pub interval: &'static str,
     /// One row per point.
     pub points: Vec<Row>,
     /// Per technique: cheapest at the target, best within the budget.
@@ -62,6 +69,18 @@ pub struct Outcome {
 
 use crate::bench::median;
 
+/// What the intervals of the report are, for its readers.
+pub const INTERVAL: &str = "distribution-free 95% confidence interval of the median (order statistics of the timed frames; the whole range, with its lower coverage, below 6 frames)";
+
+/// Which diagrams a study draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Diagrams {
+    /// `study.png` and `study.svg`, in the study's metric.
+    One,
+    /// Those, and `study-METRIC.png` / `.svg` for every metric (`--metric all`).
+    EveryMetric,
+}
+
 /// Runs the study of `scene` (its `[study]` table, or `study` where given) on `renderer`,
 /// writing into `out` (created if missing).
 pub fn run(
@@ -69,6 +88,7 @@ pub fn run(
     study: &Study,
     renderer: &Renderer,
     out: &Path,
+    diagrams: Diagrams,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Outcome> {
     scene.validate()?;
@@ -129,11 +149,15 @@ pub fn run(
         let image = last.ok_or_else(|| Error::Usage("study.frames must be at least 1".into()))?;
         let name = format!("images/{label}.png");
         image.save(&out.join(&name))?;
+        let gpu_interval = (!gpu.is_empty()).then(|| spread::median_interval(&gpu));
+        let wall_interval = spread::median_interval(&wall);
         rows.push(Row {
             config: *config,
             triangles,
-            gpu_ms: (!gpu.is_empty()).then(|| median(gpu)),
-            wall_ms: median(wall),
+            gpu_ms: gpu_interval.map(|i| i.median),
+            gpu_interval,
+            wall_ms: wall_interval.median,
+            wall_interval,
             pipelines_ms: median(pipe),
             upload_ms: median(upload),
             error: compare(&image, &truth)?,
@@ -146,13 +170,14 @@ pub fn run(
         total,
         label: "writing",
     });
-    table::mark_pareto(&mut rows);
+    table::mark_pareto(&mut rows, study.metric);
     let cost = if has_timestamps {
         "GPU time per frame (ms, timestamp queries)"
     } else {
         "wall time per frame (ms; the queue has no timestamps)"
     };
-    let summary = table::summarize(&rows, study.target_psnr_db, study.budget_ms);
+    let target = study.target_value();
+    let summary = table::summarize(&rows, study.metric, target, study.budget_ms);
     let outcome = Outcome {
         device: renderer.device_name(),
         width: scene.output.width,
@@ -161,14 +186,17 @@ pub fn run(
         ground_truth_ms,
         setup_ms,
         cost,
+        metric: study.metric.name(),
+        target,
+        interval: INTERVAL,
         points: rows,
         summary,
     };
-    write(&outcome, scene, out)?;
+    write(&outcome, scene, out, diagrams)?;
     Ok(outcome)
 }
 
-fn write(o: &Outcome, scene: &Scene, out: &Path) -> Result<()> {
+fn write(o: &Outcome, scene: &Scene, out: &Path, diagrams: Diagrams) -> Result<()> {
     write_atomic(&out.join("study.csv"), table::csv(&o.points).as_bytes())?;
     let json_path = out.join("study.json");
     let json = serde_json::to_string_pretty(o).map_err(|e| Error::Image {
@@ -185,22 +213,33 @@ fn write(o: &Outcome, scene: &Scene, out: &Path) -> Result<()> {
         "Work-precision: {name}, {}x{}, {}",
         o.width, o.height, o.device
     );
-    let png_path = out.join("study.png");
-    let (png, svg) = plot::render(
-        &o.points,
-        &plot::Labels {
-            title: &title,
-            x: o.cost,
-        },
-        &png_path,
-    )?;
-    write_atomic(&png_path, &png)?;
-    write_atomic(&out.join("study.svg"), svg.as_bytes())
+    let metric = o.study.metric;
+    let mut todo = vec![(metric, "study".to_string())];
+    if diagrams == Diagrams::EveryMetric {
+        todo.extend(Metric::ALL.map(|m| (m, format!("study-{}", m.name()))));
+    }
+    for (m, stem) in todo {
+        let mut rows = o.points.clone();
+        table::mark_pareto(&mut rows, m);
+        let png_path = out.join(format!("{stem}.png"));
+        let (png, svg) = plot::render(
+            &rows,
+            m,
+            &plot::Labels {
+                title: &title,
+                x: o.cost,
+            },
+            &png_path,
+        )?;
+        write_atomic(&png_path, &png)?;
+        write_atomic(&out.join(format!("{stem}.svg")), svg.as_bytes())?;
+    }
+    Ok(())
 }
 
 /// The summary table as text, for the terminal.
 pub fn summary_text(o: &Outcome) -> String {
-    table::summary_text(&o.summary, o.study.target_psnr_db, o.study.budget_ms)
+    table::summary_text(&o.summary, o.study.metric, o.target, o.study.budget_ms)
 }
 
 #[cfg(test)]
