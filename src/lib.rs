@@ -36,4 +36,6 @@ pub use error::{Error, Result, VkCode};
 pub use gpu::MemoryPath;
 pub use render::{Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT};
 pub use scene::Scene;
-pub use tools::{batch, bench, compare, flip, golden, heatmap, study, suite, testing, writer};
+pub use tools::{
+    batch, bench, compare, flip, golden, heatmap, study, suite, target, testing, writer,
+};

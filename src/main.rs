@@ -110,6 +110,10 @@ enum Command {
         /// GPU memory path [default: SHEEN_MEMORY, else auto].
         #[arg(long, value_enum)]
         memory: Option<MemoryArg>,
+        /// Choose technique, subdivisions, light samples and MSAA to meet METRIC=VALUE (e.g.
+        /// interior_psnr=40 or rmse=0.003) at the least predicted cost, and render with them.
+        #[arg(long, value_name = "METRIC=VALUE")]
+        target: Option<String>,
     },
     /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
     /// time vs two in flight, cold vs cached pipelines.
@@ -337,7 +341,12 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             frames,
             ss,
             memory,
+            target,
         } => {
+            let target = target
+                .as_deref()
+                .map(sheen::target::Target::parse)
+                .transpose()?;
             let options = RenderOptions {
                 backend: match backend {
                     BackendArg::Gpu => Backend::Gpu,
@@ -360,6 +369,9 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             };
             if let Some(r) = &report {
                 check_writable(r)?;
+            }
+            if target.is_some() && (frames.is_some() || scenes.len() > 1) {
+                return Err(anyhow!("--target takes a single scene and no --frames"));
             }
             if scenes.len() > 1 {
                 if frames.is_some() || compare.is_some() || report.is_some() {
@@ -435,6 +447,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 compare.as_deref(),
                 report.as_deref(),
                 explain,
+                target,
                 process_start,
             )
         }
@@ -677,12 +690,32 @@ fn render_one(
     compare: Option<&str>,
     report: Option<&Path>,
     explain: bool,
+    target: Option<sheen::target::Target>,
     start: Instant,
 ) -> Result<()> {
     let format = Format::of(out)?;
-    let mut rendered = renderer.render(scene_data, format)?;
+    let (mut rendered, chosen) = match target {
+        None => (renderer.render(scene_data, format)?, None),
+        Some(t) => {
+            let (mut r, choice, calibration) =
+                sheen::target::render(renderer, scene_data, t, format)?;
+            sheen::target::attach(&mut r.report, &choice);
+            if explain {
+                print!("{}", calibration.text());
+            }
+            (r, Some(choice))
+        }
+    };
+    let scene_data = &match &chosen {
+        // A comparison is with the scene as rendered, the chosen settings applied.
+        Some(c) => sheen::target::applied(scene_data, c),
+        None => scene_data.clone(),
+    };
     if explain {
         print_explain(&rendered.report);
+    }
+    if let Some(c) = &chosen {
+        println!("{}", sheen::target::line(c));
     }
     let reference = match compare.map(Reference::parse) {
         None => None,

@@ -244,6 +244,7 @@ impl Renderer {
                 pipelines: run.pipelines,
                 explain: run.explain,
                 error: None,
+                target: None,
             },
         })
     }

@@ -92,6 +92,10 @@ pub struct Report {
     /// Present when a comparison was asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<ErrorReport>,
+    /// `--target`'s choice: the settings, the predicted error and time with their intervals,
+    /// the achieved error and its reference (extension; see `tools::target`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<serde_json::Value>,
 }
 
 /// What the GPU made for a scene and what it left out (`--explain`).

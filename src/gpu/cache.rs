@@ -30,7 +30,8 @@ fn digest(data: &[u8]) -> u64 {
     h.finish()
 }
 
-fn cache_dir() -> Option<PathBuf> {
+/// Where sheen keeps what it caches between runs (pipelines, calibrations).
+pub(crate) fn cache_dir() -> Option<PathBuf> {
     let var = |k: &str| {
         std::env::var_os(k)
             .filter(|v| !v.is_empty())

@@ -54,6 +54,7 @@ mod renderer;
 mod shaders;
 
 pub(crate) use buffer::Buffer;
+pub(crate) use cache::cache_dir;
 pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
 pub use features::ResourceInfo;
 pub use pixel_pool::PixelPool;

@@ -9,6 +9,7 @@
 //! | `study` | `sheen study`: error against time over a sweep, the Pareto front, the diagram |
 //! | `golden`, `suite`, `testing` | thresholds and verdicts, `sheen test` and JUnit, `assert_matches` |
 //! | `compare`, `flip`, `heatmap` | error metrics, FLIP, the `--diff` heatmap |
+//! | `target` | `render --target`: calibrate, fit error and time models, render at least cost |
 //! | `writer` | encoding and writing on an idle-priority thread |
 
 #![forbid(unsafe_code)]
@@ -21,5 +22,6 @@ pub mod golden;
 pub mod heatmap;
 pub mod study;
 pub mod suite;
+pub mod target;
 pub mod testing;
 pub mod writer;

@@ -13,10 +13,10 @@
 //! coverage is at least 95%; with fewer than 6 frames no such k exists, and the interval is
 //! the whole range with its (lower) coverage stated.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A median and the interval around it.
-#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Interval {
     /// The median of the samples.
     pub median: f64,
