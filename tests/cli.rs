@@ -240,11 +240,67 @@ fn bad_scenes_give_one_line_exit_1_and_leave_output_alone() {
 
 #[test]
 fn devices_lists_lavapipe() {
+    /// Whether `line` is lavapipe's `sheen devices` line: four tab-separated fields, a name
+    /// with "llvmpipe", kind "cpu", "Vulkan X.Y.Z" with X.Y >= 1.3, and exactly "usable".
+    fn usable_lavapipe(line: &str) -> bool {
+        let fields: Vec<&str> = line.split('\t').collect();
+        let [name, kind, version, usable] = fields[..] else {
+            return false;
+        };
+        let Some(numbers) = version.strip_prefix("Vulkan ") else {
+            return false;
+        };
+        let Ok(parts) = numbers
+            .split('.')
+            .map(str::parse)
+            .collect::<Result<Vec<u32>, _>>()
+        else {
+            return false;
+        };
+        let [major, minor, _patch] = parts[..] else {
+            return false;
+        };
+        name.contains("llvmpipe") && kind == "cpu" && (major, minor) >= (1, 3) && usable == "usable"
+    }
+
+    // The checker must tell the documented line from near misses (the old check, "contains
+    // `usable`", also matched "unusable"), or this test could pass on any output.
+    for good in [
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.3.255\tusable",
+        "llvmpipe (LLVM 19.1.7, 256 bits)\tcpu\tVulkan 1.4.305\tusable",
+        "llvmpipe (LLVM 19.1.7, 256 bits)\tcpu\tVulkan 2.0.0\tusable",
+    ] {
+        assert!(
+            usable_lavapipe(good),
+            "rejected the documented form: {good:?}"
+        );
+    }
+    for bad in [
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.2.255\tunusable: needs Vulkan 1.3",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.3.255\tunusable: needs Vulkan 1.3",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.2.255\tusable",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 0.9.0\tusable",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tdiscrete\tVulkan 1.3.255\tusable",
+        "SwiftShader Device\tcpu\tVulkan 1.3.0\tusable",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.3.255\tusable\textra",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\tVulkan 1.3\tusable",
+        "llvmpipe (LLVM 15.0.6, 256 bits) cpu Vulkan 1.3.255 usable",
+        "llvmpipe (LLVM 15.0.6, 256 bits)\tcpu\t1.3.255\tusable",
+    ] {
+        assert!(!usable_lavapipe(bad), "accepted a near miss: {bad:?}");
+    }
+
     let d = tempdir("devices");
     let o = sheen(&d, &["devices"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.lines().any(|l| l.contains("usable")), "{out}");
+    // Each line is `NAME\tKIND\tVulkan X.Y.Z\tusable` (or `unusable: needs Vulkan 1.3`).
+    // lavapipe is a CPU device named "llvmpipe (LLVM ...)" with Vulkan 1.3, so sheen must
+    // list it as usable; the version is parsed, not matched, so a later one passes as well.
+    assert!(
+        out.lines().any(usable_lavapipe),
+        "expected a line `llvmpipe...\tcpu\tVulkan X.Y.Z\tusable` with X.Y >= 1.3, got:\n{out}"
+    );
     std::fs::remove_dir_all(&d).unwrap();
 }
 
