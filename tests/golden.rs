@@ -244,25 +244,132 @@ fn assert_matches_passes_on_a_match_and_panics_with_artifacts_on_a_mismatch() {
 
 #[test]
 fn the_benchmark_scenes_are_what_the_readme_says() {
-    // examples/bench/: the README's Performance figures name these sizes.
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/bench");
-    for (name, (w, h), triangles) in [
-        ("sphere_2k", (512, 512), 2_000),
-        ("sphere_2k_one_light", (512, 512), 2_000),
-        ("sphere_100k", (512, 512), 100_000),
-        ("sphere_500k_1080p", (1920, 1080), 500_000),
+    // docs/performance.md names each scene of examples/bench/ by its size and triangle count
+    // ("512², 2k triangles", "1920×1080, 500k triangles"). The expected counts come from the
+    // spec's tessellation rule, not from the renderer: a UV sphere of s segments around the y
+    // axis and r = ceil(s/2) rings has a triangle fan of s triangles at each pole and r - 2
+    // bands of s quads (2 triangles each) between them, 2s + 2s(r - 2) = 2s(r - 1) triangles.
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let docs_path = ["docs/performance.md", "README.md"]
+        .map(|p| root.join(p))
+        .into_iter()
+        .find(|p| p.exists())
+        .unwrap();
+    let docs = std::fs::read_to_string(&docs_path).unwrap();
+    let sphere_triangles = |s: u32| 2 * s * (s.div_ceil(2) - 1);
+    // Pixel size in a label: "512²" (square), "1920×1080", or "1080p" (16:9).
+    fn label_size(label: &str) -> (u32, u32) {
+        let mut parsed = label.split([',', ' ']).filter_map(|t| {
+            if let Some(n) = t.strip_suffix('²') {
+                let n = n.parse().ok()?;
+                Some((n, n))
+            } else if let Some((w, h)) = t.split_once('×') {
+                Some((w.parse().ok()?, h.parse().ok()?))
+            } else {
+                let h: u32 = t.strip_suffix('p')?.parse().ok()?;
+                Some((h * 16 / 9, h))
+            }
+        });
+        parsed
+            .next()
+            .unwrap_or_else(|| panic!("no size in {label:?}"))
+    }
+    // Triangle count in a label: "2k triangles", "2k-triangle" or "2k tris" is 2,000.
+    fn label_triangles(label: &str) -> u64 {
+        let tokens: Vec<&str> = label
+            .split([',', ' ', '-'])
+            .filter(|t| !t.is_empty())
+            .collect();
+        let count = tokens
+            .windows(2)
+            .find(|w| w[1].starts_with("tri"))
+            .unwrap_or_else(|| panic!("no triangle count in {label:?}"))[0];
+        match count.strip_suffix('k') {
+            Some(n) => n.parse::<u64>().unwrap() * 1000,
+            None => count.parse().unwrap(),
+        }
+    }
+    // The label reader on the forms the docs use (and the short ones they may use).
+    assert_eq!(label_size("512², 2k triangles"), (512, 512));
+    assert_eq!(label_size("1920×1080, 500k triangles"), (1920, 1080));
+    assert_eq!(label_size("500k tris 1080p"), (1920, 1080));
+    assert_eq!(label_triangles("512², 2k-triangle Phong sphere"), 2_000);
+    assert_eq!(
+        label_triangles("512², 100k triangles, same lights"),
+        100_000
+    );
+    assert_eq!(label_triangles("2k tris 512²"), 2_000);
+    // The closed form itself, on counts small enough to draw: s = 4 is an octahedron (8),
+    // s = 3 two fans of 3 triangles (6), s = 6 fans of 6 and one band of 6 quads (24).
+    assert_eq!(
+        [3, 4, 6].map(sphere_triangles),
+        [6, 8, 24],
+        "the closed form 2s(ceil(s/2) - 1) on hand-counted spheres"
+    );
+    for (name, label, lights) in [
+        (
+            "sphere_2k_one_light",
+            "512², 2k-triangle Phong sphere, one point light, no specular",
+            "point",
+        ),
+        (
+            "sphere_2k",
+            "512², 2k triangles, point light with attenuation + directional",
+            "point+directional",
+        ),
+        (
+            "sphere_100k",
+            "512², 100k triangles, same lights",
+            "point+directional",
+        ),
+        (
+            "sphere_500k_1080p",
+            "1920×1080, 500k triangles, same lights",
+            "point+directional",
+        ),
     ] {
-        let scene = sheen::Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
-        let p = sheen::shading::Prepared::new(&scene, None).unwrap();
-        assert_eq!((p.width, p.height), (w, h), "{name}");
-        let n = p.triangle_count() as f64;
         assert!(
-            (n / triangles as f64 - 1.0).abs() < 0.02,
-            "{name}: {n} triangles"
+            docs.contains(label),
+            "{}: no longer names {name}.toml as {label:?}; update this test with the docs",
+            docs_path.display()
         );
+        let (w, h) = label_size(label);
+        let labelled = label_triangles(label);
+        let path = root.join(format!("examples/bench/{name}.toml"));
+        let scene = sheen::Scene::load(&path).unwrap();
         assert_eq!(
-            p.lights.len(),
-            if name.ends_with("one_light") { 1 } else { 2 }
+            (scene.output.width, scene.output.height),
+            (w, h),
+            "{name}: the docs' {label:?} says {w}x{h} pixels"
         );
+        assert_eq!(scene.objects.len(), 1, "{name}: one object, a sphere");
+        let object = &scene.objects[0];
+        assert_eq!(object.mesh, "sphere", "{name}: the docs describe a sphere");
+        let expected = sphere_triangles(object.subdivisions);
+        assert!(
+            (f64::from(expected) / labelled as f64 - 1.0).abs() < 0.02,
+            "{name}: subdivisions = {} gives 2s(ceil(s/2) - 1) = {expected} triangles, not \
+             within 2% of the {labelled} the docs' {label:?} says",
+            object.subdivisions
+        );
+        // What the renderers draw is that closed form exactly.
+        let p = sheen::shading::Prepared::new(&scene, None).unwrap();
+        assert_eq!(
+            p.triangle_count(),
+            expected as usize,
+            "{name}: a UV sphere of s = {} draws 2s(ceil(s/2) - 1) triangles",
+            object.subdivisions
+        );
+        let kinds: Vec<&str> = scene
+            .lights
+            .iter()
+            .map(|l| match l {
+                sheen::scene::Light::Point { .. } => "point",
+                sheen::scene::Light::Directional { .. } => "directional",
+                sheen::scene::Light::Rect { .. } => "rect",
+                sheen::scene::Light::Tube { .. } => "tube",
+            })
+            .collect();
+        assert_eq!(kinds.join("+"), lights, "{name}: the docs' {label:?}");
     }
 }
