@@ -1,7 +1,9 @@
 //! The heap policy of `sheen::gpu::host::keep_freed_heap`: on a CPU device the driver's
 //! per-frame storage is reused rather than faulted back in every frame.
 //!
-//! Its own test binary, with one test, because it counts the whole process's page faults.
+//! Its own test binary, with one test, because it counts the whole process's page faults and
+//! because the policy, once set, holds for the rest of the process: the run without it has to
+//! come first.
 
 mod common;
 use common::*;
@@ -16,9 +18,9 @@ fn minor_faults() -> u64 {
     after.split(' ').nth(7).unwrap().parse().unwrap()
 }
 
-#[test]
-fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
-    sheen::gpu::host::keep_freed_heap();
+/// The median of the minor page faults of 15 frames of about 100k triangles, after 3
+/// warm-up frames, with a renderer and scene made for this measurement alone; and all 15.
+fn median_faults_per_frame() -> (u64, Vec<u64>) {
     let r = Renderer::new(&RenderOptions {
         backend: Backend::Gpu,
         validate: true,
@@ -26,21 +28,20 @@ fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
         ..RenderOptions::default()
     })
     .expect("a Vulkan device");
-    // About 100k triangles: without the policy lavapipe frees and refaults megabytes of vertex
-    // and bin storage every frame (about 6,000 faults a frame here, under the validation layer).
+    // s = 317: 2s(ceil(s/2) - 1) = 2 * 317 * 158 = 100,172 triangles, enough that lavapipe's
+    // per-frame vertex and bin storage is megabytes.
     let p = r
         .prepare_scene(&scene(
             "[output]\nwidth = 256\nheight = 256\n[[light]]\ntype = \"point\"\n\
              position = [2.0, 3.0, 4.0]\n[[object]]\nmesh = \"sphere\"\nsubdivisions = 317\n",
         ))
         .unwrap();
-    assert!(p.triangle_count() > 99_000, "{}", p.triangle_count());
+    assert_eq!(p.triangle_count(), 100_172, "a UV sphere of s = 317");
     let g = r.gpu().unwrap();
     let mut s = g.prepare(&p, Format::Png, true, 1).unwrap();
     for _ in 0..3 {
         s.render(&p).unwrap();
     }
-    // Each frame's faults; the median, since the heap may still reach a new peak once.
     let mut faults: Vec<u64> = (0..15)
         .map(|_| {
             let before = minor_faults();
@@ -50,9 +51,32 @@ fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
         })
         .collect();
     faults.sort_unstable();
-    let median = faults[faults.len() / 2];
+    // The median, since the heap may still reach a new peak once.
+    (faults[faults.len() / 2], faults)
+}
+
+#[test]
+fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
+    // Without the policy, glibc hands the storage lavapipe frees at the end of each frame back
+    // to the kernel (or serves it with mmap), and the next frame faults it in again page by
+    // page: thousands of faults a frame (about 6,000 here under the validation layer).
+    let (without, without_all) = median_faults_per_frame();
+    sheen::gpu::host::keep_freed_heap();
+    // With it, the storage stays mapped: a frame faults in (nearly) nothing.
+    let (with, with_all) = median_faults_per_frame();
+    eprintln!("page faults a frame (median): {without} without the policy, {with} with it");
     assert!(
-        median < 100,
-        "{median} page faults a frame (median): {faults:?}"
+        with < 100,
+        "with keep_freed_heap a frame should reuse the heap (< 100 faults), but the median is \
+         {with}: {with_all:?}"
+    );
+    // The policy must be what makes the difference: the run without it faults at least ten
+    // times as much as the run with it, measured against the pass mark of 100 where the run
+    // with it faults less than that (10x of a median of 0 would be no test at all).
+    assert!(
+        without >= 10 * with.max(100),
+        "without keep_freed_heap a frame should fault at least 10x as often as the 100 a \
+         frame allowed with it ({with} with it, median), or the policy is not what removes \
+         the faults; without it the median is {without}: {without_all:?}"
     );
 }
