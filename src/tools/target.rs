@@ -1,8 +1,8 @@
 //! `sheen render --target METRIC=VALUE`: the settings that meet a stated error at the least
 //! predicted cost, for this scene on this device.
 //!
-//! 1. **Calibrate.** A small sweep (every technique; subdivisions 8, 16, 32 for built-in
-//!    shapes; distributed-light samples 1, 4, 16 where the scene has rect or tube lights;
+//! 1. **Calibrate.** A small sweep (every technique; subdivisions 8 to 128 by doubling for
+//!    built-in shapes, so that the error's floor shows; distributed-light samples 1, 4, 16 where the scene has rect or tube lights;
 //!    MSAA 1 and the largest supported up to 4) is rendered on the user's device and compared
 //!    with a reference: the analytic ground truth (4 x 4 supersampled) where the scene is made
 //!    of built-in shapes, else a converged render (Phong, 1024 samples per distributed light,
@@ -196,6 +196,8 @@ pub struct Predicted {
 pub struct Choice {
     /// The target, as given.
     pub target: String,
+    /// Its metric.
+    pub metric: Metric,
     /// The chosen technique.
     pub shading: Shading,
     /// Subdivisions of every built-in shape (`null` for meshes from files).
@@ -330,6 +332,9 @@ fn measure(
     frames: usize,
 ) -> Result<(CalibrationPoint, Image)> {
     let sc = apply(scene, shading, s, n, msaa);
+    // One untimed frame first: the driver compiles a new pipeline's variant on its first
+    // draw, a cost the frames that follow do not pay.
+    gpu.render(&sc, Format::Exr)?;
     let mut times = Vec::new();
     let mut last = None;
     let mut triangles = 0;
@@ -693,7 +698,12 @@ fn triangles_at(cal: &Calibration, shading: Shading, s: u32) -> usize {
     (p.triangles as f64 * r * r).round() as usize
 }
 
-fn candidates(cal: &Calibration, scene: &Scene, msaa: &[u32]) -> Vec<Candidate> {
+fn candidates(
+    cal: &Calibration,
+    scene: &Scene,
+    msaa: &[u32],
+    exclude: &[(Shading, u32, u32, u32)],
+) -> Vec<Candidate> {
     let (builtin, distributed) = settings(scene);
     let ss: Vec<u32> = if builtin {
         (2..=12).map(|k| 1u32 << k).collect()
@@ -715,7 +725,17 @@ fn candidates(cal: &Calibration, scene: &Scene, msaa: &[u32]) -> Vec<Candidate> 
         };
         for &s in &ss {
             for &n in &ns {
-                let e = em.error(s, n);
+                if exclude.contains(&(em.shading, s, n, em.msaa)) {
+                    continue;
+                }
+                // A measured point's error is known, not predicted.
+                let measured = cal.points.iter().find(|p| {
+                    (p.shading, p.subdivisions, p.samples, p.msaa) == (em.shading, s, n, em.msaa)
+                });
+                let (e, spread) = match measured {
+                    Some(p) => (to_error(cal.metric, p.value), 1.0),
+                    None => (em.error(s, n), em.spread),
+                };
                 let sc = apply(scene, em.shading, s, n, em.msaa);
                 let tris = triangles_at(cal, em.shading, s);
                 let ms = tm.time(&features(&sc, tris, em.msaa));
@@ -725,8 +745,8 @@ fn candidates(cal: &Calibration, scene: &Scene, msaa: &[u32]) -> Vec<Candidate> 
                     n,
                     msaa: em.msaa,
                     error: e,
-                    error_hi: e * em.spread,
-                    spread: em.spread,
+                    error_hi: e * spread,
+                    spread,
                     ms,
                     ms_spread: tm.spread,
                 });
@@ -791,8 +811,8 @@ pub fn render(
         }
         None => {
             let (builtin, distributed) = settings(scene);
-            let ss: &[u32] = if builtin { &[8, 16, 32] } else { &[0] };
-            let ns: &[u32] = if distributed { &[1, 4, 16] } else { &[0] };
+            let ss: &[u32] = if builtin { &[8, 16, 32, 64, 128] } else { &[0] };
+            let ns: &[u32] = if distributed { &[1, 4, 16, 64] } else { &[0] };
             let mut points = Vec::new();
             for t in Shading::ALL {
                 for &s in ss {
@@ -829,9 +849,10 @@ pub fn render(
     };
     let goal = target.as_error();
     let mut rounds = 0;
+    let mut missed = Vec::new();
     loop {
         rounds += 1;
-        let all = candidates(&cal, scene, &supported);
+        let all = candidates(&cal, scene, &supported, &missed);
         let meets: Vec<&Candidate> = all.iter().filter(|c| c.error_hi <= goal).collect();
         let Some(best) = meets.into_iter().min_by(|a, b| a.ms.total_cmp(&b.ms)) else {
             let reach = all
@@ -839,8 +860,8 @@ pub fn render(
                 .min_by(|a, b| a.error.total_cmp(&b.error))
                 .map(|c| {
                     format!(
-                        "{:.4} ({}, subdivisions {}, samples {}, msaa {})",
-                        from_error(metric, c.error),
+                        "{} ({}, subdivisions {}, samples {}, msaa {})",
+                        show(metric, from_error(metric, c.error)),
                         c.shading.name(),
                         c.s,
                         c.n,
@@ -870,12 +891,13 @@ pub fn render(
             None
         };
         let met = achieved.is_none_or(|a| to_error(metric, a) <= goal);
-        if met || !exact || rounds >= 4 {
+        if met || !exact || rounds >= MAX_ROUNDS {
             let to_metric = |e: f64| from_error(metric, e);
             let (lo_e, hi_e) = (best.error / best.spread, best.error_hi);
             let (a, b) = (to_metric(lo_e), to_metric(hi_e));
             let choice = Choice {
                 target: target.text(),
+                metric,
                 shading: best.shading,
                 subdivisions: (best.s > 0).then_some(best.s),
                 samples: (best.n > 0).then_some(best.n),
@@ -898,13 +920,13 @@ pub fn render(
             };
             if exact && !met {
                 return Err(Error::Usage(format!(
-                    "--target {}: the models could not find a setting that meets it (the last, {} s{} n{} msaa {}, achieved {:.4})",
+                    "--target {}: not met in {MAX_ROUNDS} rounds of choosing and measuring; the last ({} subdivisions {} samples {} msaa {}) achieved {}",
                     target.text(),
                     best.shading.name(),
                     best.s,
                     best.n,
                     best.msaa,
-                    achieved.unwrap_or(f64::NAN)
+                    show(metric, achieved.unwrap_or(f64::NAN))
                 )));
             }
             return Ok((rendered, choice, cal));
@@ -918,8 +940,21 @@ pub fn render(
             (best.shading, best.s, best.n, best.msaa),
             CAL_FRAMES,
         )?;
+        missed.push((best.shading, best.s, best.n, best.msaa));
         cal.points.push(point);
         cal.fit(scene);
+    }
+}
+
+/// Rounds of choose, render, measure before `--target` gives up.
+const MAX_ROUNDS: usize = 6;
+
+/// A metric value as text: dB with two decimals, errors in scientific notation.
+fn show(metric: Metric, v: f64) -> String {
+    if metric.higher_is_better() {
+        format!("{v:.2} dB")
+    } else {
+        format!("{v:.3e}")
     }
 }
 
@@ -943,22 +978,22 @@ pub fn applied(scene: &Scene, c: &Choice) -> Scene {
 pub fn line(c: &Choice) -> String {
     let opt = |v: Option<u32>| v.map_or("-".to_string(), |v| v.to_string());
     let achieved = match c.achieved {
-        Some(a) => format!("achieved {a:.4} against the {}", c.reference),
+        Some(a) => format!("achieved {} against the {}", show(c.metric, a), c.reference),
         None => format!(
             "reference: {} (no ground truth: prediction only)",
             c.reference
         ),
     };
     format!(
-        "sheen: --target {}: {} subdivisions {} samples {} msaa {}; predicted {:.4} ({:.4}-{:.4}), {:.3} ms ({:.3}-{:.3}); {achieved}; {} round(s), calibration {}",
+        "sheen: --target {}: {} subdivisions {} samples {} msaa {}; predicted {} ({} to {}), {:.3} ms ({:.3}-{:.3}); {achieved}; {} round(s), calibration {}",
         c.target,
         c.shading.name(),
         opt(c.subdivisions),
         opt(c.samples),
         c.msaa,
-        c.predicted.value,
-        c.predicted.lo,
-        c.predicted.hi,
+        show(c.metric, c.predicted.value),
+        show(c.metric, c.predicted.lo),
+        show(c.metric, c.predicted.hi),
         c.predicted_ms.value,
         c.predicted_ms.lo,
         c.predicted_ms.hi,
