@@ -411,13 +411,15 @@ fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
         }
         a.swap(c, p);
         b.swap(c, p);
-        for r in 0..n {
+        let pivot = a[c].clone();
+        let bc = b[c];
+        for (r, row) in a.iter_mut().enumerate() {
             if r != c {
-                let f = a[r][c] / a[c][c];
-                for k in c..n {
-                    a[r][k] -= f * a[c][k];
+                let f = row[c] / pivot[c];
+                for (x, p) in row.iter_mut().zip(&pivot).skip(c) {
+                    *x -= f * p;
                 }
-                b[r] -= f * b[c];
+                b[r] -= f * bc;
             }
         }
     }

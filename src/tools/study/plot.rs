@@ -6,7 +6,7 @@
 //! `assets/fonts/DejaVuSans.ttf` (Bitstream Vera licence, which allows redistribution; see
 //! `assets/fonts/LICENSE-DejaVu.txt`), so no system font, fontconfig or FreeType is needed.
 
-use super::table::{metric_value, Row};
+use super::table::{median_front, metric_value, Row};
 use crate::image::Image;
 use crate::scene::{Encoding, Metric, Shading};
 use crate::{Error, Result};
@@ -125,6 +125,7 @@ fn draw<B: DrawingBackend>(
         series(
             &mut chart,
             rows,
+            metric,
             &|r| (pos(r.cost().median), y_of(r)),
             &|r| (pos(r.cost().lo), pos(r.cost().hi)),
         )?;
@@ -135,6 +136,7 @@ fn draw<B: DrawingBackend>(
         series(
             &mut chart,
             rows,
+            metric,
             &|r| (pos(r.cost().median), y_of(r)),
             &|r| (pos(r.cost().lo), pos(r.cost().hi)),
         )?;
@@ -169,6 +171,7 @@ fn mesh<'a, B: DrawingBackend + 'a, Y: Ranged<ValueType = f64> + ValueFormatter<
 fn series<'a, B: DrawingBackend + 'a, Y: Ranged<ValueType = f64> + ValueFormatter<f64>>(
     chart: &mut Chart<'a, B, Y>,
     rows: &[Row],
+    metric: Metric,
     xy: &dyn Fn(&Row) -> (f64, f64),
     bar: &dyn Fn(&Row) -> (f64, f64),
 ) -> std::result::Result<(), DrawingAreaErrorKind<B::ErrorType>> {
@@ -211,20 +214,31 @@ fn series<'a, B: DrawingBackend + 'a, Y: Ranged<ValueType = f64> + ValueFormatte
         .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
         .label("cost interval (95% of the median)")
         .legend(move |(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], grey.stroke_width(1)));
-    let mut front: Vec<(f64, f64)> = rows.iter().filter(|r| r.pareto).map(xy).collect();
-    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The line joins the front of the medians; the circles mark every point that no other
+    // beats beyond its cost interval (the front the table and summary use), which may hold
+    // points the line passes by: their costs are not told apart from a better point's.
+    let mut line: Vec<(f64, f64)> = rows
+        .iter()
+        .zip(median_front(rows, metric))
+        .filter(|(_, f)| *f)
+        .map(|(r, _)| xy(r))
+        .collect();
+    line.sort_by(|a, b| a.0.total_cmp(&b.0));
     chart
-        .draw_series(LineSeries::new(front.clone(), BLACK.stroke_width(2)))?
-        .label("Pareto front (circled)")
+        .draw_series(LineSeries::new(line, BLACK.stroke_width(2)))?
+        .label("front of the medians")
         .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLACK.stroke_width(2)));
-    chart.draw_series(
-        front
-            .iter()
-            .map(|&p| Circle::new(p, 7, BLACK.stroke_width(1))),
-    )?;
+    chart
+        .draw_series(
+            rows.iter()
+                .filter(|r| r.pareto)
+                .map(|r| Circle::new(xy(r), 7, BLACK.stroke_width(1))),
+        )?
+        .label("not dominated beyond the interval")
+        .legend(|(x, y)| Circle::new((x, y), 6, BLACK.stroke_width(1)));
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerLeft)
+        .position(SeriesLabelPosition::UpperRight)
         .label_font(("sans-serif", 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)

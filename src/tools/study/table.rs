@@ -85,6 +85,20 @@ pub fn dominates(metric: Metric, b: &Row, a: &Row) -> bool {
     eb <= ea && cb.hi <= ca.lo && (eb < ea || cb.hi < ca.lo)
 }
 
+/// The classic front of the medians: the points no other point beats in median cost and
+/// error alike, ignoring the spread (what [`mark_pareto`] refines).
+pub fn median_front(rows: &[Row], metric: Metric) -> Vec<bool> {
+    rows.iter()
+        .map(|a| {
+            !rows.iter().any(|b| {
+                let (eb, ea) = (badness(metric, b), badness(metric, a));
+                let (cb, ca) = (b.cost_ms(), a.cost_ms());
+                eb <= ea && cb <= ca && (eb < ea || cb < ca)
+            })
+        })
+        .collect()
+}
+
 /// Marks the points no other point dominates (see [`dominates`]).
 pub fn mark_pareto(rows: &mut [Row], metric: Metric) {
     let front: Vec<bool> = rows
