@@ -118,28 +118,18 @@ fn draw<B: DrawingBackend>(
         b
     };
     let x_range = (x0 / 1.3..x1 * 1.3).log_scale();
+    let xy = |r: &Row| (pos(r.cost().median), y_of(r));
+    let bar = |r: &Row| (pos(r.cost().lo), pos(r.cost().hi));
     if log_y {
         let mut chart =
             builder(root).build_cartesian_2d(x_range, (y0 / 1.5..y1 * 1.5).log_scale())?;
         mesh(&mut chart, metric, labels, &|v: &f64| decade_label(*v))?;
-        series(
-            &mut chart,
-            rows,
-            metric,
-            &|r| (pos(r.cost().median), y_of(r)),
-            &|r| (pos(r.cost().lo), pos(r.cost().hi)),
-        )?;
+        series(&mut chart, rows, metric, &xy, &bar)?;
     } else {
         let pad = ((y1 - y0) * 0.08).max(0.5);
         let mut chart = builder(root).build_cartesian_2d(x_range, y0 - pad..y1 + pad)?;
         mesh(&mut chart, metric, labels, &|v: &f64| format!("{v:.0}"))?;
-        series(
-            &mut chart,
-            rows,
-            metric,
-            &|r| (pos(r.cost().median), y_of(r)),
-            &|r| (pos(r.cost().lo), pos(r.cost().hi)),
-        )?;
+        series(&mut chart, rows, metric, &xy, &bar)?;
     }
     root.present()?;
     Ok(())
