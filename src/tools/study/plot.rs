@@ -226,9 +226,15 @@ fn series<'a, B: DrawingBackend + 'a, Y: Ranged<ValueType = f64> + ValueFormatte
         )?
         .label("not dominated beyond the interval")
         .legend(|(x, y)| Circle::new((x, y), 6, BLACK.stroke_width(1)));
+    // Where the worst, dearest points are not: top right for errors, bottom right for PSNR.
+    let corner = if metric.higher_is_better() {
+        SeriesLabelPosition::LowerRight
+    } else {
+        SeriesLabelPosition::UpperRight
+    };
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
+        .position(corner)
         .label_font(("sans-serif", 14))
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
