@@ -225,7 +225,15 @@ enum Command {
         memory: Option<MemoryArg>,
     },
     /// List the Vulkan devices the loader sees.
-    Devices,
+    Devices {
+        /// Also create the instance and device as rendering does, and print how long that
+        /// took from the process's start: the floor under any first image.
+        #[arg(long)]
+        open: bool,
+        /// With --open: pick the first device whose name contains NAME (also SHEEN_DEVICE).
+        #[arg(long, value_name = "NAME")]
+        device: Option<String>,
+    },
 }
 
 /// Pass/fail thresholds of `sheen compare`.
@@ -477,6 +485,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     ..RenderOptions::default()
                 }
                 .memory_path()?,
+                floor_command: std::env::current_exe().ok(),
                 ..Default::default()
             };
             let result = sheen::bench::run(&scene_data, &options, process_start)?;
@@ -657,7 +666,19 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             };
             run_study(&scene_data, &study, &out, &options, diagrams)
         }
-        Command::Devices => {
+        Command::Devices { open, device } => {
+            if open {
+                let ctx = sheen::gpu::core::Context::new(&sheen::gpu::ContextOptions {
+                    device,
+                    ..Default::default()
+                })?;
+                println!("{}", ctx.info().name);
+                println!(
+                    "opened in {:.3} ms",
+                    process_start.elapsed().as_secs_f64() * 1e3
+                );
+                return Ok(());
+            }
             let devices = sheen::gpu::list_devices()?;
             if devices.is_empty() {
                 return Err(anyhow!("the Vulkan loader sees no device: install mesa-vulkan-drivers (lavapipe) or your GPU's driver"));

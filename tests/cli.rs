@@ -351,6 +351,37 @@ fn bench_reports_the_documented_keys() {
         );
     }
     assert_eq!(b["frames"], 2);
+    // The first image's steps add up to its total, and the floor (a process that only
+    // opens the device) lies under it.
+    let f = &b["first_image"];
+    let num = |k: &str| {
+        f[k].as_f64()
+            .unwrap_or_else(|| panic!("first_image.{k}: {f}"))
+    };
+    let parts: f64 = [
+        "setup_ms",
+        "pipelines_ms",
+        "upload_ms",
+        "first_draw_ms",
+        "write_ms",
+        "rest_ms",
+    ]
+    .iter()
+    .map(|k| num(k))
+    .sum();
+    assert!(
+        (parts - num("total_ms")).abs() < 1e-6 * num("total_ms").max(1.0),
+        "{f}"
+    );
+    assert!(
+        num("floor_ms") > 0.0 && num("floor_ms") < num("total_ms"),
+        "{f}"
+    );
+    assert!(
+        (num("above_floor_ms") - (num("total_ms") - num("floor_ms"))).abs() < 1e-9,
+        "{f}"
+    );
+    assert!(table.contains("floor (instance + device alone)"), "{table}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

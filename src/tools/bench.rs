@@ -29,6 +29,9 @@ pub struct BenchOptions {
     pub device: Option<String>,
     /// The memory path (`--memory`).
     pub memory: MemoryPath,
+    /// The sheen binary, to measure the floor with `sheen devices --open` in a process of
+    /// its own (`None`: no floor).
+    pub floor_command: Option<std::path::PathBuf>,
 }
 
 impl Default for BenchOptions {
@@ -39,6 +42,7 @@ impl Default for BenchOptions {
             validate: false,
             device: None,
             memory: MemoryPath::Auto,
+            floor_command: None,
         }
     }
 }
@@ -100,6 +104,8 @@ pub struct BenchReport {
     pub setup_ms: f64,
     /// From `main` to the first PNG written to disk (specialized pipelines, cold cache).
     pub first_image_ms: f64,
+    /// Where the first image's time goes, against the driver's floor.
+    pub first_image: FirstImage,
     /// Specialized: see [`BenchBlock::frame_ms_median`].
     pub frame_ms_median: f64,
     /// Specialized: see [`BenchBlock::gpu_ms_median`].
@@ -118,6 +124,89 @@ pub struct BenchReport {
     pub fps_one_at_a_time: f64,
     /// Frames per second with two frames in flight and PNG encoding on another thread.
     pub fps_batch: f64,
+}
+
+/// The first image's time split into its steps, and the floor under it: a process that only
+/// creates the Vulkan instance and device (`sheen devices --open`), timed from its start,
+/// the median of 3, measured in the same run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct FirstImage {
+    /// The floor (`None` where no floor command was given).
+    pub floor_ms: Option<f64>,
+    /// From `main` to the PNG on disk.
+    pub total_ms: f64,
+    /// `total - floor`: what sheen adds to the driver's own start.
+    pub above_floor_ms: Option<f64>,
+    /// Instance, device, pipeline cache and layouts in this process.
+    pub setup_ms: f64,
+    /// Building the scene's pipelines, cold cache.
+    pub pipelines_ms: f64,
+    /// Geometry upload, targets and uniform buffers.
+    pub upload_ms: f64,
+    /// The first frame, submit to pixels in host memory (lavapipe compiles its shader
+    /// variants for the draw here).
+    pub first_draw_ms: f64,
+    /// PNG encoding, writing and renaming into place.
+    pub write_ms: f64,
+    /// Everything else: process start, loading the libraries, the scene.
+    pub rest_ms: f64,
+}
+
+/// Runs `cmd devices --open` three times and returns the median time it reports from its
+/// process start to its device ready.
+fn floor(cmd: &std::path::Path, o: &BenchOptions) -> Result<f64> {
+    let mut v = Vec::new();
+    for _ in 0..3 {
+        let mut c = std::process::Command::new(cmd);
+        c.args(["devices", "--open"]);
+        if let Some(d) = &o.device {
+            c.args(["--device", d]);
+        }
+        let out = c
+            .env_remove("SHEEN_VALIDATE")
+            .output()
+            .map_err(|e| crate::Error::io(cmd, e))?;
+        let text = String::from_utf8_lossy(&out.stdout);
+        let ms = text
+            .lines()
+            .find_map(|l| {
+                l.strip_prefix("opened in ")?
+                    .strip_suffix(" ms")?
+                    .parse()
+                    .ok()
+            })
+            .ok_or_else(|| {
+                crate::Error::Usage(format!(
+                    "{} devices --open printed no time: {}",
+                    cmd.display(),
+                    String::from_utf8_lossy(&out.stderr).trim()
+                ))
+            })?;
+        v.push(ms);
+    }
+    Ok(median(v))
+}
+
+impl FirstImage {
+    /// The lines `sheen bench` prints.
+    pub fn text(&self) -> String {
+        let floor = match (self.floor_ms, self.above_floor_ms) {
+            (Some(f), Some(a)) => {
+                format!("floor (instance + device alone) {f:.1} ms, {a:.1} ms above it; ")
+            }
+            _ => String::new(),
+        };
+        format!(
+            "first image {:.1} ms: {floor}set-up {:.1}, pipelines {:.1}, upload {:.1}, first draw {:.1}, write {:.1}, rest {:.1}\n",
+            self.total_ms,
+            self.setup_ms,
+            self.pipelines_ms,
+            self.upload_ms,
+            self.first_draw_ms,
+            self.write_ms,
+            self.rest_ms
+        )
+    }
 }
 
 /// Ratios of medians measured in the same run.
@@ -216,9 +305,32 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     let cold = spec.timings.pipelines;
     let first = spec.render(&p)?;
     let tmp = std::env::temp_dir().join(format!("sheen-bench-{}.png", std::process::id()));
+    let t = Instant::now();
     first.image.save(&tmp)?;
+    let write_ms = ms(t);
     let first_image_ms = ms(process_start);
     let _ = std::fs::remove_file(&tmp);
+    let floor_ms = match &o.floor_command {
+        Some(cmd) => Some(floor(cmd, o)?),
+        None => None,
+    };
+    let parts = setup_ms
+        + cold
+        + spec.timings.upload
+        + spec.timings.targets
+        + first.timings.frame
+        + write_ms;
+    let first_image = FirstImage {
+        floor_ms,
+        total_ms: first_image_ms,
+        above_floor_ms: floor_ms.map(|f| first_image_ms - f),
+        setup_ms,
+        pipelines_ms: cold,
+        upload_ms: spec.timings.upload + spec.timings.targets,
+        first_draw_ms: first.timings.frame,
+        write_ms,
+        rest_ms: first_image_ms - parts,
+    };
     let cached = renderer
         .prepare(&p, Format::Png, true, 1)?
         .timings
@@ -283,6 +395,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         frames: o.frames,
         setup_ms,
         first_image_ms,
+        first_image,
         frame_ms_median: specialized.frame_ms_median,
         gpu_ms_median: specialized.gpu_ms_median,
         pipelines_ms_cold: specialized.pipelines_ms_cold,
@@ -386,6 +499,7 @@ impl BenchReport {
             self.fps_batch,
             self.fps_batch / self.fps_one_at_a_time.max(1e-9)
         );
+        out += &self.first_image.text();
         out
     }
 }
