@@ -5,9 +5,7 @@ use super::commands::{Commands, Timestamps};
 use super::context::Device;
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
-use super::layout::{
-    FrameUniforms, GpuLight, GpuObject, LIGHT_UNIFORM_BYTES, OBJECT_UNIFORM_BYTES,
-};
+use super::layout::{FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Descriptors, Layout};
 use crate::shading::Prepared;
 use crate::{Error, Result};
@@ -61,11 +59,11 @@ impl FrameSlot {
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
         let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
-        // At least the uniform block's size, so that its binding is always in range.
-        let light_bytes =
-            ((lights * std::mem::size_of::<GpuLight>()) as u64).max(LIGHT_UNIFORM_BYTES);
-        let object_bytes =
-            ((objects * std::mem::size_of::<GpuObject>()) as u64).max(OBJECT_UNIFORM_BYTES);
+        // Sized to the scene (one element at least, so that an empty scene still binds a
+        // buffer); the uniform-block bindings cover what the buffer holds, up to the block's
+        // size (see `Descriptors::new`), and the shaders read only the first `count`.
+        let light_bytes = (lights.max(1) * std::mem::size_of::<GpuLight>()) as u64;
+        let object_bytes = (objects.max(1) * std::mem::size_of::<GpuObject>()) as u64;
         let readback_bytes = u64::from(t.width) * u64::from(t.height) * t.texel_bytes;
         note_buffer(resources, "frame uniforms", frame_bytes);
         note_buffer(resources, "light samples", light_bytes);

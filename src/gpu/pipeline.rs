@@ -378,16 +378,17 @@ impl Descriptors {
         // SAFETY: the pool has room for exactly this set.
         d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
             .ctx("vkAllocateDescriptorSets")?[0];
-        // The buffer and range behind each binding; the light and object buffers are at least
-        // their blocks' 16 KiB (FrameSlot sizes them so).
+        // The buffer and range behind each binding. The light and object buffers are sized to
+        // the scene, so their uniform-block views cover the buffer up to the block's 16 KiB;
+        // the shaders read only the elements the counts say exist.
         let infos = BINDINGS.map(|(binding, _)| {
             let (buffer, range) = match binding {
                 BINDING_FRAME => (frame, vk::WHOLE_SIZE),
                 BINDING_LIGHTS => (lights, vk::WHOLE_SIZE),
                 BINDING_OBJECTS => (objects, vk::WHOLE_SIZE),
-                BINDING_LIGHTS_UNIFORM => (lights, LIGHT_UNIFORM_BYTES),
+                BINDING_LIGHTS_UNIFORM => (lights, LIGHT_UNIFORM_BYTES.min(lights.len())),
                 // BINDING_OBJECTS_UNIFORM, the last of BINDINGS.
-                _ => (objects, OBJECT_UNIFORM_BYTES),
+                _ => (objects, OBJECT_UNIFORM_BYTES.min(objects.len())),
             };
             [vk::DescriptorBufferInfo {
                 buffer: buffer.raw(),
