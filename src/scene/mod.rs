@@ -14,6 +14,7 @@ mod obj;
 mod shapes;
 mod study;
 mod test_table;
+pub mod topology;
 mod validate;
 
 pub use animation::{Animation, CameraKey};
