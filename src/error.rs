@@ -20,11 +20,14 @@ pub enum Error {
         /// What is wrong, naming the key and value.
         message: String,
     },
-    /// A Wavefront OBJ file could not be used.
-    #[error("{}: {message}", .path.display())]
+    /// A mesh file could not be used: a Wavefront OBJ file, one of its MTL material
+    /// libraries, or a PLY file.
+    #[error("{}{}: {message}", .path.display(), line_label(*.line, None))]
     Obj {
-        /// The OBJ file.
+        /// The file at fault.
         path: PathBuf,
+        /// 1-based line of the offending text, when known (text files only).
+        line: Option<usize>,
         /// What is wrong with it.
         message: String,
     },
@@ -178,6 +181,15 @@ impl Error {
             file,
             line: None,
             column: None,
+            message: message.into(),
+        }
+    }
+
+    /// A mesh-file error, at a line where one is known.
+    pub fn mesh(path: impl Into<PathBuf>, line: Option<usize>, message: impl Into<String>) -> Self {
+        Error::Obj {
+            path: path.into(),
+            line,
             message: message.into(),
         }
     }

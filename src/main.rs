@@ -379,6 +379,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     &loaded,
                     &dir,
                     |report| {
+                        print_warnings(report);
                         if explain {
                             print_explain(report)
                         }
@@ -388,10 +389,12 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 return Ok(());
             }
             let scene = scenes.first();
+            let t = Instant::now();
             let scene_data = match scene {
                 Some(p) => Scene::load(p)?,
                 None => Scene::default_scene(),
             };
+            let scene_ms = t.elapsed().as_secs_f64() * 1e3;
             let out = output.unwrap_or_else(|| match scene {
                 Some(p) => PathBuf::from(p.file_stem().unwrap_or_default()).with_extension("png"),
                 None => PathBuf::from("sheen.png"),
@@ -425,7 +428,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             render_one(
                 &renderer,
                 &options,
-                &scene_data,
+                (&scene_data, scene_ms),
                 &out,
                 compare.as_deref(),
                 report.as_deref(),
@@ -443,14 +446,17 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             threads,
             memory,
         } => {
+            let t = Instant::now();
             let scene_data = match &scene {
                 Some(p) => Scene::load(p)?,
                 None => Scene::default_scene(),
             };
+            let scene_load_ms = t.elapsed().as_secs_f64() * 1e3;
             if let Some(r) = &report {
                 check_writable(r)?;
             }
             let options = sheen::bench::BenchOptions {
+                scene_load_ms,
                 frames: frames.max(1),
                 device,
                 validate: RenderOptions::default().validation_enabled(),
@@ -648,12 +654,13 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
     }
 }
 
-/// Renders one scene to `out`, with the optional comparison, report and explanation.
+/// Renders one scene to `out`, with the optional comparison, report and explanation;
+/// `scene_ms` is the time reading the scene file took, part of the report's `load`.
 #[allow(clippy::too_many_arguments)]
 fn render_one(
     renderer: &Renderer,
     options: &RenderOptions,
-    scene_data: &Scene,
+    (scene_data, scene_ms): (&Scene, f64),
     out: &Path,
     compare: Option<&str>,
     report: Option<&Path>,
@@ -662,6 +669,8 @@ fn render_one(
 ) -> Result<()> {
     let format = Format::of(out)?;
     let mut rendered = renderer.render(scene_data, format)?;
+    rendered.report.timings_ms.load += scene_ms;
+    print_warnings(&rendered.report);
     if explain {
         print_explain(&rendered.report);
     }
@@ -695,6 +704,14 @@ fn print_explain(report: &sheen::report::Report) {
             "--explain: the {} backend builds no GPU resources",
             report.backend
         ),
+    }
+    print!("{}", report.notes_text());
+}
+
+/// One `sheen: warning: ` line on standard error per thing loading let through.
+fn print_warnings(report: &sheen::report::Report) {
+    for w in &report.warnings {
+        eprintln!("sheen: warning: {w}");
     }
 }
 

@@ -148,6 +148,8 @@ const _: () = {
 /// What one run of the dispatch made, besides its images.
 struct Run {
     timings: Timings,
+    warnings: Vec<String>,
+    notes: Vec<String>,
     pipelines: Vec<gpu::PipelineInfo>,
     explain: Option<Explain>,
     triangles: usize,
@@ -242,6 +244,8 @@ impl Renderer {
                 triangles: run.triangles,
                 timings_ms: timings,
                 pipelines: run.pipelines,
+                warnings: run.warnings,
+                notes: run.notes,
                 explain: run.explain,
                 error: None,
             },
@@ -294,6 +298,8 @@ impl Renderer {
                 timings.draw = ms(t);
                 Ok(Run {
                     timings,
+                    warnings: Vec::new(),
+                    notes: Vec::new(),
                     pipelines: Vec::new(),
                     explain: None,
                     triangles: 0,
@@ -303,6 +309,7 @@ impl Renderer {
             }
             Engine::Cpu => {
                 let mut p = Prepared::new(&scene, self.options.shading)?;
+                timings.load = p.load_ms;
                 check_cpu_memory(&p)?;
                 let t = Instant::now();
                 match frames {
@@ -317,6 +324,8 @@ impl Renderer {
                 timings.draw = ms(t);
                 Ok(Run {
                     timings,
+                    warnings: std::mem::take(&mut p.warnings),
+                    notes: std::mem::take(&mut p.notes),
                     pipelines: Vec::new(),
                     explain: None,
                     triangles: p.triangle_count(),
@@ -326,6 +335,7 @@ impl Renderer {
             }
             Engine::Gpu(g) => {
                 let mut p = Prepared::new(&scene, self.options.shading)?;
+                timings.load = p.load_ms;
                 let specialize = !self.options.no_specialize;
                 let slots = if frames.is_some() { 2 } else { 1 };
                 let mut gpu_scene = g.prepare(&p, format, specialize, slots)?;
@@ -358,6 +368,8 @@ impl Renderer {
                 }
                 Ok(Run {
                     timings,
+                    warnings: std::mem::take(&mut p.warnings),
+                    notes: std::mem::take(&mut p.notes),
                     pipelines: gpu_scene.plan.pipelines.clone(),
                     explain: Some(Explain::from(&gpu_scene.plan)),
                     triangles: p.triangle_count(),

@@ -10,6 +10,10 @@ use serde::Serialize;
 pub struct Timings {
     /// Instance and device creation (0 for the CPU backend).
     pub setup: f64,
+    /// Reading the scene: the scene file (when `sheen` read one) and every mesh file,
+    /// parsed, checked and resolved into triangles (0 for the analytic backend, which
+    /// reads no mesh).
+    pub load: f64,
     /// Pipeline creation.
     pub pipelines: f64,
     /// Buffer creation and upload through the staging buffer.
@@ -86,6 +90,14 @@ pub struct Report {
     pub timings_ms: Timings,
     /// The pipelines built, with their specialization constants.
     pub pipelines: Vec<PipelineInfo>,
+    /// What loading the meshes let through, one line each (a missing MTL library, an
+    /// unknown material name); also printed as `sheen: warning: ...`.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
+    /// What loading changed or ignored: clamped MTL values, `illum` above 2, MTL keys
+    /// outside the classic model (also under `--explain`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
     /// GPU only: every resource created and what was left out.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub explain: Option<Explain>,
@@ -158,6 +170,20 @@ impl Explain {
                 "pipeline cache: {} ({} bytes valid at start)\n",
                 c.path, c.loaded_bytes
             );
+        }
+        out
+    }
+}
+
+impl Report {
+    /// The `--explain` lines about the scene's files: what loading changed or ignored.
+    pub fn notes_text(&self) -> String {
+        if self.notes.is_empty() {
+            return String::new();
+        }
+        let mut out = "mesh files:\n".to_string();
+        for n in &self.notes {
+            out += &format!("  {n}\n");
         }
         out
     }

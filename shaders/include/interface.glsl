@@ -46,7 +46,8 @@ layout(push_constant, std430) uniform Push {
     vec4 ka;
     vec4 kd;
     vec4 ks;
-    vec4 params;        // x: shininess n; y: SPECULAR_PHONG or SPECULAR_BLINN
+    vec4 params;        // x: shininess n; y: SPECULAR_PHONG or SPECULAR_BLINN; z: 1 for a
+                        // constant colour (MTL illum 0)
 } push;
 
 // Scene-driven specialization (src/gpu/features.rs decides the values). With SPECIALIZED
@@ -62,6 +63,7 @@ layout(constant_id = SPEC_SPECULAR_MODEL) const uint SPECULAR_MODEL = SPECULAR_P
 layout(constant_id = SPEC_ATTENUATION) const bool HAS_ATTENUATION = true;
 layout(constant_id = SPEC_LIGHTS_UNIFORM) const bool LIGHTS_UNIFORM = false;
 layout(constant_id = SPEC_OBJECTS_UNIFORM) const bool OBJECTS_UNIFORM = false;
+layout(constant_id = SPEC_CONSTANT_MATERIAL) const bool HAS_CONSTANT_MATERIAL = true;
 
 // The object being drawn, from whichever binding the pipeline was specialized for.
 Object object_data() {

@@ -11,7 +11,15 @@ struct SurfaceMaterial {
     vec3 ks;
     float shininess;
     uint specular;
+    bool constant;
 };
+
+// Whether the draw's material is a constant colour (MTL illum 0); a specialized pipeline none
+// of whose materials is one folds the test away.
+bool constant_material() {
+    if (SPECIALIZED && !HAS_CONSTANT_MATERIAL) return false;
+    return push.params.z > 0.5;
+}
 
 // The material of the object being drawn: baked, or from the push constants.
 SurfaceMaterial object_material() {
@@ -19,9 +27,10 @@ SurfaceMaterial object_material() {
         return SurfaceMaterial(vec3(MATERIAL_KA_R, MATERIAL_KA_G, MATERIAL_KA_B),
                                vec3(MATERIAL_KD_R, MATERIAL_KD_G, MATERIAL_KD_B),
                                vec3(MATERIAL_KS_R, MATERIAL_KS_G, MATERIAL_KS_B),
-                               MATERIAL_N, uint(push.params.y));
+                               MATERIAL_N, uint(push.params.y), constant_material());
     }
-    return SurfaceMaterial(push.ka.rgb, push.kd.rgb, push.ks.rgb, push.params.x, uint(push.params.y));
+    return SurfaceMaterial(push.ka.rgb, push.kd.rgb, push.ks.rgb, push.params.x, uint(push.params.y),
+                           constant_material());
 }
 
 vec3 normalize_or_zero(vec3 v) {
@@ -98,6 +107,8 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
 // Lights are summed in buffer order (points, directionals, rect samples, tube samples), the
 // order of the Rust mirror's sample list, on both paths.
 vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
+    // A constant colour (MTL illum 0) is K_d, unlit.
+    if (m.constant) return m.kd;
     // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     vec3 i = m.ka * ambient;
     if (SPECIALIZED) {

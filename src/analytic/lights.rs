@@ -191,6 +191,7 @@ mod tests {
             ks: DVec3::splat(ks),
             shininess: 8.0,
             specular: SpecularModel::Phong,
+            constant: false,
         }
     }
 

@@ -51,6 +51,9 @@ pub const SPEC_BAKED_MATERIAL: u32 = 10;
 /// Specialization constant: 1 if the objects are read from their uniform block (at most
 /// `OBJECT_UNIFORM_CAPACITY` of them), 0 for the storage buffer.
 pub const SPEC_OBJECTS_UNIFORM: u32 = 11;
+/// Specialization constant: 1 if any material drawn by the pipeline is a constant colour
+/// (MTL `illum 0`), read from the push constants; 0 folds the test away.
+pub const SPEC_CONSTANT_MATERIAL: u32 = 12;
 /// Point and directional lights whose values can be baked, per kind.
 pub const MAX_BAKED_LIGHTS: u32 = 4;
 /// First constant ID of point light k's baked `I_p` (rgb) and `K_c, K_l, K_q`: six IDs each.
@@ -95,6 +98,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPEC_BAKED_LIGHTS", SPEC_BAKED_LIGHTS),
     ("SPEC_BAKED_MATERIAL", SPEC_BAKED_MATERIAL),
     ("SPEC_OBJECTS_UNIFORM", SPEC_OBJECTS_UNIFORM),
+    ("SPEC_CONSTANT_MATERIAL", SPEC_CONSTANT_MATERIAL),
     ("MAX_BAKED_LIGHTS", MAX_BAKED_LIGHTS),
     ("SPEC_BAKED_POINT", SPEC_BAKED_POINT),
     ("SPEC_BAKED_DIRECTIONAL", SPEC_BAKED_DIRECTIONAL),

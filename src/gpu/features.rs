@@ -139,9 +139,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     o.shading == shading
                         && pipeline_interpolation(o.shading, o.interpolation) == interpolation
                 })
-                .map(|o| o.material)
+                .flat_map(|o| o.parts.iter().map(|part| part.material))
                 .collect();
-            let specular = materials.iter().any(|m| m.ks.max_element() > 0.0);
+            let constant = materials.iter().any(|m| m.constant);
+            let specular = materials
+                .iter()
+                .any(|m| !m.constant && m.ks.max_element() > 0.0);
             let baked_material = bake_material(&materials);
             let model = if materials.iter().all(|m| m.specular == SpecularModel::Phong) {
                 SPECULAR_PHONG
@@ -176,6 +179,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     objects_uniform: u32::from(objects_uniform),
                     baked_lights: u32::from(baked_lights.is_some()),
                     baked_material: u32::from(baked_material.is_some()),
+                    constant_material: u32::from(constant),
                     baked_point: baked_lights.map_or([[0; 6]; MAX_BAKED], |b| b.0),
                     baked_directional: baked_lights.map_or([[0; 3]; MAX_BAKED], |b| b.1),
                     baked_material_values: baked_material.unwrap_or([0; 10]),
@@ -194,6 +198,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     objects_uniform: 0,
                     baked_lights: 0,
                     baked_material: 0,
+                    constant_material: 1,
                     baked_point: [[0; 6]; MAX_BAKED],
                     baked_directional: [[0; 3]; MAX_BAKED],
                     baked_material_values: [0; 10],
@@ -274,5 +279,6 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
         "objects": if s.objects_uniform != 0 { "uniform" } else { "storage" },
         "baked_lights": s.baked_lights != 0,
         "baked_material": s.baked_material != 0,
+        "constant_material": s.constant_material != 0,
     })
 }

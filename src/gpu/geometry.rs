@@ -6,16 +6,18 @@ use super::commands::OneShots;
 use super::context::Device;
 use super::layout::{FlatVertex, SmoothVertex};
 use crate::scene::{Interpolation, Shading};
-use crate::shading::Prepared;
+use crate::shading::{Prepared, PreparedObject};
 use crate::Result;
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 
-/// One indexed draw of one object.
+/// One indexed draw: one part (the triangles under one material) of one object.
 pub(crate) struct Draw {
     pub object: u32,
+    /// The part of the object, an index into `PreparedObject::parts`.
+    pub part: u32,
     pub shading: Shading,
     pub interpolation: Interpolation,
     pub first_index: u32,
@@ -109,14 +111,7 @@ impl Geometry {
                         }
                         local += poly.len;
                     }
-                    g.draws.push(Draw {
-                        object: i as u32,
-                        shading: o.shading,
-                        interpolation: Interpolation::Perspective,
-                        first_index: first,
-                        index_count: g.flat_indices.len() as u32 - first,
-                        vertex_offset: base,
-                    });
+                    g.push_parts(i, o, Interpolation::Perspective, first, base);
                 }
                 Shading::Gouraud | Shading::Phong => {
                     let base = g.smooth.len() as i32;
@@ -132,18 +127,37 @@ impl Geometry {
                                 }),
                         );
                     g.smooth_indices.extend(m.triangles.iter().flatten());
-                    g.draws.push(Draw {
-                        object: i as u32,
-                        shading: o.shading,
-                        interpolation: o.interpolation,
-                        first_index: first,
-                        index_count: g.smooth_indices.len() as u32 - first,
-                        vertex_offset: base,
-                    });
+                    g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
         }
         g
+    }
+
+    /// One draw per part of object `i`, whose indices start at `first` (three per
+    /// triangle, in the mesh's triangle order, in both layouts).
+    fn push_parts(
+        &mut self,
+        i: usize,
+        o: &PreparedObject,
+        interpolation: Interpolation,
+        first: u32,
+        base: i32,
+    ) {
+        for (k, part) in o.parts.iter().enumerate() {
+            if part.triangles.is_empty() {
+                continue;
+            }
+            self.draws.push(Draw {
+                object: i as u32,
+                part: k as u32,
+                shading: o.shading,
+                interpolation,
+                first_index: first + 3 * part.triangles.start,
+                index_count: 3 * (part.triangles.end - part.triangles.start),
+                vertex_offset: base,
+            });
+        }
     }
 
     /// Copies everything through one staging buffer into device-local buffers, or on the

@@ -131,7 +131,7 @@ impl DrawConstants {
                     SpecularModel::Phong => SPECULAR_PHONG,
                     SpecularModel::Blinn => SPECULAR_BLINN,
                 } as f32,
-                0.0,
+                if m.constant { 1.0 } else { 0.0 },
                 0.0,
             ],
         }
@@ -186,6 +186,8 @@ pub(crate) struct Specialization {
     pub baked_lights: u32,
     /// `BAKED_MATERIAL`.
     pub baked_material: u32,
+    /// `HAS_CONSTANT_MATERIAL`.
+    pub constant_material: u32,
     /// `POINTk_IR ..= POINTk_KQ`, as `f32` bits (so that keys compare exactly).
     pub baked_point: [[u32; 6]; MAX_BAKED],
     /// `DIRECTIONALk_IR ..= DIRECTIONALk_IB`, as `f32` bits.

@@ -4,8 +4,9 @@ use super::bindings::{
     BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
     BINDING_OBJECTS_UNIFORM, MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL,
     SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT,
-    SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM, SPEC_POINT_LIGHTS,
-    SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
+    SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM,
+    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
+    SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -211,6 +212,10 @@ impl Pipeline {
             entry(
                 SPEC_BAKED_MATERIAL,
                 offset_of!(Specialization, baked_material),
+            ),
+            entry(
+                SPEC_CONSTANT_MATERIAL,
+                offset_of!(Specialization, constant_material),
             ),
         ];
         // The baked values: consecutive IDs over consecutive u32s.

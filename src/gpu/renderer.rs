@@ -340,7 +340,12 @@ impl GpuRenderer {
                 .objects
                 .iter()
                 .zip(0..)
-                .map(|(o, i)| DrawConstants::new(i, &o.material))
+                .map(|(o, i)| {
+                    o.parts
+                        .iter()
+                        .map(|part| DrawConstants::new(i, &part.material))
+                        .collect()
+                })
                 .collect(),
             pool: PixelPool::default(),
             renderer: self,
@@ -363,8 +368,9 @@ pub struct GpuScene<'r> {
     /// What was built and left out.
     pub plan: Plan,
     next: usize,
-    /// Each object's push constants; materials, like lights, are fixed once prepared.
-    draw_constants: Vec<DrawConstants>,
+    /// The push constants of each object's parts; materials, like lights, are fixed once
+    /// prepared.
+    draw_constants: Vec<Vec<DrawConstants>>,
     pool: PixelPool,
     /// Whether frames record timestamp queries (see [`GpuScene::set_timing`]).
     timing: bool,
@@ -516,7 +522,7 @@ impl GpuScene<'_> {
                         pipelines[index].raw(),
                     )
                 };
-                let constants = &draw_constants[draw.object as usize];
+                let constants = &draw_constants[draw.object as usize][draw.part as usize];
                 // SAFETY: the push range is DrawConstants for both stages.
                 unsafe {
                     raw.cmd_push_constants(

@@ -3,9 +3,12 @@
 //! A [`Mesh`] keeps polygons whole (an OBJ quad stays one polygon) with separate position
 //! and normal indices, as OBJ files have them. [`Mesh::resolve`] picks the vertex normals the
 //! object asks for and fans each polygon into triangles `(v0, vi, vi+1)`; flat shading keeps
-//! the polygon list beside the triangles.
+//! the polygon list beside the triangles. Faces may carry materials of their own (an OBJ's
+//! `usemtl` runs): a resolved mesh keeps them as runs of consecutive polygons and
+//! triangles, so each run is one draw.
 
-use super::{shapes, Normals, Object, Scene};
+use super::mtl::FileMaterial;
+use super::{shapes, Materials, Normals, Object, Scene};
 use crate::{Error, Result};
 use glam::DVec3;
 use std::collections::HashMap;
@@ -25,6 +28,32 @@ pub struct Mesh {
     pub corners: Vec<[u32; 2]>,
     /// Corners per polygon, in order.
     pub arities: Vec<u32>,
+    /// The file materials its faces use (an OBJ's resolved `usemtl` names).
+    pub materials: Vec<FileMaterial>,
+    /// Runs of polygons by material, in polygon order, the first at polygon 0; empty when
+    /// every face takes the object's `material`.
+    pub groups: Vec<FaceGroup>,
+}
+
+/// The polygons from `first_polygon` up to the next group's first (or the end) share one
+/// material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FaceGroup {
+    /// The run's first polygon.
+    pub first_polygon: u32,
+    /// An index into [`Mesh::materials`], or `None` for the object's own `material`.
+    pub material: Option<u32>,
+}
+
+/// Consecutive polygons of a resolved mesh, and their triangles, under one material.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MaterialRun {
+    /// Polygon indices.
+    pub polygons: std::ops::Range<u32>,
+    /// Triangle indices (the polygons' fans).
+    pub triangles: std::ops::Range<u32>,
+    /// An index into [`RenderMesh::materials`], or `None` for the object's own `material`.
+    pub material: Option<u32>,
 }
 
 /// Which source the vertex normals of a resolved mesh came from.
@@ -65,6 +94,11 @@ pub struct RenderMesh {
     pub polygons: Vec<Polygon>,
     /// Vertex indices of every polygon's corners, in order.
     pub polygon_vertices: Vec<u32>,
+    /// The file materials of [`RenderMesh::runs`].
+    pub materials: Vec<FileMaterial>,
+    /// Runs by material covering every polygon, in order; empty when the whole mesh takes
+    /// the object's `material`.
+    pub runs: Vec<MaterialRun>,
 }
 
 /// Newell's method over `len` corners given by `at`, as [`Mesh::newell_normal`] describes.
@@ -167,7 +201,16 @@ impl Mesh {
             NormalSource::Source => None,
         };
         let mut vertex_of = VertexTable::new(self.positions.len());
+        let mut groups = self.groups.iter().peekable();
         for (p, (&n, &o)) in self.arities.iter().zip(&offsets).enumerate() {
+            if let Some(g) = groups.next_if(|g| g.first_polygon as usize == p) {
+                out.close_run(p as u32);
+                out.runs.push(MaterialRun {
+                    polygons: p as u32..p as u32,
+                    triangles: out.triangles.len() as u32..out.triangles.len() as u32,
+                    material: g.material,
+                });
+            }
             let first = out.polygon_vertices.len() as u32;
             let mut centroid = DVec3::ZERO;
             for corner in &self.corners[o..o + n as usize] {
@@ -202,6 +245,8 @@ impl Mesh {
                 len: n,
             });
         }
+        out.close_run(self.arities.len() as u32);
+        out.materials = self.materials.clone();
         out
     }
 
@@ -237,29 +282,111 @@ impl RenderMesh {
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
     }
+
+    /// Ends the last run before polygon `p`.
+    fn close_run(&mut self, p: u32) {
+        let t = self.triangles.len() as u32;
+        if let Some(run) = self.runs.last_mut() {
+            run.polygons.end = p;
+            run.triangles.end = t;
+        }
+    }
+
+    /// The runs by material, or one run of the whole mesh under the object's material.
+    pub fn material_runs(&self) -> Vec<MaterialRun> {
+        if self.runs.is_empty() {
+            vec![MaterialRun {
+                polygons: 0..self.polygons.len() as u32,
+                triangles: 0..self.triangles.len() as u32,
+                material: None,
+            }]
+        } else {
+            self.runs.clone()
+        }
+    }
 }
 
-/// Loads or tessellates object `index` of `scene` and resolves its normals.
-pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<RenderMesh> {
+/// A loaded object mesh and what loading it found.
+#[derive(Clone, Debug, Default)]
+pub struct LoadedMesh {
+    /// The resolved mesh.
+    pub mesh: RenderMesh,
+    /// Things let through that the user should hear of: one line each.
+    pub warnings: Vec<String>,
+    /// What was changed or ignored (clamped values, MTL keys outside the model), for
+    /// `--explain` and the report.
+    pub notes: Vec<String>,
+}
+
+/// The mesh formats a path may name, by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Ply,
+}
+
+fn format_of(mesh: &str) -> Option<Format> {
+    let lower = mesh.to_ascii_lowercase();
+    if lower.ends_with(".ply") {
+        Some(Format::Ply)
+    } else if lower.ends_with(".obj") {
+        Some(Format::Obj)
+    } else {
+        None
+    }
+}
+
+/// Loads or tessellates object `index` of `scene`, resolves its normals and its materials.
+pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<LoadedMesh> {
     let key = |k: &str| format!("object[{index}].{k}");
-    let (mesh, builtin) = match shapes::builtin(&object.mesh, object.subdivisions) {
-        Some(m) => (m, true),
+    let mut loaded = super::obj::Loaded::default();
+    let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
+        Some(m) => {
+            loaded.mesh = m;
+            true
+        }
         None => {
             let path = scene.base_dir.join(&object.mesh);
-            if !path.exists() && !object.mesh.to_ascii_lowercase().ends_with(".obj") {
-                return Err(Error::scene(
-                    scene.file.clone(),
-                    format!(
-                        "{}: {:?} is neither a built-in shape ({}) nor an .obj file",
-                        key("mesh"),
-                        object.mesh,
-                        shapes::NAMES.join(", ")
-                    ),
-                ));
+            let format = match format_of(&object.mesh) {
+                Some(f) => f,
+                // An existing file of another name is read as OBJ, as before PLY support.
+                None if path.exists() => Format::Obj,
+                None => {
+                    return Err(Error::scene(
+                        scene.file.clone(),
+                        format!(
+                            "{}: {:?} is neither a built-in shape ({}) nor an .obj or .ply file",
+                            key("mesh"),
+                            object.mesh,
+                            shapes::NAMES.join(", ")
+                        ),
+                    ))
+                }
+            };
+            match format {
+                Format::Obj => {
+                    loaded = super::obj::load_with_materials(&path, object.materials)?;
+                }
+                Format::Ply => loaded.mesh = super::ply::load(&path)?,
             }
-            (super::obj::load(&path)?, false)
+            false
         }
     };
+    if object.materials == Materials::File && (builtin || loaded.mesh.materials.is_empty()) {
+        let what = if builtin {
+            format!("the built-in \"{}\" has no materials", object.mesh)
+        } else {
+            format!("{} names no material its faces use", object.mesh)
+        };
+        return Err(Error::scene(
+            scene.file.clone(),
+            format!("{}: \"file\" but {what}", key("materials")),
+        ));
+    }
+    let label = |s: &String| format!("object[{index}] ({}): {s}", object.mesh);
+    let warnings = loaded.warnings.iter().map(label).collect();
+    let notes = loaded.notes.iter().map(label).collect();
+    let mesh = loaded.mesh;
     let source = match object.normals {
         Normals::Auto => {
             if mesh.has_normals() {
@@ -273,7 +400,7 @@ pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<
                 return Err(Error::scene(
                     scene.file.clone(),
                     format!(
-                        "{}: \"file\" needs an OBJ mesh, not the built-in \"{}\"",
+                        "{}: \"file\" needs a mesh file, not the built-in \"{}\"",
                         key("normals"),
                         object.mesh
                     ),
@@ -283,7 +410,7 @@ pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<
                 return Err(Error::scene(
                     scene.file.clone(),
                     format!(
-                        "{}: \"file\" but {} has no vn normals on every face",
+                        "{}: \"file\" but {} has no normals on every face (vn in OBJ, nx ny nz in PLY)",
                         key("normals"),
                         object.mesh
                     ),
@@ -306,7 +433,11 @@ pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<
         }
         Normals::Average => NormalSource::Average,
     };
-    Ok(mesh.resolve(source))
+    Ok(LoadedMesh {
+        mesh: mesh.resolve(source),
+        warnings,
+        notes,
+    })
 }
 
 #[cfg(test)]
@@ -336,6 +467,7 @@ mod tests {
                 [4, NO_NORMAL],
             ],
             arities: vec![4, 4],
+            ..Mesh::default()
         }
     }
 
@@ -375,6 +507,7 @@ mod tests {
                 [1, NO_NORMAL],
             ],
             arities: vec![3, 3],
+            ..Mesh::default()
         };
         let r = m.resolve(NormalSource::Average);
         assert!(r.normals.iter().all(|n| (n.length() - 1.0).abs() < 1e-12));

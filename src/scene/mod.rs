@@ -9,8 +9,11 @@ mod camera;
 mod default_scene;
 mod file;
 mod light;
+mod lines;
 mod mesh;
+mod mtl;
 mod obj;
+mod ply;
 mod shapes;
 mod study;
 mod test_table;
@@ -19,8 +22,10 @@ mod validate;
 pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, Projection};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
-pub use mesh::{Mesh, NormalSource, Polygon, RenderMesh};
+pub use mesh::{FaceGroup, LoadedMesh, MaterialRun, Mesh, NormalSource, Polygon, RenderMesh};
+pub use mtl::{parse as parse_mtl, FileMaterial, Illum};
 pub use obj::parse as parse_obj;
+pub use ply::parse as parse_ply;
 pub use study::Study;
 pub use test_table::Thresholds;
 
@@ -265,6 +270,20 @@ pub enum Normals {
     Analytic,
 }
 
+/// Where the materials of a mesh file's faces come from.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Materials {
+    /// The OBJ's MTL material for faces under a `usemtl` that resolves, the object's
+    /// `material` for the rest; a missing library or unknown name is a warning.
+    #[default]
+    Auto,
+    /// As `auto`, but a missing library or unknown name is an error.
+    File,
+    /// The object's `material` for every face; the MTL files are not read.
+    Scene,
+}
+
 /// How vertex outputs are interpolated across a triangle.
 #[derive(
     Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash, PartialOrd, Ord,
@@ -303,7 +322,8 @@ pub enum SpecularModel {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Object {
-    /// "sphere", "plane", "cube", "torus", or a path to a `.obj` file relative to the scene.
+    /// "sphere", "plane", "cube", "torus", or a path to a `.obj` or `.ply` file relative to
+    /// the scene.
     pub mesh: String,
     /// Tessellation level of built-in shapes, 3 ..= 4096.
     #[serde(default = "default_subdivisions")]
@@ -326,9 +346,13 @@ pub struct Object {
     /// Scale, applied first.
     #[serde(default = "one3")]
     pub scale: [f64; 3],
-    /// Reflectivities.
+    /// Reflectivities: of every face, or (see `materials`) of those the file's own
+    /// materials do not cover.
     #[serde(default)]
     pub material: Material,
+    /// Where face materials come from: the OBJ's MTL libraries or `material`.
+    #[serde(default)]
+    pub materials: Materials,
 }
 
 impl Object {
@@ -344,6 +368,7 @@ impl Object {
             rotate_degrees: [0.0; 3],
             scale: one3(),
             material: Material::default(),
+            materials: Materials::default(),
         }
     }
 }
@@ -441,8 +466,9 @@ impl Scene {
         }
     }
 
-    /// Loads (or tessellates) every object's mesh, in scene order.
-    pub fn load_meshes(&self) -> crate::Result<Vec<RenderMesh>> {
+    /// Loads (or tessellates) every object's mesh, in scene order, with what loading each
+    /// found (warnings, notes).
+    pub fn load_meshes(&self) -> crate::Result<Vec<LoadedMesh>> {
         self.objects
             .iter()
             .enumerate()

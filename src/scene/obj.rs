@@ -1,48 +1,273 @@
-//! Wavefront OBJ files through tobj, keeping polygons whole.
+//! Wavefront OBJ files through tobj, keeping polygons whole, with their MTL materials.
+//!
+//! tobj reads the geometry. `mtllib` and `usemtl` lines are taken out of its input by a
+//! line-counting reader (`lines.rs`) and resolved here, so that materials never split the
+//! mesh (a vertex shared by two materials stays one vertex, and averaged normals do not
+//! change with the materials) and every missing library or unknown name has its line.
 
-use super::mesh::{Mesh, NO_NORMAL};
+use super::lines::{Counted, Line};
+use super::mesh::{FaceGroup, Mesh, NO_NORMAL};
+use super::mtl::{self, FileMaterial};
 use super::validate::MAX_COORD;
+use super::Materials;
 use crate::{Error, Result};
 use glam::DVec3;
+use std::collections::HashMap;
 use std::path::Path;
 
-/// The largest OBJ file sheen reads. tobj keeps the whole file's numbers in memory and the
-/// mesh and its triangles take a few times that again, so the bound keeps a stray multi-GB
-/// file from exhausting memory; 512 MiB is about 20 million triangles.
+/// The largest OBJ (or PLY) file sheen reads. tobj keeps the whole file's numbers in memory
+/// and the mesh and its triangles take a few times that again, so the bound keeps a stray
+/// multi-GB file from exhausting memory; 512 MiB is about 20 million triangles.
 pub const MAX_OBJ_BYTES: u64 = 512 << 20;
 
-/// Loads every object and group of the file into one mesh.
-pub fn load(path: &Path) -> Result<Mesh> {
+/// What the file says about materials, before any library is read.
+#[derive(Clone, Debug, Default)]
+pub(super) struct MaterialRefs {
+    /// `mtllib` lines: line number and the rest of the line.
+    pub libraries: Vec<(usize, String)>,
+    /// `usemtl` lines: line number, material name, first polygon under it.
+    pub uses: Vec<(usize, String, u32)>,
+}
+
+/// A mesh with its materials resolved, and what the user should hear about them.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Loaded {
+    pub mesh: Mesh,
+    /// Missing libraries and unknown names that `materials = "auto"` let through.
+    pub warnings: Vec<String>,
+    /// Values sheen changed or ignored (for `--explain` and the report).
+    pub notes: Vec<String>,
+}
+
+/// Opens `path` after checking its size against [`MAX_OBJ_BYTES`].
+pub(super) fn open_bounded(path: &Path) -> Result<std::fs::File> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     if len > MAX_OBJ_BYTES {
-        return Err(Error::Obj {
-            path: path.to_path_buf(),
-            message: format!(
+        return Err(Error::mesh(
+            path,
+            None,
+            format!(
                 "{len} bytes is larger than the {} MiB sheen reads; decimate or split the mesh",
                 MAX_OBJ_BYTES >> 20
             ),
-        });
+        ));
     }
-    let mut reader = std::io::BufReader::new(file);
-    parse(&mut reader, path)
+    Ok(file)
 }
 
-/// Parses OBJ text from `reader`; `path` names it in errors.
+/// Loads every object and group of the file into one mesh, with its materials as `mode`
+/// asks.
+pub(super) fn load_with_materials(path: &Path, mode: Materials) -> Result<Loaded> {
+    let mut reader = std::io::BufReader::new(open_bounded(path)?);
+    let (mut mesh, refs) = parse_with_refs(&mut reader, path)?;
+    if mode == Materials::Scene {
+        return Ok(Loaded {
+            mesh,
+            ..Loaded::default()
+        });
+    }
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut out = Loaded::default();
+    resolve_materials(&mut mesh, &refs, path, mode, &mut out, |file| {
+        mtl::load(&dir.join(file))
+    })?;
+    out.mesh = mesh;
+    Ok(out)
+}
+
+/// The library files of one `mtllib` line: the whole rest of the line if that names a file
+/// beside the OBJ (names may hold spaces), else each word (the spec's list of names).
+fn library_names(dir: &Path, rest: &str) -> Vec<String> {
+    if dir.join(rest).is_file() || !rest.contains(char::is_whitespace) {
+        vec![rest.to_string()]
+    } else {
+        rest.split_whitespace().map(str::to_string).collect()
+    }
+}
+
+/// Reads the libraries of `refs` with `read` and gives `mesh` its face groups.
+pub(super) fn resolve_materials(
+    mesh: &mut Mesh,
+    refs: &MaterialRefs,
+    path: &Path,
+    mode: Materials,
+    out: &mut Loaded,
+    read: impl Fn(&str) -> Result<Vec<FileMaterial>>,
+) -> Result<()> {
+    let strict = mode == Materials::File;
+    let here = |line: usize| format!("{}:{line}", path.display());
+    if strict && refs.libraries.is_empty() {
+        return Err(Error::mesh(
+            path,
+            None,
+            "names no mtllib, and `materials = \"file\"` asks for its materials",
+        ));
+    }
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut library: Vec<FileMaterial> = Vec::new();
+    let mut read_names: Vec<String> = Vec::new();
+    for (line, rest) in &refs.libraries {
+        for name in library_names(dir, rest) {
+            match read(&name) {
+                Ok(materials) => {
+                    read_names.push(name);
+                    for m in materials {
+                        if !library.iter().any(|l| l.name == m.name) {
+                            library.push(m);
+                        }
+                    }
+                }
+                Err(Error::Io { path: p, error }) => {
+                    let message = format!("mtllib {name:?}: cannot read {} ({error})", p.display());
+                    if strict {
+                        return Err(Error::mesh(path, Some(*line), message));
+                    }
+                    out.warnings.push(format!(
+                        "{}: {message}; its faces use the object's material",
+                        here(*line)
+                    ));
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+    let mut used: Vec<FileMaterial> = Vec::new();
+    let mut index_of: HashMap<&str, u32> = HashMap::new();
+    let mut unknown: Vec<&str> = Vec::new();
+    let mut groups: Vec<FaceGroup> = Vec::new();
+    for (line, name, first) in &refs.uses {
+        let material = match index_of.get(name.as_str()) {
+            Some(&i) => Some(i),
+            None => match library.iter().find(|m| m.name == *name) {
+                Some(m) => {
+                    let i = used.len() as u32;
+                    used.push(m.clone());
+                    index_of.insert(name, i);
+                    Some(i)
+                }
+                None => {
+                    let message = format!(
+                        "usemtl {name:?}: no such material in {}",
+                        if read_names.is_empty() {
+                            "any library read".to_string()
+                        } else {
+                            read_names.join(", ")
+                        }
+                    );
+                    if strict {
+                        return Err(Error::mesh(path, Some(*line), message));
+                    }
+                    if !unknown.contains(&name.as_str()) {
+                        unknown.push(name);
+                        out.warnings.push(format!(
+                            "{}: {message}; its faces use the object's material",
+                            here(*line)
+                        ));
+                    }
+                    None
+                }
+            },
+        };
+        // A later group starting at the same polygon replaces an empty one.
+        if groups.last().is_some_and(|g| g.first_polygon == *first) {
+            groups.pop();
+        }
+        if groups.last().is_none_or(|g| g.material != material) {
+            groups.push(FaceGroup {
+                first_polygon: *first,
+                material,
+            });
+        }
+    }
+    groups.retain(|g| (g.first_polygon as usize) < mesh.polygon_count());
+    if groups.iter().all(|g| g.material.is_none()) {
+        groups.clear();
+    } else if groups.first().is_some_and(|g| g.first_polygon > 0) {
+        groups.insert(
+            0,
+            FaceGroup {
+                first_polygon: 0,
+                material: None,
+            },
+        );
+    }
+    for m in &used {
+        out.notes.extend(m.notes.iter().cloned());
+        if !m.ignored.is_empty() {
+            out.notes.push(format!(
+                "material {:?}: ignored (outside the classic model): {}",
+                m.name,
+                m.ignored.join(", ")
+            ));
+        }
+    }
+    mesh.materials = used;
+    mesh.groups = groups;
+    Ok(())
+}
+
+/// Parses OBJ text from `reader`, ignoring materials; `path` names it in errors.
 pub fn parse(reader: &mut impl std::io::BufRead, path: &Path) -> Result<Mesh> {
-    let fail = |message: String| Error::Obj {
-        path: path.to_path_buf(),
-        message,
-    };
+    parse_with_refs(reader, path).map(|(mesh, _)| mesh)
+}
+
+/// The rest of a line after its first word (`mtllib`, `usemtl`), trimmed.
+fn rest_of(text: &str, keyword: &str) -> String {
+    text.trim_start()[keyword.len()..].trim().to_string()
+}
+
+/// Parses OBJ text and notes its `mtllib` and `usemtl` lines.
+pub(super) fn parse_with_refs(
+    reader: &mut impl std::io::BufRead,
+    path: &Path,
+) -> Result<(Mesh, MaterialRefs)> {
+    let fail = |message: String| Error::mesh(path, None, message);
     let options = tobj::LoadOptions {
         single_index: false,
         triangulate: false,
         ..Default::default()
     };
-    // Materials are not part of sheen's model; a missing .mtl must not fail the mesh.
-    let (models, _materials) =
-        tobj::load_obj_buf(reader, &options, |_| Err(tobj::LoadError::OpenFileFailed))
-            .map_err(|e| fail(format!("not a usable OBJ file ({e})")))?;
+    let mut refs = MaterialRefs::default();
+    // Polygons so far: tobj keeps every `f` (or `l`) line of three or more corners, in file
+    // order, and drops shorter ones.
+    let mut polygons = 0u32;
+    let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
+        let mut words = line.text.split_whitespace();
+        match words.next() {
+            Some("f" | "l") if words.by_ref().count() >= 3 => {
+                polygons = polygons.saturating_add(1);
+            }
+            Some("mtllib") => {
+                refs.libraries
+                    .push((line.number, rest_of(line.text, "mtllib")));
+                *line.replace = Some("\n".into());
+            }
+            Some("usemtl") => {
+                let name = rest_of(line.text, "usemtl");
+                // A nameless usemtl goes on to tobj, which refuses it.
+                if !name.is_empty() {
+                    refs.uses.push((line.number, name, polygons));
+                    *line.replace = Some("\n".into());
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    });
+    // tobj never sees an mtllib line, so its material loader is never called.
+    let loaded = tobj::load_obj_buf(&mut lines, &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    });
+    let stopped_at = lines.line();
+    drop(lines);
+    let (models, _materials) = loaded.map_err(|e| {
+        Error::mesh(
+            path,
+            Some(stopped_at),
+            format!("not a usable OBJ file ({e})"),
+        )
+    })?;
     let mut mesh = Mesh::default();
     let mut any_without_normals = false;
     for model in &models {
@@ -129,7 +354,7 @@ pub fn parse(reader: &mut impl std::io::BufRead, path: &Path) -> Result<Mesh> {
             c[1] = NO_NORMAL;
         }
     }
-    Ok(mesh)
+    Ok((mesh, refs))
 }
 
 #[cfg(test)]
@@ -166,7 +391,7 @@ mod tests {
             "\u{0}\u{7f}garbage\nf x y z\n",
         ] {
             let e = parse_str(bad).unwrap_err().to_string();
-            assert!(e.starts_with("m.obj: "), "{bad:?} -> {e}");
+            assert!(e.starts_with("m.obj:"), "{bad:?} -> {e}");
         }
     }
 }

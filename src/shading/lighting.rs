@@ -6,7 +6,7 @@
 //!
 //! `I = K_a I_a + sum_lights f_att(d) I_p (K_d max(N.L, 0) + K_s S)`, clamped per channel.
 
-use crate::scene::{LightSample, SampleKind, SpecularModel};
+use crate::scene::{FileMaterial, Illum, LightSample, SampleKind, SpecularModel};
 use glam::DVec3;
 
 /// A material as the equation uses it.
@@ -22,6 +22,8 @@ pub struct SurfaceMaterial {
     pub shininess: f64,
     /// Phong `(R.V)^n` or Blinn `(N.H)^n`.
     pub specular: SpecularModel,
+    /// A constant colour (MTL `illum 0`): the stored value is `K_d`, unlit.
+    pub constant: bool,
 }
 
 impl From<&crate::scene::Material> for SurfaceMaterial {
@@ -32,7 +34,32 @@ impl From<&crate::scene::Material> for SurfaceMaterial {
             ks: m.ks.into(),
             shininess: m.shininess,
             specular: m.specular,
+            constant: false,
         }
+    }
+}
+
+impl SurfaceMaterial {
+    /// The material of faces under the MTL material `file` in an object whose own material
+    /// is `object`: the file's `Ka`, `Kd`, `Ks` and `Ns` where it sets them, the object's
+    /// values where it does not, and the object's specular model (MTL has no such choice).
+    /// `illum 0` is the constant colour `Kd`; `illum 1` has no specular term.
+    pub fn from_file(file: &FileMaterial, object: &crate::scene::Material) -> Self {
+        let or = |v: Option<[f64; 3]>, d: [f64; 3]| DVec3::from(v.unwrap_or(d));
+        let mut m = SurfaceMaterial {
+            ka: or(file.ka, object.ka),
+            kd: or(file.kd, object.kd),
+            ks: or(file.ks, object.ks),
+            shininess: file.shininess.unwrap_or(object.shininess),
+            specular: object.specular,
+            constant: false,
+        };
+        match file.illum_model() {
+            Illum::Constant => m.constant = true,
+            Illum::Diffuse => m.ks = DVec3::ZERO,
+            Illum::Specular => {}
+        }
+        m
     }
 }
 
@@ -138,6 +165,9 @@ pub fn shade(
     ambient: DVec3,
     lights: &[LightSample],
 ) -> DVec3 {
+    if m.constant {
+        return m.kd;
+    }
     // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     let mut i = m.ka * ambient;
     for light in lights {
@@ -170,6 +200,7 @@ mod tests {
             ks: DVec3::splat(0.5),
             shininess: 2.0,
             specular,
+            constant: false,
         }
     }
 

@@ -18,6 +18,18 @@ use crate::Result;
 use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot};
 use std::sync::Arc;
 
+/// Consecutive triangles (and the polygons they fan) of one object under one material:
+/// one draw on the GPU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// Triangle indices into the mesh.
+    pub triangles: std::ops::Range<u32>,
+    /// Polygon indices into the mesh.
+    pub polygons: std::ops::Range<u32>,
+    /// Their material.
+    pub material: SurfaceMaterial,
+}
+
 /// One object ready to draw.
 #[derive(Clone, Debug)]
 pub struct PreparedObject {
@@ -31,8 +43,11 @@ pub struct PreparedObject {
     pub model: DMat4,
     /// Inverse transpose of the model's 3x3 part, for normals.
     pub normal_matrix: DMat3,
-    /// Reflectivities.
+    /// The object's own reflectivities (`[object.material]`).
     pub material: SurfaceMaterial,
+    /// Its triangles by material, in order, covering the mesh: one part under `material`
+    /// unless the mesh file's faces have materials of their own.
+    pub parts: Vec<Part>,
     /// Technique.
     pub shading: Shading,
     /// Interpolation of vertex outputs.
@@ -62,28 +77,58 @@ pub struct Prepared {
     pub objects: Vec<PreparedObject>,
     /// The scene's lights, kept to re-expand them when the camera moves.
     pub scene_lights: Vec<Light>,
+    /// What loading the meshes let through (a missing MTL library, an unknown material):
+    /// one line each, for the user to hear.
+    pub warnings: Vec<String>,
+    /// What loading changed or ignored (clamped MTL values, keys outside the model).
+    pub notes: Vec<String>,
+    /// Milliseconds spent loading and resolving the meshes.
+    pub load_ms: f64,
 }
 
 impl Prepared {
     /// Resolves `scene` (loading its meshes); `shading` overrides every object's technique.
     pub fn new(scene: &Scene, shading: Option<Shading>) -> Result<Self> {
+        let t = std::time::Instant::now();
         scene.validate()?;
         let camera = CameraFrame::new(&scene.camera, scene.output.width, scene.output.height);
         let meshes = scene.load_meshes()?;
+        let mut warnings = Vec::new();
+        let mut notes = Vec::new();
         let objects = scene
             .objects
             .iter()
             .zip(meshes)
-            .map(|(o, mesh)| {
+            .map(|(o, loaded)| {
+                warnings.extend(loaded.warnings);
+                notes.extend(loaded.notes);
+                let mesh = loaded.mesh;
                 let world = model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
                 let model = relative_to(world, camera.eye);
+                let material = SurfaceMaterial::from(&o.material);
+                let parts = mesh
+                    .material_runs()
+                    .into_iter()
+                    .filter(|r| !r.triangles.is_empty() || mesh.runs.is_empty())
+                    .map(|r| Part {
+                        triangles: r.triangles,
+                        polygons: r.polygons,
+                        material: match r.material {
+                            Some(i) => {
+                                SurfaceMaterial::from_file(&mesh.materials[i as usize], &o.material)
+                            }
+                            None => material,
+                        },
+                    })
+                    .collect();
                 PreparedObject {
                     mesh: Arc::new(mesh),
                     mesh_name: o.mesh.clone(),
                     world,
                     normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
                     model,
-                    material: SurfaceMaterial::from(&o.material),
+                    material,
+                    parts,
                     shading: shading.unwrap_or(o.shading),
                     interpolation: o.interpolation,
                 }
@@ -100,6 +145,9 @@ impl Prepared {
             camera,
             objects,
             scene_lights: scene.lights.clone(),
+            warnings,
+            notes,
+            load_ms: t.elapsed().as_secs_f64() * 1e3,
         })
     }
 

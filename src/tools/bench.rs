@@ -29,6 +29,8 @@ pub struct BenchOptions {
     pub device: Option<String>,
     /// The memory path (`--memory`).
     pub memory: MemoryPath,
+    /// Milliseconds the caller spent reading the scene file, counted in `load_ms`.
+    pub scene_load_ms: f64,
 }
 
 impl Default for BenchOptions {
@@ -39,6 +41,7 @@ impl Default for BenchOptions {
             validate: false,
             device: None,
             memory: MemoryPath::Auto,
+            scene_load_ms: 0.0,
         }
     }
 }
@@ -98,6 +101,9 @@ pub struct BenchReport {
     pub frames: usize,
     /// Instance and device creation.
     pub setup_ms: f64,
+    /// Reading the scene: the scene file and every mesh file, parsed, checked and resolved
+    /// into triangles (the report's `timings_ms.load`).
+    pub load_ms: f64,
     /// From `main` to the first PNG written to disk (specialized pipelines, cold cache).
     pub first_image_ms: f64,
     /// Specialized: see [`BenchBlock::frame_ms_median`].
@@ -210,6 +216,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     let renderer = GpuRenderer::new(&o.context_options())?;
     let setup_ms = ms(t);
     let p = Prepared::new(scene, None)?;
+    let load_ms = o.scene_load_ms + p.load_ms;
 
     // Specialized, cold: the first image, written to disk as a user would.
     let mut spec = renderer.prepare(&p, Format::Png, true, 1)?;
@@ -282,6 +289,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         triangles: p.triangle_count(),
         frames: o.frames,
         setup_ms,
+        load_ms,
         first_image_ms,
         frame_ms_median: specialized.frame_ms_median,
         gpu_ms_median: specialized.gpu_ms_median,
@@ -379,8 +387,9 @@ impl BenchReport {
             String::new(),
         );
         out += &format!(
-            "setup {:.1} ms | first image {:.1} ms after start | throughput with encoding: {:.1} fps one at a time, {:.1} fps with 2 frames in flight ({:.2}x)\n",
+            "setup {:.1} ms | load {:.1} ms | first image {:.1} ms after start | throughput with encoding: {:.1} fps one at a time, {:.1} fps with 2 frames in flight ({:.2}x)\n",
             self.setup_ms,
+            self.load_ms,
             self.first_image_ms,
             self.fps_one_at_a_time,
             self.fps_batch,

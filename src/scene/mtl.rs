@@ -1,0 +1,259 @@
+//! Wavefront MTL material libraries through tobj, read as the classic model sees them.
+//!
+//! An MTL material *is* the classic illumination model: `Ka`, `Kd`, `Ks`, `Ns` and `illum`
+//! 0 (a constant colour), 1 (ambient and diffuse) or 2 (and specular). Everything else an
+//! MTL file can say (`d`, `Tr`, `Ke`, `Ni`, texture maps, PBR extensions) is outside the
+//! model: it is kept by name so `--explain` can list it as ignored, and does not change
+//! the image.
+
+use super::lines::{Counted, Line};
+use crate::{Error, Result};
+use std::io::BufRead;
+use std::path::Path;
+
+/// The largest MTL file sheen reads: material libraries are a few kilobytes; the bound only
+/// keeps a stray file from exhausting memory.
+pub const MAX_MTL_BYTES: u64 = 16 << 20;
+
+/// One `newmtl` entry, with only what the classic model uses. `None` where the file does not
+/// set the key: the object's own `material` fills it.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FileMaterial {
+    /// The name after `newmtl`.
+    pub name: String,
+    /// `Ka`, clamped to 0 ..= 1.
+    pub ka: Option<[f64; 3]>,
+    /// `Kd`, clamped to 0 ..= 1.
+    pub kd: Option<[f64; 3]>,
+    /// `Ks`, clamped to 0 ..= 1.
+    pub ks: Option<[f64; 3]>,
+    /// `Ns`, at least 0.
+    pub shininess: Option<f64>,
+    /// `illum`.
+    pub illum: Option<u8>,
+    /// What sheen did to the values as written: clamping, `illum` above 2.
+    pub notes: Vec<String>,
+    /// Keys present that the classic model has no use for (sorted, each once).
+    pub ignored: Vec<String>,
+}
+
+/// How a material's `illum` maps onto the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Illum {
+    /// `illum 0`: the colour `Kd`, no lighting.
+    Constant,
+    /// `illum 1`: ambient and diffuse, no specular term.
+    Diffuse,
+    /// `illum 2` (and above, and absent): the whole equation as written.
+    Specular,
+}
+
+impl FileMaterial {
+    /// The illumination model: 0 constant, 1 no specular, 2 and above (and none) as written.
+    pub fn illum_model(&self) -> Illum {
+        match self.illum {
+            Some(0) => Illum::Constant,
+            Some(1) => Illum::Diffuse,
+            _ => Illum::Specular,
+        }
+    }
+}
+
+/// Reads the MTL library at `path`.
+pub fn load(path: &Path) -> Result<Vec<FileMaterial>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    if len > MAX_MTL_BYTES {
+        return Err(Error::mesh(
+            path,
+            None,
+            format!(
+                "{len} bytes is larger than the {} MiB sheen reads for a material library",
+                MAX_MTL_BYTES >> 20
+            ),
+        ));
+    }
+    parse(&mut std::io::BufReader::new(file), path)
+}
+
+/// Parses MTL text from `reader`; `path` names it in errors.
+pub fn parse(reader: &mut impl BufRead, path: &Path) -> Result<Vec<FileMaterial>> {
+    // Where each material starts, for errors in its values.
+    let mut starts: Vec<(String, usize)> = Vec::new();
+    // Lines tobj cannot take are mended or refused here first: a colour with one value
+    // (the spec's shorthand for three equal ones) would panic in tobj, and one with two is
+    // no colour at all.
+    let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
+        let mut words = line.text.split_whitespace();
+        let key = words.next().unwrap_or("");
+        if key == "newmtl" {
+            starts.push((line.text.trim()[6..].trim().to_string(), line.number));
+        }
+        if !matches!(key, "Ka" | "Kd" | "Ks" | "Ke") {
+            return Ok(());
+        }
+        let values: Vec<&str> = words.collect();
+        match values.len() {
+            1 => {
+                let v = values[0];
+                *line.replace = Some(format!("{key} {v} {v} {v}\n"));
+                Ok(())
+            }
+            2 => Err(format!("{key} has two values; a colour has one or three")),
+            _ => Ok(()),
+        }
+    });
+    let loaded = tobj::load_mtl_buf(&mut lines);
+    let refused = lines.refused();
+    let stopped_at = lines.line();
+    drop(lines);
+    if let Some((line, message)) = refused {
+        return Err(Error::mesh(path, Some(line), message));
+    }
+    let (materials, _) = loaded.map_err(|e| {
+        Error::mesh(
+            path,
+            Some(stopped_at),
+            format!("not a usable MTL file ({e}); `materials = \"scene\"` ignores it"),
+        )
+    })?;
+    materials
+        .into_iter()
+        .map(|m| {
+            let line = starts.iter().find(|(n, _)| *n == m.name).map(|s| s.1);
+            convert(m, path, line)
+        })
+        .collect()
+}
+
+/// The classic part of a tobj material, checked; `line` is its `newmtl` line.
+fn convert(m: tobj::Material, path: &Path, line: Option<usize>) -> Result<FileMaterial> {
+    let mut out = FileMaterial {
+        name: m.name.clone(),
+        illum: m.illumination_model,
+        ..FileMaterial::default()
+    };
+    let name = &m.name;
+    let fail = |message: String| Error::mesh(path, line, format!("material {name:?}: {message}"));
+    for (key, value, slot) in [
+        ("Ka", m.ambient, &mut out.ka),
+        ("Kd", m.diffuse, &mut out.kd),
+        ("Ks", m.specular, &mut out.ks),
+    ] {
+        let Some(v) = value else { continue };
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(fail(format!("{key} {v:?} is not finite")));
+        }
+        let clamped = v.map(|x| x.clamp(0.0, 1.0));
+        if clamped != v {
+            out.notes.push(format!(
+                "material {name:?}: {key} {v:?} clamped to {clamped:?} (reflectivities are 0 ..= 1)"
+            ));
+        }
+        *slot = Some(clamped);
+    }
+    if let Some(n) = m.shininess {
+        if !n.is_finite() {
+            return Err(fail(format!("Ns {n} is not finite")));
+        }
+        if n < 0.0 {
+            out.notes
+                .push(format!("material {name:?}: Ns {n} raised to 0"));
+        }
+        out.shininess = Some(n.max(0.0));
+    }
+    if let Some(i) = m.illumination_model {
+        if i > 2 {
+            out.notes.push(format!(
+                "material {name:?}: illum {i} drawn as illum 2 (reflection, refraction and \
+                 transparency are outside the classic model)"
+            ));
+        }
+    }
+    let mut ignored: Vec<String> = Vec::new();
+    for (key, present) in [
+        ("Ke", m.emissive.is_some()),
+        ("d", m.dissolve.is_some()),
+        ("Ni", m.optical_density.is_some()),
+        ("map_Ka", m.ambient_texture.is_some()),
+        ("map_Kd", m.diffuse_texture.is_some()),
+        ("map_Ks", m.specular_texture.is_some()),
+        ("map_Bump", m.normal_texture.is_some()),
+        ("map_Ns", m.shininess_texture.is_some()),
+        ("map_d", m.dissolve_texture.is_some()),
+    ] {
+        if present {
+            ignored.push(key.to_string());
+        }
+    }
+    ignored.extend(m.unknown_param.keys().cloned());
+    ignored.sort();
+    ignored.dedup();
+    out.ignored = ignored;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_str(s: &str) -> Result<Vec<FileMaterial>> {
+        parse(&mut s.as_bytes(), Path::new("m.mtl"))
+    }
+
+    #[test]
+    fn classic_keys_map_and_the_rest_is_listed() {
+        let m = parse_str(
+            "newmtl a\nKa 0.1 0.2 0.3\nKd 0.4 0.5 0.6\nKs 0.7 0.8 0.9\nNs 12\nillum 2\nd 0.5\n\
+             Tr 0.5\nmap_Kd a.png\nKe 1 1 1\nPr 0.3\n\nnewmtl b\nKd 0.25\nillum 0\n",
+        )
+        .unwrap();
+        assert_eq!(m.len(), 2);
+        assert_eq!(m[0].ka, Some([0.1, 0.2, 0.3]));
+        assert_eq!(m[0].kd, Some([0.4, 0.5, 0.6]));
+        assert_eq!(m[0].ks, Some([0.7, 0.8, 0.9]));
+        assert_eq!(m[0].shininess, Some(12.0));
+        assert_eq!(m[0].illum_model(), Illum::Specular);
+        assert_eq!(m[0].ignored, ["Ke", "Pr", "Tr", "d", "map_Kd"]);
+        // One value is the spec's shorthand for three.
+        assert_eq!(m[1].kd, Some([0.25; 3]));
+        assert_eq!(m[1].ka, None);
+        assert_eq!(m[1].illum_model(), Illum::Constant);
+    }
+
+    #[test]
+    fn illum_modes() {
+        let m = parse_str("newmtl a\nillum 1\nnewmtl b\nillum 7\nnewmtl c\n").unwrap();
+        assert_eq!(m[0].illum_model(), Illum::Diffuse);
+        assert_eq!(m[1].illum_model(), Illum::Specular);
+        assert!(
+            m[1].notes[0].contains("illum 7 drawn as illum 2"),
+            "{:?}",
+            m[1].notes
+        );
+        assert_eq!(m[2].illum_model(), Illum::Specular);
+    }
+
+    #[test]
+    fn out_of_range_values_are_clamped_with_a_note() {
+        let m = parse_str("newmtl light\nKa 20 20 20\nNs -3\n").unwrap();
+        assert_eq!(m[0].ka, Some([1.0; 3]));
+        assert_eq!(m[0].shininess, Some(0.0));
+        assert_eq!(m[0].notes.len(), 2);
+    }
+
+    #[test]
+    fn bad_libraries_name_file_and_line() {
+        for (bad, line) in [
+            ("newmtl a\nKd 0.5 0.5\n", 2),
+            ("newmtl a\nKd nan 0 0\n", 1),
+            ("newmtl a\n\nNs inf\n", 1),
+            ("newmtl a\nKd x y z\n", 2),
+            ("newmtl a\nillum two\n", 2),
+            ("newmtl\n", 1),
+        ] {
+            let e = parse_str(bad).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("m.mtl:{line}: ")), "{bad:?} -> {e}");
+        }
+    }
+}

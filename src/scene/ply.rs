@@ -1,0 +1,926 @@
+//! PLY meshes (the Stanford polygon format of scanned models): ASCII and binary, little
+//! and big endian, read straight into a [`Mesh`].
+//!
+//! Vertices are the `vertex` element's `x y z` (and `nx ny nz`, as file normals, when all
+//! three are there); polygons are the `face` element's `vertex_indices` (or `vertex_index`)
+//! list, kept whole like OBJ quads. Properties of any type are read and converted; every
+//! other property and element is skipped. Values declared `float` are the `f32` the file
+//! holds in binary and the nearest `f32` to the text in ASCII, so the same mesh in either
+//! encoding is the same mesh.
+//!
+//! The reader is its own (no PLY crate: see docs/robustness.md for the measurement): a
+//! binary file is decoded in place from a 1 MiB buffer, record by record, with no
+//! per-property allocation, at close to the speed of copying it; the counts in the header
+//! are checked against the bytes that follow before anything is reserved, so a header that
+//! lies is an error, not an allocation.
+
+use super::mesh::{Mesh, NO_NORMAL};
+use super::validate::MAX_COORD;
+use crate::{Error, Result};
+use glam::DVec3;
+use std::io::Read;
+use std::path::Path;
+
+/// Corners one face may have.
+pub const MAX_FACE_CORNERS: u64 = 1 << 16;
+/// Bytes the header may take.
+const MAX_HEADER_BYTES: usize = 1 << 20;
+/// Bytes one ASCII line may take.
+const MAX_LINE_BYTES: usize = 1 << 20;
+/// Elements reserved up front when the length of the input is unknown.
+const UNKNOWN_LENGTH_RESERVE: u64 = 1 << 16;
+
+/// A scalar type of the format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Ty {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    F32,
+    F64,
+}
+
+impl Ty {
+    fn parse(s: &str) -> Option<Ty> {
+        Some(match s {
+            "char" | "int8" => Ty::I8,
+            "uchar" | "uint8" => Ty::U8,
+            "short" | "int16" => Ty::I16,
+            "ushort" | "uint16" => Ty::U16,
+            "int" | "int32" => Ty::I32,
+            "uint" | "uint32" => Ty::U32,
+            "float" | "float32" => Ty::F32,
+            "double" | "float64" => Ty::F64,
+            _ => return None,
+        })
+    }
+
+    fn size(self) -> usize {
+        match self {
+            Ty::I8 | Ty::U8 => 1,
+            Ty::I16 | Ty::U16 => 2,
+            Ty::I32 | Ty::U32 | Ty::F32 => 4,
+            Ty::F64 => 8,
+        }
+    }
+
+    fn integral(self) -> bool {
+        !matches!(self, Ty::F32 | Ty::F64)
+    }
+
+    /// The value at the start of `b` (at least `size` bytes).
+    #[inline]
+    fn read(self, b: &[u8], big: bool) -> f64 {
+        macro_rules! get {
+            ($t:ty, $n:expr) => {{
+                let a: [u8; $n] = b[..$n].try_into().expect("invariant: size checked");
+                if big {
+                    <$t>::from_be_bytes(a)
+                } else {
+                    <$t>::from_le_bytes(a)
+                }
+            }};
+        }
+        match self {
+            Ty::I8 => f64::from(b[0] as i8),
+            Ty::U8 => f64::from(b[0]),
+            Ty::I16 => f64::from(get!(i16, 2)),
+            Ty::U16 => f64::from(get!(u16, 2)),
+            Ty::I32 => f64::from(get!(i32, 4)),
+            Ty::U32 => f64::from(get!(u32, 4)),
+            Ty::F32 => f64::from(get!(f32, 4)),
+            Ty::F64 => get!(f64, 8),
+        }
+    }
+
+    /// An integral value (count or index) at the start of `b`.
+    #[inline]
+    fn read_int(self, b: &[u8], big: bool) -> i64 {
+        self.read(b, big) as i64
+    }
+
+    /// The value of an ASCII token, as the type holds it.
+    fn parse_token(self, t: &str) -> std::result::Result<f64, String> {
+        let bad = || format!("{t:?} is not a {}", self.name());
+        if self.integral() {
+            let v: i64 = t.parse().map_err(|_| bad())?;
+            let (lo, hi) = match self {
+                Ty::I8 => (i8::MIN as i64, i8::MAX as i64),
+                Ty::U8 => (0, u8::MAX as i64),
+                Ty::I16 => (i16::MIN as i64, i16::MAX as i64),
+                Ty::U16 => (0, u16::MAX as i64),
+                Ty::I32 => (i32::MIN as i64, i32::MAX as i64),
+                _ => (0, u32::MAX as i64),
+            };
+            if !(lo..=hi).contains(&v) {
+                return Err(format!("{v} is out of range for {}", self.name()));
+            }
+            Ok(v as f64)
+        } else if self == Ty::F32 {
+            t.parse::<f32>().map(f64::from).map_err(|_| bad())
+        } else {
+            t.parse::<f64>().map_err(|_| bad())
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Ty::I8 => "char",
+            Ty::U8 => "uchar",
+            Ty::I16 => "short",
+            Ty::U16 => "ushort",
+            Ty::I32 => "int",
+            Ty::U32 => "uint",
+            Ty::F32 => "float",
+            Ty::F64 => "double",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Scalar(Ty),
+    /// Count type, item type.
+    List(Ty, Ty),
+}
+
+#[derive(Clone, Debug)]
+struct Property {
+    name: String,
+    kind: Kind,
+}
+
+#[derive(Clone, Debug)]
+struct Element {
+    name: String,
+    count: u64,
+    properties: Vec<Property>,
+    /// Header line that declared it.
+    line: usize,
+}
+
+impl Element {
+    /// The fewest bytes one binary record takes (lists empty).
+    fn min_record_bytes(&self) -> u64 {
+        self.properties
+            .iter()
+            .map(|p| match p.kind {
+                Kind::Scalar(t) | Kind::List(t, _) => t.size() as u64,
+            })
+            .sum()
+    }
+
+    fn scalar(&self, name: &str) -> Option<usize> {
+        self.properties
+            .iter()
+            .position(|p| p.name == name && matches!(p.kind, Kind::Scalar(_)))
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Encoding {
+    Ascii,
+    Binary { big: bool },
+}
+
+struct Header {
+    encoding: Encoding,
+    elements: Vec<Element>,
+    /// Index of the vertex element, and of x, y, z (and nx, ny, nz) in it.
+    vertex: usize,
+    xyz: [usize; 3],
+    normals: Option<[usize; 3]>,
+    /// Index of the face element and of its index list, if there is one.
+    face: Option<(usize, usize)>,
+    lines: usize,
+}
+
+/// The input, buffered by hand so a binary record can be decoded where it lies.
+struct Input<R> {
+    r: R,
+    buf: Vec<u8>,
+    pos: usize,
+    end: usize,
+    /// Bytes consumed so far.
+    offset: u64,
+}
+
+impl<R: Read> Input<R> {
+    fn new(r: R) -> Self {
+        Input {
+            r,
+            buf: vec![0; 1 << 20],
+            pos: 0,
+            end: 0,
+            offset: 0,
+        }
+    }
+
+    fn available(&self) -> &[u8] {
+        &self.buf[self.pos..self.end]
+    }
+
+    /// Makes `n` bytes available, reading more as needed; false if the input ends first.
+    fn ensure(&mut self, n: usize) -> std::io::Result<bool> {
+        if self.end - self.pos >= n {
+            return Ok(true);
+        }
+        self.buf.copy_within(self.pos..self.end, 0);
+        self.end -= self.pos;
+        self.pos = 0;
+        if n > self.buf.len() {
+            self.buf.resize(n.next_power_of_two(), 0);
+        }
+        while self.end < n {
+            let k = match self.r.read(&mut self.buf[self.end..]) {
+                Ok(k) => k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                Err(e) => return Err(e),
+            };
+            if k == 0 {
+                return Ok(false);
+            }
+            self.end += k;
+        }
+        Ok(true)
+    }
+
+    fn advance(&mut self, n: usize) {
+        self.pos += n;
+        self.offset += n as u64;
+    }
+
+    /// The next line without its line ending, or `None` at the end of the input; refuses a
+    /// line longer than `limit`.
+    fn line(&mut self, limit: usize) -> std::result::Result<Option<String>, String> {
+        loop {
+            if let Some(i) = self.available().iter().position(|&b| b == b'\n') {
+                let raw = &self.buf[self.pos..self.pos + i];
+                let text = std::str::from_utf8(raw)
+                    .map_err(|_| "is not text".to_string())?
+                    .trim_end_matches('\r')
+                    .to_string();
+                self.advance(i + 1);
+                return Ok(Some(text));
+            }
+            let have = self.end - self.pos;
+            if have > limit {
+                return Err(format!("is longer than {limit} bytes"));
+            }
+            let more = self.ensure(have + 1).map_err(|e| e.to_string())?;
+            if !more {
+                if have == 0 {
+                    return Ok(None);
+                }
+                let raw = &self.buf[self.pos..self.end];
+                let text = std::str::from_utf8(raw)
+                    .map_err(|_| "is not text".to_string())?
+                    .trim_end_matches('\r')
+                    .to_string();
+                self.advance(have);
+                return Ok(Some(text));
+            }
+        }
+    }
+}
+
+/// Loads the PLY file at `path` (bounded as OBJ files are).
+pub fn load(path: &Path) -> Result<Mesh> {
+    let file = super::obj::open_bounded(path)?;
+    let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    read(file, path, Some(len))
+}
+
+/// Parses PLY data from `reader`; `path` names it in errors.
+pub fn parse(reader: &mut impl Read, path: &Path) -> Result<Mesh> {
+    read(reader, path, None)
+}
+
+fn read(reader: impl Read, path: &Path, len: Option<u64>) -> Result<Mesh> {
+    let mut input = Input::new(reader);
+    let header = header(&mut input, path)?;
+    let remaining = len.map(|l| l.saturating_sub(input.offset));
+    let at_line = |line: usize, message: String| Error::mesh(path, Some(line), message);
+    // Nothing is reserved before the header's counts are known to fit what follows it.
+    for e in &header.elements {
+        let Some(rem) = remaining else { break };
+        let (need, what) = match header.encoding {
+            Encoding::Binary { .. } => (e.count.saturating_mul(e.min_record_bytes()), "bytes"),
+            // An ASCII record is at least one character and a separator per property.
+            Encoding::Ascii => (
+                e.count.saturating_mul(2 * e.properties.len() as u64),
+                "bytes of text",
+            ),
+        };
+        if need > rem {
+            return Err(at_line(
+                e.line,
+                format!(
+                    "the header declares {} {} elements, at least {need} {what}, but only {rem} bytes follow it",
+                    e.count, e.name
+                ),
+            ));
+        }
+    }
+    let vertices = &header.elements[header.vertex];
+    let reserve =
+        |count: u64| count.min(UNKNOWN_LENGTH_RESERVE.max(remaining.unwrap_or(0) / 4)) as usize;
+    let mut mesh = Mesh::default();
+    mesh.positions.reserve(reserve(vertices.count));
+    if header.normals.is_some() {
+        mesh.normals.reserve(reserve(vertices.count));
+    }
+    if let Some((f, _)) = header.face {
+        mesh.arities.reserve(reserve(header.elements[f].count));
+        mesh.corners
+            .reserve(reserve(header.elements[f].count.saturating_mul(3)));
+    }
+    let mut reader = Reader {
+        input,
+        path,
+        header: &header,
+        line: header.lines,
+        mesh,
+    };
+    for (i, e) in header.elements.iter().enumerate() {
+        reader.element(i, e)?;
+    }
+    reader.trailing()?;
+    let mesh = reader.mesh;
+    if mesh.arities.is_empty() {
+        return Err(Error::mesh(path, None, "has no faces"));
+    }
+    Ok(mesh)
+}
+
+fn header<R: Read>(input: &mut Input<R>, path: &Path) -> Result<Header> {
+    let mut line_no = 0usize;
+    let mut encoding = None;
+    let mut elements: Vec<Element> = Vec::new();
+    let fail = |line: usize, m: String| Error::mesh(path, Some(line), m);
+    loop {
+        if input.offset as usize > MAX_HEADER_BYTES {
+            return Err(fail(
+                line_no,
+                format!("the header is longer than {MAX_HEADER_BYTES} bytes"),
+            ));
+        }
+        let text = match input.line(MAX_HEADER_BYTES) {
+            Ok(Some(t)) => t,
+            Ok(None) => {
+                return Err(fail(
+                    line_no.max(1),
+                    if line_no == 0 {
+                        "is empty, not a PLY file".into()
+                    } else {
+                        "the file ends before end_header".into()
+                    },
+                ))
+            }
+            Err(m) => return Err(fail(line_no + 1, format!("header line {m}"))),
+        };
+        line_no += 1;
+        let words: Vec<&str> = text.split_whitespace().collect();
+        if line_no == 1 {
+            if words != ["ply"] {
+                return Err(fail(
+                    1,
+                    "not a PLY file: the first line is not \"ply\"".into(),
+                ));
+            }
+            continue;
+        }
+        match words.first().copied() {
+            Some("format") => {
+                encoding = Some(match words.get(1..) {
+                    Some(["ascii", v]) if is_one(v) => Encoding::Ascii,
+                    Some(["binary_little_endian", v]) if is_one(v) => {
+                        Encoding::Binary { big: false }
+                    }
+                    Some(["binary_big_endian", v]) if is_one(v) => Encoding::Binary { big: true },
+                    _ => {
+                        return Err(fail(
+                            line_no,
+                            format!(
+                                "{text:?}: expected format ascii, binary_little_endian or binary_big_endian, version 1.0"
+                            ),
+                        ))
+                    }
+                });
+            }
+            Some("comment" | "obj_info") | None => {}
+            Some("element") => {
+                let [_, name, count] = words[..] else {
+                    return Err(fail(
+                        line_no,
+                        format!("{text:?}: expected element NAME COUNT"),
+                    ));
+                };
+                let count: u64 = count.parse().map_err(|_| {
+                    fail(
+                        line_no,
+                        format!("element {name}: count {count:?} is not a whole number"),
+                    )
+                })?;
+                if count > u64::from(u32::MAX) {
+                    return Err(fail(
+                        line_no,
+                        format!(
+                            "element {name}: {count} is more than sheen indexes ({})",
+                            u32::MAX
+                        ),
+                    ));
+                }
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    properties: Vec::new(),
+                    line: line_no,
+                });
+            }
+            Some("property") => {
+                let Some(element) = elements.last_mut() else {
+                    return Err(fail(line_no, "a property before any element".into()));
+                };
+                let ty = |s: &str| {
+                    Ty::parse(s).ok_or_else(|| fail(line_no, format!("{s:?} is not a PLY type")))
+                };
+                let (name, kind) = match words[1..] {
+                    ["list", count, item, name] => {
+                        let (count, item) = (ty(count)?, ty(item)?);
+                        if !count.integral() {
+                            return Err(fail(
+                                line_no,
+                                format!("list {name}: its count type {} is not an integer type", count.name()),
+                            ));
+                        }
+                        (name, Kind::List(count, item))
+                    }
+                    [t, name] if t != "list" => (name, Kind::Scalar(ty(t)?)),
+                    _ => {
+                        return Err(fail(
+                            line_no,
+                            format!("{text:?}: expected property TYPE NAME or property list COUNT_TYPE ITEM_TYPE NAME"),
+                        ))
+                    }
+                };
+                element.properties.push(Property {
+                    name: name.to_string(),
+                    kind,
+                });
+            }
+            Some("end_header") => break,
+            Some(other) => {
+                return Err(fail(
+                    line_no,
+                    format!("{other:?} is not a PLY header keyword"),
+                ));
+            }
+        }
+    }
+    let encoding = encoding.ok_or_else(|| fail(2, "the header has no format line".into()))?;
+    let vertex = elements
+        .iter()
+        .position(|e| e.name == "vertex")
+        .ok_or_else(|| fail(line_no, "the header declares no vertex element".into()))?;
+    let v = &elements[vertex];
+    let find = |names: [&str; 3]| -> Option<[usize; 3]> {
+        Some([
+            v.scalar(names[0])?,
+            v.scalar(names[1])?,
+            v.scalar(names[2])?,
+        ])
+    };
+    let xyz = find(["x", "y", "z"]).ok_or_else(|| {
+        fail(
+            v.line,
+            "the vertex element has no x, y and z properties".into(),
+        )
+    })?;
+    let normals = find(["nx", "ny", "nz"]);
+    let face = match elements.iter().position(|e| e.name == "face") {
+        None => None,
+        Some(f) => {
+            let e = &elements[f];
+            let list = e
+                .properties
+                .iter()
+                .position(|p| {
+                    (p.name == "vertex_indices" || p.name == "vertex_index")
+                        && matches!(p.kind, Kind::List(..))
+                })
+                .ok_or_else(|| {
+                    fail(
+                        e.line,
+                        "the face element has no vertex_indices (or vertex_index) list".into(),
+                    )
+                })?;
+            if let Kind::List(_, item) = e.properties[list].kind {
+                if !item.integral() {
+                    return Err(fail(
+                        e.line,
+                        format!(
+                            "face {}: indices of type {} are not integers",
+                            e.properties[list].name,
+                            item.name()
+                        ),
+                    ));
+                }
+            }
+            Some((f, list))
+        }
+    };
+    Ok(Header {
+        encoding,
+        elements,
+        vertex,
+        xyz,
+        normals,
+        face,
+        lines: line_no,
+    })
+}
+
+fn is_one(v: &str) -> bool {
+    v.parse::<f64>() == Ok(1.0)
+}
+
+/// What the element loops share.
+struct Reader<'a, R> {
+    input: Input<R>,
+    path: &'a Path,
+    header: &'a Header,
+    /// The last line read (ASCII).
+    line: usize,
+    mesh: Mesh,
+}
+
+impl<R: Read> Reader<'_, R> {
+    fn fail(&self, message: String) -> Error {
+        match self.header.encoding {
+            Encoding::Ascii => Error::mesh(self.path, Some(self.line), message),
+            Encoding::Binary { .. } => Error::mesh(
+                self.path,
+                None,
+                format!("at byte {}: {message}", self.input.offset),
+            ),
+        }
+    }
+
+    fn io(&self, e: std::io::Error) -> Error {
+        Error::io(self.path, e)
+    }
+
+    fn ends(&self, e: &Element, i: u64) -> Error {
+        self.fail(format!(
+            "the file ends after {i} of the {} {} elements the header declares",
+            e.count, e.name
+        ))
+    }
+
+    fn element(&mut self, index: usize, e: &Element) -> Result<()> {
+        let role = if index == self.header.vertex {
+            Role::Vertex
+        } else if self.header.face.map(|f| f.0) == Some(index) {
+            Role::Face
+        } else {
+            Role::Other
+        };
+        match self.header.encoding {
+            Encoding::Ascii => self.ascii(e, role),
+            Encoding::Binary { big } => {
+                let fixed = e
+                    .properties
+                    .iter()
+                    .all(|p| matches!(p.kind, Kind::Scalar(_)));
+                if fixed {
+                    self.binary_fixed(e, role, big)
+                } else {
+                    self.binary_lists(e, role, big)
+                }
+            }
+        }
+    }
+
+    /// Checks and keeps one vertex.
+    fn vertex(&mut self, p: [f64; 3], n: Option<[f64; 3]>) -> Result<()> {
+        let v = DVec3::from(p);
+        let i = self.mesh.positions.len() + 1;
+        if !v.is_finite() {
+            return Err(self.fail(format!("vertex {i} has a non-finite coordinate {p:?}")));
+        }
+        if v.abs().max_element() > MAX_COORD {
+            return Err(self.fail(format!(
+                "vertex {i} has a coordinate beyond ±{MAX_COORD:e}: {p:?}"
+            )));
+        }
+        self.mesh.positions.push(v);
+        if let Some(n) = n {
+            let n = DVec3::from(n);
+            if !n.is_finite() {
+                return Err(self.fail(format!("normal of vertex {i} has a non-finite component")));
+            }
+            self.mesh.normals.push(n);
+        }
+        Ok(())
+    }
+
+    /// Checks one face's corner count before its indices are read.
+    fn corners(&self, n: i64) -> Result<usize> {
+        let f = self.mesh.arities.len() + 1;
+        if n < 3 {
+            return Err(self.fail(format!(
+                "face {f} has {n} vertices; a polygon needs at least 3"
+            )));
+        }
+        if n as u64 > MAX_FACE_CORNERS {
+            return Err(self.fail(format!(
+                "face {f} has {n} vertices; sheen takes at most {MAX_FACE_CORNERS}"
+            )));
+        }
+        Ok(n as usize)
+    }
+
+    /// Checks and keeps one corner of the face being read.
+    #[inline]
+    fn corner(&mut self, index: i64) -> Result<()> {
+        let count = self.header.elements[self.header.vertex].count;
+        if index < 0 || index as u64 >= count {
+            return Err(self.fail(format!(
+                "face {} refers to vertex {index}, beyond the {count} vertices (0 ..= {})",
+                self.mesh.arities.len() + 1,
+                count as i64 - 1
+            )));
+        }
+        let i = index as u32;
+        let normal = if self.header.normals.is_some() {
+            i
+        } else {
+            NO_NORMAL
+        };
+        self.mesh.corners.push([i, normal]);
+        Ok(())
+    }
+
+    /// Binary records of scalars only: decoded where they lie in the buffer.
+    fn binary_fixed(&mut self, e: &Element, role: Role, big: bool) -> Result<()> {
+        let mut offsets = Vec::with_capacity(e.properties.len());
+        let mut stride = 0usize;
+        for p in &e.properties {
+            offsets.push(stride);
+            if let Kind::Scalar(t) = p.kind {
+                stride += t.size();
+            }
+        }
+        let ty = |i: usize| match e.properties[i].kind {
+            Kind::Scalar(t) => t,
+            Kind::List(..) => unreachable!("invariant: fixed records have no lists"),
+        };
+        let h = self.header;
+        let xyz = h.xyz.map(|i| (offsets[i], ty(i)));
+        let nrm = h.normals.map(|n| n.map(|i| (offsets[i], ty(i))));
+        let mut done = 0u64;
+        while done < e.count {
+            if stride == 0 {
+                break;
+            }
+            if !self.input.ensure(stride).map_err(|err| self.io(err))? {
+                return Err(self.ends(e, done));
+            }
+            let fit = (self.input.available().len() / stride) as u64;
+            let k = fit.min(e.count - done) as usize;
+            if role == Role::Vertex {
+                for r in 0..k {
+                    let at = self.input.pos + r * stride;
+                    let rec = &self.input.buf[at..at + stride];
+                    let p = xyz.map(|(o, t)| t.read(&rec[o..], big));
+                    let n = nrm.map(|n| n.map(|(o, t)| t.read(&rec[o..], big)));
+                    self.vertex(p, n)?;
+                }
+            }
+            self.input.advance(k * stride);
+            done += k as u64;
+        }
+        Ok(())
+    }
+
+    /// Binary records with lists: property by property.
+    fn binary_lists(&mut self, e: &Element, role: Role, big: bool) -> Result<()> {
+        let list = self.header.face.map(|f| f.1);
+        let h = self.header;
+        for done in 0..e.count {
+            let mut p = [0.0; 3];
+            let mut n = [0.0; 3];
+            for (pi, prop) in e.properties.iter().enumerate() {
+                match prop.kind {
+                    Kind::Scalar(t) => {
+                        if !self.input.ensure(t.size()).map_err(|err| self.io(err))? {
+                            return Err(self.ends(e, done));
+                        }
+                        if role == Role::Vertex {
+                            let v = t.read(self.input.available(), big);
+                            if let Some(k) = h.xyz.iter().position(|&x| x == pi) {
+                                p[k] = v;
+                            }
+                            if let Some(k) =
+                                h.normals.and_then(|ns| ns.iter().position(|&x| x == pi))
+                            {
+                                n[k] = v;
+                            }
+                        }
+                        self.input.advance(t.size());
+                    }
+                    Kind::List(ct, it) => {
+                        if !self.input.ensure(ct.size()).map_err(|err| self.io(err))? {
+                            return Err(self.ends(e, done));
+                        }
+                        let count = ct.read_int(self.input.available(), big);
+                        let indices = role == Role::Face && list == Some(pi);
+                        let count = if indices {
+                            self.corners(count)?
+                        } else if count < 0 {
+                            return Err(self.fail(format!(
+                                "list {} has a negative length {count}",
+                                prop.name
+                            )));
+                        } else {
+                            count as usize
+                        };
+                        let bytes = count
+                            .checked_mul(it.size())
+                            .filter(|&b| b <= usize::MAX - ct.size())
+                            .ok_or_else(|| self.fail(format!("list {} is too long", prop.name)))?;
+                        self.input.advance(ct.size());
+                        if indices {
+                            if !self.input.ensure(bytes).map_err(|err| self.io(err))? {
+                                return Err(self.ends(e, done));
+                            }
+                            for c in 0..count {
+                                let at = self.input.pos + c * it.size();
+                                let index = it.read_int(&self.input.buf[at..], big);
+                                self.corner(index)?;
+                            }
+                            self.mesh.arities.push(count as u32);
+                            self.input.advance(bytes);
+                        } else {
+                            self.skip(bytes, e, done)?;
+                        }
+                    }
+                }
+            }
+            if role == Role::Vertex {
+                self.vertex(p, h.normals.map(|_| n))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Skips `bytes` of the input without holding them all at once.
+    fn skip(&mut self, mut bytes: usize, e: &Element, done: u64) -> Result<()> {
+        while bytes > 0 {
+            if !self.input.ensure(1).map_err(|err| self.io(err))? {
+                return Err(self.ends(e, done));
+            }
+            let k = self.input.available().len().min(bytes);
+            self.input.advance(k);
+            bytes -= k;
+        }
+        Ok(())
+    }
+
+    /// The next line that is not blank, or `None` at the end.
+    fn next_line(&mut self) -> Result<Option<String>> {
+        loop {
+            let text = self
+                .input
+                .line(MAX_LINE_BYTES)
+                .map_err(|m| Error::mesh(self.path, Some(self.line + 1), format!("line {m}")))?;
+            let Some(text) = text else { return Ok(None) };
+            self.line += 1;
+            if !text.trim().is_empty() {
+                return Ok(Some(text));
+            }
+        }
+    }
+
+    /// ASCII records: one per line.
+    fn ascii(&mut self, e: &Element, role: Role) -> Result<()> {
+        let h = self.header;
+        let list = h.face.map(|f| f.1);
+        for done in 0..e.count {
+            let Some(text) = self.next_line()? else {
+                return Err(self.ends(e, done));
+            };
+            let mut tokens = text.split_ascii_whitespace();
+            let mut p = [0.0; 3];
+            let mut n = [0.0; 3];
+            for (pi, prop) in e.properties.iter().enumerate() {
+                let mut next = |what: &str| -> Result<&str> {
+                    tokens.next().ok_or_else(|| {
+                        self.fail(format!(
+                            "{} {} has fewer values than the header's properties (no {what})",
+                            e.name,
+                            done + 1
+                        ))
+                    })
+                };
+                match prop.kind {
+                    Kind::Scalar(t) => {
+                        let token = next(&prop.name)?;
+                        if role == Role::Vertex {
+                            let v = t
+                                .parse_token(token)
+                                .map_err(|m| self.fail(format!("{}: {m}", prop.name)))?;
+                            if let Some(k) = h.xyz.iter().position(|&x| x == pi) {
+                                p[k] = v;
+                            }
+                            if let Some(k) =
+                                h.normals.and_then(|ns| ns.iter().position(|&x| x == pi))
+                            {
+                                n[k] = v;
+                            }
+                        }
+                    }
+                    Kind::List(ct, it) => {
+                        let token = next(&prop.name)?;
+                        let count = ct
+                            .parse_token(token)
+                            .map_err(|m| self.fail(format!("{}: {m}", prop.name)))?
+                            as i64;
+                        let indices = role == Role::Face && list == Some(pi);
+                        if indices {
+                            let count = self.corners(count)?;
+                            for _ in 0..count {
+                                let token = tokens.next().ok_or_else(|| {
+                                    self.fail(format!(
+                                        "face {}: {count} indices declared, fewer given",
+                                        done + 1
+                                    ))
+                                })?;
+                                let index = it
+                                    .parse_token(token)
+                                    .map_err(|m| self.fail(format!("{}: {m}", prop.name)))?;
+                                self.corner(index as i64)?;
+                            }
+                            self.mesh.arities.push(count as u32);
+                        } else {
+                            for _ in 0..count.max(0) {
+                                let token = tokens.next().ok_or_else(|| {
+                                    self.fail(format!(
+                                        "list {}: fewer values than its length",
+                                        prop.name
+                                    ))
+                                })?;
+                                it.parse_token(token)
+                                    .map_err(|m| self.fail(format!("{}: {m}", prop.name)))?;
+                            }
+                        }
+                    }
+                }
+            }
+            if let Some(extra) = tokens.next() {
+                return Err(self.fail(format!(
+                    "{} {} has more values than the header's properties ({extra:?} is one too many)",
+                    e.name,
+                    done + 1
+                )));
+            }
+            if role == Role::Vertex {
+                self.vertex(p, h.normals.map(|_| n))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses data after the last declared element.
+    fn trailing(&mut self) -> Result<()> {
+        match self.header.encoding {
+            Encoding::Ascii => {
+                if self.next_line()?.is_some() {
+                    return Err(
+                        self.fail("more data than the header's element counts declare".into())
+                    );
+                }
+            }
+            Encoding::Binary { .. } => {
+                if self.input.ensure(1).map_err(|e| self.io(e))? {
+                    return Err(self.fail(format!(
+                        "{} or more bytes follow the last element the header declares",
+                        self.input.available().len()
+                    )));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Vertex,
+    Face,
+    Other,
+}
