@@ -330,3 +330,150 @@ fn no_vulkan_driver_says_what_to_install() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn bad_mtl_and_ply_files_name_the_file_and_the_fault() {
+    let d = tempdir("assets");
+    let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+    let ply_head = |format: &str, vertices: &str, faces: &str| {
+        format!(
+            "ply\nformat {format} 1.0\nelement vertex {vertices}\nproperty float x\nproperty float y\n\
+             property float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
+        )
+    };
+    let ascii = |vertices: &str, faces: &str, body: &str| {
+        format!("{}{body}", ply_head("ascii", vertices, faces)).into_bytes()
+    };
+    let good_body = "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+    let mut binary = ply_head("binary_little_endian", "3", "1").into_bytes();
+    for v in [[0f32, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]] {
+        for c in v {
+            binary.extend(c.to_le_bytes());
+        }
+    }
+    binary.push(3);
+    for i in [0i32, 1, 2] {
+        binary.extend(i.to_le_bytes());
+    }
+    let files: &[(&str, Vec<u8>)] = &[
+        (
+            "m.obj",
+            format!("mtllib m.mtl\n{quad}usemtl red\nf 1 2 3 4\n").into_bytes(),
+        ),
+        (
+            "gone.obj",
+            format!("mtllib gone.mtl\n{quad}usemtl red\nf 1 2 3 4\n").into_bytes(),
+        ),
+        (
+            "other.obj",
+            format!("mtllib m.mtl\n{quad}usemtl blue\nf 1 2 3 4\n").into_bytes(),
+        ),
+        ("m.mtl", b"newmtl red\nKd 1 0 0\n".to_vec()),
+        (
+            "nan.obj",
+            format!("mtllib nan.mtl\n{quad}usemtl red\nf 1 2 3 4\n").into_bytes(),
+        ),
+        ("nan.mtl", b"newmtl red\nKd nan 0 0\n".to_vec()),
+        (
+            "two.obj",
+            format!("mtllib two.mtl\n{quad}usemtl red\nf 1 2 3 4\n").into_bytes(),
+        ),
+        ("two.mtl", b"newmtl red\nKa 0 0 0\nKd 0.5 0.5\n".to_vec()),
+        ("ok.ply", ascii("3", "1", good_body)),
+        ("truncated.ply", binary[..binary.len() - 3].to_vec()),
+        ("more.ply", ascii("3", "2", good_body)),
+        (
+            "fewer.ply",
+            ascii("3", "1", &format!("{good_body}3 0 1 2\n")),
+        ),
+        (
+            "nan.ply",
+            ascii("3", "1", "0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n"),
+        ),
+        (
+            "range.ply",
+            ascii("3", "1", "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n"),
+        ),
+        ("short.ply", ascii("3", "1", "0 0 0\n1 0\n0 1 0\n3 0 1 2\n")),
+        ("lies.ply", ascii("3000000", "1", good_body)),
+        ("notply.ply", b"PLY\nformat ascii 1.0\n".to_vec()),
+    ];
+    for (name, bytes) in files {
+        std::fs::write(d.join(name), bytes).unwrap();
+    }
+    let object = |mesh: &str, extra: &str| format!("[[object]]\nmesh = \"{mesh}\"\n{extra}");
+    let cases: &[(&str, String, &[&str])] = &[
+        (
+            "nomtl.toml",
+            object("gone.obj", "materials = \"file\"\n"),
+            &["gone.obj:1:", "mtllib \"gone.mtl\""],
+        ),
+        (
+            "unknown.toml",
+            object("other.obj", "materials = \"file\"\n"),
+            &["other.obj:6:", "usemtl \"blue\""],
+        ),
+        (
+            "mtlnan.toml",
+            object("nan.obj", ""),
+            &["nan.mtl:1:", "material \"red\"", "Kd", "NaN"],
+        ),
+        (
+            "mtltwo.toml",
+            object("two.obj", ""),
+            &["two.mtl:3:", "Kd has two values"],
+        ),
+        (
+            "plyfile.toml",
+            object("ok.ply", "materials = \"file\"\n"),
+            &["object[0].materials", "ok.ply"],
+        ),
+        ("missing.toml", object("missing.ply", ""), &["missing.ply"]),
+        (
+            "truncated.toml",
+            object("truncated.ply", ""),
+            &["truncated.ply:", "the file ends"],
+        ),
+        (
+            "more.toml",
+            object("more.ply", ""),
+            &["more.ply:", "the file ends after 1 of the 2 face"],
+        ),
+        (
+            "fewer.toml",
+            object("fewer.ply", ""),
+            &["fewer.ply:14:", "more data"],
+        ),
+        (
+            "nanply.toml",
+            object("nan.ply", ""),
+            &["nan.ply:11:", "vertex 2", "non-finite"],
+        ),
+        (
+            "range.toml",
+            object("range.ply", ""),
+            &["range.ply:13:", "vertex 3", "beyond the 3 vertices"],
+        ),
+        (
+            "short.toml",
+            object("short.ply", ""),
+            &["short.ply:11:", "fewer values"],
+        ),
+        (
+            "lies.toml",
+            object("lies.ply", ""),
+            &["lies.ply:3:", "3000000", "only"],
+        ),
+        (
+            "notply.toml",
+            object("notply.ply", ""),
+            &["notply.ply:1:", "not a PLY file"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        std::fs::write(d.join(name), text).unwrap();
+        check_scene(&d, name, needles);
+    }
+    no_temporary_files(&d);
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -107,6 +107,8 @@ pub(super) fn resolve_materials(
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut library: Vec<FileMaterial> = Vec::new();
     let mut read_names: Vec<String> = Vec::new();
+    // Names a missing library would have defined are covered by its warning.
+    let mut missing_library = false;
     for (line, rest) in &refs.libraries {
         for name in library_names(dir, rest) {
             match read(&name) {
@@ -124,9 +126,10 @@ pub(super) fn resolve_materials(
                         return Err(Error::mesh(path, Some(*line), message));
                     }
                     out.warnings.push(format!(
-                        "{}: {message}; its faces use the object's material",
+                        "{}: {message}; faces under its materials use the object's material",
                         here(*line)
                     ));
+                    missing_library = true;
                 }
                 Err(e) => return Err(e),
             }
@@ -158,7 +161,7 @@ pub(super) fn resolve_materials(
                     if strict {
                         return Err(Error::mesh(path, Some(*line), message));
                     }
-                    if !unknown.contains(&name.as_str()) {
+                    if !missing_library && !unknown.contains(&name.as_str()) {
                         unknown.push(name);
                         out.warnings.push(format!(
                             "{}: {message}; its faces use the object's material",
@@ -377,6 +380,80 @@ mod tests {
         let m = parse_str("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n").unwrap();
         assert!(m.has_normals());
         assert_eq!(m.corners, vec![[0, 0], [1, 0], [2, 0]]);
+    }
+
+    fn with_materials(obj: &str, mtl: &str, mode: Materials) -> Result<Loaded> {
+        let path = Path::new("m.obj");
+        let (mut mesh, refs) = parse_with_refs(&mut obj.as_bytes(), path)?;
+        let mut out = Loaded::default();
+        resolve_materials(&mut mesh, &refs, path, mode, &mut out, |name| {
+            if name == "m.mtl" {
+                mtl::parse(&mut mtl.as_bytes(), Path::new("m.mtl"))
+            } else {
+                Err(Error::io(
+                    name,
+                    std::io::Error::from(std::io::ErrorKind::NotFound),
+                ))
+            }
+        })?;
+        out.mesh = mesh;
+        Ok(out)
+    }
+
+    const TWO_MATERIALS: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n\
+        f 1 2 3\nusemtl red\nf 1 3 4\nf 1 2 4\nusemtl nope\nf 2 3 4\nusemtl blue\nf 1 2 3\n";
+    const LIBRARY: &str = "newmtl red\nKd 1 0 0\nnewmtl blue\nKd 0 0 1\n";
+
+    #[test]
+    fn usemtl_runs_become_face_groups_without_splitting_the_mesh() {
+        let l = with_materials(TWO_MATERIALS, LIBRARY, Materials::Auto).unwrap();
+        let m = &l.mesh;
+        // Four positions, shared by every material: materials do not split the mesh.
+        assert_eq!(m.positions.len(), 4);
+        assert_eq!(m.arities.len(), 5);
+        let names: Vec<&str> = m.materials.iter().map(|m| m.name.as_str()).collect();
+        assert_eq!(names, ["red", "blue"]);
+        let g: Vec<(u32, Option<u32>)> = m
+            .groups
+            .iter()
+            .map(|g| (g.first_polygon, g.material))
+            .collect();
+        assert_eq!(g, [(0, None), (1, Some(0)), (3, None), (4, Some(1))]);
+        assert_eq!(l.warnings.len(), 1);
+        assert!(
+            l.warnings[0].starts_with("m.obj:10: usemtl \"nope\""),
+            "{:?}",
+            l.warnings
+        );
+        // The same file without its materials is the same geometry.
+        let plain = parse(&mut TWO_MATERIALS.as_bytes(), Path::new("m.obj")).unwrap();
+        assert_eq!(plain.corners, m.corners);
+        assert!(plain.groups.is_empty());
+    }
+
+    #[test]
+    fn file_mode_refuses_what_auto_warns_of() {
+        let e = with_materials(TWO_MATERIALS, LIBRARY, Materials::File).unwrap_err();
+        assert!(
+            e.to_string().starts_with("m.obj:10: usemtl \"nope\""),
+            "{e}"
+        );
+        let missing = TWO_MATERIALS.replace("mtllib m.mtl", "mtllib gone.mtl");
+        let l = with_materials(&missing, LIBRARY, Materials::Auto).unwrap();
+        assert!(
+            l.warnings[0].starts_with("m.obj:1: mtllib \"gone.mtl\""),
+            "{:?}",
+            l.warnings
+        );
+        assert!(l.mesh.groups.is_empty());
+        let e = with_materials(&missing, LIBRARY, Materials::File).unwrap_err();
+        assert!(
+            e.to_string().starts_with("m.obj:1: mtllib \"gone.mtl\""),
+            "{e}"
+        );
+        // A bad library is an error in either mode.
+        let e = with_materials(TWO_MATERIALS, "newmtl red\nKd 1 0\n", Materials::Auto).unwrap_err();
+        assert!(e.to_string().starts_with("m.mtl:2: "), "{e}");
     }
 
     #[test]

@@ -924,3 +924,177 @@ enum Role {
     Face,
     Other,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse_bytes(b: &[u8]) -> Result<Mesh> {
+        parse(&mut &b[..], Path::new("m.ply"))
+    }
+
+    const QUAD_ASCII: &str = "ply\nformat ascii 1.0\ncomment a quad and a triangle\n\
+        element vertex 5\nproperty float x\nproperty float y\nproperty float z\n\
+        property uchar red\nelement face 2\nproperty list uchar int vertex_indices\n\
+        property int flags\nend_header\n\
+        0 0 0 9\n1 0 0 9\n1 1 0 9\n0 1 0 9\n0.1 0.2 0.3 9\n4 0 1 2 3 7\n3 0 1 4 7\n";
+
+    /// The same mesh in binary: the header with `encoding`, records written by hand.
+    fn quad_binary(big: bool) -> Vec<u8> {
+        let mut out = QUAD_ASCII[..QUAD_ASCII.find("end_header\n").unwrap() + 11]
+            .replace(
+                "ascii",
+                if big {
+                    "binary_big_endian"
+                } else {
+                    "binary_little_endian"
+                },
+            )
+            .into_bytes();
+        let f = |x: f32| {
+            if big {
+                x.to_be_bytes()
+            } else {
+                x.to_le_bytes()
+            }
+        };
+        let i = |x: i32| {
+            if big {
+                x.to_be_bytes()
+            } else {
+                x.to_le_bytes()
+            }
+        };
+        for v in [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.1, 0.2, 0.3],
+        ] {
+            for c in v {
+                out.extend(f(c));
+            }
+            out.push(9);
+        }
+        for face in [&[0, 1, 2, 3][..], &[0, 1, 4]] {
+            out.push(face.len() as u8);
+            for &k in face {
+                out.extend(i(k));
+            }
+            out.extend(i(7));
+        }
+        out
+    }
+
+    #[test]
+    fn ascii_and_binary_of_either_endian_are_the_same_mesh() {
+        let a = parse_bytes(QUAD_ASCII.as_bytes()).unwrap();
+        assert_eq!(a.arities, [4, 3]);
+        assert_eq!(
+            a.corners.iter().map(|c| c[0]).collect::<Vec<_>>(),
+            [0, 1, 2, 3, 0, 1, 4]
+        );
+        assert!(!a.has_normals());
+        // "0.1" declared float is the f32 nearest 0.1, as a binary file holds it.
+        assert_eq!(a.positions[4].x, f64::from(0.1f32));
+        for big in [false, true] {
+            let b = parse_bytes(&quad_binary(big)).unwrap();
+            assert_eq!(b.positions, a.positions, "big endian: {big}");
+            assert_eq!(b.corners, a.corners);
+            assert_eq!(b.arities, a.arities);
+        }
+    }
+
+    #[test]
+    fn normals_and_vertex_index_and_crlf() {
+        let m = parse_bytes(
+            b"ply\r\nformat ascii 1.0\r\nelement vertex 3\r\nproperty double x\r\nproperty double y\r\n\
+              property double z\r\nproperty float nx\r\nproperty float ny\r\nproperty float nz\r\n\
+              element face 1\r\nproperty list uint8 uint32 vertex_index\r\nend_header\r\n\
+              0 0 0 0 0 1\r\n1 0 0 0 0 1\r\n0 1 0 0 0 1\r\n3 0 1 2\r\n\r\n",
+        )
+        .unwrap();
+        assert!(m.has_normals());
+        assert_eq!(m.normals[2], DVec3::Z);
+        assert_eq!(m.corners, [[0, 0], [1, 1], [2, 2]]);
+    }
+
+    #[test]
+    fn bad_files_name_the_file_the_line_and_the_fault() {
+        let ascii = |body: &str| QUAD_ASCII.replace("0 0 0 9\n1 0 0 9\n", body);
+        let cases: Vec<(String, &str)> = vec![
+            ("".into(), "m.ply:1: "),
+            ("plx\n".into(), "m.ply:1: "),
+            ("ply\nformat ascii 2.0\n".into(), "m.ply:2: "),
+            (
+                "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n0\n".into(),
+                "m.ply:3: ",
+            ),
+            (
+                "ply\nformat ascii 1.0\nproperty float x\n".into(),
+                "m.ply:3: ",
+            ),
+            (
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty quad x\n".into(),
+                "m.ply:4: ",
+            ),
+            (
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n".into(),
+                "m.ply:4: ",
+            ),
+            (ascii("nan 0 0 9\n1 0 0 9\n"), "m.ply:13: "),
+            (ascii("2e15 0 0 9\n1 0 0 9\n"), "m.ply:13: "),
+            (ascii("0 0 9\n1 0 0 9\n"), "m.ply:13: "),
+            (ascii("0 0 0 9 9\n1 0 0 9\n"), "m.ply:13: "),
+            (ascii("0 0 x 9\n1 0 0 9\n"), "m.ply:13: "),
+            (QUAD_ASCII.replace("3 0 1 4 7", "3 0 1 5 7"), "m.ply:19: "),
+            (QUAD_ASCII.replace("3 0 1 4 7", "3 0 -1 4 7"), "m.ply:19: "),
+            (QUAD_ASCII.replace("3 0 1 4 7", "2 0 1 7"), "m.ply:19: "),
+            (QUAD_ASCII.replace("3 0 1 4 7", "3 0 1 7"), "m.ply:19: "),
+            (
+                QUAD_ASCII.replace("element face 2", "element face 3"),
+                "m.ply:19: ",
+            ),
+            (
+                QUAD_ASCII.replace("element face 2", "element face 1"),
+                "m.ply:19: ",
+            ),
+            (QUAD_ASCII.replace("3 0 1 4 7", "300 0 1 4 7"), "m.ply:19: "),
+        ];
+        for (bad, prefix) in cases {
+            let e = parse_bytes(bad.as_bytes()).unwrap_err().to_string();
+            assert!(e.starts_with(prefix), "{bad:?} -> {e}");
+            assert!(!e.contains('\n'), "{e}");
+        }
+        let whole = quad_binary(false);
+        for cut in [whole.len() - 1, whole.len() - 30, whole.len() - 60] {
+            let e = parse_bytes(&whole[..cut]).unwrap_err().to_string();
+            assert!(
+                e.starts_with("m.ply: at byte ") && e.contains("the file ends"),
+                "{e}"
+            );
+        }
+        let mut longer = whole.clone();
+        longer.push(0);
+        let e = parse_bytes(&longer).unwrap_err().to_string();
+        assert!(e.contains("follow the last element"), "{e}");
+    }
+
+    #[test]
+    fn a_header_that_lies_is_refused_before_anything_is_reserved() {
+        let dir = std::env::temp_dir().join(format!("sheen-ply-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("liar.ply");
+        let bytes = String::from_utf8_lossy(&quad_binary(false))
+            .into_owned()
+            .replace("element vertex 5", "element vertex 4000000000");
+        std::fs::write(&path, bytes.as_bytes()).unwrap();
+        let e = load(&path).unwrap_err().to_string();
+        assert!(
+            e.contains("liar.ply:4: ") && e.contains("4000000000"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
