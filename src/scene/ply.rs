@@ -693,10 +693,28 @@ impl<R: Read> Reader<'_, R> {
             let fit = (self.input.available().len() / stride) as u64;
             let k = fit.min(e.count - done) as usize;
             if role == Role::Vertex {
+                let all_f32 = xyz.iter().all(|&(_, t)| t == Ty::F32) && nrm.is_none();
+                let f32_at = |rec: &[u8], o: usize| {
+                    let b: [u8; 4] = rec[o..o + 4].try_into().expect("invariant: 4 bytes");
+                    f64::from(if big {
+                        f32::from_be_bytes(b)
+                    } else {
+                        f32::from_le_bytes(b)
+                    })
+                };
                 for r in 0..k {
                     let at = self.input.pos + r * stride;
                     let rec = &self.input.buf[at..at + stride];
-                    let p = xyz.map(|(o, t)| t.read(&rec[o..], big));
+                    let p = if all_f32 {
+                        xyz.map(|(o, _)| f32_at(rec, o))
+                    } else {
+                        xyz.map(|(o, t)| t.read(&rec[o..], big))
+                    };
+                    let v = DVec3::from(p);
+                    if v.is_finite() && v.abs().max_element() <= MAX_COORD && nrm.is_none() {
+                        self.mesh.positions.push(v);
+                        continue;
+                    }
                     let n = nrm.map(|n| n.map(|(o, t)| t.read(&rec[o..], big)));
                     self.vertex(p, n)?;
                 }
@@ -707,8 +725,107 @@ impl<R: Read> Reader<'_, R> {
         Ok(())
     }
 
+    /// Binary faces that are nothing but their index list, decoded in place: as many
+    /// whole faces as the buffer holds at a time, then one that straddles it.
+    fn binary_faces(&mut self, e: &Element, ct: Ty, it: Ty, big: bool) -> Result<()> {
+        let vertices = self.header.elements[self.header.vertex].count;
+        let normals = self.header.normals.is_some();
+        let (cs, is) = (ct.size(), it.size());
+        // u8 counts and 32-bit indices, the layout nearly every writer uses, without the
+        // per-value dispatch on the type.
+        let common = ct == Ty::U8 && matches!(it, Ty::I32 | Ty::U32);
+        let mut done = 0u64;
+        while done < e.count {
+            if !self.input.ensure(cs).map_err(|err| self.io(err))? {
+                return Err(self.ends(e, done));
+            }
+            let n = ct.read_int(self.input.available(), big);
+            let n = self.corners(n)?;
+            if !self.input.ensure(cs + n * is).map_err(|err| self.io(err))? {
+                return Err(self.ends(e, done));
+            }
+            let buf = &self.input.buf[self.input.pos..self.input.end];
+            let mut at = 0usize;
+            let mut bad = None;
+            while done < e.count && at + cs <= buf.len() {
+                let n = if common {
+                    usize::from(buf[at])
+                } else {
+                    let n = ct.read_int(&buf[at..], big);
+                    if !(3..=MAX_FACE_CORNERS as i64).contains(&n) {
+                        break;
+                    }
+                    n as usize
+                };
+                if n < 3 || at + cs + n * is > buf.len() {
+                    break;
+                }
+                let list = &buf[at + cs..at + cs + n * is];
+                for c in 0..n {
+                    let index = if common {
+                        let b: [u8; 4] = list[4 * c..4 * c + 4]
+                            .try_into()
+                            .expect("invariant: 4 bytes");
+                        let v = if big {
+                            u32::from_be_bytes(b)
+                        } else {
+                            u32::from_le_bytes(b)
+                        };
+                        // A negative int is a huge uint: refused below either way.
+                        if it == Ty::I32 {
+                            i64::from(v as i32)
+                        } else {
+                            i64::from(v)
+                        }
+                    } else {
+                        it.read_int(&list[c * is..], big)
+                    };
+                    if index < 0 || index as u64 >= vertices {
+                        bad = Some(index);
+                        break;
+                    }
+                    let i = index as u32;
+                    self.mesh
+                        .corners
+                        .push([i, if normals { i } else { NO_NORMAL }]);
+                }
+                if bad.is_some() {
+                    // Reported below; the mesh is dropped with the error.
+                    break;
+                }
+                self.mesh.arities.push(n as u32);
+                at += cs + n * is;
+                done += 1;
+            }
+            self.input.advance(at);
+            if let Some(index) = bad {
+                self.input.advance(cs);
+                return Err(self.corner(index).expect_err("invariant: out of range"));
+            }
+            if done < e.count && at == 0 {
+                // The next face straddles the buffer or has a bad count: the checked path.
+                let n = ct.read_int(self.input.available(), big);
+                let n = self.corners(n)?;
+                self.input.advance(cs);
+                for c in 0..n {
+                    let index = it.read_int(&self.input.available()[c * is..], big);
+                    self.corner(index)?;
+                }
+                self.mesh.arities.push(n as u32);
+                self.input.advance(n * is);
+                done += 1;
+            }
+        }
+        Ok(())
+    }
+
     /// Binary records with lists: property by property.
     fn binary_lists(&mut self, e: &Element, role: Role, big: bool) -> Result<()> {
+        if role == Role::Face && e.properties.len() == 1 {
+            if let Kind::List(ct, it) = e.properties[0].kind {
+                return self.binary_faces(e, ct, it, big);
+            }
+        }
         let list = self.header.face.map(|f| f.1);
         let h = self.header;
         for done in 0..e.count {
@@ -1079,6 +1196,62 @@ mod tests {
         longer.push(0);
         let e = parse_bytes(&longer).unwrap_err().to_string();
         assert!(e.contains("follow the last element"), "{e}");
+    }
+
+    #[test]
+    fn faces_across_buffer_refills_and_a_bad_index_in_the_fast_path() {
+        // 300k quads and triangles (over 3 MiB): faces straddle the 1 MiB buffer.
+        let faces = 300_000u32;
+        let head = |format: &str| {
+            format!(
+                "ply\nformat {format} 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+                 property float z\nelement face {faces}\nproperty list uchar int vertex_indices\nend_header\n"
+            )
+        };
+        let mut ascii = head("ascii") + "0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
+        let mut binary = head("binary_little_endian").into_bytes();
+        for v in [
+            [0f32, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ] {
+            for c in v {
+                binary.extend(c.to_le_bytes());
+            }
+        }
+        for k in 0..faces {
+            let face: &[i32] = if k % 3 == 0 {
+                &[0, 1, 2, 3]
+            } else {
+                &[(k % 4) as i32, 1, 2]
+            };
+            ascii += &face.len().to_string();
+            binary.push(face.len() as u8);
+            for &i in face {
+                ascii += &format!(" {i}");
+                binary.extend(i.to_le_bytes());
+            }
+            ascii += "\n";
+        }
+        let a = parse_bytes(ascii.as_bytes()).unwrap();
+        let b = parse_bytes(&binary).unwrap();
+        assert_eq!(a.arities.len(), faces as usize);
+        assert_eq!(
+            (a.corners == b.corners, a.arities == b.arities),
+            (true, true)
+        );
+        // The last face's last index out of range, then negative.
+        for bad in [4i32, -1] {
+            let mut broken = binary.clone();
+            let n = broken.len();
+            broken[n - 4..].copy_from_slice(&bad.to_le_bytes());
+            let e = parse_bytes(&broken).unwrap_err().to_string();
+            assert!(
+                e.contains(&format!("face {faces} refers to vertex {bad}")),
+                "{e}"
+            );
+        }
     }
 
     #[test]
