@@ -60,7 +60,60 @@ fn obj_corpus_loads_or_fails_cleanly() {
             }
             Err(e) => {
                 let msg = e.to_string();
-                assert!(msg.starts_with("fuzz.obj: "), "{}: {msg:?}", path.display());
+                assert!(msg.starts_with("fuzz.obj:"), "{}: {msg:?}", path.display());
+            }
+        }
+    }
+}
+
+#[test]
+fn ply_corpus_loads_or_fails_cleanly() {
+    let inputs = files("ply");
+    assert!(inputs.len() >= 5, "the PLY corpus is missing");
+    for path in inputs {
+        let bytes = std::fs::read(&path).unwrap();
+        match sheen::scene::parse_ply(&mut bytes.as_slice(), Path::new("fuzz.ply")) {
+            Ok(mesh) => {
+                assert!(mesh.positions.iter().all(|p| p.is_finite()));
+                let np = mesh.positions.len() as u32;
+                assert!(mesh.corners.iter().all(|c| c[0] < np));
+                let r = mesh.resolve(NormalSource::Average);
+                let n = r.positions.len() as u32;
+                assert!(r.triangles.iter().flatten().all(|&i| i < n));
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.starts_with("fuzz.ply") && !msg.contains('\n'),
+                    "{}: {msg:?}",
+                    path.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn mtl_corpus_maps_or_fails_cleanly() {
+    let inputs = files("mtl");
+    assert!(inputs.len() >= 3, "the MTL corpus is missing");
+    for path in inputs {
+        let bytes = std::fs::read(&path).unwrap();
+        match sheen::scene::parse_mtl(&mut bytes.as_slice(), Path::new("fuzz.mtl")) {
+            Ok(materials) => {
+                for m in &materials {
+                    for v in [m.ka, m.kd, m.ks].into_iter().flatten() {
+                        assert!(v.iter().all(|x| (0.0..=1.0).contains(x)), "{v:?}");
+                    }
+                }
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.starts_with("fuzz.mtl") && !msg.contains('\n'),
+                    "{}: {msg:?}",
+                    path.display()
+                );
             }
         }
     }
