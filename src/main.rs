@@ -404,6 +404,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     &loaded,
                     &dir,
                     |report| {
+                        print_warnings(report);
                         if explain {
                             print_explain(report)
                         }
@@ -413,10 +414,12 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 return Ok(());
             }
             let scene = scenes.first();
+            let t = Instant::now();
             let scene_data = match scene {
                 Some(p) => Scene::load(p)?,
                 None => Scene::default_scene(),
             };
+            let scene_ms = t.elapsed().as_secs_f64() * 1e3;
             let out = output.unwrap_or_else(|| match scene {
                 Some(p) => PathBuf::from(p.file_stem().unwrap_or_default()).with_extension("png"),
                 None => PathBuf::from("sheen.png"),
@@ -450,7 +453,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             render_one(
                 &renderer,
                 &options,
-                &scene_data,
+                (&scene_data, scene_ms),
                 &out,
                 compare.as_deref(),
                 report.as_deref(),
@@ -469,14 +472,17 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             threads,
             memory,
         } => {
+            let t = Instant::now();
             let scene_data = match &scene {
                 Some(p) => Scene::load(p)?,
                 None => Scene::default_scene(),
             };
+            let scene_load_ms = t.elapsed().as_secs_f64() * 1e3;
             if let Some(r) = &report {
                 check_writable(r)?;
             }
             let options = sheen::bench::BenchOptions {
+                scene_load_ms,
                 frames: frames.max(1),
                 device,
                 validate: RenderOptions::default().validation_enabled(),
@@ -701,12 +707,13 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
     }
 }
 
-/// Renders one scene to `out`, with the optional comparison, report and explanation.
+/// Renders one scene to `out`, with the optional comparison, report and explanation;
+/// `scene_ms` is the time reading the scene file took, part of the report's `load`.
 #[allow(clippy::too_many_arguments)]
 fn render_one(
     renderer: &Renderer,
     options: &RenderOptions,
-    scene_data: &Scene,
+    (scene_data, scene_ms): (&Scene, f64),
     out: &Path,
     compare: Option<&str>,
     report: Option<&Path>,
@@ -727,6 +734,8 @@ fn render_one(
             (r, Some(choice))
         }
     };
+    rendered.report.timings_ms.load += scene_ms;
+    print_warnings(&rendered.report);
     let scene_data = &match &chosen {
         // A comparison is with the scene as rendered, the chosen settings applied.
         Some(c) => sheen::target::applied(scene_data, c),
@@ -768,6 +777,14 @@ fn print_explain(report: &sheen::report::Report) {
             "--explain: the {} backend builds no GPU resources",
             report.backend
         ),
+    }
+    print!("{}", report.notes_text());
+}
+
+/// One `sheen: warning: ` line on standard error per thing loading let through.
+fn print_warnings(report: &sheen::report::Report) {
+    for w in &report.warnings {
+        eprintln!("sheen: warning: {w}");
     }
 }
 

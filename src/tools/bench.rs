@@ -32,6 +32,8 @@ pub struct BenchOptions {
     /// The sheen binary, to measure the floor with `sheen devices --open` in a process of
     /// its own (`None`: no floor).
     pub floor_command: Option<std::path::PathBuf>,
+    /// Milliseconds the caller spent reading the scene file, counted in `load_ms`.
+    pub scene_load_ms: f64,
 }
 
 impl Default for BenchOptions {
@@ -43,6 +45,7 @@ impl Default for BenchOptions {
             device: None,
             memory: MemoryPath::Auto,
             floor_command: None,
+            scene_load_ms: 0.0,
         }
     }
 }
@@ -102,6 +105,9 @@ pub struct BenchReport {
     pub frames: usize,
     /// Instance and device creation.
     pub setup_ms: f64,
+    /// Reading the scene: the scene file and every mesh file, parsed, checked and resolved
+    /// into triangles (the report's `timings_ms.load`).
+    pub load_ms: f64,
     /// From `main` to the first PNG written to disk (specialized pipelines, cold cache).
     pub first_image_ms: f64,
     /// Where the first image's time goes, against the driver's floor.
@@ -299,6 +305,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     let renderer = GpuRenderer::new(&o.context_options())?;
     let setup_ms = ms(t);
     let p = Prepared::new(scene, None)?;
+    let load_ms = o.scene_load_ms + p.load_ms;
 
     // Specialized, cold: the first image, written to disk as a user would.
     let mut spec = renderer.prepare(&p, Format::Png, true, 1)?;
@@ -394,6 +401,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         triangles: p.triangle_count(),
         frames: o.frames,
         setup_ms,
+        load_ms,
         first_image_ms,
         first_image,
         frame_ms_median: specialized.frame_ms_median,
@@ -492,8 +500,9 @@ impl BenchReport {
             String::new(),
         );
         out += &format!(
-            "setup {:.1} ms | first image {:.1} ms after start | throughput with encoding: {:.1} fps one at a time, {:.1} fps with 2 frames in flight ({:.2}x)\n",
+            "setup {:.1} ms | load {:.1} ms | first image {:.1} ms after start | throughput with encoding: {:.1} fps one at a time, {:.1} fps with 2 frames in flight ({:.2}x)\n",
             self.setup_ms,
+            self.load_ms,
             self.first_image_ms,
             self.fps_one_at_a_time,
             self.fps_batch,
