@@ -1,0 +1,576 @@
+//! wgpu-sheen: a minimal wgpu (Vulkan backend) renderer of sheen's benchmark scenes, the
+//! comparator that sheen's performance figures are quoted against. Not part of sheen.
+//!
+//!   wgpu-sheen SCENE -o OUT.png                        one image; time from start to PNG on disk
+//!   wgpu-sheen bench SCENE [--frames N] [--report FILE]  JSON: frame_ms_median, first_image_ms, ...
+
+mod scene;
+
+use bytemuck::{Pod, Zeroable};
+use scene::{Light, Scene};
+use std::time::Instant;
+use wgpu::util::DeviceExt;
+
+pub const MAX_LIGHTS: usize = 8;
+const WARMUP: usize = 3;
+const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct LightU {
+    position: [f32; 4],
+    intensity: [f32; 4],
+    attenuation: [f32; 4],
+}
+
+/// The uniform block of phong.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct FrameU {
+    view_proj: [[f32; 4]; 4],
+    model: [[f32; 4]; 4],
+    normal_matrix: [[f32; 4]; 4],
+    ambient: [f32; 4],
+    ka: [f32; 4],
+    kd: [f32; 4],
+    ks: [f32; 4],
+    counts: [u32; 4],
+    lights: [LightU; MAX_LIGHTS],
+}
+
+fn v4(v: [f64; 3], w: f64) -> [f32; 4] {
+    [v[0] as f32, v[1] as f32, v[2] as f32, w as f32]
+}
+
+impl FrameU {
+    fn new(s: &Scene) -> Self {
+        let eye = s.eye();
+        let model = s.model();
+        let normal = glam::DMat4::from_mat3(glam::DMat3::from_mat4(model).inverse().transpose());
+        let m = &s.objects[0].material;
+        let mut u = FrameU {
+            view_proj: s.view_proj().as_mat4().to_cols_array_2d(),
+            model: model.as_mat4().to_cols_array_2d(),
+            normal_matrix: normal.as_mat4().to_cols_array_2d(),
+            ambient: v4(s.ambient.intensity, 0.0),
+            ka: v4(m.ka, 0.0),
+            kd: v4(m.kd, 0.0),
+            ks: v4(m.ks, m.shininess),
+            counts: [0, 0, u32::from(m.specular == "blinn"), 0],
+            lights: [LightU::zeroed(); MAX_LIGHTS],
+        };
+        // Point lights first, then directional ones: sheen's order of summation.
+        let (points, directionals) = light_counts(s);
+        u.counts[0] = points;
+        u.counts[1] = directionals;
+        let points = s.lights.iter().filter(|l| matches!(l, Light::Point { .. }));
+        let directionals = s
+            .lights
+            .iter()
+            .filter(|l| matches!(l, Light::Directional { .. }));
+        for (slot, light) in u.lights.iter_mut().zip(points.chain(directionals)) {
+            *slot = match *light {
+                Light::Point {
+                    position,
+                    intensity,
+                    attenuation,
+                } => LightU {
+                    position: v4((glam::DVec3::from(position) - eye).into(), 0.0),
+                    intensity: v4(intensity, 0.0),
+                    attenuation: v4(attenuation, 0.0),
+                },
+                Light::Directional {
+                    direction,
+                    intensity,
+                } => LightU {
+                    position: v4((-glam::DVec3::from(direction).normalize()).into(), 1.0),
+                    intensity: v4(intensity, 0.0),
+                    attenuation: [1.0, 0.0, 0.0, 0.0],
+                },
+            };
+        }
+        u
+    }
+}
+
+/// (point lights, directional lights).
+fn light_counts(s: &Scene) -> (u32, u32) {
+    let points = s
+        .lights
+        .iter()
+        .filter(|l| matches!(l, Light::Point { .. }))
+        .count() as u32;
+    (points, s.lights.len() as u32 - points)
+}
+
+struct Renderer {
+    device_name: String,
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    shader: wgpu::ShaderModule,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipeline: wgpu::RenderPipeline,
+    /// Building `pipeline`, ms.
+    pipeline_ms: f64,
+    bind_group: wgpu::BindGroup,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    padded_row: u32,
+    width: u32,
+    height: u32,
+    background: wgpu::Color,
+    /// The last frame, tightly packed RGBA8, row 0 at the top; reused between frames.
+    pixels: Vec<u8>,
+}
+
+impl Renderer {
+    fn new(s: &Scene) -> Result<Self, String> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
+            backends: wgpu::Backends::VULKAN,
+            flags: wgpu::InstanceFlags::empty(),
+            ..wgpu::InstanceDescriptor::new_without_display_handle()
+        });
+        let adapter =
+            pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+                .map_err(|e| format!("no Vulkan adapter: {e}"))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: None,
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| format!("no device: {e}"))?;
+
+        let (vertex_data, index_data) = scene::sphere(s.objects[0].subdivisions);
+        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("vertices"),
+            contents: bytemuck::cast_slice(&vertex_data),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("indices"),
+            contents: bytemuck::cast_slice(&index_data),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("frame"),
+            contents: bytemuck::bytes_of(&FrameU::new(s)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: None,
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("phong"),
+            source: wgpu::ShaderSource::Wgsl(include_str!("phong.wgsl").into()),
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: None,
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let (width, height) = (s.output.width, s.output.height);
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let target = |format, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: None,
+                size,
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = target(
+            COLOR,
+            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        );
+        let depth = target(DEPTH, wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let padded_row = (4 * width).next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: u64::from(padded_row) * u64::from(height),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let [r, g, b] = s.output.background;
+        let t = Instant::now();
+        let pipeline = build_pipeline(&device, &pipeline_layout, &shader, Some(light_counts(s)));
+        let pipeline_ms = ms(t);
+        Ok(Renderer {
+            device_name: adapter.get_info().name,
+            color_view: color.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            color,
+            device,
+            queue,
+            shader,
+            pipeline_layout,
+            pipeline,
+            pipeline_ms,
+            bind_group,
+            vertices,
+            indices,
+            index_count: index_data.len() as u32,
+            readback,
+            padded_row,
+            width,
+            height,
+            // Alpha 0 where nothing is drawn, as sheen's clear.
+            background: wgpu::Color { r, g, b, a: 0.0 },
+            pixels: vec![0; (4 * width * height) as usize],
+        })
+    }
+
+    /// Switches to the generic pipeline (light counts read at run time).
+    fn use_generic_pipeline(&mut self) {
+        let t = Instant::now();
+        self.pipeline = build_pipeline(&self.device, &self.pipeline_layout, &self.shader, None);
+        self.pipeline_ms = ms(t);
+    }
+
+    /// One frame: record, submit, wait, pixels into `self.pixels`.
+    fn frame(&mut self) -> Result<(), String> {
+        let mut encoder = self.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &self.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(self.background),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &self.depth_view,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(0.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                ..Default::default()
+            });
+            pass.set_pipeline(&self.pipeline);
+            pass.set_bind_group(0, &self.bind_group, &[]);
+            pass.set_vertex_buffer(0, self.vertices.slice(..));
+            pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..self.index_count, 0, 0..1);
+        }
+        encoder.copy_texture_to_buffer(
+            self.color.as_image_copy(),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: None,
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        let submission = self.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        self.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(submission),
+                timeout: None,
+            })
+            .map_err(|e| format!("wait: {e}"))?;
+        rx.recv()
+            .map_err(|e| e.to_string())?
+            .map_err(|e| format!("map: {e}"))?;
+        {
+            let mapped = self
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| format!("map: {e}"))?;
+            let row = 4 * self.width as usize;
+            for (dst, src) in self
+                .pixels
+                .chunks_exact_mut(row)
+                .zip(mapped.chunks(self.padded_row as usize))
+            {
+                dst.copy_from_slice(&src[..row]);
+            }
+        }
+        self.readback.unmap();
+        Ok(())
+    }
+
+    /// Encodes the last frame as PNG and writes it as sheen does: a temporary file in the
+    /// same folder, `fsync`, rename.
+    fn write_png(&self, path: &std::path::Path) -> Result<(), String> {
+        let img = image::RgbaImage::from_raw(self.width, self.height, self.pixels.clone())
+            .ok_or("image size")?;
+        let mut bytes = Vec::new();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| e.to_string())?;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => ".".into(),
+        };
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+        let io = (|| -> std::io::Result<()> {
+            use std::io::Write;
+            let mut f = std::fs::File::create(&tmp)?;
+            f.write_all(&bytes)?;
+            f.sync_all()?;
+            std::fs::rename(&tmp, path)
+        })();
+        io.map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("{}: {e}", path.display())
+        })
+    }
+}
+
+/// The Phong pipeline: with `lights = Some((points, directionals))` the counts are override
+/// constants (specialized), with `None` they are read from the uniform block (generic).
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    shader: &wgpu::ShaderModule,
+    lights: Option<(u32, u32)>,
+) -> wgpu::RenderPipeline {
+    let (points, directionals) = lights.unwrap_or_default();
+    let constants = [
+        ("SPECIALIZED", f64::from(u8::from(lights.is_some()))),
+        ("POINT_LIGHTS", f64::from(points)),
+        ("DIRECTIONAL_LIGHTS", f64::from(directionals)),
+    ];
+    let options = wgpu::PipelineCompilationOptions {
+        constants: &constants,
+        ..Default::default()
+    };
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("phong"),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module: shader,
+            entry_point: Some("vs_main"),
+            compilation_options: options.clone(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 24,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+            })],
+        },
+        // No culling: sheen draws back faces.
+        primitive: wgpu::PrimitiveState {
+            cull_mode: None,
+            ..Default::default()
+        },
+        // Reverse-Z as sheen: cleared to 0, nearer is greater.
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Greater),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: shader,
+            entry_point: Some("fs_main"),
+            compilation_options: options.clone(),
+            targets: &[Some(COLOR.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Peak resident set size of this process (VmHWM), in KiB.
+fn peak_rss_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("VmHWM:"))
+                .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        })
+        .unwrap_or(0)
+}
+
+const USAGE: &str =
+    "usage: wgpu-sheen SCENE -o OUT.png | wgpu-sheen bench SCENE [--frames N] [--report FILE]";
+
+fn render(start: Instant, scene_path: &str, out: &str) -> Result<(), String> {
+    let s = Scene::load(scene_path)?;
+    let mut r = Renderer::new(&s)?;
+    r.frame()?;
+    r.write_png(std::path::Path::new(out))?;
+    let total = ms(start);
+    println!(
+        "wgpu-sheen: {out}: {}x{}, {} triangles on {}: {total:.1} ms from start to PNG on disk, peak RSS {} KiB",
+        r.width,
+        r.height,
+        r.index_count / 3,
+        r.device_name,
+        peak_rss_kib()
+    );
+    Ok(())
+}
+
+/// Wall times of `frames` frames after the warm-up ones, ms.
+fn measure(r: &mut Renderer, frames: usize) -> Result<Vec<f64>, String> {
+    for _ in 0..WARMUP {
+        r.frame()?;
+    }
+    let mut times = Vec::with_capacity(frames);
+    for _ in 0..frames {
+        let t = Instant::now();
+        r.frame()?;
+        times.push(ms(t));
+    }
+    Ok(times)
+}
+
+fn bench(
+    start: Instant,
+    scene_path: &str,
+    frames: usize,
+    report: Option<&str>,
+) -> Result<(), String> {
+    let s = Scene::load(scene_path)?;
+    let t = Instant::now();
+    let mut r = Renderer::new(&s)?;
+    let setup_ms = ms(t);
+    r.frame()?;
+    let first_image_ms = ms(start);
+    // The same first frame written as sheen's first_image_ms is: PNG on disk.
+    let tmp = std::env::temp_dir().join(format!("wgpu-sheen-bench-{}.png", std::process::id()));
+    r.write_png(&tmp)?;
+    let first_png_ms = ms(start);
+    let _ = std::fs::remove_file(&tmp);
+    let specialized_pipeline_ms = r.pipeline_ms;
+    let specialized = measure(&mut r, frames)?;
+    r.use_generic_pipeline();
+    let generic = measure(&mut r, frames)?;
+    let json = serde_json::json!({
+        "device": r.device_name,
+        "backend": "wgpu-vulkan",
+        "width": r.width,
+        "height": r.height,
+        "triangles": r.index_count / 3,
+        "frames": frames,
+        "warmup": WARMUP,
+        "setup_ms": setup_ms,
+        "first_image_ms": first_image_ms,
+        "first_png_ms": first_png_ms,
+        "pipeline_ms": specialized_pipeline_ms,
+        "frame_ms_median": median(specialized.clone()),
+        "frame_ms_min": specialized.iter().copied().fold(f64::INFINITY, f64::min),
+        "frame_ms_max": specialized.iter().copied().fold(0.0, f64::max),
+        "generic": {
+            "pipeline_ms": r.pipeline_ms,
+            "frame_ms_median": median(generic.clone()),
+            "frame_ms_min": generic.iter().copied().fold(f64::INFINITY, f64::min),
+            "frame_ms_max": generic.iter().copied().fold(0.0, f64::max),
+        },
+        "peak_rss_kib": peak_rss_kib(),
+    });
+    let text = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
+    println!("{text}");
+    if let Some(path) = report {
+        std::fs::write(path, text + "\n").map_err(|e| format!("{path}: {e}"))?;
+    }
+    Ok(())
+}
+
+fn run(start: Instant) -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |flag: &str| {
+        args.iter().position(|a| a == flag).map(|i| {
+            args.get(i + 1)
+                .cloned()
+                .ok_or(format!("{flag} needs a value"))
+        })
+    };
+    if args.first().map(String::as_str) == Some("bench") {
+        let scene = args.get(1).filter(|a| !a.starts_with('-')).ok_or(USAGE)?;
+        let frames = match value("--frames") {
+            Some(v) => v?
+                .parse()
+                .map_err(|_| "--frames: not a number".to_string())?,
+            None => 30,
+        };
+        let frames = usize::max(frames, 1);
+        let report = value("--report").transpose()?;
+        bench(start, scene, frames, report.as_deref())
+    } else {
+        let scene = args.first().filter(|a| !a.starts_with('-')).ok_or(USAGE)?;
+        let out = value("-o").ok_or(USAGE)??;
+        render(start, scene, &out)
+    }
+}
+
+fn main() {
+    let start = Instant::now();
+    if let Err(e) = run(start) {
+        eprintln!("wgpu-sheen: {e}");
+        std::process::exit(1);
+    }
+}
