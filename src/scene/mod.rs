@@ -441,6 +441,22 @@ impl Scene {
         }
     }
 
+    /// A stable hash of what the scene says (every table, through its serialized form) and
+    /// of the bytes of every OBJ file it uses, so a changed scene or mesh file changes the
+    /// hash while the file's path, layout and comments do not. FNV-1a (see [`fnv1a`]).
+    pub fn content_hash(&self) -> u64 {
+        let mut h = fnv1a(
+            serde_json::to_string(self).unwrap_or_default().as_bytes(),
+            FNV_OFFSET,
+        );
+        for o in &self.objects {
+            if let Ok(bytes) = std::fs::read(self.base_dir.join(&o.mesh)) {
+                h = fnv1a(&bytes, h);
+            }
+        }
+        h
+    }
+
     /// Loads (or tessellates) every object's mesh, in scene order.
     pub fn load_meshes(&self) -> crate::Result<Vec<RenderMesh>> {
         self.objects
@@ -449,4 +465,18 @@ impl Scene {
             .map(|(i, o)| mesh::load_object_mesh(self, i, o))
             .collect()
     }
+}
+
+/// The FNV-1a offset basis: the hash of no bytes.
+pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// FNV-1a over `bytes`, continuing from `h` ([`FNV_OFFSET`] to start): small and stable
+/// across builds and platforms, so names and manifests keyed on it do not change. Not a
+/// cryptographic hash: it detects changes, it does not resist forgery.
+pub fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
+    for b in bytes {
+        h ^= u64::from(*b);
+        h = h.wrapping_mul(0x100_0000_01b3);
+    }
+    h
 }

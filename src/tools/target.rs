@@ -26,7 +26,7 @@
 use crate::compare::compare;
 use crate::image::{Format, Image};
 use crate::report::Report;
-use crate::scene::{Light, Metric, Scene, Shading};
+use crate::scene::{fnv1a, Light, Metric, Scene, Shading};
 use crate::study::spread::{median_interval, Interval};
 use crate::study::sweep::{has_distributed, Config};
 use crate::study::table::metric_value;
@@ -265,32 +265,15 @@ fn features(scene: &Scene, triangles: usize, msaa: u32) -> [f64; 5] {
     [1.0, t, t * l, px * f64::from(msaa), px * l]
 }
 
-/// A small, stable hash (FNV-1a), so cache names do not change between builds.
-fn fnv(bytes: &[u8], mut h: u64) -> u64 {
-    for b in bytes {
-        h ^= u64::from(*b);
-        h = h.wrapping_mul(0x100_0000_01b3);
-    }
-    h
-}
-
 fn cache_path(scene: &Scene, metric: Metric, device: &str) -> Option<PathBuf> {
     let mut s = scene.clone();
     s.test = None;
     s.study = None;
     s.animation = None;
-    let mut h = fnv(
-        serde_json::to_string(&s).unwrap_or_default().as_bytes(),
-        0xcbf2_9ce4_8422_2325,
-    );
-    for o in &s.objects {
-        if let Ok(bytes) = std::fs::read(s.base_dir.join(&o.mesh)) {
-            h = fnv(&bytes, h);
-        }
-    }
-    h = fnv(metric.name().as_bytes(), h);
-    h = fnv(device.as_bytes(), h);
-    h = fnv(env!("CARGO_PKG_VERSION").as_bytes(), h);
+    let mut h = s.content_hash();
+    h = fnv1a(metric.name().as_bytes(), h);
+    h = fnv1a(device.as_bytes(), h);
+    h = fnv1a(env!("CARGO_PKG_VERSION").as_bytes(), h);
     crate::gpu::cache_dir().map(|d| d.join(format!("calibration-{h:016x}.json")))
 }
 
