@@ -3,7 +3,7 @@
 #![forbid(unsafe_code)]
 
 use crate::gpu::{PipelineInfo, Plan, ResourceInfo};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Where the time went, in milliseconds.
 #[derive(Clone, Copy, Debug, Default, Serialize)]
@@ -27,7 +27,7 @@ pub struct Timings {
 }
 
 /// Error statistics over a set of pixels.
-#[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Stats {
     /// Pixels counted.
     pub pixels: usize,

@@ -54,9 +54,16 @@ pub fn render_animation(
     scene: &Scene,
     range: Range<u32>,
     pattern: &Path,
-    mut progress: impl FnMut(u32),
+    progress: impl FnMut(u32),
 ) -> Result<BatchStats> {
-    let animation = scene.animation.clone().ok_or_else(|| {
+    check_range(scene, &range)?;
+    let frames: Vec<u32> = range.collect();
+    render_frames(renderer, scene, &frames, pattern, progress, |_, _| Ok(()))
+}
+
+/// Checks that `scene` has an animation and that `range` is a non-empty part of it.
+pub fn check_range(scene: &Scene, range: &Range<u32>) -> Result<()> {
+    let animation = scene.animation.as_ref().ok_or_else(|| {
         Error::scene(
             scene.file.clone(),
             "frames were asked for but the scene has no [animation] table",
@@ -68,8 +75,34 @@ pub fn render_animation(
             range.start, range.end, animation.frames
         )));
     }
+    Ok(())
+}
+
+/// Renders the listed `frames` of `scene`'s animation (each below its frame count) to
+/// `pattern`, like [`render_animation`]. `progress` is called once per rendered frame, on
+/// this thread; `written` once per frame on disk, with the frame and the milliseconds since
+/// the frame before it was rendered, on the writer's thread; its error stops the batch.
+pub fn render_frames(
+    renderer: &Renderer,
+    scene: &Scene,
+    frames: &[u32],
+    pattern: &Path,
+    mut progress: impl FnMut(u32),
+    written: impl Fn(u32, f64) -> Result<()> + Send + Sync + 'static,
+) -> Result<BatchStats> {
+    let animation = scene.animation.clone().ok_or_else(|| {
+        Error::scene(
+            scene.file.clone(),
+            "frames were asked for but the scene has no [animation] table",
+        )
+    })?;
+    if let Some(&k) = frames.iter().find(|&&k| k >= animation.frames) {
+        return Err(Error::Usage(format!(
+            "frame {k} is outside the animation's 0..{}",
+            animation.frames
+        )));
+    }
     let format = Format::of(pattern)?;
-    let frames: Vec<u32> = range.collect();
     let cameras: Vec<_> = frames
         .iter()
         .map(|&k| animation.camera_at(&scene.camera, k))
@@ -78,17 +111,20 @@ pub fn render_animation(
     // The writer gives each image back to the pool once it is on disk.
     let pool = PixelPool::default();
     let writer_pool = pool.clone();
-    let writer = BackgroundWriter::new(2, move |(k, img): (u32, Image)| {
+    let writer = BackgroundWriter::new(2, move |(k, img, ms): (u32, Image, f64)| {
         let path = frame_path(&writer_pattern, k);
         let bytes = img.encode(format, &path)?;
         write_atomic(&path, &bytes)?;
         writer_pool.recycle(img);
-        Ok(())
+        written(k, ms)
     });
     let start = Instant::now();
+    let mut last = start;
     let rendered = renderer.render_cameras(scene, &cameras, format, &pool, |i, img| {
         progress(frames[i]);
-        writer.write((frames[i], img))
+        let ms = last.elapsed().as_secs_f64() * 1e3;
+        last = Instant::now();
+        writer.write((frames[i], img, ms))
     });
     let finished = writer.finish();
     rendered?;

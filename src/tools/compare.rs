@@ -12,14 +12,14 @@ use crate::golden::Verdict;
 use crate::image::{Format, Image};
 use crate::scene::Scene;
 use crate::{Backend, Error, RenderOptions, Renderer, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 use crate::report::ErrorReport;
 pub use crate::report::Stats;
 
 /// The comparison of two images.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Comparison {
     /// Over every pixel.
     pub all: Stats,

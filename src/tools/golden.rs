@@ -12,11 +12,11 @@ use crate::compare::interior_mask;
 use crate::image::{Format, Image};
 pub use crate::scene::Thresholds;
 use crate::{Error, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// What was measured, over the pixels that count.
-#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Measured {
     /// Pixels compared.
     pub pixels: usize,
@@ -33,7 +33,7 @@ pub struct Measured {
 }
 
 /// A verdict: pass, or the thresholds that failed and by how much.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Verdict {
     /// Whether every threshold holds.
     pub pass: bool,
@@ -207,7 +207,7 @@ pub fn bless_from_env() -> bool {
 }
 
 /// What happened to one golden comparison.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub enum Outcome {
     /// Within the thresholds.
     Pass(Verdict),

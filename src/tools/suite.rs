@@ -10,7 +10,7 @@
 use crate::golden::{check_golden, Outcome, Thresholds};
 use crate::image::Format;
 use crate::{Renderer, Result, Scene};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -24,7 +24,7 @@ pub fn default_thresholds() -> Thresholds {
 }
 
 /// One scene of a suite.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Case {
     /// The scene's file stem.
     pub name: String,
@@ -83,14 +83,9 @@ pub fn golden_path(scene: &Path) -> PathBuf {
     }
 }
 
-/// Runs every `*.toml` in `dir` (sorted by name). Artifacts of failures go to `artifacts`.
-pub fn run(
-    dir: &Path,
-    renderer: &Renderer,
-    bless: bool,
-    artifacts: &Path,
-    mut progress: impl FnMut(&Case),
-) -> Result<Vec<Case>> {
+/// The scenes of the suite in `dir`: every `*.toml`, sorted by name; an error naming the
+/// folder when it has none.
+pub fn scenes(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut scenes: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| crate::Error::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -103,42 +98,57 @@ pub fn run(
             dir.display()
         )));
     }
+    Ok(scenes)
+}
+
+/// The case name of a scene file: its stem.
+pub fn case_name(scene: &Path) -> String {
+    scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// Runs every `*.toml` in `dir` (sorted by name). Artifacts of failures go to `artifacts`.
+pub fn run(
+    dir: &Path,
+    renderer: &Renderer,
+    bless: bool,
+    artifacts: &Path,
+    mut progress: impl FnMut(&Case),
+) -> Result<Vec<Case>> {
     let mut cases = Vec::new();
-    for scene in scenes {
-        let t = Instant::now();
-        let golden = golden_path(&scene);
-        let name = scene
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        let result = (|| -> Result<Outcome> {
-            let s = Scene::load(&scene)?;
-            let thresholds = s.test.clone().unwrap_or_else(default_thresholds);
-            let image = renderer.render(&s, Format::of(&golden)?)?.image;
-            check_golden(&image, &golden, &thresholds, bless, artifacts)
-        })();
-        let case = match result {
-            Ok(outcome) => Case {
-                name,
-                scene,
-                golden,
-                outcome: Some(outcome),
-                error: None,
-                ms: t.elapsed().as_secs_f64() * 1e3,
-            },
-            Err(e) => Case {
-                name,
-                scene,
-                golden,
-                outcome: None,
-                error: Some(e.to_string()),
-                ms: t.elapsed().as_secs_f64() * 1e3,
-            },
-        };
+    for scene in scenes(dir)? {
+        let case = run_case(&scene, renderer, bless, artifacts);
         progress(&case);
         cases.push(case);
     }
     Ok(cases)
+}
+
+/// Renders the scene at `scene` and compares it with its golden: one case, whose failure to
+/// load or render is its `error`.
+pub fn run_case(scene: &Path, renderer: &Renderer, bless: bool, artifacts: &Path) -> Case {
+    let t = Instant::now();
+    let golden = golden_path(scene);
+    let result = (|| -> Result<Outcome> {
+        let s = Scene::load(scene)?;
+        let thresholds = s.test.clone().unwrap_or_else(default_thresholds);
+        let image = renderer.render(&s, Format::of(&golden)?)?.image;
+        check_golden(&image, &golden, &thresholds, bless, artifacts)
+    })();
+    let (outcome, error) = match result {
+        Ok(o) => (Some(o), None),
+        Err(e) => (None, Some(e.to_string())),
+    };
+    Case {
+        name: case_name(scene),
+        scene: scene.to_path_buf(),
+        golden,
+        outcome,
+        error,
+        ms: t.elapsed().as_secs_f64() * 1e3,
+    }
 }
 
 fn xml_escape(s: &str) -> String {

@@ -26,6 +26,7 @@ use crate::{analytic, Backend, Error, RenderOptions, Renderer, Result};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
+use sweep::Config;
 use table::{Row, Summary};
 
 /// Where a running study is, for a progress bar.
@@ -91,11 +92,7 @@ pub fn run(
     diagrams: Diagrams,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Outcome> {
-    scene.validate()?;
-    analytic::check_representable(scene)?;
-    study
-        .check()
-        .map_err(|(k, m)| Error::scene(scene.file.clone(), format!("{k}: {m}")))?;
+    check(scene, study)?;
     let images = out.join("images");
     std::fs::create_dir_all(&images).map_err(|e| Error::io(&images, e))?;
     let points = sweep::points(scene, study);
@@ -105,6 +102,53 @@ pub fn run(
         total,
         label: "ground truth",
     });
+    let (truth, ground_truth_ms) = ground_truth(scene, study)?;
+    write_ground_truth(&truth, out)?;
+    let mut rows = Vec::with_capacity(points.len());
+    let mut setup_ms = 0.0;
+    for (k, config) in points.iter().enumerate() {
+        let label = config.label();
+        progress(Progress {
+            done: k + 1,
+            total,
+            label: &label,
+        });
+        let point = measure(renderer, scene, study, config, &truth, out)?;
+        setup_ms = point.setup_ms;
+        rows.push(point.row);
+    }
+    progress(Progress {
+        done: total,
+        total,
+        label: "writing",
+    });
+    let outcome = outcome(
+        Measurements {
+            device: renderer.device_name(),
+            width: scene.output.width,
+            height: scene.output.height,
+            ground_truth_ms,
+            setup_ms,
+        },
+        study,
+        rows,
+    );
+    write(&outcome, &scene_name(scene), out, diagrams)?;
+    Ok(outcome)
+}
+
+/// Checks that `scene` can be studied with `study`: a valid scene the analytic backend can
+/// render, and valid sweep values.
+pub fn check(scene: &Scene, study: &Study) -> Result<()> {
+    scene.validate()?;
+    analytic::check_representable(scene)?;
+    study
+        .check()
+        .map_err(|(k, m)| Error::scene(scene.file.clone(), format!("{k}: {m}")))
+}
+
+/// The ground truth of `scene` (analytic, `ss x ss`) and its wall time in ms.
+pub fn ground_truth(scene: &Scene, study: &Study) -> Result<(Image, f64)> {
     let t = Instant::now();
     let truth = Renderer::new(&RenderOptions {
         backend: Backend::Analytic,
@@ -113,45 +157,63 @@ pub fn run(
     })?
     .render(scene, Format::Exr)?
     .image;
-    let ground_truth_ms = t.elapsed().as_secs_f64() * 1e3;
+    Ok((truth, t.elapsed().as_secs_f64() * 1e3))
+}
+
+/// Writes `ground_truth.exr` and `ground_truth.png` into `out`.
+pub fn write_ground_truth(truth: &Image, out: &Path) -> Result<()> {
     truth.save(&out.join("ground_truth.exr"))?;
-    truth.save(&out.join("ground_truth.png"))?;
-    let mut rows = Vec::with_capacity(points.len());
+    truth.save(&out.join("ground_truth.png"))
+}
+
+/// One measured point.
+pub struct Point {
+    /// Its row of the table.
+    pub row: Row,
+    /// The renderer's set-up time, as its reports state it.
+    pub setup_ms: f64,
+}
+
+/// Draws one point of the sweep: `warmup` untimed frames, then `frames` timed ones; writes
+/// its image to `out/images/<label>.png` and measures it against `truth`.
+pub fn measure(
+    renderer: &Renderer,
+    scene: &Scene,
+    study: &Study,
+    config: &Config,
+    truth: &Image,
+    out: &Path,
+) -> Result<Point> {
+    let label = config.label();
+    let s = config.apply(scene);
+    let (mut gpu, mut wall, mut pipe, mut upload) = (vec![], vec![], vec![], vec![]);
+    let mut last: Option<Image> = None;
+    let mut triangles = 0;
     let mut setup_ms = 0.0;
-    let mut has_timestamps = true;
-    for (k, config) in points.iter().enumerate() {
-        let label = config.label();
-        progress(Progress {
-            done: k + 1,
-            total,
-            label: &label,
-        });
-        let s = config.apply(scene);
-        let (mut gpu, mut wall, mut pipe, mut upload) = (vec![], vec![], vec![], vec![]);
-        let mut last: Option<Image> = None;
-        let mut triangles = 0;
-        for frame in 0..study.warmup + study.frames {
-            let r = renderer.render(&s, Format::Exr)?;
-            setup_ms = r.report.timings_ms.setup;
-            triangles = r.report.triangles;
-            if frame >= study.warmup {
-                let tm = r.report.timings_ms;
-                match tm.gpu {
-                    Some(g) => gpu.push(g),
-                    None => has_timestamps = false,
-                }
-                wall.push(tm.draw);
-                pipe.push(tm.pipelines);
-                upload.push(tm.upload);
+    for frame in 0..study.warmup + study.frames {
+        let r = renderer.render(&s, Format::Exr)?;
+        setup_ms = r.report.timings_ms.setup;
+        triangles = r.report.triangles;
+        if frame >= study.warmup {
+            let tm = r.report.timings_ms;
+            if let Some(g) = tm.gpu {
+                gpu.push(g);
             }
-            last = Some(r.image);
+            wall.push(tm.draw);
+            pipe.push(tm.pipelines);
+            upload.push(tm.upload);
         }
-        let image = last.ok_or_else(|| Error::Usage("study.frames must be at least 1".into()))?;
-        let name = format!("images/{label}.png");
-        image.save(&out.join(&name))?;
-        let gpu_interval = (!gpu.is_empty()).then(|| spread::median_interval(&gpu));
-        let wall_interval = spread::median_interval(&wall);
-        rows.push(Row {
+        last = Some(r.image);
+    }
+    let image = last.ok_or_else(|| Error::Usage("study.frames must be at least 1".into()))?;
+    let name = format!("images/{label}.png");
+    image.save(&out.join(&name))?;
+    // A median of GPU times only where every timed frame had one.
+    let gpu_interval =
+        (!gpu.is_empty() && gpu.len() == wall.len()).then(|| spread::median_interval(&gpu));
+    let wall_interval = spread::median_interval(&wall);
+    Ok(Point {
+        row: Row {
             config: *config,
             triangles,
             gpu_ms: gpu_interval.map(|i| i.median),
@@ -160,43 +222,67 @@ pub fn run(
             wall_interval,
             pipelines_ms: median(pipe),
             upload_ms: median(upload),
-            error: compare(&image, &truth)?,
+            error: compare(&image, truth)?,
             pareto: false,
             image: name,
-        });
-    }
-    progress(Progress {
-        done: total,
-        total,
-        label: "writing",
-    });
+        },
+        setup_ms,
+    })
+}
+
+/// What a study measured apart from its points.
+pub struct Measurements {
+    /// The device that drew the points.
+    pub device: String,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// Wall time of the ground truth.
+    pub ground_truth_ms: f64,
+    /// Renderer set-up.
+    pub setup_ms: f64,
+}
+
+/// The outcome of measured `rows` (in sweep order): the Pareto front, the cost axis and the
+/// summary. A sharded study's merge builds it the same way from its shards' rows.
+pub fn outcome(m: Measurements, study: &Study, mut rows: Vec<Row>) -> Outcome {
     table::mark_pareto(&mut rows, study.metric);
-    let cost = if has_timestamps {
+    let cost = if rows.iter().all(|r| r.gpu_ms.is_some()) {
         "GPU time per frame (ms, timestamp queries)"
     } else {
         "wall time per frame (ms; the queue has no timestamps)"
     };
     let target = study.target_value();
     let summary = table::summarize(&rows, study.metric, target, study.budget_ms);
-    let outcome = Outcome {
-        device: renderer.device_name(),
-        width: scene.output.width,
-        height: scene.output.height,
+    Outcome {
+        device: m.device,
+        width: m.width,
+        height: m.height,
         study: study.clone(),
-        ground_truth_ms,
-        setup_ms,
+        ground_truth_ms: m.ground_truth_ms,
+        setup_ms: m.setup_ms,
         cost,
         metric: study.metric.name(),
         target,
         interval: INTERVAL,
         points: rows,
         summary,
-    };
-    write(&outcome, scene, out, diagrams)?;
-    Ok(outcome)
+    }
 }
 
-fn write(o: &Outcome, scene: &Scene, out: &Path, diagrams: Diagrams) -> Result<()> {
+/// The scene's file name for the diagram's title (`scene` for a scene built in code).
+pub fn scene_name(scene: &Scene) -> String {
+    scene
+        .file
+        .as_deref()
+        .and_then(Path::file_name)
+        .map_or("scene".to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// Writes `study.csv`, `study.json` and the diagrams of `o` into `out`; `name` is the
+/// scene's, for the title.
+pub fn write(o: &Outcome, name: &str, out: &Path, diagrams: Diagrams) -> Result<()> {
     write_atomic(&out.join("study.csv"), table::csv(&o.points).as_bytes())?;
     let json_path = out.join("study.json");
     let json = serde_json::to_string_pretty(o).map_err(|e| Error::Image {
@@ -204,11 +290,6 @@ fn write(o: &Outcome, scene: &Scene, out: &Path, diagrams: Diagrams) -> Result<(
         message: e.to_string(),
     })?;
     write_atomic(&json_path, json.as_bytes())?;
-    let name = scene
-        .file
-        .as_deref()
-        .and_then(Path::file_name)
-        .map_or("scene".to_string(), |n| n.to_string_lossy().into_owned());
     let title = format!(
         "Work-precision: {name}, {}x{}, {}",
         o.width, o.height, o.device

@@ -1,10 +1,10 @@
 //! The points of a study: every combination of the swept axes, applied to a scene.
 
 use crate::scene::{Light, Scene, Shading, Study};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One configuration: the same for every object and every distributed light of the scene.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Config {
     /// The technique.
     pub shading: Shading,

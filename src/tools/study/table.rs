@@ -4,10 +4,10 @@ use super::spread::Interval;
 use super::sweep::Config;
 use crate::compare::Comparison;
 use crate::scene::Metric;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One measured point.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Row {
     /// What was rendered.
     #[serde(flatten)]
