@@ -37,5 +37,5 @@ pub use gpu::MemoryPath;
 pub use render::{Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT};
 pub use scene::Scene;
 pub use tools::{
-    batch, bench, compare, flip, golden, heatmap, study, suite, target, testing, writer,
+    batch, bench, compare, flip, golden, heatmap, shard, study, suite, target, testing, writer,
 };

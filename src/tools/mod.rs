@@ -11,6 +11,7 @@
 //! | `compare`, `flip`, `heatmap` | error metrics, FLIP, the `--diff` heatmap |
 //! | `target` | `render --target`: calibrate, fit error and time models, render at least cost |
 //! | `writer` | encoding and writing on an idle-priority thread |
+//! | `shard` | `--shard I/N`: units split over cluster tasks, manifests, resumption, merges |
 
 #![forbid(unsafe_code)]
 
@@ -20,6 +21,7 @@ pub mod compare;
 pub mod flip;
 pub mod golden;
 pub mod heatmap;
+pub mod shard;
 pub mod study;
 pub mod suite;
 pub mod target;
