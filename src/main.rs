@@ -58,7 +58,10 @@ enum ShadingArg {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (the built-in default scene without SCENE) to PNG or EXR.
+    #[command(args_conflicts_with_subcommands = true)]
     Render {
+        #[command(subcommand)]
+        action: Option<RenderAction>,
         /// Scene files (TOML); without one, the built-in default scene. Several scenes are
         /// rendered on one device, each to its own file.
         scenes: Vec<PathBuf>,
@@ -114,6 +117,8 @@ enum Command {
         /// interior_psnr=40 or rmse=0.003) at the least predicted cost, and render with them.
         #[arg(long, value_name = "METRIC=VALUE")]
         target: Option<String>,
+        #[command(flatten)]
+        shard: ShardArgs,
     },
     /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
     /// time vs two in flight, cold vs cached pipelines.
@@ -162,9 +167,13 @@ enum Command {
         artifacts: PathBuf,
     },
     /// Render every DIR/*.toml and compare it with its golden image (DIR/NAME.png or .exr).
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Test {
+        #[command(subcommand)]
+        action: Option<TestAction>,
         /// The suite's folder.
-        dir: PathBuf,
+        #[arg(required = true)]
+        dir: Option<PathBuf>,
         /// Write missing or changed goldens instead of failing (also SHEEN_BLESS=1).
         #[arg(long)]
         bless: bool,
@@ -183,14 +192,20 @@ enum Command {
         /// GPU memory path [default: SHEEN_MEMORY, else auto].
         #[arg(long, value_enum)]
         memory: Option<MemoryArg>,
+        #[command(flatten)]
+        shard: ShardArgs,
     },
     /// Sweep techniques and settings against the analytic ground truth: error vs GPU time.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
     Study {
+        #[command(subcommand)]
+        action: Option<StudyAction>,
         /// Scene file (TOML) of built-in shapes; its `[study]` table sets the sweep.
-        scene: PathBuf,
+        #[arg(required = true)]
+        scene: Option<PathBuf>,
         /// Folder for study.csv, study.json, study.png, study.svg and the images.
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        #[arg(long, value_name = "DIR", required = true)]
+        out: Option<PathBuf>,
         /// Techniques, e.g. `flat,phong` (overrides study.shading).
         #[arg(long, value_enum, value_delimiter = ',')]
         shading: Option<Vec<ShadingArg>>,
@@ -223,9 +238,72 @@ enum Command {
         /// GPU memory path [default: SHEEN_MEMORY, else auto].
         #[arg(long, value_enum)]
         memory: Option<MemoryArg>,
+        #[command(flatten)]
+        shard: ShardArgs,
     },
     /// List the Vulkan devices the loader sees.
     Devices,
+}
+
+/// `--shard` and `--force`, on `render`, `study` and `test` (see docs/cluster.md).
+#[derive(clap::Args)]
+struct ShardArgs {
+    /// Do shard I of N (0-based, e.g. 2/8) of the frames, scenes, study points or test
+    /// cases, or `auto` to read Slurm's, a Kubernetes Indexed Job's or GitLab's variables.
+    #[arg(long, value_name = "I/N|auto")]
+    shard: Option<String>,
+    /// With --shard: redo units an earlier run of the shard already did.
+    #[arg(long, requires = "shard")]
+    force: bool,
+}
+
+impl ShardArgs {
+    fn get(&self) -> Result<Option<sheen::shard::Shard>> {
+        Ok(self
+            .shard
+            .as_deref()
+            .map(sheen::shard::Shard::parse)
+            .transpose()?)
+    }
+}
+
+#[derive(Subcommand)]
+enum RenderAction {
+    /// Check that every shard of a --frames or several-scene render is complete in DIR...
+    Merge {
+        /// The output folders of the shards.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
+enum StudyAction {
+    /// Merge the shards of a study into one study.csv, study.json and diagram.
+    Merge {
+        /// The shards' --out folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged study goes [default: the first DIR].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// The metric of the diagram, the front and the summary (as `study --metric`).
+        #[arg(long, value_name = "METRIC")]
+        metric: Option<String>,
+    },
+}
+
+#[derive(Subcommand)]
+enum TestAction {
+    /// Print the one summary table of a sharded suite from the shards' --artifacts folders.
+    Merge {
+        /// The shards' --artifacts folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Write one JUnit XML report of every case here.
+        #[arg(long, value_name = "FILE")]
+        junit: Option<PathBuf>,
+    },
 }
 
 /// Pass/fail thresholds of `sheen compare`.
@@ -325,6 +403,20 @@ fn main() {
 fn run(cli: Cli, process_start: Instant) -> Result<()> {
     match cli.command {
         Command::Render {
+            action: Some(RenderAction::Merge { dirs }),
+            ..
+        } => {
+            let m = sheen::shard::render::merge(&dirs)?;
+            println!(
+                "sheen: all {} {} of {} shards are in place (on {})",
+                m.units,
+                m.kind,
+                m.shards,
+                m.devices.join(", ")
+            );
+            Ok(())
+        }
+        Command::Render {
             scenes,
             output,
             backend,
@@ -342,6 +434,8 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             ss,
             memory,
             target,
+            shard,
+            action: None,
         } => {
             let target = target
                 .as_deref()
@@ -369,6 +463,14 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             };
             if let Some(r) = &report {
                 check_writable(r)?;
+            }
+            if let Some(s) = shard.get()? {
+                if compare.is_some() || report.is_some() || target.is_some() {
+                    return Err(anyhow!(
+                        "--shard renders frames or several scenes: no --compare, --report or --target"
+                    ));
+                }
+                return render_shard(&options, &scenes, output, frames, s, shard.force);
             }
             if target.is_some() && (frames.is_some() || scenes.len() > 1) {
                 return Err(anyhow!("--target takes a single scene and no --frames"));
@@ -564,6 +666,30 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             }
         }
         Command::Test {
+            action: Some(TestAction::Merge { dirs, junit }),
+            ..
+        } => {
+            if let Some(j) = &junit {
+                check_writable(j)?;
+            }
+            let m = sheen::shard::suite::merge(&dirs)?;
+            print!("{}", sheen::suite::table(&m.cases));
+            if !m.missing.is_empty() {
+                return Err(Failed(format!(
+                    "{} of {} cases are missing from the {} shards: {}",
+                    m.missing.len(),
+                    m.missing.len() + m.cases.len(),
+                    m.shards,
+                    m.missing.join(", ")
+                ))
+                .into());
+            }
+            if let Some(j) = junit {
+                write_atomic(&j, sheen::suite::junit(&m.suite, &m.cases).as_bytes())?;
+            }
+            suite_verdict(&m.cases)
+        }
+        Command::Test {
             dir,
             bless,
             junit,
@@ -571,7 +697,19 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             device,
             cpu,
             memory,
+            shard,
+            action: None,
         } => {
+            let dir =
+                dir.ok_or_else(|| anyhow!("sheen test: the suite's folder DIR is missing"))?;
+            let sharded = shard.get()?;
+            // A shard writes its own JUnit file, by default beside its manifest.
+            let junit = junit
+                .or_else(|| sharded.map(|s| artifacts.join(format!("junit-{}.xml", s.stem()))));
+            if sharded.is_some() {
+                std::fs::create_dir_all(&artifacts)
+                    .with_context(|| format!("creating {}", artifacts.display()))?;
+            }
             if let Some(j) = &junit {
                 check_writable(j)?;
             }
@@ -581,11 +719,27 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 memory: memory.map(MemoryArg::path),
                 ..RenderOptions::default()
             };
-            let renderer = Renderer::new(&options)?;
             let bless = bless || sheen::golden::bless_from_env();
-            let cases = sheen::suite::run(&dir, &renderer, bless, &artifacts, |c| {
-                eprintln!("sheen: {}: {}", c.name, c.line())
-            })?;
+            let progress = |c: &sheen::suite::Case| eprintln!("sheen: {}: {}", c.name, c.line());
+            let cases = match sharded {
+                Some(s) => {
+                    let (cases, run) = sheen::shard::suite::run(
+                        &dir,
+                        &options,
+                        bless,
+                        &artifacts,
+                        s,
+                        shard.force,
+                        progress,
+                    )?;
+                    eprintln!("{}", run.line("cases"));
+                    cases
+                }
+                None => {
+                    let renderer = Renderer::new(&options)?;
+                    sheen::suite::run(&dir, &renderer, bless, &artifacts, progress)?
+                }
+            };
             print!("{}", sheen::suite::table(&cases));
             if let Some(j) = junit {
                 let suite = dir
@@ -594,24 +748,29 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     .unwrap_or_else(|| "sheen".into());
                 write_atomic(&j, sheen::suite::junit(&suite, &cases).as_bytes())?;
             }
-            let failed: Vec<&str> = cases
-                .iter()
-                .filter(|c| !c.passed())
-                .map(|c| c.name.as_str())
-                .collect();
-            if failed.is_empty() {
-                Ok(())
-            } else {
-                Err(Failed(format!(
-                    "{} of {} scenes failed: {}",
-                    failed.len(),
-                    cases.len(),
-                    failed.join(", ")
-                ))
-                .into())
-            }
+            suite_verdict(&cases)
         }
         Command::Study {
+            action: Some(StudyAction::Merge { dirs, out, metric }),
+            ..
+        } => {
+            let (metric, diagrams) = metric_arg(metric.as_deref())?;
+            let out = out.unwrap_or_else(|| dirs[0].clone());
+            let m = sheen::shard::study::merge(&dirs, &out, metric, diagrams)?;
+            println!(
+                "sheen: merged {} points of {} shards on {} ({}x{}); wrote {}",
+                m.outcome.points.len(),
+                m.shards,
+                m.outcome.device,
+                m.outcome.width,
+                m.outcome.height,
+                m.out.join("study.png").display()
+            );
+            print!("{}", sheen::study::summary_text(&m.outcome));
+            Ok(())
+        }
+        Command::Study {
+            action: None,
             scene,
             out,
             shading,
@@ -624,7 +783,11 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             device,
             validate,
             memory,
+            shard,
         } => {
+            let (scene, out) = scene
+                .zip(out)
+                .ok_or_else(|| anyhow!("sheen study: SCENE and --out DIR are both needed"))?;
             let scene_data = Scene::load(&scene)?;
             let mut study = scene_data.study.clone().unwrap_or_default();
             if let Some(v) = shading {
@@ -635,18 +798,9 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             study.msaa = msaa.unwrap_or(study.msaa);
             study.frames = frames.unwrap_or(study.frames);
             study.ss = ss.unwrap_or(study.ss);
-            let mut diagrams = sheen::study::Diagrams::One;
-            match metric.as_deref() {
-                None => {}
-                Some("all") => diagrams = sheen::study::Diagrams::EveryMetric,
-                Some(name) => {
-                    study.metric = sheen::scene::Metric::parse(name).ok_or_else(|| {
-                        anyhow!(
-                            "--metric {name:?}: expected all or one of {}",
-                            sheen::scene::Metric::ALL.map(|m| m.name()).join(", ")
-                        )
-                    })?
-                }
+            let (metric, diagrams) = metric_arg(metric.as_deref())?;
+            if let Some(m) = metric {
+                study.metric = m;
             }
             let options = RenderOptions {
                 backend: Backend::Gpu,
@@ -655,7 +809,10 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 memory: memory.map(MemoryArg::path),
                 ..RenderOptions::default()
             };
-            run_study(&scene_data, &study, &out, &options, diagrams)
+            match shard.get()? {
+                Some(s) => study_shard(&scene_data, &study, &out, &options, s, shard.force),
+                None => run_study(&scene_data, &study, &out, &options, diagrams),
+            }
         }
         Command::Devices => {
             let devices = sheen::gpu::list_devices()?;
@@ -817,6 +974,115 @@ fn run_study(
         out.join("study.png").display()
     );
     print!("{}", sheen::study::summary_text(&outcome));
+    Ok(())
+}
+
+/// `--metric`: `all` (every metric's diagram too) or one metric.
+fn metric_arg(
+    metric: Option<&str>,
+) -> Result<(Option<sheen::scene::Metric>, sheen::study::Diagrams)> {
+    match metric {
+        None => Ok((None, sheen::study::Diagrams::One)),
+        Some("all") => Ok((None, sheen::study::Diagrams::EveryMetric)),
+        Some(name) => Ok((
+            Some(sheen::scene::Metric::parse(name).ok_or_else(|| {
+                anyhow!(
+                    "--metric {name:?}: expected all or one of {}",
+                    sheen::scene::Metric::ALL.map(|m| m.name()).join(", ")
+                )
+            })?),
+            sheen::study::Diagrams::One,
+        )),
+    }
+}
+
+/// The closing verdict of a suite: an error naming the failed cases.
+fn suite_verdict(cases: &[sheen::suite::Case]) -> Result<()> {
+    let failed: Vec<&str> = cases
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.name.as_str())
+        .collect();
+    if failed.is_empty() {
+        return Ok(());
+    }
+    Err(Failed(format!(
+        "{} of {} scenes failed: {}",
+        failed.len(),
+        cases.len(),
+        failed.join(", ")
+    ))
+    .into())
+}
+
+/// `render --shard`: this shard's frames (with --frames) or scenes (several SCENEs).
+fn render_shard(
+    options: &RenderOptions,
+    scenes: &[PathBuf],
+    output: Option<PathBuf>,
+    frames: Option<String>,
+    shard: sheen::shard::Shard,
+    force: bool,
+) -> Result<()> {
+    let run = match (frames, scenes) {
+        (Some(range), [scene]) => {
+            let out = output.ok_or_else(|| anyhow!("--shard with --frames needs -o PATTERN"))?;
+            let bar = indicatif::ProgressBar::new(0);
+            let run = sheen::shard::render::frames(
+                options,
+                &Scene::load(scene)?,
+                parse_range(&range)?,
+                &out,
+                shard,
+                force,
+                |_| bar.inc(1),
+            );
+            bar.finish_and_clear();
+            run?.line("frames")
+        }
+        (None, [_, _, ..]) => {
+            let dir = output.unwrap_or_else(|| PathBuf::from("."));
+            if !dir.is_dir() {
+                return Err(anyhow!(
+                    "{}: with several scenes, -o names an existing folder",
+                    dir.display()
+                ));
+            }
+            let loaded = scenes
+                .iter()
+                .map(|p| Ok((p.clone(), Scene::load(p)?)))
+                .collect::<sheen::Result<Vec<_>>>()?;
+            sheen::shard::render::scenes(options, &loaded, &dir, shard, force, |out| {
+                println!("sheen: wrote {}", out.display())
+            })?
+            .line("scenes")
+        }
+        _ => {
+            return Err(anyhow!(
+                "--shard takes one scene with --frames, or several scenes"
+            ))
+        }
+    };
+    println!("{run}");
+    Ok(())
+}
+
+/// `study --shard`: this shard's points, with a progress bar.
+fn study_shard(
+    scene: &Scene,
+    study: &sheen::scene::Study,
+    out: &Path,
+    options: &RenderOptions,
+    shard: sheen::shard::Shard,
+    force: bool,
+) -> Result<()> {
+    let bar = indicatif::ProgressBar::new(1);
+    let run = sheen::shard::study::run(scene, study, options, out, shard, force, &mut |p| {
+        bar.set_length(p.total as u64);
+        bar.set_position(p.done as u64);
+    });
+    bar.finish_and_clear();
+    println!("{}", run?.line("points"));
     Ok(())
 }
 
