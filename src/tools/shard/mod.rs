@@ -1,7 +1,7 @@
 //! Sharding: a batch of frames, a set of scenes, a study or a golden suite split over N
 //! independent tasks of a cluster engine — a Slurm job array, a Kubernetes Indexed Job, a
 //! CI matrix — and merged back into one result. sheen brings no scheduler: each task is
-//! told (or finds in its environment, [`env`]) which shard it is, does its part, and leaves
+//! told (or finds in its environment, [`env`](mod@env)) which shard it is, does its part, and leaves
 //! a manifest; a merge reads the manifests.
 //!
 //! - **Units.** A job is a list of units: the frames of a camera path, the scenes of a
@@ -61,7 +61,7 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// `I/N` (0-based), or `auto` for the cluster engine's variables (see [`env`]), read
+    /// `I/N` (0-based), or `auto` for the cluster engine's variables (see [`env`](mod@env)), read
     /// from the process environment.
     pub fn parse(arg: &str) -> Result<Shard> {
         Self::parse_with(arg, &|name| std::env::var(name).ok())

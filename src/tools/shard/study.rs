@@ -125,17 +125,32 @@ pub fn run(
             total,
             label: "ground truth",
         });
-        let (truth, ms) = study::ground_truth(scene, study)?;
-        let truth_hash = pixels_hash(&truth);
-        if known.as_ref().is_some_and(|k| *k != truth_hash) && !ledger.manifest().done.is_empty() {
-            return Err(Error::Usage(format!(
-                "{}: the ground truth differs from the one the earlier run measured against; rerun with --force",
-                out.display()
-            )));
-        }
-        study::write_ground_truth(&truth, out)?;
-        info.ground_truth_hash = Some(truth_hash);
-        info.ground_truth_ms = Some(ms);
+        // A rerun reads the ground truth an earlier run wrote (EXR keeps every bit), where
+        // its pixels still hash as recorded; otherwise it is rendered.
+        let kept = known.as_ref().filter(|_| truth_present).and_then(|k| {
+            Image::load(&out.join("ground_truth.exr"))
+                .ok()
+                .filter(|t| pixels_hash(t) == *k)
+        });
+        let truth = match kept {
+            Some(t) => t,
+            None => {
+                let (truth, ms) = study::ground_truth(scene, study)?;
+                let truth_hash = pixels_hash(&truth);
+                if known.as_ref().is_some_and(|k| *k != truth_hash)
+                    && !ledger.manifest().done.is_empty()
+                {
+                    return Err(Error::Usage(format!(
+                        "{}: the ground truth differs from the one the earlier run measured against; rerun with --force",
+                        out.display()
+                    )));
+                }
+                study::write_ground_truth(&truth, out)?;
+                info.ground_truth_hash = Some(truth_hash);
+                info.ground_truth_ms = Some(ms);
+                truth
+            }
+        };
         ledger.manifest_mut().study = Some(info);
         ledger.save()?;
         if todo.is_empty() {
