@@ -407,12 +407,14 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             ..
         } => {
             let m = sheen::shard::render::merge(&dirs)?;
+            let on = if m.devices.is_empty() {
+                String::new()
+            } else {
+                format!(" (rendered on {})", m.devices.join(", "))
+            };
             println!(
-                "sheen: all {} {} of {} shards are in place (on {})",
-                m.units,
-                m.kind,
-                m.shards,
-                m.devices.join(", ")
+                "sheen: all {} {} of {} shards are in place{on}",
+                m.units, m.kind, m.shards
             );
             Ok(())
         }

@@ -240,13 +240,24 @@ pub fn merge(
     for r in c.results.iter().flatten() {
         let (i, done) = r;
         let (root, file, _) = &c.manifests[*i];
-        let row: Row = serde_json::from_value(done.result.clone()).map_err(|e| {
-            Error::Usage(format!(
-                "{}: the row of {} is not a study row ({e})",
-                file.display(),
-                done.name
-            ))
-        })?;
+        let row: Row = serde_json::from_value(done.result.clone())
+            .map_err(|e| e.to_string())
+            // The image is copied by this path: it must be the point's own.
+            .and_then(|row: Row| {
+                let expected = format!("images/{}.png", done.name);
+                if row.image == expected && row.config.label() == done.name {
+                    Ok(row)
+                } else {
+                    Err(format!("its image is {:?}, not {expected:?}", row.image))
+                }
+            })
+            .map_err(|e| {
+                Error::Usage(format!(
+                    "{}: the row of {} is not a study row ({e})",
+                    file.display(),
+                    done.name
+                ))
+            })?;
         rows.push(row);
         sources.push(root);
     }
