@@ -1,4 +1,4 @@
-//! Every bad input of the stability issue through the real binary: one `sheen: ` line naming
+//! Every kind of bad input through the real binary: one `sheen: ` line naming
 //! what is at fault, exit status 1, no panic, and an existing output file left byte-identical.
 //! (tests/cli.rs has the first cases; these are the rest. Its helpers are repeated here, small,
 //! so the two files can change independently.)

@@ -1,8 +1,9 @@
 //! The optional `[study]` table: which axes `sheen study` sweeps, and over what ranges.
 //!
-//! Every key has a default, so an empty `[study]` (or none) sweeps the full grid:
-//! the three techniques, subdivisions doubling from 8 to 128, distributed-light samples
-//! 1 to 256 (by factors of 4), and MSAA 1 and 4.
+//! Every key has a default, so an empty `[study]` (or none) sweeps the full grid: the three
+//! techniques, subdivisions doubling from 8 to 128, distributed-light samples 1 to 256 (by
+//! factors of 4), and MSAA 1 and 4, timing 15 frames per point after 3 warm-up frames
+//! (enough for a 96.5% interval of each median; see `tools::study::spread`).
 
 use super::Shading;
 use serde::{Deserialize, Serialize};

@@ -91,6 +91,6 @@ pub fn assert_parity(name: &str, scene: &Scene, format: Format, tolerance: f64) 
     c
 }
 
-/// The tolerances of the engine issue: 2/255 for 8-bit output, 1e-4 for EXR.
+/// The GPU-against-reference tolerances: 2/255 for 8-bit output, 1e-4 for EXR.
 pub const PNG_TOL: f64 = 2.0 / 255.0;
 pub const EXR_TOL: f64 = 1e-4;
