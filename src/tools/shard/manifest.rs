@@ -369,7 +369,7 @@ impl Ledger {
     }
 }
 
-/// Removes `.NAME.PID.tmp` files (what [`write_atomic`] leaves when killed mid-write) of the
+/// Removes `.NAME.DIGITS.tmp` files (what [`write_atomic`] leaves when killed mid-write) of the
 /// given outputs, each relative to `root`. Only these names are touched: other shards'
 /// outputs in a shared folder are left alone.
 fn remove_stale_temporaries<'a>(root: &Path, outputs: impl Iterator<Item = &'a str>) {
