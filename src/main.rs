@@ -491,17 +491,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                         "--frames, --compare and --report take a single scene"
                     ));
                 }
-                let dir = output.unwrap_or_else(|| PathBuf::from("."));
-                if !dir.is_dir() {
-                    return Err(anyhow!(
-                        "{}: with several scenes, -o names an existing folder",
-                        dir.display()
-                    ));
-                }
-                let loaded = scenes
-                    .iter()
-                    .map(|p| Ok((p.clone(), Scene::load(p)?)))
-                    .collect::<sheen::Result<Vec<_>>>()?;
+                let (dir, loaded) = several_scenes(output, &scenes)?;
                 let renderer = Renderer::new(&options)?;
                 sheen::batch::render_scenes(
                     &renderer,
@@ -1081,17 +1071,7 @@ fn render_shard(
             run?.line("frames")
         }
         (None, [_, _, ..]) => {
-            let dir = output.unwrap_or_else(|| PathBuf::from("."));
-            if !dir.is_dir() {
-                return Err(anyhow!(
-                    "{}: with several scenes, -o names an existing folder",
-                    dir.display()
-                ));
-            }
-            let loaded = scenes
-                .iter()
-                .map(|p| Ok((p.clone(), Scene::load(p)?)))
-                .collect::<sheen::Result<Vec<_>>>()?;
+            let (dir, loaded) = several_scenes(output, scenes)?;
             sheen::shard::render::scenes(options, &loaded, &dir, shard, force, |out| {
                 println!("sheen: wrote {}", out.display())
             })?
@@ -1146,6 +1126,26 @@ fn parse_range(s: &str) -> Result<std::ops::Range<u32>> {
             Ok(a..a + 1)
         }
     }
+}
+
+/// The output folder of several scenes (`-o`, default `.`, which must exist) and every
+/// scene loaded, so that one bad scene fails before anything renders.
+fn several_scenes(
+    output: Option<PathBuf>,
+    scenes: &[PathBuf],
+) -> Result<(PathBuf, Vec<(PathBuf, Scene)>)> {
+    let dir = output.unwrap_or_else(|| PathBuf::from("."));
+    if !dir.is_dir() {
+        return Err(anyhow!(
+            "{}: with several scenes, -o names an existing folder",
+            dir.display()
+        ));
+    }
+    let loaded = scenes
+        .iter()
+        .map(|p| Ok((p.clone(), Scene::load(p)?)))
+        .collect::<sheen::Result<Vec<_>>>()?;
+    Ok((dir, loaded))
 }
 
 /// Fails early, before any rendering, if `path`'s folder does not exist.
