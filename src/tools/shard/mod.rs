@@ -139,6 +139,14 @@ impl ShardRun {
     }
 }
 
+/// Opens the renderer a shard renders with, and the milliseconds that took: the start-up
+/// cost a user pays once per shard, which each manifest records.
+fn open_renderer(options: &crate::RenderOptions) -> Result<(crate::Renderer, f64)> {
+    let t = std::time::Instant::now();
+    let renderer = crate::Renderer::new(options)?;
+    Ok((renderer, t.elapsed().as_secs_f64() * 1e3))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

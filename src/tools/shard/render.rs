@@ -10,11 +10,11 @@ use super::manifest::{collect, hash_parts, hex, Kind, Ledger, Plan};
 use super::{Shard, ShardRun};
 use crate::batch::{check_range, frame_path, render_frames, render_scenes};
 use crate::image::Format;
-use crate::{Error, RenderOptions, Renderer, Result, Scene};
+use crate::{Error, RenderOptions, Result, Scene};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// How often at most a frames shard rewrites its manifest: a killed task loses at most this
 /// much of its record, and those frames are rendered again (to the same bytes).
@@ -107,9 +107,8 @@ pub fn frames(
         if todo.is_empty() {
             return Ok(());
         }
-        let t = Instant::now();
-        let renderer = Renderer::new(options)?;
-        setup_ms = t.elapsed().as_secs_f64() * 1e3;
+        let (renderer, ms) = super::open_renderer(options)?;
+        setup_ms = ms;
         device = Some(renderer.device_name());
         let list: Vec<u32> = todo.iter().map(|&u| frames[u]).collect();
         let recorder = ledger.clone();
@@ -179,9 +178,8 @@ pub fn scenes(
         if todo.is_empty() {
             return Ok(());
         }
-        let t = Instant::now();
-        let renderer = Renderer::new(options)?;
-        setup_ms = t.elapsed().as_secs_f64() * 1e3;
+        let (renderer, ms) = super::open_renderer(options)?;
+        setup_ms = ms;
         device = Some(renderer.device_name());
         let mine: Vec<(PathBuf, Scene)> = todo.iter().map(|&u| scenes[u].clone()).collect();
         let (recorder, failure) = (ledger.clone(), failed.clone());

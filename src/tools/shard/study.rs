@@ -14,7 +14,7 @@ use crate::image::{write_atomic, Image, Pixels};
 use crate::scene::{Metric, Scene, Study};
 use crate::study::table::Row;
 use crate::study::{self, sweep, Diagrams, Measurements, Outcome, Progress};
-use crate::{Error, RenderOptions, Renderer, Result};
+use crate::{Error, RenderOptions, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -156,9 +156,8 @@ pub fn run(
         if todo.is_empty() {
             return Ok(());
         }
-        let t = Instant::now();
-        let renderer = Renderer::new(options)?;
-        setup_ms = t.elapsed().as_secs_f64() * 1e3;
+        let (renderer, ms) = super::open_renderer(options)?;
+        setup_ms = ms;
         device = Some(renderer.device_name());
         for (k, &u) in todo.iter().enumerate() {
             progress(Progress {
