@@ -104,6 +104,9 @@ enum Command {
         /// Neither read nor write the on-disk pipeline cache.
         #[arg(long)]
         no_cache: bool,
+        /// Draw every triangle, the back faces that cannot be seen included (same image).
+        #[arg(long)]
+        no_cull: bool,
         /// Render frames A..B (B excluded) of the scene's [animation] camera path.
         #[arg(long, value_name = "A..B")]
         frames: Option<String>,
@@ -440,6 +443,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             explain,
             no_specialize,
             no_cache,
+            no_cull,
             frames,
             ss,
             memory,
@@ -468,6 +472,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 device,
                 no_specialize,
                 no_cache,
+                no_cull,
                 supersample: ss,
                 memory: memory.map(MemoryArg::path),
             };

@@ -72,6 +72,9 @@ pub struct RenderOptions {
     pub no_specialize: bool,
     /// Do not read or write the on-disk pipeline cache (`--no-cache`).
     pub no_cache: bool,
+    /// GPU backend: draw every triangle (`--no-cull`), the back faces that cannot be seen
+    /// included, to check or measure what leaving them out does; images are identical.
+    pub no_cull: bool,
     /// Analytic backend: `n x n` stratified samples per pixel (`--ss`); 0 and 1 both mean
     /// one sample at the pixel centre. Lets silhouette error be measured apart from shading.
     pub supersample: u32,
@@ -339,7 +342,15 @@ impl Renderer {
                 timings.load = p.load_ms;
                 let specialize = !self.options.no_specialize;
                 let slots = if frames.is_some() { 2 } else { 1 };
-                let mut gpu_scene = g.prepare(&p, format, specialize, slots)?;
+                let mut gpu_scene = g.prepare_with(
+                    &p,
+                    &gpu::PrepareOptions {
+                        format,
+                        specialize,
+                        slots,
+                        cull: !self.options.no_cull,
+                    },
+                )?;
                 timings.pipelines = gpu_scene.timings.pipelines;
                 timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
                 match frames {

@@ -2,7 +2,7 @@
 
 #![forbid(unsafe_code)]
 
-use crate::gpu::{PipelineInfo, Plan, ResourceInfo};
+use crate::gpu::{ObjectCulling, PipelineInfo, Plan, ResourceInfo};
 use serde::{Deserialize, Serialize};
 
 /// Where the time went, in milliseconds.
@@ -120,6 +120,9 @@ pub struct Explain {
     /// The persistent pipeline cache file and the bytes of it that were valid at start
     /// (`null` with `--no-cache`).
     pub pipeline_cache: Option<PipelineCacheInfo>,
+    /// Per object: the triangles the first frame left out as hidden back faces, or why it
+    /// drew them all (extension; see docs/specialization.md).
+    pub culling: Vec<ObjectCulling>,
     /// The memory path: "staged" or "host". Serialized as the report's `memory` key.
     #[serde(skip)]
     pub memory: &'static str,
@@ -145,6 +148,7 @@ impl From<&Plan> for Explain {
                     loaded_bytes: *loaded_bytes,
                 }
             }),
+            culling: p.culling.clone(),
             memory: p.memory,
         }
     }
@@ -164,6 +168,10 @@ impl Explain {
         out += "resources:\n";
         for r in &self.resources {
             out += &format!("  {} {}: {}\n", r.kind, r.name, r.size);
+        }
+        out += "culling:\n";
+        for c in &self.culling {
+            out += &format!("  {}\n", c.text());
         }
         out += "left out:\n";
         for l in &self.left_out {

@@ -3,6 +3,7 @@
 use super::buffer::Buffer;
 use super::commands::{Commands, Timestamps};
 use super::context::Device;
+use super::culling::{Culling, SlotIndices};
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
 use super::layout::{FrameUniforms, GpuLight, GpuObject};
@@ -32,6 +33,8 @@ pub(crate) struct TargetDesc {
 /// submission), then the descriptor set before the buffers it points at.
 pub(crate) struct FrameSlot {
     pub commands: Commands,
+    /// The triangles this frame draws of objects whose hidden back faces are left out.
+    pub culled: Option<SlotIndices>,
     pub descriptors: Descriptors,
     pub frame: Buffer,
     pub lights: Buffer,
@@ -56,6 +59,7 @@ impl FrameSlot {
         t: &TargetDesc,
         lights: usize,
         objects: usize,
+        culling: &Culling,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
         let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
@@ -189,8 +193,10 @@ impl FrameSlot {
         } else {
             None
         };
+        let culled = SlotIndices::new(device, culling, resources)?;
         Ok(FrameSlot {
             commands: Commands::new(device)?,
+            culled,
             descriptors,
             frame,
             lights: light_buf,

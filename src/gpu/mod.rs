@@ -7,6 +7,7 @@
 //! | `image` | `VkImage` + allocation + its one `VkImageView` |
 //! | `pipeline` | set layout, pipeline layout, descriptor pool/set, graphics pipelines |
 //! | `commands` | a command buffer with its own pool and fence, its recording guard, one-off submissions, timestamp queries |
+//! | `culling` | per frame slot, the indices of the triangles drawn: back faces that cannot be seen left out |
 //! | `pass` | one offscreen pass described once: barriers, attachments, viewport, readback |
 //! | `fault` | failure points that tests arm to walk every error path |
 //! | `cache` | the persistent `VkPipelineCache` |
@@ -38,6 +39,7 @@ mod cache;
 mod commands;
 mod context;
 pub mod core;
+mod culling;
 mod debug;
 mod error;
 mod fault;
@@ -56,8 +58,9 @@ mod shaders;
 pub(crate) use buffer::Buffer;
 pub(crate) use cache::cache_dir;
 pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
+pub use culling::ObjectCulling;
 pub use features::ResourceInfo;
 pub use pixel_pool::PixelPool;
 pub use renderer::{
-    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, SceneTimings,
+    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,
 };

@@ -4,6 +4,7 @@
 use super::cache::PipelineCache;
 use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
+use super::culling::{Culling, ObjectCulling};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
@@ -42,6 +43,8 @@ pub struct Plan {
     pub left_out: Vec<String>,
     /// The pipeline cache file, if persistent, and how many bytes of it were valid at start.
     pub pipeline_cache: Option<(String, usize)>,
+    /// Per object: how many triangles the first frame left out, or why none.
+    pub culling: Vec<ObjectCulling>,
     /// Which memory path ran: "staged" (device-local buffers through a staging copy, an
     /// optimal-tiled target copied to a readback buffer) or "host" (written and read in
     /// place in host-visible memory).
@@ -76,6 +79,21 @@ pub struct GpuFrame {
     pub image: OutImage,
     /// Timings.
     pub timings: FrameTimings,
+}
+
+/// How [`GpuRenderer::prepare_with`] builds a scene.
+#[derive(Clone, Copy, Debug)]
+pub struct PrepareOptions {
+    /// The output format (PNG: 8-bit targets; EXR: float targets).
+    pub format: Format,
+    /// Scene-specialized pipelines (`false`: the generic ones, as `--no-specialize`).
+    pub specialize: bool,
+    /// Frame slots: 1 for frames one at a time, 2 to have one in flight while another is
+    /// read back.
+    pub slots: usize,
+    /// Leave out back faces that cannot be seen (`false`: `--no-cull`, every triangle
+    /// drawn). The images are the same either way.
+    pub cull: bool,
 }
 
 /// A Vulkan device ready to render scenes.
@@ -181,18 +199,31 @@ impl GpuRenderer {
         specialize: bool,
         slots: usize,
     ) -> Result<GpuScene<'_>> {
-        let result = self.prepare_inner(p, format, specialize, slots);
+        self.prepare_with(
+            p,
+            &PrepareOptions {
+                format,
+                specialize,
+                slots,
+                cull: true,
+            },
+        )
+    }
+
+    /// [`GpuRenderer::prepare`] with every choice spelled out.
+    pub fn prepare_with(&self, p: &Prepared, o: &PrepareOptions) -> Result<GpuScene<'_>> {
+        let result = self.prepare_inner(p, o);
         self.check_validation()?;
         result
     }
 
-    fn prepare_inner(
-        &self,
-        p: &Prepared,
-        format: Format,
-        specialize: bool,
-        slots: usize,
-    ) -> Result<GpuScene<'_>> {
+    fn prepare_inner(&self, p: &Prepared, o: &PrepareOptions) -> Result<GpuScene<'_>> {
+        let PrepareOptions {
+            format,
+            specialize,
+            slots,
+            cull,
+        } = *o;
         let device = &self.device;
         let supported = self.supported_msaa();
         if !supported.contains(&p.msaa) {
@@ -283,8 +314,10 @@ impl GpuRenderer {
             );
         }
 
+        let culling = Culling::new(p, cull);
+        left_out.extend(culling.none_possible());
         let t = Instant::now();
-        let slots = (0..slots.max(1))
+        let mut slots = (0..slots.max(1))
             .map(|_| {
                 FrameSlot::new(
                     device,
@@ -292,10 +325,20 @@ impl GpuRenderer {
                     &target,
                     p.lights.len(),
                     p.objects.len(),
+                    &culling,
                     &mut resources,
                 )
             })
             .collect::<Result<Vec<_>>>()?;
+        // The first frame's triangles are chosen now, for the plan; that frame finds them
+        // written.
+        let culling_report = match &mut slots[0].culled {
+            Some(c) => {
+                c.update(&culling, p)?;
+                c.report.clone()
+            }
+            None => culling.report(p),
+        };
         if slots.iter().all(|s| s.readback.is_none()) {
             left_out.push(
                 "readback buffer and copy: the host memory path renders into host memory, \
@@ -319,10 +362,12 @@ impl GpuRenderer {
                 .cache
                 .path()
                 .map(|path| (path.display().to_string(), self.cache.loaded_bytes)),
+            culling: culling_report,
             memory: if device.host_memory { "host" } else { "staged" },
         };
         Ok(GpuScene {
             slots,
+            culling,
             pipelines,
             uploaded,
             features,
@@ -358,6 +403,8 @@ impl GpuRenderer {
 pub struct GpuScene<'r> {
     // Declared first: frame slots (and their command buffers) go before what they draw.
     slots: Vec<FrameSlot>,
+    /// Which objects' hidden back faces can be left out, and where their indices go.
+    culling: Culling,
     pipelines: Vec<Pipeline>,
     uploaded: Uploaded,
     features: Features,
@@ -464,6 +511,9 @@ impl GpuScene<'_> {
         let raw = &device.raw;
         let s = &mut self.slots[slot];
         s.write_uniforms(p)?;
+        if let Some(c) = &mut s.culled {
+            c.update(&self.culling, p)?;
+        }
         let timestamps = s.timestamps.as_ref().filter(|_| self.timing);
         let timed = timestamps.is_some();
         let bg = p.background;
@@ -513,6 +563,14 @@ impl GpuScene<'_> {
                 let (Some(vb), Some(ib)) = (vb, ib) else {
                     continue;
                 };
+                let (ib, first_index, index_count) =
+                    match s.culled.as_ref().and_then(|c| c.range(draw)) {
+                        Some(chosen) => chosen,
+                        None => (ib.raw(), draw.first_index, draw.index_count),
+                    };
+                if index_count == 0 {
+                    continue;
+                }
                 // SAFETY: the pipeline is compatible with the bound layout and the pass's
                 // formats.
                 unsafe {
@@ -534,20 +592,15 @@ impl GpuScene<'_> {
                     )
                 };
                 // SAFETY: the buffers are live and were made visible to vertex input by the
-                // upload.
+                // upload, or (culled indices) written through coherent host memory before
+                // this submission.
                 unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
                 // SAFETY: as above.
-                unsafe { raw.cmd_bind_index_buffer(cb, ib.raw(), 0, vk::IndexType::UINT32) };
-                // SAFETY: the index range and vertex offset lie inside the uploaded buffers.
+                unsafe { raw.cmd_bind_index_buffer(cb, ib, 0, vk::IndexType::UINT32) };
+                // SAFETY: the index range lies inside the bound index buffer and its indices
+                // inside the object's vertices at the vertex offset.
                 unsafe {
-                    raw.cmd_draw_indexed(
-                        cb,
-                        draw.index_count,
-                        1,
-                        draw.first_index,
-                        draw.vertex_offset,
-                        0,
-                    )
+                    raw.cmd_draw_indexed(cb, index_count, 1, first_index, draw.vertex_offset, 0)
                 };
             }
         });

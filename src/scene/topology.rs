@@ -3,17 +3,21 @@
 //! overlap on screen) or planar.
 //!
 //! Connectivity is by position, not by render vertex: a cube whose faces carry their own
-//! normals has each corner three times over, and is closed all the same.
+//! normals has each corner three times over, and is closed all the same. Positions and edges
+//! are matched by sorting, not hashing: a mesh file chooses its coordinates, and no choice of
+//! them can make a sort slow.
 
 use super::mesh::RenderMesh;
 use glam::DVec3;
-use std::collections::HashMap;
 
 /// What [`analyse`] found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Topology {
     /// Every edge is shared by exactly two polygons that traverse it in opposite directions.
     pub closed: bool,
+    /// Closed, and every connected piece encloses a positive volume: its polygons are wound
+    /// counter-clockwise seen from outside, so its back faces are the ones facing inwards.
+    pub outward: bool,
     /// Closed, and every vertex lies on the inner side of every polygon's plane.
     pub convex: bool,
     /// Every vertex lies in one plane.
@@ -29,41 +33,85 @@ fn key(p: DVec3) -> [u64; 3] {
     [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
 }
 
+/// One id per distinct position of `m`'s vertices, in vertex order, and the number of
+/// distinct positions.
+pub fn position_ids(m: &RenderMesh) -> (Vec<u32>, usize) {
+    let mut order: Vec<([u64; 3], u32)> = m
+        .positions
+        .iter()
+        .zip(0u32..)
+        .map(|(&p, v)| (key(p), v))
+        .collect();
+    order.sort_unstable();
+    let mut ids = vec![0u32; m.positions.len()];
+    let mut count = 0usize;
+    for (i, (k, v)) in order.iter().enumerate() {
+        if i == 0 || order[i - 1].0 != *k {
+            count += 1;
+        }
+        ids[*v as usize] = count as u32 - 1;
+    }
+    (ids, count)
+}
+
+/// The representative of `x`'s set, halving the path on the way.
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up;
+        x = up;
+    }
+    x
+}
+
 /// Analyses `m`'s polygons.
 pub fn analyse(m: &RenderMesh) -> Topology {
     if m.polygons.is_empty() {
         return Topology::default();
     }
-    // One id per distinct position.
-    let mut ids: HashMap<[u64; 3], u32> = HashMap::with_capacity(m.positions.len());
-    let mut points: Vec<DVec3> = Vec::new();
-    let id: Vec<u32> = m
-        .positions
-        .iter()
-        .map(|&p| {
-            *ids.entry(key(p)).or_insert_with(|| {
-                points.push(p);
-                points.len() as u32 - 1
-            })
-        })
-        .collect();
+    let (id, distinct) = position_ids(m);
+    let mut points = vec![DVec3::ZERO; distinct];
+    for (p, &i) in m.positions.iter().zip(&id) {
+        points[i as usize] = *p;
+    }
     // Directed edges of every polygon, by position; an edge whose ends coincide (a pole of a
-    // UV sphere) is no edge.
-    let mut edges: HashMap<(u32, u32), u32> = HashMap::new();
+    // UV sphere) is no edge. The mesh is closed and consistently oriented when no directed
+    // edge repeats and the reversed edges are the same set.
+    let mut edges: Vec<u64> = Vec::with_capacity(m.polygon_vertices.len());
     for poly in &m.polygons {
         let corners = &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
         for i in 0..corners.len() {
             let a = id[corners[i] as usize];
             let b = id[corners[(i + 1) % corners.len()] as usize];
             if a != b {
-                *edges.entry((a, b)).or_insert(0) += 1;
+                edges.push(u64::from(a) << 32 | u64::from(b));
             }
         }
     }
-    let closed = !edges.is_empty()
-        && edges
-            .iter()
-            .all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1));
+    edges.sort_unstable();
+    let mut reversed: Vec<u64> = edges.iter().map(|e| e.rotate_left(32)).collect();
+    reversed.sort_unstable();
+    let closed = !edges.is_empty() && edges.windows(2).all(|w| w[0] != w[1]) && edges == reversed;
+    // Outward: each connected piece's signed volume (the divergence theorem over its
+    // triangles) is positive.
+    let outward = closed && {
+        let mut parent: Vec<u32> = (0..distinct as u32).collect();
+        let mut on_edge = vec![false; distinct];
+        for e in &edges {
+            let (a, b) = ((e >> 32) as u32, *e as u32);
+            on_edge[a as usize] = true;
+            let (a, b) = (find(&mut parent, a), find(&mut parent, b));
+            parent[a.max(b) as usize] = a.min(b);
+        }
+        let mut volume = vec![0.0f64; distinct];
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|v| m.positions[v as usize]);
+            let root = find(&mut parent, id[t[0] as usize]);
+            volume[root as usize] += a.dot(b.cross(c));
+        }
+        // A position on no edge belongs to polygons without area, which show nothing.
+        (0..distinct).all(|i| parent[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
+    };
     let scale = points
         .iter()
         .fold(0.0f64, |s, p| s.max(p.abs().max_element()))
@@ -87,6 +135,7 @@ pub fn analyse(m: &RenderMesh) -> Topology {
         });
     Topology {
         closed,
+        outward,
         convex,
         planar,
     }
@@ -109,6 +158,7 @@ mod tests {
                 of("sphere", s),
                 Topology {
                     closed: true,
+                    outward: true,
                     convex: true,
                     planar: false
                 },
@@ -118,6 +168,7 @@ mod tests {
                 of("cube", s),
                 Topology {
                     closed: true,
+                    outward: true,
                     convex: true,
                     planar: false
                 },
@@ -127,6 +178,7 @@ mod tests {
                 of("plane", s),
                 Topology {
                     closed: false,
+                    outward: false,
                     convex: false,
                     planar: true
                 },
@@ -137,7 +189,10 @@ mod tests {
         // segments and is flat, so start at 6 (three).
         for s in [6, 8, 32] {
             let t = of("torus", s);
-            assert!(t.closed && !t.convex && !t.planar, "torus {s}: {t:?}");
+            assert!(
+                t.closed && t.outward && !t.convex && !t.planar,
+                "torus {s}: {t:?}"
+            );
         }
     }
 
@@ -158,6 +213,7 @@ mod tests {
             obj(&format!("{TETRA}{closed}")),
             Topology {
                 closed: true,
+                outward: true,
                 convex: true,
                 planar: false
             }
@@ -179,6 +235,7 @@ mod tests {
             obj(&octa("1")),
             Topology {
                 closed: true,
+                outward: true,
                 convex: true,
                 planar: false
             }
@@ -187,16 +244,30 @@ mod tests {
             obj(&octa("-0.2")),
             Topology {
                 closed: true,
+                outward: true,
                 convex: false,
                 planar: false
             }
         );
+        // Wound inwards: closed and consistent, but its front faces face in.
+        let inward = "f 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n";
+        let t = obj(&format!("{TETRA}{inward}"));
+        assert!(t.closed && !t.outward && !t.convex, "{t:?}");
+        // Two pieces, one wound each way: each is closed, but not every piece is outward.
+        let far = "v 5 0 0\nv 6 0 0\nv 5 1 0\nv 5 0 1\n";
+        let two = format!("{TETRA}{far}{closed}f 5 6 7\nf 5 8 6\nf 5 7 8\nf 6 8 7\n");
+        let t = obj(&two);
+        assert!(t.closed && !t.outward, "{t:?}");
+        let both = format!("{TETRA}{far}{closed}f 5 7 6\nf 5 6 8\nf 5 8 7\nf 6 7 8\n");
+        let t = obj(&both);
+        assert!(t.closed && t.outward, "{t:?}");
         // A quad: planar and open.
         let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
         assert_eq!(
             obj(quad),
             Topology {
                 closed: false,
+                outward: false,
                 convex: false,
                 planar: true
             }

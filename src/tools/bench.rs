@@ -7,7 +7,7 @@
 
 #![forbid(unsafe_code)]
 
-use crate::gpu::{ContextOptions, GpuRenderer, GpuScene, MemoryPath};
+use crate::gpu::{ContextOptions, GpuRenderer, GpuScene, MemoryPath, PrepareOptions};
 use crate::image::{Format, Image};
 use crate::scene::{Object, Scene};
 use crate::shading::Prepared;
@@ -126,6 +126,12 @@ pub struct BenchReport {
     pub unspecialized: BenchBlock,
     /// `unspecialized / specialized` frame and GPU medians (> 1: specialization is faster).
     pub speedup: Speedup,
+    /// Specialized again with every triangle drawn (`--no-cull`); its pipelines are the
+    /// specialized ones, so its pipeline times are those.
+    pub unculled: BenchBlock,
+    /// `unculled / specialized` frame and GPU medians (> 1: leaving out hidden back faces
+    /// is faster).
+    pub cull_speedup: Speedup,
     /// Frames per second rendering and encoding one frame at a time.
     pub fps_one_at_a_time: f64,
     /// Frames per second with two frames in flight and PNG encoding on another thread.
@@ -222,6 +228,19 @@ pub struct Speedup {
     pub frame: f64,
     /// GPU time.
     pub gpu: Option<f64>,
+}
+
+impl Speedup {
+    /// `slow / fast`, frame and GPU medians.
+    fn of(slow: &BenchBlock, fast: &BenchBlock) -> Self {
+        Speedup {
+            frame: slow.frame_ms_median / fast.frame_ms_median.max(1e-9),
+            gpu: match (slow.gpu_ms_median, fast.gpu_ms_median) {
+                (Some(u), Some(s)) if s > 0.0 => Some(u / s),
+                _ => None,
+            },
+        }
+    }
 }
 
 /// The median of `v` (the mean of the middle two for an even count; 0 when empty).
@@ -344,6 +363,17 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         .pipelines;
     let specialized = measure(&mut spec, &p, o, cold, cached)?;
     drop(spec);
+    let mut every = renderer.prepare_with(
+        &p,
+        &PrepareOptions {
+            format: Format::Png,
+            specialize: true,
+            slots: 1,
+            cull: false,
+        },
+    )?;
+    let unculled = measure(&mut every, &p, o, cold, cached)?;
+    drop(every);
 
     let mut generic = renderer.prepare(&p, Format::Png, false, 1)?;
     let g_cold = generic.timings.pipelines;
@@ -387,13 +417,8 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     encoded?;
     let fps_batch = o.frames as f64 / t.elapsed().as_secs_f64();
 
-    let speedup = Speedup {
-        frame: unspecialized.frame_ms_median / specialized.frame_ms_median.max(1e-9),
-        gpu: match (unspecialized.gpu_ms_median, specialized.gpu_ms_median) {
-            (Some(u), Some(s)) if s > 0.0 => Some(u / s),
-            _ => None,
-        },
-    };
+    let speedup = Speedup::of(&unspecialized, &specialized);
+    let cull_speedup = Speedup::of(&unculled, &specialized);
     Ok(BenchReport {
         device: renderer.device_info().name.clone(),
         width: p.width,
@@ -411,6 +436,8 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         specialized,
         unspecialized,
         speedup,
+        unculled,
+        cull_speedup,
         fps_one_at_a_time,
         fps_batch,
     })
@@ -507,6 +534,13 @@ impl BenchReport {
             self.fps_one_at_a_time,
             self.fps_batch,
             self.fps_batch / self.fps_one_at_a_time.max(1e-9)
+        );
+        let c = &self.unculled;
+        out += &format!(
+            "every triangle drawn (--no-cull): frame {:.3} ms, gpu {} ms: leaving out hidden back faces is {:.2}x faster per frame\n",
+            c.frame_ms_median,
+            opt(c.gpu_ms_median),
+            self.cull_speedup.frame
         );
         out += &self.first_image.text();
         out

@@ -1,0 +1,434 @@
+//! Back faces that can never be seen, left out of the draw.
+//!
+//! A closed mesh wound outwards bounds a solid, and a ray from the eye that reaches one of
+//! its back faces has entered the solid through a front face first, so the depth test keeps
+//! the front face. That needs the whole mesh beyond the near plane (nothing of the solid
+//! cut away); the test used is sufficient: every corner of the object's bounding box lies
+//! beyond it, which for a perspective camera also puts the eye outside the box.
+//!
+//! The rasterizer's own cull mode would drop every triangle its fixed-point winding calls
+//! back-facing, and that is not the same image: at a silhouette the front and back faces
+//! meet at equal depth, and a nearly edge-on triangle whose snapped corners fold it over
+//! its neighbour wins or loses a sample by rounding. So the decision is made here, per
+//! triangle, in f64, and kept conservative: a triangle is left out only if it faces away
+//! from the eye by more than the rasterizer's snapping could change (its screen area beyond
+//! what moving each corner by [`SNAP`] pixels can flip), and every triangle sharing a
+//! position with it does too. The band of back faces along every silhouette stays drawn,
+//! in its original order, and the draw itself culls nothing, so each sample is decided by
+//! the same triangles, in the same order, as with `--no-cull`. Triangles whose corners
+//! coincide (a UV sphere's poles) cover no sample at all and are always left out.
+//!
+//! What this assumes of a closed mesh: that it does not pass through itself, and that
+//! away from silhouettes its front and back sheets are further apart in depth than the
+//! depth buffer resolves.
+//!
+//! The chosen triangles' indices are written into one host-visible index buffer per frame
+//! slot, rewritten only when the camera or a transform changes.
+
+#![forbid(unsafe_code)]
+
+use super::buffer::Buffer;
+use super::context::Device;
+use super::features::ResourceInfo;
+use super::geometry::Draw;
+use crate::scene::topology::{self, Topology};
+use crate::scene::CameraFrame;
+use crate::shading::{Prepared, PreparedObject};
+use crate::{Error, Result};
+use ash::vk;
+use glam::{DMat4, DVec2, DVec3};
+use gpu_allocator::MemoryLocation;
+use serde::Serialize;
+use std::sync::Arc;
+
+/// How far, in pixels, a corner may move between the f64 projection here and the
+/// rasterizer's snapped one: Vulkan snaps to at least 1/256 pixel (lavapipe: 1/256), and
+/// the f32 vertex stage rounds at about 1e-7 of the coordinates. A generous bound costs only
+/// a few more triangles drawn along the silhouettes.
+const SNAP: f64 = 1.0 / 64.0;
+
+/// What an object's mesh allows, found once per scene.
+pub(crate) struct Shape {
+    /// Closed, consistently oriented and wound outwards.
+    solid: bool,
+    /// Per render vertex, the id of its position: silhouettes are found through shared
+    /// positions, since a cube's faces carry vertices of their own.
+    ids: Vec<u32>,
+    positions: usize,
+    min: DVec3,
+    max: DVec3,
+}
+
+impl Shape {
+    /// The shape of `o`'s mesh: the built-in sphere, cube and torus are closed solids by
+    /// construction (the torus once its tube has three sides); the plane and meshes from
+    /// files are analysed.
+    pub fn of(o: &PreparedObject) -> Self {
+        let m = &o.mesh;
+        let (min, max) = m.positions.iter().fold(
+            (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let solid = match o.mesh_name.as_str() {
+            "sphere" | "cube" => !m.triangles.is_empty(),
+            "plane" => false,
+            _ => {
+                let Topology { outward, .. } = topology::analyse(m);
+                outward
+            }
+        };
+        let (ids, positions) = if solid {
+            topology::position_ids(m)
+        } else {
+            (Vec::new(), 0)
+        };
+        Shape {
+            solid,
+            ids,
+            positions,
+            min,
+            max,
+        }
+    }
+
+    /// Why `o`'s back faces cannot be left out under `camera`, or `None` if they can.
+    fn refusal(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<&'static str> {
+        if !self.solid {
+            return Some("not a closed mesh wound outwards");
+        }
+        if !(self.min.is_finite() && self.max.is_finite()) {
+            return Some("no vertices");
+        }
+        if !beyond_near(&(camera.view_proj * o.model), self.min, self.max) {
+            return Some("the camera is inside or on its bounding box, or the near plane cuts it");
+        }
+        None
+    }
+}
+
+/// Whether all eight corners of the box lie strictly beyond the near plane of `clip` (object
+/// space to clip space). Reverse-Z puts the near plane at `z = w`; points beyond it have
+/// `z < w` with `w > 0`.
+fn beyond_near(clip: &DMat4, min: DVec3, max: DVec3) -> bool {
+    (0..8).all(|i| {
+        let corner = DVec3::new(
+            if i & 1 == 0 { min.x } else { max.x },
+            if i & 2 == 0 { min.y } else { max.y },
+            if i & 4 == 0 { min.z } else { max.z },
+        );
+        let c = *clip * corner.extend(1.0);
+        // A margin of a few ulps of w keeps a corner on the plane on the safe side.
+        c.w > 0.0 && c.z < c.w * (1.0 - 1e-12)
+    })
+}
+
+/// Which of `o`'s triangles are left out (`true`) when drawn through `clip` (object to clip
+/// space) into a `width` x `height` target. See the module's description.
+fn left_out(
+    o: &PreparedObject,
+    s: &Shape,
+    camera: &CameraFrame,
+    clip: &DMat4,
+    width: u32,
+    height: u32,
+) -> Vec<bool> {
+    let m = &o.mesh;
+    let half = DVec2::new(f64::from(width), f64::from(height)) * 0.5;
+    let screen: Vec<DVec2> = m
+        .positions
+        .iter()
+        .map(|p| {
+            let c = *clip * p.extend(1.0);
+            DVec2::new(c.x, c.y) / c.w * half
+        })
+        .collect();
+    // The viewer in object space: a point (perspective) or a direction (orthographic); a
+    // side-of-plane test is unchanged by any affine transform, mirrors included.
+    let inverse = o.model.inverse();
+    let eye = inverse.transform_point3(DVec3::ZERO);
+    let towards = camera.ortho_view_dir.map(|d| inverse.transform_vector3(d));
+    let degenerate = |ids: [u32; 3]| ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2];
+    let mut drawn_near = vec![false; s.positions];
+    let mut out = vec![false; m.triangles.len()];
+    for (t, tri) in m.triangles.iter().enumerate() {
+        let ids = tri.map(|v| s.ids[v as usize]);
+        if degenerate(ids) {
+            out[t] = true;
+            continue;
+        }
+        let [a, b, c] = tri.map(|v| m.positions[v as usize]);
+        let n = (b - a).cross(c - a);
+        let away = match towards {
+            None => n.dot(eye - a),
+            Some(d) => n.dot(d),
+        } < 0.0;
+        let [sa, sb, sc] = tri.map(|v| screen[v as usize]);
+        let area2 = (sb - sa).perp_dot(sc - sa);
+        let perimeter = (sb - sa).length() + (sc - sb).length() + (sa - sc).length();
+        if away && area2.abs() > SNAP * perimeter + 3.0 * SNAP * SNAP {
+            out[t] = true;
+        } else {
+            for id in ids {
+                drawn_near[id as usize] = true;
+            }
+        }
+    }
+    for (t, tri) in m.triangles.iter().enumerate() {
+        let ids = tri.map(|v| s.ids[v as usize]);
+        if out[t] && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
+            out[t] = false;
+        }
+    }
+    out
+}
+
+/// One object's culling, as the report and `--explain` show it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ObjectCulling {
+    /// The object's index in the scene.
+    pub object: usize,
+    /// Its `mesh` value.
+    pub mesh: String,
+    /// Triangles it has.
+    pub triangles: usize,
+    /// Triangles left out (back faces that cannot be seen, and triangles without area).
+    pub left_out: usize,
+    /// Why nothing was left out, where nothing was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub why_not: Option<String>,
+}
+
+impl ObjectCulling {
+    /// The `--explain` line.
+    pub fn text(&self) -> String {
+        match &self.why_not {
+            None => format!(
+                "object[{}] ({}): {} of {} triangles left out (back faces that cannot be seen)",
+                self.object, self.mesh, self.left_out, self.triangles
+            ),
+            Some(why) => format!(
+                "object[{}] ({}): every triangle drawn: {why}",
+                self.object, self.mesh
+            ),
+        }
+    }
+}
+
+/// A scene's culling: the shapes, found once, and where each solid object's chosen
+/// indices go in a slot's buffer.
+pub(crate) struct Culling {
+    /// `None` with `--no-cull`.
+    shapes: Option<Vec<Shape>>,
+    /// Per object, its first index in a slot's buffer (solid objects only).
+    base: Vec<Option<u32>>,
+    /// Indices a slot's buffer holds.
+    pub indices: u32,
+}
+
+impl Culling {
+    /// Finds the shapes of `p`'s objects (none when `allowed` is false, as `--no-cull`).
+    pub fn new(p: &Prepared, allowed: bool) -> Self {
+        let shapes: Option<Vec<Shape>> = allowed.then(|| p.objects.iter().map(Shape::of).collect());
+        let mut indices = 0u32;
+        let base = p
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| {
+                let solid = shapes.as_ref().is_some_and(|s| s[i].solid);
+                solid.then(|| {
+                    let at = indices;
+                    indices += 3 * o.mesh.triangles.len() as u32;
+                    at
+                })
+            })
+            .collect();
+        Culling {
+            shapes,
+            base,
+            indices,
+        }
+    }
+
+    /// The report where no slot holds culled indices: why each object draws everything.
+    pub fn report(&self, p: &Prepared) -> Vec<ObjectCulling> {
+        p.objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| ObjectCulling {
+                object: i,
+                mesh: o.mesh_name.clone(),
+                triangles: o.mesh.triangles.len(),
+                left_out: 0,
+                why_not: Some(match &self.shapes {
+                    None => "--no-cull".to_string(),
+                    Some(s) => s[i]
+                        .refusal(o, &p.camera)
+                        .unwrap_or("no object can be culled")
+                        .to_string(),
+                }),
+            })
+            .collect()
+    }
+
+    /// What `left_out` lists when nothing can be culled, if so.
+    pub fn none_possible(&self) -> Option<String> {
+        match &self.shapes {
+            None => Some("culled index buffers: --no-cull draws every triangle".into()),
+            Some(_) if self.indices == 0 => Some(
+                "culled index buffers: no object is a closed mesh wound outwards, so every \
+                 triangle is drawn"
+                    .into(),
+            ),
+            Some(_) => None,
+        }
+    }
+}
+
+/// One frame slot's chosen indices: a host-visible index buffer, which draws read it, and
+/// the camera it was written for.
+pub(crate) struct SlotIndices {
+    buffer: Buffer,
+    /// Per object, `view_proj * model` of the last write (`None`: not culled then).
+    written_for: Option<Vec<Option<DMat4>>>,
+    /// Per object and part: the first index and count in `buffer` (empty: draw as uploaded).
+    ranges: Vec<Vec<(u32, u32)>>,
+    /// The report of the last write.
+    pub report: Vec<ObjectCulling>,
+}
+
+impl SlotIndices {
+    /// The buffer for `c`, or `None` if no object can be culled.
+    pub fn new(
+        device: &Arc<Device>,
+        c: &Culling,
+        resources: &mut Vec<ResourceInfo>,
+    ) -> Result<Option<Self>> {
+        if c.indices == 0 {
+            return Ok(None);
+        }
+        let bytes = u64::from(c.indices) * 4;
+        resources.push(ResourceInfo {
+            kind: "buffer",
+            name: "culled indices (the triangles drawn this frame)".into(),
+            size: format!("{bytes} bytes"),
+        });
+        Ok(Some(SlotIndices {
+            buffer: Buffer::new(
+                device,
+                "culled indices",
+                bytes,
+                vk::BufferUsageFlags::INDEX_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?,
+            written_for: None,
+            ranges: Vec::new(),
+            report: Vec::new(),
+        }))
+    }
+
+    /// Chooses the triangles of `p` to draw and writes their indices, unless they were
+    /// written for the same matrices. The slot's previous frame must be finished.
+    pub fn update(&mut self, c: &Culling, p: &Prepared) -> Result<()> {
+        let Some(shapes) = &c.shapes else {
+            return Ok(());
+        };
+        let key: Vec<Option<DMat4>> = p
+            .objects
+            .iter()
+            .zip(shapes)
+            .map(|(o, s)| {
+                s.refusal(o, &p.camera)
+                    .is_none()
+                    .then(|| p.camera.view_proj * o.model)
+            })
+            .collect();
+        if self.written_for.as_ref() == Some(&key) {
+            return Ok(());
+        }
+        let mapped: &mut [u32] = bytemuck::try_cast_slice_mut(self.buffer.mapped_mut())
+            .map_err(|e| Error::Usage(format!("culled indices: mapped memory: {e}")))?;
+        self.ranges.clear();
+        self.report.clear();
+        for (i, ((o, s), clip)) in p.objects.iter().zip(shapes).zip(&key).enumerate() {
+            let triangles = o.mesh.triangles.len();
+            let mut entry = ObjectCulling {
+                object: i,
+                mesh: o.mesh_name.clone(),
+                triangles,
+                left_out: 0,
+                why_not: None,
+            };
+            let (Some(clip), Some(base)) = (clip, c.base[i]) else {
+                entry.why_not = Some(s.refusal(o, &p.camera).unwrap_or("").to_string());
+                self.ranges.push(Vec::new());
+                self.report.push(entry);
+                continue;
+            };
+            let out = left_out(o, s, &p.camera, clip, p.width, p.height);
+            let mut corners = Corners::new(o);
+            let mut at = base as usize;
+            let mut ranges = Vec::with_capacity(o.parts.len());
+            // Parts are consecutive runs of whole polygons covering the mesh, so `corners`
+            // sees every triangle in order.
+            for part in &o.parts {
+                let first = at;
+                let range = part.triangles.start as usize..part.triangles.end as usize;
+                for (t, &skip) in range.clone().zip(&out[range]) {
+                    let idx = corners.of(t);
+                    if !skip {
+                        mapped[at..at + 3].copy_from_slice(&idx);
+                        at += 3;
+                    }
+                }
+                ranges.push((first as u32, (at - first) as u32));
+            }
+            entry.left_out = out.iter().filter(|&&x| x).count();
+            self.ranges.push(ranges);
+            self.report.push(entry);
+        }
+        self.written_for = Some(key);
+        Ok(())
+    }
+
+    /// The buffer and range that draw `d` reads instead of the uploaded indices, if culled.
+    pub fn range(&self, d: &Draw) -> Option<(vk::Buffer, u32, u32)> {
+        let (first, count) = *self.ranges.get(d.object as usize)?.get(d.part as usize)?;
+        Some((self.buffer.raw(), first, count))
+    }
+}
+
+/// Each triangle's three indices into its object's vertices as uploaded (see
+/// `Geometry::build`): mesh vertices for Gouraud and Phong; for flat shading, the polygon's
+/// own corners, each polygon fanned from its first. Asked for every triangle in order.
+struct Corners<'a> {
+    mesh: &'a crate::scene::RenderMesh,
+    flat: bool,
+    /// The polygon of the last triangle asked for, and that triangle's place in its fan.
+    last: Option<(u32, u32)>,
+}
+
+impl<'a> Corners<'a> {
+    fn new(o: &'a PreparedObject) -> Self {
+        Corners {
+            mesh: &o.mesh,
+            flat: o.shading == crate::scene::Shading::Flat,
+            last: None,
+        }
+    }
+
+    fn of(&mut self, t: usize) -> [u32; 3] {
+        let m = self.mesh;
+        if !self.flat {
+            return m.triangles[t];
+        }
+        let poly = m.triangle_polygon[t];
+        let k = match self.last {
+            Some((p, k)) if p == poly => k + 1,
+            _ => 0,
+        };
+        self.last = Some((poly, k));
+        let first = m.polygons[poly as usize].first;
+        [first, first + k + 1, first + k + 2]
+    }
+}
