@@ -91,6 +91,13 @@ impl Shape {
         }
     }
 
+    /// `o`'s object-to-clip matrix under `camera` if its back faces can be left out.
+    fn clip(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<DMat4> {
+        self.refusal(o, camera)
+            .is_none()
+            .then(|| camera.view_proj * o.model)
+    }
+
     /// Why `o`'s back faces cannot be left out under `camera`, or `None` if they can.
     fn refusal(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<&'static str> {
         if !self.solid {
@@ -164,7 +171,9 @@ fn left_out(
         } < 0.0;
         let [sa, sb, sc] = tri.map(|v| screen[v as usize]);
         let area2 = (sb - sa).perp_dot(sc - sa);
-        let perimeter = (sb - sa).length() + (sc - sb).length() + (sa - sc).length();
+        // The L1 lengths bound the perimeter from above, without square roots.
+        let l1 = |d: DVec2| d.x.abs() + d.y.abs();
+        let perimeter = l1(sb - sa) + l1(sc - sb) + l1(sa - sc);
         if away && area2.abs() > SNAP * perimeter + 3.0 * SNAP * SNAP {
             out[t] = true;
         } else {
@@ -223,6 +232,9 @@ pub(crate) struct Culling {
     base: Vec<Option<u32>>,
     /// Indices a slot's buffer holds.
     pub indices: u32,
+    /// Per object, the triangles left out under the camera the scene was prepared with,
+    /// chosen while the pipelines build: the first frame of every slot uses them.
+    first: Vec<Option<(DMat4, Vec<bool>)>>,
 }
 
 impl Culling {
@@ -243,10 +255,23 @@ impl Culling {
                 })
             })
             .collect();
+        let first = match &shapes {
+            None => Vec::new(),
+            Some(shapes) => p
+                .objects
+                .iter()
+                .zip(shapes)
+                .map(|(o, s)| {
+                    let clip = s.clip(o, &p.camera)?;
+                    Some((clip, left_out(o, s, &p.camera, &clip, p.width, p.height)))
+                })
+                .collect(),
+        };
         Culling {
             shapes,
             base,
             indices,
+            first,
         }
     }
 
@@ -337,11 +362,7 @@ impl SlotIndices {
             .objects
             .iter()
             .zip(shapes)
-            .map(|(o, s)| {
-                s.refusal(o, &p.camera)
-                    .is_none()
-                    .then(|| p.camera.view_proj * o.model)
-            })
+            .map(|(o, s)| s.clip(o, &p.camera))
             .collect();
         if self.written_for.as_ref() == Some(&key) {
             return Ok(());
@@ -365,7 +386,14 @@ impl SlotIndices {
                 self.report.push(entry);
                 continue;
             };
-            let out = left_out(o, s, &p.camera, clip, p.width, p.height);
+            let computed;
+            let out: &[bool] = match c.first.get(i) {
+                Some(Some((k, mask))) if k == clip => mask,
+                _ => {
+                    computed = left_out(o, s, &p.camera, clip, p.width, p.height);
+                    &computed
+                }
+            };
             let mut corners = Corners::new(o);
             let mut at = base as usize;
             let mut ranges = Vec::with_capacity(o.parts.len());

@@ -217,6 +217,48 @@ impl GpuRenderer {
         result
     }
 
+    /// Builds `features`' pipelines for `target` and uploads `p`'s geometry, with the time
+    /// each took.
+    fn build_and_upload(
+        &self,
+        p: &Prepared,
+        features: &Features,
+        target: &TargetDesc,
+    ) -> Result<(Vec<Pipeline>, f64, Uploaded, f64)> {
+        let device = &self.device;
+        let t = Instant::now();
+        let descs: Vec<PipelineDesc> = features
+            .pipelines
+            .iter()
+            .map(|k| PipelineDesc {
+                shading: k.shading,
+                interpolation: k.interpolation,
+                color_format: target.color_format,
+                depth_format: target.depth_format,
+                samples: target.samples,
+                specialization: k.specialization,
+            })
+            .collect();
+        let pipelines = self.build_pipelines(descs)?;
+        let pipelines_ms = ms(t);
+        if !pipelines.is_empty() {
+            // A cache that cannot be saved only costs the next run its warm start, so it is
+            // reported only where the user chose the folder (SHEEN_CACHE_DIR).
+            if let Err(e) = self.cache.save() {
+                if std::env::var_os("SHEEN_CACHE_DIR").is_some() {
+                    eprintln!(
+                        "sheen: warning: pipeline cache not saved ({e}); the next run starts cold"
+                    );
+                }
+            }
+        }
+
+        let t = Instant::now();
+        let uploaded = Geometry::build(p).upload(device, &self.one_shots)?;
+        let upload_ms = ms(t);
+        Ok((pipelines, pipelines_ms, uploaded, upload_ms))
+    }
+
     fn prepare_inner(&self, p: &Prepared, o: &PrepareOptions) -> Result<GpuScene<'_>> {
         let PrepareOptions {
             format,
@@ -275,36 +317,15 @@ impl GpuRenderer {
             texel_bytes: if format == Format::Exr { 16 } else { 4 },
         };
 
-        let t = Instant::now();
-        let descs: Vec<PipelineDesc> = features
-            .pipelines
-            .iter()
-            .map(|k| PipelineDesc {
-                shading: k.shading,
-                interpolation: k.interpolation,
-                color_format,
-                depth_format: target.depth_format,
-                samples: target.samples,
-                specialization: k.specialization,
-            })
-            .collect();
-        let pipelines = self.build_pipelines(descs)?;
-        let pipelines_ms = ms(t);
-        if !pipelines.is_empty() {
-            // A cache that cannot be saved only costs the next run its warm start, so it is
-            // reported only where the user chose the folder (SHEEN_CACHE_DIR).
-            if let Err(e) = self.cache.save() {
-                if std::env::var_os("SHEEN_CACHE_DIR").is_some() {
-                    eprintln!(
-                        "sheen: warning: pipeline cache not saved ({e}); the next run starts cold"
-                    );
-                }
-            }
-        }
-
-        let t = Instant::now();
-        let uploaded = Geometry::build(p).upload(device, &self.one_shots)?;
-        let upload_ms = ms(t);
+        // The back faces to leave out are chosen on a thread of their own while the
+        // pipelines build and the geometry uploads: it reads only the scene.
+        let (culling, built) = std::thread::scope(|sc| {
+            let culling = sc.spawn(|| Culling::new(p, cull));
+            let built = self.build_and_upload(p, &features, &target);
+            (culling.join(), built)
+        });
+        let culling = culling.unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        let (pipelines, pipelines_ms, uploaded, upload_ms) = built?;
         let mut resources = uploaded.describe();
         if device.host_memory {
             left_out.push(
@@ -314,7 +335,6 @@ impl GpuRenderer {
             );
         }
 
-        let culling = Culling::new(p, cull);
         left_out.extend(culling.none_possible());
         let t = Instant::now();
         let mut slots = (0..slots.max(1))

@@ -36,20 +36,16 @@ fn key(p: DVec3) -> [u64; 3] {
 /// One id per distinct position of `m`'s vertices, in vertex order, and the number of
 /// distinct positions.
 pub fn position_ids(m: &RenderMesh) -> (Vec<u32>, usize) {
-    let mut order: Vec<([u64; 3], u32)> = m
-        .positions
-        .iter()
-        .zip(0u32..)
-        .map(|(&p, v)| (key(p), v))
-        .collect();
-    order.sort_unstable();
+    let at = |v: u32| key(m.positions[v as usize]);
+    let mut order: Vec<u32> = (0..m.positions.len() as u32).collect();
+    order.sort_unstable_by_key(|&v| at(v));
     let mut ids = vec![0u32; m.positions.len()];
     let mut count = 0usize;
-    for (i, (k, v)) in order.iter().enumerate() {
-        if i == 0 || order[i - 1].0 != *k {
+    for (i, &v) in order.iter().enumerate() {
+        if i == 0 || at(order[i - 1]) != at(v) {
             count += 1;
         }
-        ids[*v as usize] = count as u32 - 1;
+        ids[v as usize] = count as u32 - 1;
     }
     (ids, count)
 }
