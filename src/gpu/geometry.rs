@@ -25,12 +25,17 @@ pub(crate) struct Draw {
     pub vertex_offset: i32,
 }
 
-/// Vertex and index data for the whole scene, in one buffer pair per vertex layout.
-pub(crate) struct Geometry {
-    pub smooth: Vec<SmoothVertex>,
-    pub smooth_indices: Vec<u32>,
-    pub flat: Vec<FlatVertex>,
-    pub flat_indices: Vec<u32>,
+/// Vertex and index data for the whole scene, in one buffer pair per vertex layout: the
+/// draws and how many vertices and indices each layout has, counted from the prepared
+/// meshes, which [`Geometry::upload`] converts straight into the buffers' mapped memory.
+/// Building them in vectors first was a third copy of the mesh (12 MiB at 500k triangles)
+/// resident beneath the first frame.
+pub(crate) struct Geometry<'p> {
+    prepared: &'p Prepared,
+    smooth: usize,
+    smooth_indices: usize,
+    flat: usize,
+    flat_indices: usize,
     pub draws: Vec<Draw>,
 }
 
@@ -68,20 +73,64 @@ impl Uploaded {
     }
 }
 
-/// The bytes, usage and name of one buffer to upload.
-type Part<'a> = (&'a [u8], vk::BufferUsageFlags, &'static str);
+/// The byte size, usage and name of one buffer to upload.
+type Part = (usize, vk::BufferUsageFlags, &'static str);
+
+/// The four layouts' data, in mapped memory, for [`Geometry::fill`].
+struct Out<'a> {
+    smooth: &'a mut [SmoothVertex],
+    smooth_indices: &'a mut [u32],
+    flat: &'a mut [FlatVertex],
+    flat_indices: &'a mut [u32],
+}
+
+impl<'a> Out<'a> {
+    /// Splits the four parts' bytes, laid out one after another from `bytes[0]`.
+    fn split(bytes: &'a mut [u8], parts: &[Part; 4]) -> Self {
+        let (smooth, rest) = bytes.split_at_mut(parts[0].0);
+        let (smooth_indices, rest) = rest.split_at_mut(parts[1].0);
+        let (flat, rest) = rest.split_at_mut(parts[2].0);
+        let flat_indices = &mut rest[..parts[3].0];
+        Out {
+            smooth: cast(smooth),
+            smooth_indices: cast(smooth_indices),
+            flat: cast(flat),
+            flat_indices: cast(flat_indices),
+        }
+    }
+}
+
+/// Mapped bytes as `T`s: mappings are aligned to at least `minMemoryMapAlignment` (64)
+/// and buffer offsets to their requirements, and each part is a whole number of 4-byte
+/// values, so every part starts 4-byte aligned (an empty part may not: it has no memory).
+fn cast<T: bytemuck::Pod>(bytes: &mut [u8]) -> &mut [T] {
+    if bytes.is_empty() {
+        return &mut [];
+    }
+    bytemuck::try_cast_slice_mut(bytes)
+        .expect("invariant: mapped parts are 4-byte aligned and whole vertices or indices")
+}
+
+/// The first `n` mapped bytes of a host-visible buffer; none for an empty part.
+fn mapped(b: &mut Option<Buffer>, n: usize) -> &mut [u8] {
+    match b {
+        Some(b) => &mut b.mapped_mut()[..n],
+        None => &mut [],
+    }
+}
 
 fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
-impl Geometry {
-    pub fn build(p: &Prepared) -> Self {
+impl<'p> Geometry<'p> {
+    pub fn build(p: &'p Prepared) -> Self {
         let mut g = Geometry {
-            smooth: Vec::new(),
-            smooth_indices: Vec::new(),
-            flat: Vec::new(),
-            flat_indices: Vec::new(),
+            prepared: p,
+            smooth: 0,
+            smooth_indices: 0,
+            flat: 0,
+            flat_indices: 0,
             draws: Vec::new(),
         };
         for (i, o) in p.objects.iter().enumerate() {
@@ -89,49 +138,88 @@ impl Geometry {
             if m.triangles.is_empty() {
                 continue;
             }
+            // Three indices per triangle in both layouts: each polygon fans into as many
+            // triangles as the mesh has for it.
             match o.shading {
                 Shading::Flat => {
-                    // Each polygon gets its own corners, all carrying its centroid and normal.
-                    let base = g.flat.len() as i32;
-                    let first = g.flat_indices.len() as u32;
-                    let mut local = 0u32;
-                    for poly in &m.polygons {
-                        let corners = &m.polygon_vertices
-                            [poly.first as usize..(poly.first + poly.len) as usize];
-                        for &v in corners {
-                            g.flat.push(FlatVertex {
-                                position: f3(m.positions[v as usize]),
-                                centroid: f3(poly.centroid),
-                                normal: f3(poly.normal),
-                            });
-                        }
-                        for k in 1..poly.len.saturating_sub(1) {
-                            g.flat_indices
-                                .extend_from_slice(&[local, local + k, local + k + 1]);
-                        }
-                        local += poly.len;
-                    }
+                    let (base, first) = (g.flat as i32, g.flat_indices as u32);
+                    g.flat += m.polygon_vertices.len();
+                    g.flat_indices += 3 * m.triangles.len();
                     g.push_parts(i, o, Interpolation::Perspective, first, base);
                 }
                 Shading::Gouraud | Shading::Phong => {
-                    let base = g.smooth.len() as i32;
-                    let first = g.smooth_indices.len() as u32;
-                    g.smooth
-                        .extend(
-                            m.positions
-                                .iter()
-                                .zip(&m.normals)
-                                .map(|(pp, n)| SmoothVertex {
-                                    position: f3(*pp),
-                                    normal: f3(*n),
-                                }),
-                        );
-                    g.smooth_indices.extend(m.triangles.iter().flatten());
+                    let (base, first) = (g.smooth as i32, g.smooth_indices as u32);
+                    g.smooth += m.positions.len();
+                    g.smooth_indices += 3 * m.triangles.len();
                     g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
         }
         g
+    }
+
+    /// Writes every object's vertices and indices into `out`, in the order and at the
+    /// offsets [`Geometry::build`] counted.
+    fn fill(&self, out: Out<'_>) {
+        let (mut sv, mut si, mut fv, mut fi) = (0, 0, 0, 0);
+        for o in &self.prepared.objects {
+            let m = &o.mesh;
+            if m.triangles.is_empty() {
+                continue;
+            }
+            match o.shading {
+                Shading::Flat => {
+                    // Each polygon gets its own corners, all carrying its centroid and normal.
+                    let mut local = 0u32;
+                    for poly in &m.polygons {
+                        let corners = &m.polygon_vertices
+                            [poly.first as usize..(poly.first + poly.len) as usize];
+                        let (centroid, normal) = (f3(poly.centroid), f3(poly.normal));
+                        for (&v, dst) in corners.iter().zip(&mut out.flat[fv..]) {
+                            *dst = FlatVertex {
+                                position: f3(m.positions[v as usize]),
+                                centroid,
+                                normal,
+                            };
+                        }
+                        fv += corners.len();
+                        for k in 1..poly.len.saturating_sub(1) {
+                            out.flat_indices[fi..fi + 3].copy_from_slice(&[
+                                local,
+                                local + k,
+                                local + k + 1,
+                            ]);
+                            fi += 3;
+                        }
+                        local += poly.len;
+                    }
+                }
+                Shading::Gouraud | Shading::Phong => {
+                    let vertices = m.positions.iter().zip(&m.normals);
+                    for ((pp, n), dst) in vertices.zip(&mut out.smooth[sv..]) {
+                        *dst = SmoothVertex {
+                            position: f3(*pp),
+                            normal: f3(*n),
+                        };
+                    }
+                    sv += m.positions.len();
+                    let indices = out.smooth_indices[si..].chunks_exact_mut(3);
+                    for (t, dst) in m.triangles.iter().zip(indices) {
+                        dst.copy_from_slice(t);
+                    }
+                    si += 3 * m.triangles.len();
+                }
+            }
+        }
+        debug_assert_eq!(
+            [sv, si, fv, fi],
+            [
+                self.smooth,
+                self.smooth_indices,
+                self.flat,
+                self.flat_indices
+            ]
+        );
     }
 
     /// One draw per part of object `i`, whose indices start at `first` (three per
@@ -160,47 +248,63 @@ impl Geometry {
         }
     }
 
-    /// Copies everything through one staging buffer into device-local buffers, or on the
+    /// Writes everything through one staging buffer into device-local buffers, or on the
     /// host memory path (a CPU device's default) straight into host-visible ones: there the
     /// staging buffer is a second copy of the same memory and the copy command a memcpy
-    /// (about half of a 500k-triangle upload). Consumes the CPU-side data.
+    /// (about half of a 500k-triangle upload).
     pub fn upload(self, device: &Arc<Device>, one_shots: &OneShots) -> Result<Uploaded> {
-        let parts: [Part<'_>; 4] = [
+        let size = |n: usize, t: usize| n * t;
+        let parts: [Part; 4] = [
             (
-                bytemuck::cast_slice(&self.smooth),
+                size(self.smooth, std::mem::size_of::<SmoothVertex>()),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
                 "smooth vertices",
             ),
             (
-                bytemuck::cast_slice(&self.smooth_indices),
+                size(self.smooth_indices, 4),
                 vk::BufferUsageFlags::INDEX_BUFFER,
                 "smooth indices",
             ),
             (
-                bytemuck::cast_slice(&self.flat),
+                size(self.flat, std::mem::size_of::<FlatVertex>()),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
                 "flat vertices",
             ),
             (
-                bytemuck::cast_slice(&self.flat_indices),
+                size(self.flat_indices, 4),
                 vk::BufferUsageFlags::INDEX_BUFFER,
                 "flat indices",
             ),
         ];
-        let total: usize = parts.iter().map(|p| p.0.len()).sum();
+        let total: usize = parts.iter().map(|p| p.0).sum();
         let out = if total == 0 {
             vec![]
         } else if device.host_memory {
-            parts
-                .into_iter()
-                .map(|(bytes, usage, name)| {
-                    (!bytes.is_empty())
-                        .then(|| Buffer::with_data(device, name, usage, bytes))
-                        .transpose()
-                })
-                .collect::<Result<Vec<_>>>()?
+            let make = |(bytes, usage, name): Part| {
+                (bytes != 0)
+                    .then(|| {
+                        Buffer::new(device, name, bytes as u64, usage, MemoryLocation::CpuToGpu)
+                    })
+                    .transpose()
+            };
+            let mut buffers = [
+                make(parts[0])?,
+                make(parts[1])?,
+                make(parts[2])?,
+                make(parts[3])?,
+            ];
+            let [a, b, c, d] = &mut buffers;
+            self.fill(Out {
+                smooth: cast(mapped(a, parts[0].0)),
+                smooth_indices: cast(mapped(b, parts[1].0)),
+                flat: cast(mapped(c, parts[2].0)),
+                flat_indices: cast(mapped(d, parts[3].0)),
+            });
+            Vec::from(buffers)
         } else {
-            staged(device, one_shots, parts, total)?
+            staged(device, one_shots, &parts, total, |bytes| {
+                self.fill(Out::split(bytes, &parts))
+            })?
         };
         let mut it = out.into_iter();
         let mut next = || it.next().flatten();
@@ -214,13 +318,14 @@ impl Geometry {
     }
 }
 
-/// The GPU path: one staging buffer, one copy per part into device-local memory, waited
-/// for. `None` for an empty part.
+/// The GPU path: one staging buffer that `fill` writes, one copy per part into device-local
+/// memory, waited for. `None` for an empty part.
 fn staged(
     device: &Arc<Device>,
     one_shots: &OneShots,
-    parts: [Part<'_>; 4],
+    parts: &[Part; 4],
     total: usize,
+    fill: impl FnOnce(&mut [u8]),
 ) -> Result<Vec<Option<Buffer>>> {
     let mut staging = Buffer::new(
         device,
@@ -229,21 +334,21 @@ fn staged(
         vk::BufferUsageFlags::TRANSFER_SRC,
         MemoryLocation::CpuToGpu,
     )?;
+    fill(&mut staging.mapped_mut()[..total]);
     // Every destination exists before anything is recorded, so an error while creating
     // one leaves no recording behind.
     let mut out: Vec<Option<Buffer>> = Vec::new();
     let mut copies = Vec::new();
     let mut offset = 0usize;
-    for (bytes, usage, name) in parts {
-        if bytes.is_empty() {
+    for &(bytes, usage, name) in parts {
+        if bytes == 0 {
             out.push(None);
             continue;
         }
-        staging.mapped_mut()[offset..offset + bytes.len()].copy_from_slice(bytes);
         let dst = Buffer::new(
             device,
             name,
-            bytes.len() as u64,
+            bytes as u64,
             usage | vk::BufferUsageFlags::TRANSFER_DST,
             MemoryLocation::GpuOnly,
         )?;
@@ -252,10 +357,10 @@ fn staged(
             vk::BufferCopy {
                 src_offset: offset as u64,
                 dst_offset: 0,
-                size: bytes.len() as u64,
+                size: bytes as u64,
             },
         ));
-        offset += bytes.len();
+        offset += bytes;
         out.push(Some(dst));
     }
     one_shots.run(|cb| {
