@@ -518,9 +518,18 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 Some(p) => PathBuf::from(p.file_stem().unwrap_or_default()).with_extension("png"),
                 None => PathBuf::from("sheen.png"),
             });
-            let renderer = Renderer::new(&options)?;
-            if let Some(range) = frames {
-                let range = parse_range(&range)?;
+            let range = frames.as_deref().map(parse_range).transpose()?;
+            if let Some(range) = &range {
+                sheen::batch::check_range(&scene_data, range)?;
+            }
+            // Loading the meshes and opening the device run side by side; a --target
+            // calibration renders other settings first, so it opens the device alone.
+            let renderer = if target.is_none() {
+                Renderer::with_scene(&options, &scene_data)?
+            } else {
+                Renderer::new(&options)?
+            };
+            if let Some(range) = range {
                 let total = range.len();
                 let t = Instant::now();
                 let bar = indicatif::ProgressBar::new(total as u64);

@@ -16,6 +16,7 @@ use crate::report::{Explain, Report, Timings};
 use crate::scene::{Camera, Scene, Shading};
 use crate::shading::Prepared;
 use crate::{analytic, cpu, Error, Result};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// The most memory the CPU reference may use for one image (8 GiB).
@@ -137,7 +138,14 @@ enum Engine {
 pub struct Renderer {
     engine: Engine,
     options: RenderOptions,
+    /// Setting up the backend, in milliseconds.
     setup_ms: f64,
+    /// Opening, in milliseconds: `setup_ms`, or for [`Renderer::with_scene`] the wall time
+    /// of the set-up and the loading beside it (the loading is in the report's `load`).
+    open_ms: f64,
+    /// The scene [`Renderer::with_scene`] resolved while the backend was set up, with its
+    /// [`Renderer::sized`] scene: the first run takes it, and uses it if it renders that scene.
+    preloaded: Mutex<Option<(Scene, Prepared)>>,
 }
 
 const _: () = {
@@ -160,16 +168,53 @@ struct Run {
 impl Renderer {
     /// Sets up the backend (for `Gpu`, the Vulkan instance and device).
     pub fn new(options: &RenderOptions) -> Result<Self> {
-        let t = Instant::now();
-        let engine = match options.backend {
-            Backend::Gpu => Engine::Gpu(gpu::GpuRenderer::new(&options.context_options()?)?),
-            Backend::Cpu => Engine::Cpu,
-            Backend::Analytic => Engine::Analytic,
-        };
+        let (engine, setup_ms) = open_engine(options)?;
         Ok(Renderer {
             engine,
             options: options.clone(),
-            setup_ms: t.elapsed().as_secs_f64() * 1e3,
+            setup_ms,
+            open_ms: setup_ms,
+            preloaded: Mutex::new(None),
+        })
+    }
+
+    /// Sets up the backend while another thread loads and resolves `scene` (its meshes
+    /// above all): the two are independent, and on lavapipe each costs tens of milliseconds,
+    /// so a big mesh's loading hides the device's start, or the other way round. The first
+    /// render of this same scene uses what was loaded; any other scene, or a later render,
+    /// loads its own as [`Renderer::new`]'s renders do.
+    ///
+    /// The errors are those of `new` and of rendering `scene`; where both sides fail, the
+    /// scene's error is returned, since it is the user's file and the same on every machine.
+    /// The analytic backend reads the scene itself, not its resolved meshes: there this is
+    /// `new`.
+    pub fn with_scene(options: &RenderOptions, scene: &Scene) -> Result<Self> {
+        if options.backend == Backend::Analytic {
+            return Self::new(options);
+        }
+        let t = Instant::now();
+        let sized = sized(options, scene);
+        let resolve = || load(&sized, options.shading);
+        let (engine, prepared) = std::thread::scope(|s| {
+            let loading = std::thread::Builder::new()
+                .name("sheen-load".into())
+                .spawn_scoped(s, resolve);
+            let engine = open_engine(options);
+            let prepared = match loading {
+                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+                // No thread to be had: load after the set-up instead.
+                Err(_) => resolve(),
+            };
+            (engine, prepared)
+        });
+        let prepared = prepared?;
+        let (engine, setup_ms) = engine?;
+        Ok(Renderer {
+            engine,
+            options: options.clone(),
+            setup_ms,
+            open_ms: ms(t),
+            preloaded: Mutex::new(Some((sized, prepared))),
         })
     }
 
@@ -207,14 +252,21 @@ impl Renderer {
 
     /// `scene` with this renderer's size overrides applied.
     fn sized(&self, scene: &Scene) -> Scene {
-        let mut scene = scene.clone();
-        if let Some(w) = self.options.width {
-            scene.output.width = w;
+        sized(&self.options, scene)
+    }
+
+    /// `scene` (sized) resolved: what [`Renderer::with_scene`] loaded if it is that scene,
+    /// else loaded now.
+    fn resolve(&self, scene: &Scene) -> Result<Prepared> {
+        let preloaded = self
+            .preloaded
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take();
+        match preloaded {
+            Some((s, p)) if s == *scene => Ok(p),
+            _ => load(scene, self.options.shading),
         }
-        if let Some(h) = self.options.height {
-            scene.output.height = h;
-        }
-        scene
     }
 
     /// Resolves `scene` with this renderer's overrides (size, shading) applied.
@@ -232,7 +284,7 @@ impl Renderer {
         })?;
         let image = image.ok_or_else(|| Error::Usage("no frame was rendered".into()))?;
         let mut timings = run.timings;
-        timings.total = self.setup_ms + t.elapsed().as_secs_f64() * 1e3;
+        timings.total = self.open_ms + t.elapsed().as_secs_f64() * 1e3;
         Ok(Rendered {
             image,
             report: Report {
@@ -309,7 +361,7 @@ impl Renderer {
                 })
             }
             Engine::Cpu => {
-                let mut p = Prepared::new(&scene, self.options.shading)?;
+                let mut p = self.resolve(&scene)?;
                 timings.load = p.load_ms;
                 check_cpu_memory(&p)?;
                 let t = Instant::now();
@@ -335,7 +387,7 @@ impl Renderer {
                 })
             }
             Engine::Gpu(g) => {
-                let mut p = Prepared::new(&scene, self.options.shading)?;
+                let mut p = self.resolve(&scene)?;
                 timings.load = p.load_ms;
                 let specialize = !self.options.no_specialize;
                 let slots = if frames.is_some() { 2 } else { 1 };
@@ -380,6 +432,34 @@ impl Renderer {
             }
         }
     }
+}
+
+/// Sets up `options.backend`; the milliseconds it took.
+fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
+    let t = Instant::now();
+    let engine = match options.backend {
+        Backend::Gpu => Engine::Gpu(gpu::GpuRenderer::new(&options.context_options()?)?),
+        Backend::Cpu => Engine::Cpu,
+        Backend::Analytic => Engine::Analytic,
+    };
+    Ok((engine, ms(t)))
+}
+
+/// `scene` resolved, its meshes loaded.
+fn load(scene: &Scene, shading: Option<Shading>) -> Result<Prepared> {
+    Prepared::new(scene, shading)
+}
+
+/// `scene` with the size overrides of `options` applied.
+fn sized(options: &RenderOptions, scene: &Scene) -> Scene {
+    let mut scene = scene.clone();
+    if let Some(w) = options.width {
+        scene.output.width = w;
+    }
+    if let Some(h) = options.height {
+        scene.output.height = h;
+    }
+    scene
 }
 
 /// The reference keeps f64 colour and depth per sample: refuse what cannot fit rather than

@@ -363,3 +363,59 @@ fn the_cpu_memory_guard_holds_for_sequences_too() {
     }
     std::fs::remove_dir_all(&d).expect("clean up");
 }
+
+/// `Renderer::with_scene` loads the scene while the backend opens: its first render (which
+/// takes what was loaded) and later ones are `Renderer::new`'s, for every backend and with a
+/// size override, and another scene rendered first does not get what was loaded.
+#[test]
+fn a_renderer_opened_with_its_scene_renders_as_one_opened_alone() {
+    let scene = scene();
+    let other = at_frame(&scene, 2);
+    for b in Backend::ALL {
+        let options = RenderOptions {
+            backend: b,
+            validate: true,
+            width: Some(40),
+            ..RenderOptions::default()
+        };
+        let alone = Renderer::new(&options).expect("a renderer");
+        let image =
+            |r: &Renderer, s: &Scene| bits(&r.render(s, Format::Exr).expect("render").image);
+        let (expected, expected_other) = (image(&alone, &scene), image(&alone, &other));
+        assert!(expected != expected_other, "the camera moved");
+        let r = Renderer::with_scene(&options, &scene).expect("a renderer");
+        assert!(image(&r, &scene) == expected, "{b:?}: the first render");
+        assert!(image(&r, &scene) == expected, "{b:?}: a second render");
+        let r = Renderer::with_scene(&options, &scene).expect("a renderer");
+        assert!(
+            image(&r, &other) == expected_other,
+            "{b:?}: another scene first"
+        );
+        assert!(image(&r, &scene) == expected, "{b:?}: then its own");
+    }
+}
+
+/// Loading and opening the device run side by side, and each fails as it does alone; where
+/// both fail, the scene's error is reported.
+#[test]
+fn where_the_scene_and_the_device_both_fail_the_scene_s_error_is_reported() {
+    let d = tempdir("both-fail");
+    std::fs::write(d.join("bad.toml"), "[[object]]\nmesh = \"missing.obj\"\n").expect("write");
+    let bad = Scene::load(&d.join("bad.toml")).expect("the scene file itself is valid");
+    let no_device = RenderOptions {
+        device: Some("no device has this name".into()),
+        ..RenderOptions::default()
+    };
+    let error = |o: &RenderOptions, s: &Scene| {
+        Renderer::with_scene(o, s)
+            .err()
+            .expect("an error")
+            .to_string()
+    };
+    let e = error(&no_device, &bad);
+    assert!(e.contains("missing.obj"), "{e}");
+    let e = error(&RenderOptions::default(), &bad);
+    assert!(e.contains("missing.obj"), "{e}");
+    let e = error(&no_device, &scene());
+    assert!(e.contains("no device has this name"), "{e}");
+}
