@@ -445,9 +445,15 @@ fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
     Ok((engine, ms(t)))
 }
 
-/// `scene` resolved, its meshes loaded.
+/// `scene` resolved, its meshes loaded. What loading freed (a parsed mesh, an OBJ reader's
+/// buffers, the resolution's tables) goes back to the kernel here, where the parsing thread
+/// is done with it: kept freed heap ([`gpu::host::keep_freed_heap`]) would otherwise hold it
+/// resident beneath the first frame's storage, which lavapipe takes from its own threads'
+/// heaps (28 MiB of a 500k-triangle sphere's 272 MiB peak, 33 of a 500k-triangle OBJ's 289).
 fn load(scene: &Scene, shading: Option<Shading>) -> Result<Prepared> {
-    Prepared::new(scene, shading)
+    let prepared = Prepared::new(scene, shading);
+    gpu::host::release_freed_heap();
+    prepared
 }
 
 /// `scene` with the size overrides of `options` applied.

@@ -33,6 +33,24 @@ pub fn keep_freed_heap() {
     }
 }
 
+/// Hands the heap's free pages back to the kernel, once: after a scene is loaded, before
+/// its first frame.
+///
+/// With the freed heap kept ([`keep_freed_heap`]), what loading frees would stay resident for
+/// the life of the process; the storage lavapipe frees after each frame is freed later, and
+/// is kept between frames as before. glibc's `malloc_trim` also returns free pages in the
+/// middle of a heap, and walks every thread's arena.
+pub fn release_freed_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: malloc_trim only returns free chunks' pages to the kernel, under each
+        // arena's lock; no allocation is moved or freed.
+        unsafe {
+            libc::malloc_trim(0);
+        }
+    }
+}
+
 /// Lowers the calling thread to idle priority, for work (image encoding, file writing) that
 /// should only use cores the device's rasterizer threads leave free.
 pub fn yield_to_rendering() {
