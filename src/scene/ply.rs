@@ -343,6 +343,7 @@ fn read(reader: impl Read, path: &Path, len: Option<u64>) -> Result<Mesh> {
         path,
         header: &header,
         line: header.lines,
+        len,
         mesh,
     };
     for (i, e) in header.elements.iter().enumerate() {
@@ -555,6 +556,8 @@ struct Reader<'a, R> {
     header: &'a Header,
     /// The last line read (ASCII).
     line: usize,
+    /// The input's length, where known (a file).
+    len: Option<u64>,
     mesh: Mesh,
 }
 
@@ -693,7 +696,12 @@ impl<R: Read> Reader<'_, R> {
             let fit = (self.input.available().len() / stride) as u64;
             let k = fit.min(e.count - done) as usize;
             if role == Role::Vertex {
-                let all_f32 = xyz.iter().all(|&(_, t)| t == Ty::F32) && nrm.is_none();
+                // float x y z (and nx ny nz), as nearly every writer has them, without the
+                // per-value dispatch on the type.
+                let all_f32 = xyz
+                    .iter()
+                    .chain(nrm.iter().flatten())
+                    .all(|&(_, t)| t == Ty::F32);
                 let f32_at = |rec: &[u8], o: usize| {
                     let b: [u8; 4] = rec[o..o + 4].try_into().expect("invariant: 4 bytes");
                     f64::from(if big {
@@ -702,21 +710,35 @@ impl<R: Read> Reader<'_, R> {
                         f32::from_le_bytes(b)
                     })
                 };
-                for r in 0..k {
-                    let at = self.input.pos + r * stride;
-                    let rec = &self.input.buf[at..at + stride];
-                    let p = if all_f32 {
-                        xyz.map(|(o, _)| f32_at(rec, o))
+                let at3 = |rec: &[u8], [a, b, c]: [(usize, Ty); 3]| {
+                    [f32_at(rec, a.0), f32_at(rec, b.0), f32_at(rec, c.0)]
+                };
+                let records = &self.input.buf[self.input.pos..self.input.pos + k * stride];
+                for rec in records.chunks_exact(stride) {
+                    let (p, n) = if all_f32 {
+                        (at3(rec, xyz), nrm.map(|n| at3(rec, n)))
                     } else {
-                        xyz.map(|(o, t)| t.read(&rec[o..], big))
+                        (
+                            xyz.map(|(o, t)| t.read(&rec[o..], big)),
+                            nrm.map(|n| n.map(|(o, t)| t.read(&rec[o..], big))),
+                        )
                     };
                     let v = DVec3::from(p);
-                    if v.is_finite() && v.abs().max_element() <= MAX_COORD && nrm.is_none() {
+                    let n = n.map(DVec3::from);
+                    if v.is_finite()
+                        && v.abs().max_element() <= MAX_COORD
+                        && n.is_none_or(|n| n.is_finite())
+                    {
                         self.mesh.positions.push(v);
+                        if let Some(n) = n {
+                            self.mesh.normals.push(n);
+                        }
                         continue;
                     }
-                    let n = nrm.map(|n| n.map(|(o, t)| t.read(&rec[o..], big)));
-                    self.vertex(p, n)?;
+                    // Refused there, with the vertex's number.
+                    return Err(self
+                        .vertex(p, n.map(|n| n.to_array()))
+                        .expect_err("invariant: a bad vertex"));
                 }
             }
             self.input.advance(k * stride);
@@ -734,6 +756,20 @@ impl<R: Read> Reader<'_, R> {
         // u8 counts and 32-bit indices, the layout nearly every writer uses, without the
         // per-value dispatch on the type.
         let common = ct == Ty::U8 && matches!(it, Ty::I32 | Ty::U32);
+        if let (true, Some(len)) = (common, self.len) {
+            // As many corners as the bytes left can hold, so that a mesh of quads does not
+            // outgrow (and copy) the three corners a face reserved up front; memory that
+            // is reserved and never written is never resident.
+            let left = len.saturating_sub(self.input.offset);
+            let most = left.saturating_sub(e.count) / 4;
+            let more = (most as usize).saturating_sub(self.mesh.corners.len());
+            self.mesh.corners.reserve(more);
+        }
+        let limit = if it == Ty::I32 {
+            vertices.min(1 << 31)
+        } else {
+            vertices
+        };
         let mut done = 0u64;
         while done < e.count {
             if !self.input.ensure(cs).map_err(|err| self.io(err))? {
@@ -761,33 +797,48 @@ impl<R: Read> Reader<'_, R> {
                     break;
                 }
                 let list = &buf[at + cs..at + cs + n * is];
-                for c in 0..n {
-                    let index = if common {
-                        let b: [u8; 4] = list[4 * c..4 * c + 4]
-                            .try_into()
-                            .expect("invariant: 4 bytes");
+                if common {
+                    // The whole list at once, checked as it goes in (a negative int is a
+                    // uint of 2^31 or more, which `limit` refuses too).
+                    let mut in_range = true;
+                    self.mesh.corners.extend(list.chunks_exact(4).map(|b| {
+                        let b: [u8; 4] = b.try_into().expect("invariant: 4 bytes");
                         let v = if big {
                             u32::from_be_bytes(b)
                         } else {
                             u32::from_le_bytes(b)
                         };
-                        // A negative int is a huge uint: refused below either way.
-                        if it == Ty::I32 {
-                            i64::from(v as i32)
-                        } else {
-                            i64::from(v)
-                        }
-                    } else {
-                        it.read_int(&list[c * is..], big)
-                    };
-                    if index < 0 || index as u64 >= vertices {
-                        bad = Some(index);
-                        break;
+                        in_range &= u64::from(v) < limit;
+                        [v, if normals { v } else { NO_NORMAL }]
+                    }));
+                    if !in_range {
+                        bad = list.chunks_exact(4).find_map(|b| {
+                            let b: [u8; 4] = b.try_into().expect("invariant: 4 bytes");
+                            let v = if big {
+                                u32::from_be_bytes(b)
+                            } else {
+                                u32::from_le_bytes(b)
+                            };
+                            let index = if it == Ty::I32 {
+                                i64::from(v as i32)
+                            } else {
+                                i64::from(v)
+                            };
+                            (index < 0 || index as u64 >= vertices).then_some(index)
+                        });
                     }
-                    let i = index as u32;
-                    self.mesh
-                        .corners
-                        .push([i, if normals { i } else { NO_NORMAL }]);
+                } else {
+                    for c in 0..n {
+                        let index = it.read_int(&list[c * is..], big);
+                        if index < 0 || index as u64 >= vertices {
+                            bad = Some(index);
+                            break;
+                        }
+                        let i = index as u32;
+                        self.mesh
+                            .corners
+                            .push([i, if normals { i } else { NO_NORMAL }]);
+                    }
                 }
                 if bad.is_some() {
                     // Reported below; the mesh is dropped with the error.
@@ -1135,6 +1186,70 @@ mod tests {
         assert!(m.has_normals());
         assert_eq!(m.normals[2], DVec3::Z);
         assert_eq!(m.corners, [[0, 0], [1, 1], [2, 2]]);
+    }
+
+    #[test]
+    fn binary_normals_are_read_and_checked_as_ascii_ones_are() {
+        let head = |ty: &str, big: bool| {
+            let format = if big { "big" } else { "little" };
+            let props: String = ["x", "y", "z", "nx", "ny", "nz"]
+                .iter()
+                .map(|p| format!("property {ty} {p}\n"))
+                .collect();
+            format!(
+                "ply\nformat binary_{format}_endian 1.0\nelement vertex 3\n{props}\
+                 element face 1\nproperty list uchar int vertex_indices\nend_header\n"
+            )
+        };
+        let rows = [
+            [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+            [1.0, 0.0, 0.0, 0.0, 0.6, 0.8],
+            [0.0, 1.0, 0.0, 1.0, 0.0, 0.0],
+        ];
+        let file = |ty: &str, big: bool, rows: &[[f64; 6]]| {
+            let mut b = head(ty, big).into_bytes();
+            for v in rows.iter().flatten() {
+                match (ty, big) {
+                    ("float", false) => b.extend((*v as f32).to_le_bytes()),
+                    ("float", true) => b.extend((*v as f32).to_be_bytes()),
+                    (_, false) => b.extend(v.to_le_bytes()),
+                    (_, true) => b.extend(v.to_be_bytes()),
+                }
+            }
+            b.push(3);
+            for i in 0i32..3 {
+                b.extend(if big {
+                    i.to_be_bytes()
+                } else {
+                    i.to_le_bytes()
+                });
+            }
+            b
+        };
+        for ty in ["float", "double"] {
+            for big in [false, true] {
+                let m = parse_bytes(&file(ty, big, &rows)).unwrap();
+                assert_eq!(m.normals.len(), 3, "{ty} {big}");
+                let expect = match ty {
+                    "float" => DVec3::new(0.0, f64::from(0.6f32), f64::from(0.8f32)),
+                    _ => DVec3::new(0.0, 0.6, 0.8),
+                };
+                assert_eq!(m.normals[1], expect, "{ty} {big}");
+                assert_eq!(m.positions[2], DVec3::Y);
+                assert!(m.has_normals());
+                let mut bad = rows;
+                bad[1][4] = f64::NAN;
+                let e = parse_bytes(&file(ty, big, &bad)).unwrap_err().to_string();
+                assert!(
+                    e.contains("normal of vertex 2 has a non-finite component"),
+                    "{e}"
+                );
+                let mut bad = rows;
+                bad[2][0] = f64::INFINITY;
+                let e = parse_bytes(&file(ty, big, &bad)).unwrap_err().to_string();
+                assert!(e.contains("vertex 3 has a non-finite coordinate"), "{e}");
+            }
+        }
     }
 
     #[test]
