@@ -179,7 +179,19 @@ impl Mesh {
 
     /// Chooses vertex normals (`source` or `average`) and fans polygons into triangles.
     pub fn resolve(&self, normals: NormalSource) -> RenderMesh {
-        let mut out = RenderMesh::default();
+        // Every output sized up front: grown by doubling, each vector was copied as it
+        // went and its old storage freed (about a third of resolving 2M triangles, and
+        // freed memory the kept heap holds resident).
+        let triangles: usize = self.arities.iter().map(|&n| n.max(2) as usize - 2).sum();
+        let mut out = RenderMesh {
+            positions: Vec::with_capacity(self.positions.len()),
+            normals: Vec::with_capacity(self.positions.len()),
+            triangles: Vec::with_capacity(triangles),
+            triangle_polygon: Vec::with_capacity(triangles),
+            polygons: Vec::with_capacity(self.arities.len()),
+            polygon_vertices: Vec::with_capacity(self.corners.len()),
+            ..RenderMesh::default()
+        };
         let mut offsets = Vec::with_capacity(self.arities.len());
         let mut at = 0usize;
         for &n in &self.arities {
