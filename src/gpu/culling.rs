@@ -47,10 +47,17 @@ use std::sync::Arc;
 /// a few more triangles drawn along the silhouettes.
 const SNAP: f64 = 1.0 / 64.0;
 
+/// Meshes from files with more triangles than this are not checked for closedness, and so
+/// not culled: the check sorts every edge, about 0.15 s per million triangles here, which a
+/// single image of such a mesh would not win back.
+const CHECKED_TRIANGLES: usize = 1_000_000;
+
 /// What an object's mesh allows, found once per scene.
 pub(crate) struct Shape {
     /// Closed, consistently oriented and wound outwards.
     solid: bool,
+    /// Too many triangles to check (a mesh file's; see [`CHECKED_TRIANGLES`]).
+    unchecked: bool,
     /// Per render vertex, the id of its position: silhouettes are found through shared
     /// positions, since a cube's faces carry vertices of their own.
     ids: Vec<u32>,
@@ -69,9 +76,12 @@ impl Shape {
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(*p), hi.max(*p)),
         );
+        let unchecked = !matches!(o.mesh_name.as_str(), "sphere" | "cube" | "plane" | "torus")
+            && m.triangles.len() > CHECKED_TRIANGLES;
         let solid = match o.mesh_name.as_str() {
             "sphere" | "cube" => !m.triangles.is_empty(),
             "plane" => false,
+            _ if unchecked => false,
             _ => {
                 let Topology { outward, .. } = topology::analyse(m);
                 outward
@@ -84,6 +94,7 @@ impl Shape {
         };
         Shape {
             solid,
+            unchecked,
             ids,
             positions,
             min,
@@ -100,6 +111,11 @@ impl Shape {
 
     /// Why `o`'s back faces cannot be left out under `camera`, or `None` if they can.
     fn refusal(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<&'static str> {
+        if self.unchecked {
+            return Some(
+                "a mesh file of more than 1,000,000 triangles, not checked for closedness",
+            );
+        }
         if !self.solid {
             return Some("not a closed mesh wound outwards");
         }

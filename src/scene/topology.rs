@@ -71,31 +71,46 @@ pub fn analyse(m: &RenderMesh) -> Topology {
         points[i as usize] = *p;
     }
     // Directed edges of every polygon, by position; an edge whose ends coincide (a pole of a
-    // UV sphere) is no edge. The mesh is closed and consistently oriented when no directed
-    // edge repeats and the reversed edges are the same set.
-    let mut edges: Vec<u64> = Vec::with_capacity(m.polygon_vertices.len());
-    for poly in &m.polygons {
+    // UV sphere) is no edge. Each is keyed by its undirected edge and its direction, so that
+    // after one sort the mesh is closed and consistently oriented exactly when the keys come
+    // in pairs, one edge each way, and no undirected edge comes twice. Ids take 31 bits.
+    let closed_candidate = distinct < 1 << 31;
+    let mut edges: Vec<u64> = Vec::with_capacity(if closed_candidate {
+        m.polygon_vertices.len()
+    } else {
+        0
+    });
+    for poly in m.polygons.iter().filter(|_| closed_candidate) {
         let corners = &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
         for i in 0..corners.len() {
             let a = id[corners[i] as usize];
             let b = id[corners[(i + 1) % corners.len()] as usize];
             if a != b {
-                edges.push(u64::from(a) << 32 | u64::from(b));
+                let (lo, hi) = (u64::from(a.min(b)), u64::from(a.max(b)));
+                edges.push(lo << 33 | hi << 1 | u64::from(a > b));
             }
         }
     }
     edges.sort_unstable();
-    let mut reversed: Vec<u64> = edges.iter().map(|e| e.rotate_left(32)).collect();
-    reversed.sort_unstable();
-    let closed = !edges.is_empty() && edges.windows(2).all(|w| w[0] != w[1]) && edges == reversed;
+    let undirected = |e: u64| e >> 1;
+    let closed = !edges.is_empty()
+        && edges.len() % 2 == 0
+        && edges
+            .chunks_exact(2)
+            .all(|p| undirected(p[0]) == undirected(p[1]) && p[0] & 1 == 0 && p[1] & 1 == 1)
+        && edges
+            .chunks_exact(2)
+            .zip(edges.chunks_exact(2).skip(1))
+            .all(|(p, q)| undirected(p[0]) != undirected(q[0]));
     // Outward: each connected piece's signed volume (the divergence theorem over its
     // triangles) is positive.
     let outward = closed && {
         let mut parent: Vec<u32> = (0..distinct as u32).collect();
         let mut on_edge = vec![false; distinct];
-        for e in &edges {
-            let (a, b) = ((e >> 32) as u32, *e as u32);
+        for p in edges.chunks_exact(2) {
+            let (a, b) = ((p[0] >> 33) as u32, (p[0] >> 1) as u32);
             on_edge[a as usize] = true;
+            on_edge[b as usize] = true;
             let (a, b) = (find(&mut parent, a), find(&mut parent, b));
             parent[a.max(b) as usize] = a.min(b);
         }
@@ -108,6 +123,7 @@ pub fn analyse(m: &RenderMesh) -> Topology {
         // A position on no edge belongs to polygons without area, which show nothing.
         (0..distinct).all(|i| parent[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
     };
+    drop(edges);
     let scale = points
         .iter()
         .fold(0.0f64, |s, p| s.max(p.abs().max_element()))
@@ -257,6 +273,11 @@ mod tests {
         let both = format!("{TETRA}{far}{closed}f 5 7 6\nf 5 6 8\nf 5 8 7\nf 6 7 8\n");
         let t = obj(&both);
         assert!(t.closed && t.outward, "{t:?}");
+        // Two outward tetrahedra sharing one edge: every edge has one face each way, but
+        // the shared one has four faces: not a closed surface.
+        let wings =
+            format!("{TETRA}v 0 -1 0\nv 0 0 -1\n{closed}f 1 2 6\nf 1 5 2\nf 1 6 5\nf 2 5 6\n");
+        assert!(!obj(&wings).closed, "an edge of four faces");
         // A quad: planar and open.
         let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n";
         assert_eq!(
