@@ -160,7 +160,8 @@ pub struct FirstImage {
     pub first_draw_ms: f64,
     /// PNG encoding, writing and renaming into place.
     pub write_ms: f64,
-    /// Everything else: process start, loading the libraries, the scene.
+    /// Everything else: process start, loading the libraries, and whatever of loading the
+    /// scene (which runs beside the set-up) outlasts the set-up.
     pub rest_ms: f64,
 }
 
@@ -320,10 +321,22 @@ fn measure(
 
 /// Runs the benchmark on `scene`. `process_start` is taken at the top of `main`.
 pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<BenchReport> {
-    let t = Instant::now();
-    let renderer = GpuRenderer::new(&o.context_options())?;
-    let setup_ms = ms(t);
-    let p = Prepared::new(scene, None)?;
+    // The device opens while another thread loads the scene, as `sheen render` does
+    // (`Renderer::with_scene`), so that the first image is timed the way a user meets it.
+    // The scene's error wins where both fail.
+    let (renderer, p, setup_ms) = std::thread::scope(|s| {
+        let loading = s.spawn(|| Prepared::new(scene, None));
+        let t = Instant::now();
+        let renderer = GpuRenderer::new(&o.context_options());
+        let setup_ms = ms(t);
+        let p = loading
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (renderer, p, setup_ms)
+    });
+    let p = p?;
+    let renderer = renderer?;
+    crate::gpu::host::release_freed_heap();
     let load_ms = o.scene_load_ms + p.load_ms;
 
     // Specialized, cold: the first image, written to disk as a user would.
