@@ -197,19 +197,7 @@ impl Renderer {
         }
         let t = Instant::now();
         let sized = sized(options, scene);
-        let resolve = || load(&sized, options.shading);
-        let (engine, prepared) = std::thread::scope(|s| {
-            let loading = std::thread::Builder::new()
-                .name("sheen-load".into())
-                .spawn_scoped(s, resolve);
-            let engine = open_engine(options);
-            let prepared = match loading {
-                Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
-                // No thread to be had: load after the set-up instead.
-                Err(_) => resolve(),
-            };
-            (engine, prepared)
-        });
+        let (engine, prepared) = load_beside(&sized, options.shading, || open_engine(options));
         let prepared = prepared?;
         let (engine, setup_ms) = engine?;
         Ok(Renderer {
@@ -454,6 +442,28 @@ fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
         Backend::Analytic => Engine::Analytic,
     };
     Ok((engine, ms(t)))
+}
+
+/// `open()` on the calling thread while another loads `scene` (as [`load`] does); both
+/// results, for the caller to rank their errors.
+pub(crate) fn load_beside<T>(
+    scene: &Scene,
+    shading: Option<Shading>,
+    open: impl FnOnce() -> T,
+) -> (T, Result<Prepared>) {
+    let resolve = || load(scene, shading);
+    std::thread::scope(|s| {
+        let loading = std::thread::Builder::new()
+            .name("sheen-load".into())
+            .spawn_scoped(s, resolve);
+        let opened = open();
+        let prepared = match loading {
+            Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            // No thread to be had: load after the set-up instead.
+            Err(_) => resolve(),
+        };
+        (opened, prepared)
+    })
 }
 
 /// `scene` resolved, its meshes loaded. What loading freed (a parsed mesh, an OBJ reader's

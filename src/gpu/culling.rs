@@ -102,30 +102,27 @@ impl Shape {
         }
     }
 
-    /// `o`'s object-to-clip matrix under `camera` if its back faces can be left out.
-    fn clip(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<DMat4> {
-        self.refusal(o, camera)
-            .is_none()
-            .then(|| camera.view_proj * o.model)
-    }
-
-    /// Why `o`'s back faces cannot be left out under `camera`, or `None` if they can.
-    fn refusal(&self, o: &PreparedObject, camera: &CameraFrame) -> Option<&'static str> {
+    /// `o`'s object-to-clip matrix under `camera` if its back faces can be left out, else
+    /// why not.
+    fn clip(
+        &self,
+        o: &PreparedObject,
+        camera: &CameraFrame,
+    ) -> std::result::Result<DMat4, &'static str> {
         if self.unchecked {
-            return Some(
-                "a mesh file of more than 1,000,000 triangles, not checked for closedness",
-            );
+            return Err("a mesh file of more than 1,000,000 triangles, not checked for closedness");
         }
         if !self.solid {
-            return Some("not a closed mesh wound outwards");
+            return Err("not a closed mesh wound outwards");
         }
         if !(self.min.is_finite() && self.max.is_finite()) {
-            return Some("no vertices");
+            return Err("no vertices");
         }
-        if !beyond_near(&(camera.view_proj * o.model), self.min, self.max) {
-            return Some("the camera is inside or on its bounding box, or the near plane cuts it");
+        let clip = camera.view_proj * o.model;
+        if !beyond_near(&clip, self.min, self.max) {
+            return Err("the camera is inside or on its bounding box, or the near plane cuts it");
         }
-        None
+        Ok(clip)
     }
 }
 
@@ -278,7 +275,7 @@ impl Culling {
                 .iter()
                 .zip(shapes)
                 .map(|(o, s)| {
-                    let clip = s.clip(o, &p.camera)?;
+                    let clip = s.clip(o, &p.camera).ok()?;
                     Some((clip, left_out(o, s, &p.camera, &clip, p.width, p.height)))
                 })
                 .collect(),
@@ -303,9 +300,12 @@ impl Culling {
                 left_out: 0,
                 why_not: Some(match &self.shapes {
                     None => "--no-cull".to_string(),
+                    // Every object that could be culled has indices in the slots, so here
+                    // each is refused.
                     Some(s) => s[i]
-                        .refusal(o, &p.camera)
-                        .unwrap_or("no object can be culled")
+                        .clip(o, &p.camera)
+                        .err()
+                        .unwrap_or_default()
                         .to_string(),
                 }),
             })
@@ -330,8 +330,8 @@ impl Culling {
 /// the camera it was written for.
 pub(crate) struct SlotIndices {
     buffer: Buffer,
-    /// Per object, `view_proj * model` of the last write (`None`: not culled then).
-    written_for: Option<Vec<Option<DMat4>>>,
+    /// Per object, `view_proj * model` of the last write, or why it was not culled then.
+    written_for: Option<Vec<std::result::Result<DMat4, &'static str>>>,
     /// Per object and part: the first index and count in `buffer` (empty: draw as uploaded).
     ranges: Vec<Vec<(u32, u32)>>,
     /// The report of the last write.
@@ -374,7 +374,7 @@ impl SlotIndices {
         let Some(shapes) = &c.shapes else {
             return Ok(());
         };
-        let key: Vec<Option<DMat4>> = p
+        let key: Vec<std::result::Result<DMat4, &'static str>> = p
             .objects
             .iter()
             .zip(shapes)
@@ -396,8 +396,8 @@ impl SlotIndices {
                 left_out: 0,
                 why_not: None,
             };
-            let (Some(clip), Some(base)) = (clip, c.base[i]) else {
-                entry.why_not = Some(s.refusal(o, &p.camera).unwrap_or("").to_string());
+            let (Ok(clip), Some(base)) = (clip, c.base[i]) else {
+                entry.why_not = clip.err().map(str::to_string);
                 self.ranges.push(Vec::new());
                 self.report.push(entry);
                 continue;

@@ -324,19 +324,12 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     // The device opens while another thread loads the scene, as `sheen render` does
     // (`Renderer::with_scene`), so that the first image is timed the way a user meets it.
     // The scene's error wins where both fail.
-    let (renderer, p, setup_ms) = std::thread::scope(|s| {
-        let loading = s.spawn(|| Prepared::new(scene, None));
+    let ((renderer, setup_ms), p) = crate::render::load_beside(scene, None, || {
         let t = Instant::now();
-        let renderer = GpuRenderer::new(&o.context_options());
-        let setup_ms = ms(t);
-        let p = loading
-            .join()
-            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        (renderer, p, setup_ms)
+        (GpuRenderer::new(&o.context_options()), ms(t))
     });
     let p = p?;
     let renderer = renderer?;
-    crate::gpu::host::release_freed_heap();
     let load_ms = o.scene_load_ms + p.load_ms;
 
     // Specialized, cold: the first image, written to disk as a user would.
