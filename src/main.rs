@@ -396,7 +396,7 @@ impl std::error::Error for Failed {}
 fn main() {
     let start = Instant::now();
     // Before any thread or driver allocates: lavapipe's per-frame storage comes from our heap.
-    sheen::gpu::host::keep_freed_heap();
+    sheen::gpu::host::adopt_heap_policy();
     let cli = Cli::parse();
     let checks = matches!(cli.command, Command::Compare { .. } | Command::Test { .. });
     if let Err(e) = run(cli, start) {

@@ -329,6 +329,7 @@ impl Renderer {
         let t = Instant::now();
         match &self.engine {
             Engine::Analytic => {
+                gpu::host::keep_freed_heap();
                 let ss = self.options.supersample.max(1);
                 match frames {
                     None => sink(0, analytic::render(&scene, ss)?)?,
@@ -355,6 +356,9 @@ impl Renderer {
                 let mut p = self.resolve(&scene)?;
                 timings.load = p.load_ms;
                 check_cpu_memory(&p)?;
+                // Loaded: the frames reuse their buffers, as the GPU path's do once its
+                // scene is prepared.
+                gpu::host::keep_freed_heap();
                 let t = Instant::now();
                 match frames {
                     None => sink(0, cpu::render(&p))?,
@@ -391,6 +395,9 @@ impl Renderer {
                         cull: !self.options.no_cull,
                     },
                 )?;
+                // The GPU scene holds all it needs: the f64 meshes would lie beneath every
+                // frame's storage.
+                p.release_meshes();
                 timings.pipelines = gpu_scene.timings.pipelines;
                 timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
                 match frames {
@@ -468,10 +475,12 @@ pub(crate) fn load_beside<T>(
 
 /// `scene` resolved, its meshes loaded. What loading freed (a parsed mesh, an OBJ reader's
 /// buffers, the resolution's tables) goes back to the kernel here, where the parsing thread
-/// is done with it: kept freed heap ([`gpu::host::keep_freed_heap`]) would otherwise hold it
+/// is done with it: the heap policy's high trim threshold ([`gpu::host::adopt_heap_policy`])
+/// would otherwise hold it
 /// resident beneath the first frame's storage, which lavapipe takes from its own threads'
 /// heaps (28 MiB of a 500k-triangle sphere's 272 MiB peak, 33 of a 500k-triangle OBJ's 289).
 fn load(scene: &Scene, shading: Option<Shading>) -> Result<Prepared> {
+    gpu::host::map_large_blocks();
     let prepared = Prepared::new(scene, shading);
     gpu::host::release_freed_heap();
     prepared

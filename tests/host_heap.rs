@@ -1,5 +1,6 @@
-//! The heap policy of `sheen::gpu::host::keep_freed_heap`: on a CPU device the driver's
-//! per-frame storage is reused rather than faulted back in every frame.
+//! The heap policy of `sheen::gpu::host::adopt_heap_policy`: on a CPU device the driver's
+//! per-frame storage is reused rather than faulted back in every frame, once a scene is
+//! prepared (`keep_freed_heap`, which preparing calls).
 //!
 //! Its own test binary, with one test, because it counts the whole process's page faults and
 //! because the policy, once set, holds for the rest of the process: the run without it has to
@@ -61,13 +62,14 @@ fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
     // to the kernel (or serves it with mmap), and the next frame faults it in again page by
     // page: thousands of faults a frame (about 6,000 here under the validation layer).
     let (without, without_all) = median_faults_per_frame();
-    sheen::gpu::host::keep_freed_heap();
+    // Preparing the scene below moves the policy to its frame phase.
+    sheen::gpu::host::adopt_heap_policy();
     // With it, the storage stays mapped: a frame faults in (nearly) nothing.
     let (with, with_all) = median_faults_per_frame();
     eprintln!("page faults a frame (median): {without} without the policy, {with} with it");
     assert!(
         with < 100,
-        "with keep_freed_heap a frame should reuse the heap (< 100 faults), but the median is \
+        "with the heap policy a frame should reuse the heap (< 100 faults), but the median is \
          {with}: {with_all:?}"
     );
     // The policy must be what makes the difference: the run without it faults at least ten
@@ -75,7 +77,7 @@ fn a_frame_of_100k_triangles_reuses_the_drivers_memory() {
     // with it faults less than that (10x of a median of 0 would be no test at all).
     assert!(
         without >= 10 * with.max(100),
-        "without keep_freed_heap a frame should fault at least 10x as often as the 100 a \
+        "without the heap policy a frame should fault at least 10x as often as the 100 a \
          frame allowed with it ({with} with it, median), or the policy is not what removes \
          the faults; without it the median is {without}: {without_all:?}"
     );

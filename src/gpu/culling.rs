@@ -36,7 +36,7 @@ use crate::scene::CameraFrame;
 use crate::shading::{Prepared, PreparedObject};
 use crate::{Error, Result};
 use ash::vk;
-use glam::{DMat4, DVec2, DVec3};
+use glam::{DMat4, DVec2, DVec3, Vec3};
 use gpu_allocator::MemoryLocation;
 use serde::Serialize;
 use std::sync::Arc;
@@ -52,18 +52,69 @@ const SNAP: f64 = 1.0 / 64.0;
 /// single image of such a mesh would not win back.
 const CHECKED_TRIANGLES: usize = 1_000_000;
 
-/// What an object's mesh allows, found once per scene.
+/// What an object's mesh allows, found once per scene, and what choosing its triangles
+/// needs from then on: the renderer lets the f64 mesh go once it is uploaded.
 pub(crate) struct Shape {
-    /// Closed, consistently oriented and wound outwards.
-    solid: bool,
     /// Too many triangles to check (a mesh file's; see [`CHECKED_TRIANGLES`]).
     unchecked: bool,
-    /// Per render vertex, the id of its position: silhouettes are found through shared
-    /// positions, since a cube's faces carry vertices of their own.
-    ids: Vec<u32>,
-    positions: usize,
+    /// For a closed mesh wound outwards, its geometry as the choice reads it.
+    solid: Option<Solid>,
     min: DVec3,
     max: DVec3,
+}
+
+/// A closed mesh wound outwards, as uploaded: 10 MiB at 500k triangles, where the f64 mesh
+/// it comes from takes 38.
+struct Solid {
+    /// Each distinct position, in f32 as the vertex stage reads it.
+    positions: Vec<Vec3>,
+    /// Per uploaded vertex, its position's index in `positions`: silhouettes are found
+    /// through shared positions, since a cube's faces carry vertices of their own.
+    ids: Vec<u32>,
+    /// Per triangle, its three indices into the object's vertices as uploaded (see
+    /// `Geometry::build`): mesh vertices for Gouraud and Phong; for flat shading, the
+    /// polygon's own corners, each polygon fanned from its first.
+    corners: Vec<[u32; 3]>,
+}
+
+impl Solid {
+    fn of(o: &PreparedObject) -> Self {
+        let m = &o.mesh;
+        let (mesh_ids, count) = topology::position_ids(m);
+        let mut positions = vec![Vec3::ZERO; count];
+        for (p, &id) in m.positions.iter().zip(&mesh_ids) {
+            positions[id as usize] = p.as_vec3();
+        }
+        let (ids, corners) = if o.shading == crate::scene::Shading::Flat {
+            let ids = m
+                .polygon_vertices
+                .iter()
+                .map(|&v| mesh_ids[v as usize])
+                .collect();
+            let mut last = None;
+            let corners = m
+                .triangle_polygon
+                .iter()
+                .map(|&poly| {
+                    let k = match last {
+                        Some((p, k)) if p == poly => k + 1,
+                        _ => 0,
+                    };
+                    last = Some((poly, k));
+                    let first = m.polygons[poly as usize].first;
+                    [first, first + k + 1, first + k + 2]
+                })
+                .collect();
+            (ids, corners)
+        } else {
+            (mesh_ids, m.triangles.clone())
+        };
+        Solid {
+            positions,
+            ids,
+            corners,
+        }
+    }
 }
 
 impl Shape {
@@ -87,16 +138,9 @@ impl Shape {
                 outward
             }
         };
-        let (ids, positions) = if solid {
-            topology::position_ids(m)
-        } else {
-            (Vec::new(), 0)
-        };
         Shape {
-            solid,
             unchecked,
-            ids,
-            positions,
+            solid: solid.then(|| Solid::of(o)),
             min,
             max,
         }
@@ -112,7 +156,7 @@ impl Shape {
         if self.unchecked {
             return Err("a mesh file of more than 1,000,000 triangles, not checked for closedness");
         }
-        if !self.solid {
+        if self.solid.is_none() {
             return Err("not a closed mesh wound outwards");
         }
         if !(self.min.is_finite() && self.max.is_finite()) {
@@ -142,23 +186,22 @@ fn beyond_near(clip: &DMat4, min: DVec3, max: DVec3) -> bool {
     })
 }
 
-/// Which of `o`'s triangles are left out (`true`) when drawn through `clip` (object to clip
-/// space) into a `width` x `height` target. See the module's description.
+/// Which of `solid`'s triangles are left out (`true`) when object `o` is drawn through
+/// `clip` (object to clip space) into a `width` x `height` target. See the module's
+/// description.
 fn left_out(
     o: &PreparedObject,
-    s: &Shape,
+    solid: &Solid,
     camera: &CameraFrame,
     clip: &DMat4,
     width: u32,
     height: u32,
 ) -> Vec<bool> {
-    let m = &o.mesh;
     let half = DVec2::new(f64::from(width), f64::from(height)) * 0.5;
-    let screen: Vec<DVec2> = m
-        .positions
-        .iter()
-        .map(|p| {
-            let c = *clip * p.extend(1.0);
+    let at = |id: u32| solid.positions[id as usize].as_dvec3();
+    let screen: Vec<DVec2> = (0..solid.positions.len() as u32)
+        .map(|id| {
+            let c = *clip * at(id).extend(1.0);
             DVec2::new(c.x, c.y) / c.w * half
         })
         .collect();
@@ -167,38 +210,39 @@ fn left_out(
     let inverse = o.model.inverse();
     let eye = inverse.transform_point3(DVec3::ZERO);
     let towards = camera.ortho_view_dir.map(|d| inverse.transform_vector3(d));
+    let ids_of = |t: usize| solid.corners[t].map(|v| solid.ids[v as usize]);
     let degenerate = |ids: [u32; 3]| ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2];
-    let mut drawn_near = vec![false; s.positions];
-    let mut out = vec![false; m.triangles.len()];
-    for (t, tri) in m.triangles.iter().enumerate() {
-        let ids = tri.map(|v| s.ids[v as usize]);
+    let mut drawn_near = vec![false; solid.positions.len()];
+    let mut out = vec![false; solid.corners.len()];
+    for (t, skip) in out.iter_mut().enumerate() {
+        let ids = ids_of(t);
         if degenerate(ids) {
-            out[t] = true;
+            *skip = true;
             continue;
         }
-        let [a, b, c] = tri.map(|v| m.positions[v as usize]);
+        let [a, b, c] = ids.map(at);
         let n = (b - a).cross(c - a);
         let away = match towards {
             None => n.dot(eye - a),
             Some(d) => n.dot(d),
         } < 0.0;
-        let [sa, sb, sc] = tri.map(|v| screen[v as usize]);
+        let [sa, sb, sc] = ids.map(|id| screen[id as usize]);
         let area2 = (sb - sa).perp_dot(sc - sa);
         // The L1 lengths bound the perimeter from above, without square roots.
         let l1 = |d: DVec2| d.x.abs() + d.y.abs();
         let perimeter = l1(sb - sa) + l1(sc - sb) + l1(sa - sc);
         if away && area2.abs() > SNAP * perimeter + 3.0 * SNAP * SNAP {
-            out[t] = true;
+            *skip = true;
         } else {
             for id in ids {
                 drawn_near[id as usize] = true;
             }
         }
     }
-    for (t, tri) in m.triangles.iter().enumerate() {
-        let ids = tri.map(|v| s.ids[v as usize]);
-        if out[t] && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
-            out[t] = false;
+    for (t, skip) in out.iter_mut().enumerate() {
+        let ids = ids_of(t);
+        if *skip && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
+            *skip = false;
         }
     }
     out
@@ -241,6 +285,8 @@ impl ObjectCulling {
 pub(crate) struct Culling {
     /// `None` with `--no-cull`.
     shapes: Option<Vec<Shape>>,
+    /// Per object, its triangles.
+    triangles: Vec<usize>,
     /// Per object, its first index in a slot's buffer (solid objects only).
     base: Vec<Option<u32>>,
     /// Indices a slot's buffer holds.
@@ -252,18 +298,19 @@ pub(crate) struct Culling {
 
 impl Culling {
     /// Finds the shapes of `p`'s objects (none when `allowed` is false, as `--no-cull`).
+    /// Nothing of `p`'s meshes is read after this.
     pub fn new(p: &Prepared, allowed: bool) -> Self {
         let shapes: Option<Vec<Shape>> = allowed.then(|| p.objects.iter().map(Shape::of).collect());
+        let triangles: Vec<usize> = p.objects.iter().map(|o| o.mesh.triangles.len()).collect();
         let mut indices = 0u32;
-        let base = p
-            .objects
+        let base = triangles
             .iter()
             .enumerate()
-            .map(|(i, o)| {
-                let solid = shapes.as_ref().is_some_and(|s| s[i].solid);
+            .map(|(i, &n)| {
+                let solid = shapes.as_ref().is_some_and(|s| s[i].solid.is_some());
                 solid.then(|| {
                     let at = indices;
-                    indices += 3 * o.mesh.triangles.len() as u32;
+                    indices += 3 * n as u32;
                     at
                 })
             })
@@ -276,12 +323,17 @@ impl Culling {
                 .zip(shapes)
                 .map(|(o, s)| {
                     let clip = s.clip(o, &p.camera).ok()?;
-                    Some((clip, left_out(o, s, &p.camera, &clip, p.width, p.height)))
+                    let solid = s.solid.as_ref()?;
+                    Some((
+                        clip,
+                        left_out(o, solid, &p.camera, &clip, p.width, p.height),
+                    ))
                 })
                 .collect(),
         };
         Culling {
             shapes,
+            triangles,
             base,
             indices,
             first,
@@ -296,7 +348,7 @@ impl Culling {
             .map(|(i, o)| ObjectCulling {
                 object: i,
                 mesh: o.mesh_name.clone(),
-                triangles: o.mesh.triangles.len(),
+                triangles: self.triangles[i],
                 left_out: 0,
                 why_not: Some(match &self.shapes {
                     None => "--no-cull".to_string(),
@@ -388,7 +440,7 @@ impl SlotIndices {
         self.ranges.clear();
         self.report.clear();
         for (i, ((o, s), clip)) in p.objects.iter().zip(shapes).zip(&key).enumerate() {
-            let triangles = o.mesh.triangles.len();
+            let triangles = c.triangles[i];
             let mut entry = ObjectCulling {
                 object: i,
                 mesh: o.mesh_name.clone(),
@@ -396,7 +448,7 @@ impl SlotIndices {
                 left_out: 0,
                 why_not: None,
             };
-            let (Ok(clip), Some(base)) = (clip, c.base[i]) else {
+            let (Ok(clip), Some(base), Some(solid)) = (clip, c.base[i], &s.solid) else {
                 entry.why_not = clip.err().map(str::to_string);
                 self.ranges.push(Vec::new());
                 self.report.push(entry);
@@ -406,22 +458,18 @@ impl SlotIndices {
             let out: &[bool] = match c.first.get(i) {
                 Some(Some((k, mask))) if k == clip => mask,
                 _ => {
-                    computed = left_out(o, s, &p.camera, clip, p.width, p.height);
+                    computed = left_out(o, solid, &p.camera, clip, p.width, p.height);
                     &computed
                 }
             };
-            let mut corners = Corners::new(o);
             let mut at = base as usize;
             let mut ranges = Vec::with_capacity(o.parts.len());
-            // Parts are consecutive runs of whole polygons covering the mesh, so `corners`
-            // sees every triangle in order.
             for part in &o.parts {
                 let first = at;
                 let range = part.triangles.start as usize..part.triangles.end as usize;
-                for (t, &skip) in range.clone().zip(&out[range]) {
-                    let idx = corners.of(t);
+                for (idx, &skip) in solid.corners[range.clone()].iter().zip(&out[range]) {
                     if !skip {
-                        mapped[at..at + 3].copy_from_slice(&idx);
+                        mapped[at..at + 3].copy_from_slice(idx);
                         at += 3;
                     }
                 }
@@ -439,40 +487,5 @@ impl SlotIndices {
     pub fn range(&self, d: &Draw) -> Option<(vk::Buffer, u32, u32)> {
         let (first, count) = *self.ranges.get(d.object as usize)?.get(d.part as usize)?;
         Some((self.buffer.raw(), first, count))
-    }
-}
-
-/// Each triangle's three indices into its object's vertices as uploaded (see
-/// `Geometry::build`): mesh vertices for Gouraud and Phong; for flat shading, the polygon's
-/// own corners, each polygon fanned from its first. Asked for every triangle in order.
-struct Corners<'a> {
-    mesh: &'a crate::scene::RenderMesh,
-    flat: bool,
-    /// The polygon of the last triangle asked for, and that triangle's place in its fan.
-    last: Option<(u32, u32)>,
-}
-
-impl<'a> Corners<'a> {
-    fn new(o: &'a PreparedObject) -> Self {
-        Corners {
-            mesh: &o.mesh,
-            flat: o.shading == crate::scene::Shading::Flat,
-            last: None,
-        }
-    }
-
-    fn of(&mut self, t: usize) -> [u32; 3] {
-        let m = self.mesh;
-        if !self.flat {
-            return m.triangles[t];
-        }
-        let poly = m.triangle_polygon[t];
-        let k = match self.last {
-            Some((p, k)) if p == poly => k + 1,
-            _ => 0,
-        };
-        self.last = Some((poly, k));
-        let first = m.polygons[poly as usize].first;
-        [first, first + k + 1, first + k + 2]
     }
 }

@@ -367,6 +367,8 @@ impl GpuRenderer {
             );
         }
         let targets_ms = ms(t);
+        // Loaded, uploaded and chosen: from here on the process renders frames.
+        super::host::keep_freed_heap();
         let plan = Plan {
             pipelines: pipelines
                 .iter()

@@ -33,8 +33,11 @@ pub struct Part {
 /// One object ready to draw.
 #[derive(Clone, Debug)]
 pub struct PreparedObject {
-    /// Its triangles, object space (shared between frames of a batch).
+    /// Its triangles, object space (shared between frames of a batch); empty once
+    /// released ([`Prepared::release_meshes`]).
     pub mesh: Arc<RenderMesh>,
+    /// How many triangles its mesh has, kept when the mesh is released.
+    pub triangles: usize,
     /// The scene's `mesh` value: a built-in shape's name or a file path.
     pub mesh_name: String,
     /// Object space to world space, in f64.
@@ -122,6 +125,7 @@ impl Prepared {
                     })
                     .collect();
                 PreparedObject {
+                    triangles: mesh.triangle_count(),
                     mesh: Arc::new(mesh),
                     mesh_name: o.mesh.clone(),
                     world,
@@ -163,7 +167,18 @@ impl Prepared {
 
     /// Triangles drawn in all.
     pub fn triangle_count(&self) -> usize {
-        self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
+        self.objects.iter().map(|o| o.triangles).sum()
+    }
+
+    /// Lets the meshes go once a GPU scene is prepared from them, where nothing else holds
+    /// them: its frames read only the camera, lights, transforms and materials, and the f64
+    /// mesh of a 500k-triangle sphere is 38 MiB, resident beneath every frame. Each object
+    /// is left an empty mesh, so the CPU paths have nothing to draw from this `Prepared`
+    /// after it; `triangle_count` is kept.
+    pub fn release_meshes(&mut self) {
+        for o in &mut self.objects {
+            o.mesh = Arc::default();
+        }
     }
 }
 
