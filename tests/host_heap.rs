@@ -9,7 +9,6 @@
 mod common;
 use common::*;
 use sheen::image::Format;
-use sheen::{Backend, RenderOptions, Renderer};
 
 /// Minor page faults of the whole process so far (`minflt`, field 10 of /proc/self/stat).
 fn minor_faults() -> u64 {
@@ -22,13 +21,7 @@ fn minor_faults() -> u64 {
 /// The median of the minor page faults of 15 frames of about 100k triangles, after 3
 /// warm-up frames, with a renderer and scene made for this measurement alone; and all 15.
 fn median_faults_per_frame() -> (u64, Vec<u64>) {
-    let r = Renderer::new(&RenderOptions {
-        backend: Backend::Gpu,
-        validate: true,
-        no_cache: true,
-        ..RenderOptions::default()
-    })
-    .expect("a Vulkan device");
+    let r = gpu_renderer();
     // s = 317: 2s(ceil(s/2) - 1) = 2 * 317 * 158 = 100,172 triangles, enough that lavapipe's
     // per-frame vertex and bin storage is megabytes.
     let p = r

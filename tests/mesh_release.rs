@@ -9,7 +9,6 @@ mod common;
 use common::*;
 use sheen::image::Format;
 use sheen::scene::Camera;
-use sheen::{Backend, RenderOptions, Renderer};
 
 /// Resident bytes of the whole process (`resident` in /proc/self/statm, in pages).
 fn resident() -> i64 {
@@ -26,13 +25,7 @@ const SPHERE: &str = "[output]\nwidth = 96\nheight = 64\n[[light]]\ntype = \"poi
 fn released_meshes_go_back_to_the_kernel_and_frames_are_unchanged() {
     // As the binary does, before anything allocates.
     sheen::gpu::host::adopt_heap_policy();
-    let r = Renderer::new(&RenderOptions {
-        backend: Backend::Gpu,
-        validate: true,
-        no_cache: true,
-        ..RenderOptions::default()
-    })
-    .expect("a Vulkan device");
+    let r = gpu_renderer();
     let g = r.gpu().unwrap();
     let mut p = r.prepare_scene(&scene(SPHERE)).unwrap();
     let triangles = p.triangle_count();

@@ -189,6 +189,10 @@ fn beyond_near(clip: &DMat4, min: DVec3, max: DVec3) -> bool {
 /// Which of `solid`'s triangles are left out (`true`) when object `o` is drawn through
 /// `clip` (object to clip space) into a `width` x `height` target. See the module's
 /// description.
+///
+/// Each pass runs over the two halves of the triangles on two threads: the choice for a
+/// scene's first frame is what `prepare` waits for last (at 500k triangles it ended 25-30
+/// ms after the pipelines and upload), and a moving camera makes it again every frame.
 fn left_out(
     o: &PreparedObject,
     solid: &Solid,
@@ -212,39 +216,64 @@ fn left_out(
     let towards = camera.ortho_view_dir.map(|d| inverse.transform_vector3(d));
     let ids_of = |t: usize| solid.corners[t].map(|v| solid.ids[v as usize]);
     let degenerate = |ids: [u32; 3]| ids[0] == ids[1] || ids[1] == ids[2] || ids[0] == ids[2];
-    let mut drawn_near = vec![false; solid.positions.len()];
-    let mut out = vec![false; solid.corners.len()];
-    for (t, skip) in out.iter_mut().enumerate() {
-        let ids = ids_of(t);
-        if degenerate(ids) {
-            *skip = true;
-            continue;
-        }
-        let [a, b, c] = ids.map(at);
-        let n = (b - a).cross(c - a);
-        let away = match towards {
-            None => n.dot(eye - a),
-            Some(d) => n.dot(d),
-        } < 0.0;
-        let [sa, sb, sc] = ids.map(|id| screen[id as usize]);
-        let area2 = (sb - sa).perp_dot(sc - sa);
-        // The L1 lengths bound the perimeter from above, without square roots.
-        let l1 = |d: DVec2| d.x.abs() + d.y.abs();
-        let perimeter = l1(sb - sa) + l1(sc - sb) + l1(sa - sc);
-        if away && area2.abs() > SNAP * perimeter + 3.0 * SNAP * SNAP {
-            *skip = true;
-        } else {
-            for id in ids {
-                drawn_near[id as usize] = true;
+    // Facing away by more than snapping can flip, or covering no sample at all; each
+    // half also marks the positions of the triangles it keeps.
+    let facing = |first: usize, out: &mut [bool]| {
+        let mut drawn_near = vec![false; solid.positions.len()];
+        for (t, skip) in (first..).zip(out.iter_mut()) {
+            let ids = ids_of(t);
+            if degenerate(ids) {
+                *skip = true;
+                continue;
+            }
+            let [a, b, c] = ids.map(at);
+            let n = (b - a).cross(c - a);
+            let away = match towards {
+                None => n.dot(eye - a),
+                Some(d) => n.dot(d),
+            } < 0.0;
+            let [sa, sb, sc] = ids.map(|id| screen[id as usize]);
+            let area2 = (sb - sa).perp_dot(sc - sa);
+            // The L1 lengths bound the perimeter from above, without square roots.
+            let l1 = |d: DVec2| d.x.abs() + d.y.abs();
+            let perimeter = l1(sb - sa) + l1(sc - sb) + l1(sa - sc);
+            if away && area2.abs() > SNAP * perimeter + 3.0 * SNAP * SNAP {
+                *skip = true;
+            } else {
+                for id in ids {
+                    drawn_near[id as usize] = true;
+                }
             }
         }
-    }
-    for (t, skip) in out.iter_mut().enumerate() {
-        let ids = ids_of(t);
-        if *skip && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
-            *skip = false;
+        drawn_near
+    };
+    // The silhouette band: back faces sharing a position with a triangle kept stay drawn.
+    let band = |first: usize, out: &mut [bool], drawn_near: &[bool]| {
+        for (t, skip) in (first..).zip(out.iter_mut()) {
+            let ids = ids_of(t);
+            if *skip && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
+                *skip = false;
+            }
         }
-    }
+    };
+    let mut out = vec![false; solid.corners.len()];
+    let split = out.len() / 2;
+    let (low, high) = out.split_at_mut(split);
+    let drawn_near = std::thread::scope(|s| {
+        let other = s.spawn(|| facing(split, &mut *high));
+        let mut drawn_near = facing(0, &mut *low);
+        let theirs = other
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        for (mine, theirs) in drawn_near.iter_mut().zip(theirs) {
+            *mine |= theirs;
+        }
+        drawn_near
+    });
+    std::thread::scope(|s| {
+        s.spawn(|| band(split, high, &drawn_near));
+        band(0, low, &drawn_near);
+    });
     out
 }
 

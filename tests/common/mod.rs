@@ -35,6 +35,18 @@ pub fn gpu(scene: &Scene, format: Format) -> Image {
         .image
 }
 
+/// A GPU renderer with validation on and no pipeline cache on disk, for tests that prepare
+/// and render scenes themselves.
+pub fn gpu_renderer() -> Renderer {
+    Renderer::new(&RenderOptions {
+        backend: Backend::Gpu,
+        validate: true,
+        no_cache: true,
+        ..RenderOptions::default()
+    })
+    .expect("a Vulkan device (install mesa-vulkan-drivers and vulkan-validationlayers)")
+}
+
 pub fn cpu(scene: &Scene, format: Format) -> Image {
     let options = RenderOptions {
         backend: Backend::Cpu,
