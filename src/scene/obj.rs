@@ -236,9 +236,15 @@ pub(super) fn parse_with_refs(
     // order, and drops shorter ones.
     let mut polygons = 0u32;
     let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
+        // Most lines are `v`, `vn` or `vt`: their first byte tells them from the keywords
+        // below without splitting them into words.
+        let first = line.text.bytes().find(|&b| !is_space(b));
+        if first.is_some_and(|b| b.is_ascii() && !matches!(b, b'f' | b'l' | b'm' | b'u')) {
+            return Ok(());
+        }
         let mut words = line.text.split_whitespace();
         match words.next() {
-            Some("f" | "l") if words.by_ref().count() >= 3 => {
+            Some("f" | "l") if words.nth(2).is_some() => {
                 polygons = polygons.saturating_add(1);
             }
             Some("mtllib") => {
@@ -360,6 +366,12 @@ pub(super) fn parse_with_refs(
     Ok((mesh, refs))
 }
 
+/// Whether `b` is an ASCII character that `split_whitespace` (tobj's splitting) skips:
+/// `u8::is_ascii_whitespace` leaves out the vertical tab.
+fn is_space(b: u8) -> bool {
+    b == b' ' || (b'\t'..=b'\r').contains(&b)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -454,6 +466,15 @@ mod tests {
         // A bad library is an error in either mode.
         let e = with_materials(TWO_MATERIALS, "newmtl red\nKd 1 0\n", Materials::Auto).unwrap_err();
         assert!(e.to_string().starts_with("m.mtl:2: "), "{e}");
+    }
+
+    #[test]
+    fn usemtl_counts_faces_however_their_lines_begin() {
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\n\u{b}f 1 2 3\n\u{a0}f 1 2 3\n  l 1 2 3\n\
+            vn 0 0 1\nusemtl red\nf 1 2 3\n";
+        let (mesh, refs) = parse_with_refs(&mut obj.as_bytes(), Path::new("m.obj")).unwrap();
+        assert_eq!(mesh.arities.len(), 4);
+        assert_eq!(refs.uses, [(8, "red".to_string(), 3)]);
     }
 
     #[test]
