@@ -762,8 +762,14 @@ impl<R: Read> Reader<'_, R> {
             // is reserved and never written is never resident.
             let left = len.saturating_sub(self.input.offset);
             let most = left.saturating_sub(e.count) / 4;
-            let more = (most as usize).saturating_sub(self.mesh.corners.len());
-            self.mesh.corners.reserve(more);
+            if self.mesh.corners.is_empty() {
+                // A new block, not the reserved one grown: growing it in place of a heap
+                // copies all of it, and faults in every page, though none was written.
+                self.mesh.corners = Vec::with_capacity(most as usize);
+            } else {
+                let more = (most as usize).saturating_sub(self.mesh.corners.len());
+                self.mesh.corners.reserve(more);
+            }
         }
         let limit = if it == Ty::I32 {
             vertices.min(1 << 31)
@@ -1354,6 +1360,15 @@ mod tests {
         assert_eq!(a.arities.len(), faces as usize);
         assert_eq!(
             (a.corners == b.corners, a.arities == b.arities),
+            (true, true)
+        );
+        // From a file, whose length sizes the corners up front.
+        let path = std::env::temp_dir().join(format!("sheen-ply-faces-{}.ply", std::process::id()));
+        std::fs::write(&path, &binary).unwrap();
+        let c = load(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(
+            (c.corners == b.corners, c.arities == b.arities),
             (true, true)
         );
         // The last face's last index out of range, then negative.
