@@ -1,12 +1,11 @@
 //! Wavefront OBJ files through tobj, keeping polygons whole, with their MTL materials.
 //!
 //! tobj reads the geometry. `mtllib` and `usemtl` lines are taken out of its input by a
-//! line-counting reader (`lines.rs`; for a file, on a thread of its own that reads ahead of
-//! tobj) and resolved here, so that materials never split the mesh (a vertex shared by two
-//! materials stays one vertex, and averaged normals do not change with the materials) and
-//! every missing library or unknown name has its line.
+//! line-counting reader (`lines.rs`) and resolved here, so that materials never split the
+//! mesh (a vertex shared by two materials stays one vertex, and averaged normals do not
+//! change with the materials) and every missing library or unknown name has its line.
 
-use super::lines::{read_ahead, Counted, Line};
+use super::lines::{Counted, Line};
 use super::mesh::{FaceGroup, Mesh, NO_NORMAL};
 use super::mtl::{self, FileMaterial};
 use super::validate::MAX_COORD;
@@ -60,7 +59,8 @@ pub(super) fn open_bounded(path: &Path) -> Result<std::fs::File> {
 /// Loads every object and group of the file into one mesh, with its materials as `mode`
 /// asks.
 pub(super) fn load_with_materials(path: &Path, mode: Materials) -> Result<Loaded> {
-    let (mut mesh, refs) = parse_file(open_bounded(path)?, path)?;
+    let mut reader = std::io::BufReader::new(open_bounded(path)?);
+    let (mut mesh, refs) = parse_with_refs(&mut reader, path)?;
     if mode == Materials::Scene {
         return Ok(Loaded {
             mesh,
@@ -225,37 +225,17 @@ pub(super) fn parse_with_refs(
     reader: &mut impl std::io::BufRead,
     path: &Path,
 ) -> Result<(Mesh, MaterialRefs)> {
+    let fail = |message: String| Error::mesh(path, None, message);
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ..Default::default()
+    };
     let mut refs = MaterialRefs::default();
-    let mut lines = Counted::new(reader, material_lines(&mut refs));
-    let loaded = load_tobj(&mut lines);
-    let stopped_at = lines.line();
-    drop(lines);
-    let mesh = to_mesh(loaded, stopped_at, path)?;
-    Ok((mesh, refs))
-}
-
-/// [`parse_with_refs`] of a file, read ahead on a thread of its own.
-fn parse_file(file: std::fs::File, path: &Path) -> Result<(Mesh, MaterialRefs)> {
-    let mut refs = MaterialRefs::default();
-    // The default 8 KiB buffer: one of 64 KiB, living in the loading thread's arena for all
-    // of the parse, raised the peak by 1 MiB and made no difference to the time.
-    let reader = std::io::BufReader::new(file);
-    let ((loaded, stopped_at), _) = read_ahead(reader, material_lines(&mut refs), |lines| {
-        let loaded = load_tobj(lines);
-        (loaded, lines.line())
-    });
-    let mesh = to_mesh(loaded, stopped_at, path)?;
-    Ok((mesh, refs))
-}
-
-/// The inspector that takes `mtllib` and `usemtl` lines out of tobj's input into `refs`.
-fn material_lines(
-    refs: &mut MaterialRefs,
-) -> impl FnMut(&mut Line<'_>) -> std::result::Result<(), String> + Send + '_ {
     // Polygons so far: tobj keeps every `f` (or `l`) line of three or more corners, in file
     // order, and drops shorter ones.
     let mut polygons = 0u32;
-    move |line: &mut Line<'_>| {
+    let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
         // Most lines are `v`, `vn` or `vt`: their first byte tells them from the keywords
         // below without splitting them into words.
         let first = line.text.bytes().find(|&b| !is_space(b));
@@ -283,30 +263,13 @@ fn material_lines(
             _ => {}
         }
         Ok(())
-    }
-}
-
-/// Whether `b` is an ASCII character that `split_whitespace` (tobj's splitting) skips:
-/// `u8::is_ascii_whitespace` leaves out the vertical tab.
-fn is_space(b: u8) -> bool {
-    b == b' ' || (b'\t'..=b'\r').contains(&b)
-}
-
-/// tobj on `lines`, polygons kept whole.
-fn load_tobj(lines: &mut impl std::io::BufRead) -> tobj::LoadResult {
-    let options = tobj::LoadOptions {
-        single_index: false,
-        triangulate: false,
-        ..Default::default()
-    };
+    });
     // tobj never sees an mtllib line, so its material loader is never called.
-    tobj::load_obj_buf(lines, &options, |_| Err(tobj::LoadError::OpenFileFailed))
-}
-
-/// tobj's models as one mesh, checked; `stopped_at` is the line tobj was on when it
-/// stopped.
-fn to_mesh(loaded: tobj::LoadResult, stopped_at: usize, path: &Path) -> Result<Mesh> {
-    let fail = |message: String| Error::mesh(path, None, message);
+    let loaded = tobj::load_obj_buf(&mut lines, &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    });
+    let stopped_at = lines.line();
+    drop(lines);
     let (models, _materials) = loaded.map_err(|e| {
         Error::mesh(
             path,
@@ -400,7 +363,13 @@ fn to_mesh(loaded: tobj::LoadResult, stopped_at: usize, path: &Path) -> Result<M
             c[1] = NO_NORMAL;
         }
     }
-    Ok(mesh)
+    Ok((mesh, refs))
+}
+
+/// Whether `b` is an ASCII character that `split_whitespace` (tobj's splitting) skips:
+/// `u8::is_ascii_whitespace` leaves out the vertical tab.
+fn is_space(b: u8) -> bool {
+    b == b' ' || (b'\t'..=b'\r').contains(&b)
 }
 
 #[cfg(test)]
@@ -497,22 +466,6 @@ mod tests {
         // A bad library is an error in either mode.
         let e = with_materials(TWO_MATERIALS, "newmtl red\nKd 1 0\n", Materials::Auto).unwrap_err();
         assert!(e.to_string().starts_with("m.mtl:2: "), "{e}");
-    }
-
-    #[test]
-    fn a_file_read_ahead_is_the_text_parsed_here() {
-        let path = std::env::temp_dir().join(format!("sheen-obj-{}.obj", std::process::id()));
-        let text = format!("{TWO_MATERIALS}{}", "v 1 2 3\nf 1 2 5\n".repeat(20_000));
-        std::fs::write(&path, &text).unwrap();
-        let (ahead, ahead_refs) = parse_file(std::fs::File::open(&path).unwrap(), &path).unwrap();
-        std::fs::remove_file(&path).unwrap();
-        let (here, here_refs) = parse_with_refs(&mut text.as_bytes(), &path).unwrap();
-        assert_eq!(ahead.positions, here.positions);
-        assert_eq!(ahead.corners, here.corners);
-        assert_eq!(ahead.arities, here.arities);
-        assert_eq!(ahead_refs.libraries, here_refs.libraries);
-        assert_eq!(ahead_refs.uses, here_refs.uses);
-        assert_eq!(here_refs.uses.len(), 3);
     }
 
     #[test]
