@@ -181,9 +181,11 @@ impl Renderer {
         })
     }
 
-    /// Sets up the backend while another thread loads and resolves `scene` (its meshes
-    /// above all): the two are independent, and on lavapipe each costs tens of milliseconds,
-    /// so a big mesh's loading hides the device's start, or the other way round. The first
+    /// Sets up the backend on another thread while this one loads and resolves `scene` (its
+    /// meshes above all): the two are independent, and on lavapipe each costs tens of
+    /// milliseconds, so a big mesh's loading hides the device's start, or the other way
+    /// round. Loading stays on the calling thread, the main one in `sheen`, whose heap gives
+    /// freed pages back whole ([`gpu::host::release_freed_heap`]). The first
     /// render of this same scene uses what was loaded; any other scene, or a later render,
     /// loads its own as [`Renderer::new`]'s renders do.
     ///
@@ -329,7 +331,6 @@ impl Renderer {
         let t = Instant::now();
         match &self.engine {
             Engine::Analytic => {
-                gpu::host::keep_freed_heap();
                 let ss = self.options.supersample.max(1);
                 match frames {
                     None => sink(0, analytic::render(&scene, ss)?)?,
@@ -356,9 +357,6 @@ impl Renderer {
                 let mut p = self.resolve(&scene)?;
                 timings.load = p.load_ms;
                 check_cpu_memory(&p)?;
-                // Loaded: the frames reuse their buffers, as the GPU path's do once its
-                // scene is prepared.
-                gpu::host::keep_freed_heap();
                 let t = Instant::now();
                 match frames {
                     None => sink(0, cpu::render(&p))?,
@@ -451,36 +449,43 @@ fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
     Ok((engine, ms(t)))
 }
 
-/// `open()` on the calling thread while another loads `scene` (as [`load`] does); both
-/// results, for the caller to rank their errors.
-pub(crate) fn load_beside<T>(
+/// `open()` on a thread of its own while the calling thread loads `scene` (as [`load`]
+/// does); both results, for the caller to rank their errors.
+pub(crate) fn load_beside<T: Send>(
     scene: &Scene,
     shading: Option<Shading>,
-    open: impl FnOnce() -> T,
+    open: impl FnOnce() -> T + Send,
 ) -> (T, Result<Prepared>) {
-    let resolve = || load(scene, shading);
+    let open = std::sync::Mutex::new(Some(open));
+    let run_open = || {
+        open.lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .take()
+            .map(|f| f())
+    };
     std::thread::scope(|s| {
-        let loading = std::thread::Builder::new()
-            .name("sheen-load".into())
-            .spawn_scoped(s, resolve);
-        let opened = open();
-        let prepared = match loading {
+        let opening = std::thread::Builder::new()
+            .name("sheen-open".into())
+            .spawn_scoped(s, run_open);
+        let prepared = load(scene, shading);
+        let opened = match opening {
             Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            // No thread to be had: load after the set-up instead.
-            Err(_) => resolve(),
+            // No thread to be had: open after loading instead.
+            Err(_) => run_open(),
         };
-        (opened, prepared)
+        (
+            opened.expect("invariant: the set-up runs exactly once, here or on its thread"),
+            prepared,
+        )
     })
 }
 
 /// `scene` resolved, its meshes loaded. What loading freed (a parsed mesh, an OBJ reader's
-/// buffers, the resolution's tables) goes back to the kernel here, where the parsing thread
-/// is done with it: the heap policy's high trim threshold ([`gpu::host::adopt_heap_policy`])
-/// would otherwise hold it
-/// resident beneath the first frame's storage, which lavapipe takes from its own threads'
-/// heaps (28 MiB of a 500k-triangle sphere's 272 MiB peak, 33 of a 500k-triangle OBJ's 289).
+/// buffers, the resolution's tables) goes back to the kernel here: the heap policy's high
+/// trim threshold ([`gpu::host::adopt_heap_policy`]) would otherwise hold it resident
+/// beneath the first frame's storage, which lavapipe takes from its own threads' heaps (28
+/// MiB of a 500k-triangle sphere's 272 MiB peak, 33 of a 500k-triangle OBJ's 289).
 fn load(scene: &Scene, shading: Option<Shading>) -> Result<Prepared> {
-    gpu::host::map_large_blocks();
     let prepared = Prepared::new(scene, shading);
     gpu::host::release_freed_heap();
     prepared

@@ -2,8 +2,11 @@
 //! under sheen's heap policy they go back to the kernel, not just to the heap; the frames
 //! after are the frames before.
 //!
-//! Its own test binary, with one test, because it measures the whole process's resident
-//! memory and takes on the process-wide heap policy.
+//! Its own test binary, without the test harness (`harness = false` in Cargo.toml): it
+//! measures the whole process's resident memory, takes on the process-wide heap policy, and
+//! loads on the main thread, as `sheen` does, since glibc hands back a freed block that
+//! borders a thread arena's free top only on that thread's own terms (see
+//! `sheen::gpu::host::release_freed_heap`).
 
 mod common;
 use common::*;
@@ -21,7 +24,11 @@ fn resident() -> i64 {
 const SPHERE: &str = "[output]\nwidth = 96\nheight = 64\n[[light]]\ntype = \"point\"\n\
      position = [2.0, 3.0, 4.0]\n[[object]]\nmesh = \"sphere\"\nsubdivisions = 707\n";
 
-#[test]
+fn main() {
+    released_meshes_go_back_to_the_kernel_and_frames_are_unchanged();
+    println!("test released_meshes_go_back_to_the_kernel_and_frames_are_unchanged ... ok");
+}
+
 fn released_meshes_go_back_to_the_kernel_and_frames_are_unchanged() {
     // As the binary does, before anything allocates.
     sheen::gpu::host::adopt_heap_policy();

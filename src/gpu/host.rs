@@ -10,11 +10,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// choice, so a library user's process keeps its own.
 static ADOPTED: AtomicBool = AtomicBool::new(false);
 
-/// Takes on sheen's heap policy for this process, in two phases: while a scene loads and
-/// its GPU scene is prepared, blocks of 1 MiB and more get mappings of their own
-/// ([`map_large_blocks`]); once its frames begin, freed memory is kept for them
-/// ([`keep_freed_heap`]). Call before any thread or driver allocates. A user's own
-/// `GLIBC_TUNABLES` or `MALLOC_*` settings win: nothing is changed then.
+/// Takes on sheen's heap policy for this process: freed heap memory is kept for reuse
+/// ([`keep_freed_heap`]), except while a GPU scene is prepared ([`map_large_blocks`]). Call
+/// before any thread or driver allocates. A user's own `GLIBC_TUNABLES` or `MALLOC_*`
+/// settings win: nothing is changed then.
 pub fn adopt_heap_policy() {
     let user_set = std::env::vars_os().any(|(k, v)| {
         let k = k.to_string_lossy();
@@ -23,37 +22,48 @@ pub fn adopt_heap_policy() {
     });
     if !user_set {
         ADOPTED.store(true, Ordering::Relaxed);
-        map_large_blocks();
+        keep_freed_heap();
     }
 }
 
-/// While a scene loads: blocks of 1 MiB and more get mappings of their own, so what
-/// loading builds and later drops (a parsed mesh, the f64 mesh once the GPU has it, the
-/// culling's scratch) goes back to the kernel whole when freed.
-///
-/// Inside a heap it would not: the blocks a loading thread builds last border its arena's
-/// free top once freed, and glibc shrinks that top only below the trim threshold (which
-/// [`keep_freed_heap`] raises), while `malloc_trim` leaves a thread arena's top alone.
-/// Dropping the 38 MiB f64 mesh of a 500k-triangle sphere after upload returned 7 MiB so;
-/// as mappings, all of it, and the process's peak fell from 226 to 183 MiB.
-pub fn map_large_blocks() {
-    if ADOPTED.load(Ordering::Relaxed) {
-        set_thresholds(1 << 20);
-    }
-}
-
-/// Once a scene's frames are about to begin: keeps freed heap memory mapped instead of
-/// handing it back to the kernel after each frame.
+/// Keeps freed heap memory mapped instead of handing it back to the kernel after each
+/// frame, in a process that took on the heap policy.
 ///
 /// lavapipe frees its vertex and bin storage at the end of each frame; with blocks above a
 /// low mmap threshold unmapped (or a heap trimmed) on free, the next frame faults all of it
 /// back in, page by page: about 3,300 page faults a frame at 100k triangles and 512x512,
-/// where frames of 24-28 ms take 15-16 ms with the memory kept. So frames run with glibc's
-/// ceiling for the mmap threshold (32 MiB) and a high trim threshold; the cost is that a
-/// process keeps its peak frame storage until it exits, which suits a renderer.
+/// where frames of 24-28 ms take 15-16 ms with the memory kept. So blocks up to glibc's
+/// ceiling for the mmap threshold (32 MiB) come from the heap, and up to 512 MiB of free heap
+/// stays mapped; the cost is that a process keeps its peak frame storage until it exits,
+/// which suits a renderer. Loading reuses its own garbage the same way: a resolved mesh is
+/// built in the pages its parse freed.
 pub fn keep_freed_heap() {
     if ADOPTED.load(Ordering::Relaxed) {
         set_thresholds(32 << 20);
+    }
+}
+
+/// While a GPU scene is prepared, blocks of 1 MiB and more get mappings of their own, until
+/// the guard returned is dropped ([`keep_freed_heap`] again).
+///
+/// Culling chooses the first frame's triangles on threads of their own, with tens of MiB of
+/// scratch at 500k triangles, and a thread's arena keeps a freed block that borders its free
+/// top: glibc shrinks that top only on a free below the trim threshold (512 MiB here), and
+/// `malloc_trim` leaves it alone. Mapped, the scratch goes back to the kernel whole when
+/// freed, before the first frame.
+pub fn map_large_blocks() -> LargeBlocksMapped {
+    if ADOPTED.load(Ordering::Relaxed) {
+        set_thresholds(1 << 20);
+    }
+    LargeBlocksMapped(())
+}
+
+/// While alive, large blocks are mapped ([`map_large_blocks`]).
+pub struct LargeBlocksMapped(());
+
+impl Drop for LargeBlocksMapped {
+    fn drop(&mut self) {
+        keep_freed_heap();
     }
 }
 
@@ -73,13 +83,15 @@ fn set_thresholds(mmap: i32) {
     let _ = mmap;
 }
 
-/// Hands the heap's free pages back to the kernel, once: after a scene is loaded, before
-/// its first frame.
+/// Hands the heap's free pages back to the kernel: after a scene is loaded, and after its
+/// meshes are released, before its first frame.
 ///
 /// Under the high trim threshold of the heap policy ([`adopt_heap_policy`]), what loading
-/// frees in blocks below 1 MiB would stay resident for the life of the process; the storage
-/// lavapipe frees after each frame is freed later, and is kept between frames as before.
-/// glibc's `malloc_trim` returns free pages in the middle of every arena.
+/// frees (a parsed mesh, an OBJ reader's buffers) and the released f64 mesh would stay
+/// resident for the life of the process; the storage lavapipe frees after each frame is
+/// freed later, and is kept between frames as before. glibc's `malloc_trim` returns the
+/// free pages inside every arena and the main arena's free top, though not another thread
+/// arena's top: so sheen loads on the main thread ([`crate::Renderer::with_scene`]).
 pub fn release_freed_heap() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     {

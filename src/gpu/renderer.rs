@@ -319,6 +319,8 @@ impl GpuRenderer {
 
         // The back faces to leave out are chosen on a thread of their own while the
         // pipelines build and the geometry uploads: it reads only the scene.
+        // Culling's scratch goes back whole when freed, before the first frame.
+        let mapped = super::host::map_large_blocks();
         let (culling, built) = std::thread::scope(|sc| {
             let culling = sc.spawn(|| Culling::new(p, cull));
             let built = self.build_and_upload(p, &features, &target);
@@ -367,8 +369,8 @@ impl GpuRenderer {
             );
         }
         let targets_ms = ms(t);
-        // Loaded, uploaded and chosen: from here on the process renders frames.
-        super::host::keep_freed_heap();
+        // Uploaded and chosen: from here on the process renders frames.
+        drop(mapped);
         let plan = Plan {
             pipelines: pipelines
                 .iter()

@@ -174,11 +174,14 @@ impl Prepared {
     /// them: its frames read only the camera, lights, transforms and materials, and the f64
     /// mesh of a 500k-triangle sphere is 38 MiB, resident beneath every frame. Each object
     /// is left an empty mesh, so the CPU paths have nothing to draw from this `Prepared`
-    /// after it; `triangle_count` is kept.
+    /// after it; `triangle_count` is kept. The freed pages go back to the kernel where the
+    /// meshes were loaded on the main thread, as `sheen` loads them (see
+    /// [`crate::gpu::host::release_freed_heap`]).
     pub fn release_meshes(&mut self) {
         for o in &mut self.objects {
             o.mesh = Arc::default();
         }
+        crate::gpu::host::release_freed_heap();
     }
 }
 
