@@ -655,7 +655,7 @@ fn built_in_shapes_face_outwards() {
                 );
             }
             for (k, q) in m.polygons.iter().enumerate() {
-                let out = outward(name, q.centroid);
+                let out = outward(name, m.centroid(q));
                 assert!(
                     (q.normal.length() - 1.0).abs() < EPS && q.normal.dot(out) > 0.0,
                     "{name} s = {s}: polygon {k}'s geometric normal {:?} should be unit and \

@@ -47,7 +47,7 @@ fn draw_object(p: &Prepared, o: &PreparedObject, target: &mut Target) {
                 let colors: Vec<DVec3> = mesh.polygons[polygons.clone()]
                     .iter()
                     .map(|poly| {
-                        let c = o.model.transform_point3(poly.centroid);
+                        let c = o.model.transform_point3(mesh.centroid(poly));
                         let n = world_normal(poly.normal);
                         let v = p.camera.view_dir(c);
                         lighting::store(lighting::shade(

@@ -174,7 +174,7 @@ impl<'p> Geometry<'p> {
                     for poly in &m.polygons {
                         let corners = &m.polygon_vertices
                             [poly.first as usize..(poly.first + poly.len) as usize];
-                        let (centroid, normal) = (f3(poly.centroid), f3(poly.normal));
+                        let (centroid, normal) = (f3(m.centroid(poly)), f3(poly.normal));
                         for (&v, dst) in corners.iter().zip(&mut out.flat[fv..]) {
                             *dst = FlatVertex {
                                 position: f3(m.positions[v as usize]),

@@ -65,11 +65,11 @@ pub enum NormalSource {
     Average,
 }
 
-/// One polygon of a resolved mesh.
+/// One polygon of a resolved mesh. Its centroid is computed where it is needed
+/// ([`RenderMesh::centroid`]): kept here it was 24 of the polygon's 56 bytes, 120 MiB of a
+/// 10M-triangle mesh's resolution.
 #[derive(Clone, Copy, Debug)]
 pub struct Polygon {
-    /// Mean of the corner positions, object space.
-    pub centroid: DVec3,
     /// Geometric unit normal (Newell's method; counter-clockwise is the front); zero for a
     /// polygon without area.
     pub normal: DVec3,
@@ -198,12 +198,7 @@ impl Mesh {
         let mut at = 0usize;
         for &n in &self.arities {
             let corners = &self.corners[at..at + n as usize];
-            let mut centroid = DVec3::ZERO;
-            for c in corners {
-                centroid += self.positions[c[0] as usize];
-            }
             out.polygons.push(Polygon {
-                centroid: centroid / f64::from(n),
                 normal: newell(corners.len(), |i| self.positions[corners[i][0] as usize]),
                 // Each polygon's corners follow the ones before it.
                 first: at as u32,
@@ -297,6 +292,15 @@ impl Mesh {
 }
 
 impl RenderMesh {
+    /// The mean of `p`'s corner positions, object space, summed in corner order.
+    pub fn centroid(&self, p: &Polygon) -> DVec3 {
+        let corners = &self.polygon_vertices[p.first as usize..(p.first + p.len) as usize];
+        let sum = corners
+            .iter()
+            .fold(DVec3::ZERO, |s, &v| s + self.positions[v as usize]);
+        sum / f64::from(p.len)
+    }
+
     /// Number of triangles drawn.
     pub fn triangle_count(&self) -> usize {
         self.triangles.len()
@@ -508,7 +512,7 @@ mod tests {
         assert_eq!(r.polygons.len(), 2);
         assert_eq!(r.triangles.len(), 4);
         assert_eq!(r.triangle_polygon, vec![0, 0, 1, 1]);
-        assert_eq!(r.polygons[0].centroid, DVec3::new(-0.5, 0.0, 0.5));
+        assert_eq!(r.centroid(&r.polygons[0]), DVec3::new(-0.5, 0.0, 0.5));
     }
 
     #[test]

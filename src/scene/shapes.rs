@@ -187,12 +187,9 @@ mod tests {
     fn outward(m: &Mesh, centre_of: impl Fn(DVec3) -> DVec3) {
         let r = m.resolve(NormalSource::Source);
         for p in &r.polygons {
-            let out = p.centroid - centre_of(p.centroid);
-            assert!(
-                p.normal.dot(out) > 0.0,
-                "polygon at {:?} winds inwards",
-                p.centroid
-            );
+            let c = r.centroid(p);
+            let out = c - centre_of(c);
+            assert!(p.normal.dot(out) > 0.0, "polygon at {c:?} winds inwards");
         }
     }
 

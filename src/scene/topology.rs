@@ -156,9 +156,12 @@ pub fn analyse(m: &RenderMesh) -> Topology {
         .max(f64::MIN_POSITIVE);
     let tolerance = 1e-9 * scale;
     let planar = match m.polygons.iter().find(|p| p.normal != DVec3::ZERO) {
-        Some(p) => points
-            .iter()
-            .all(|x| (*x - p.centroid).dot(p.normal).abs() <= tolerance),
+        Some(p) => {
+            let c = m.centroid(p);
+            points
+                .iter()
+                .all(|x| (*x - c).dot(p.normal).abs() <= tolerance)
+        }
         None => false,
     };
     let work = m.polygons.len() as u64 * points.len() as u64;
@@ -166,10 +169,10 @@ pub fn analyse(m: &RenderMesh) -> Topology {
         && !planar
         && work <= CONVEXITY_WORK
         && m.polygons.iter().all(|p| {
-            p.normal == DVec3::ZERO
-                || points
-                    .iter()
-                    .all(|x| (*x - p.centroid).dot(p.normal) <= tolerance)
+            p.normal == DVec3::ZERO || {
+                let c = m.centroid(p);
+                points.iter().all(|x| (*x - c).dot(p.normal) <= tolerance)
+            }
         });
     Topology {
         closed,

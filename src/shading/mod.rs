@@ -172,7 +172,7 @@ impl Prepared {
 
     /// Lets the meshes go once a GPU scene is prepared from them, where nothing else holds
     /// them: its frames read only the camera, lights, transforms and materials, and the f64
-    /// mesh of a 500k-triangle sphere is 38 MiB, resident beneath every frame. Each object
+    /// mesh of a 500k-triangle sphere is 32 MiB, resident beneath every frame. Each object
     /// is left an empty mesh, so the CPU paths have nothing to draw from this `Prepared`
     /// after it; `triangle_count` is kept. The freed pages go back to the kernel where the
     /// meshes were loaded on the main thread, as `sheen` loads them (see
