@@ -30,7 +30,7 @@
 use super::buffer::Buffer;
 use super::context::Device;
 use super::features::ResourceInfo;
-use super::geometry::Draw;
+use super::geometry::{fan, Draw};
 use crate::scene::topology::{self, Topology};
 use crate::scene::CameraFrame;
 use crate::shading::{Prepared, PreparedObject};
@@ -91,19 +91,12 @@ impl Solid {
                 .iter()
                 .map(|&v| mesh_ids[v as usize])
                 .collect();
-            let mut last = None;
+            // Flat vertices are the polygons' corners in order, so a polygon's first is its
+            // offset in `polygon_vertices`.
             let corners = m
-                .triangle_polygon
+                .polygons
                 .iter()
-                .map(|&poly| {
-                    let k = match last {
-                        Some((p, k)) if p == poly => k + 1,
-                        _ => 0,
-                    };
-                    last = Some((poly, k));
-                    let first = m.polygons[poly as usize].first;
-                    [first, first + k + 1, first + k + 2]
-                })
+                .flat_map(|poly| fan(poly.first, poly.len))
                 .collect();
             (ids, corners)
         } else {
@@ -249,9 +242,9 @@ fn left_out(
     };
     // The silhouette band: back faces sharing a position with a triangle kept stay drawn.
     let band = |first: usize, out: &mut [bool], drawn_near: &[bool]| {
-        for (t, skip) in (first..).zip(out.iter_mut()) {
+        for (t, skip) in (first..).zip(out.iter_mut()).filter(|(_, skip)| **skip) {
             let ids = ids_of(t);
-            if *skip && !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
+            if !degenerate(ids) && ids.iter().any(|&id| drawn_near[id as usize]) {
                 *skip = false;
             }
         }
@@ -314,8 +307,6 @@ impl ObjectCulling {
 pub(crate) struct Culling {
     /// `None` with `--no-cull`.
     shapes: Option<Vec<Shape>>,
-    /// Per object, its triangles.
-    triangles: Vec<usize>,
     /// Per object, its first index in a slot's buffer (solid objects only).
     base: Vec<Option<u32>>,
     /// Indices a slot's buffer holds.
@@ -330,12 +321,13 @@ impl Culling {
     /// Nothing of `p`'s meshes is read after this.
     pub fn new(p: &Prepared, allowed: bool) -> Self {
         let shapes: Option<Vec<Shape>> = allowed.then(|| p.objects.iter().map(Shape::of).collect());
-        let triangles: Vec<usize> = p.objects.iter().map(|o| o.mesh.triangles.len()).collect();
         let mut indices = 0u32;
-        let base = triangles
+        let base = p
+            .objects
             .iter()
+            .map(|o| o.triangles)
             .enumerate()
-            .map(|(i, &n)| {
+            .map(|(i, n)| {
                 let solid = shapes.as_ref().is_some_and(|s| s[i].solid.is_some());
                 solid.then(|| {
                     let at = indices;
@@ -362,7 +354,6 @@ impl Culling {
         };
         Culling {
             shapes,
-            triangles,
             base,
             indices,
             first,
@@ -377,7 +368,7 @@ impl Culling {
             .map(|(i, o)| ObjectCulling {
                 object: i,
                 mesh: o.mesh_name.clone(),
-                triangles: self.triangles[i],
+                triangles: o.triangles,
                 left_out: 0,
                 why_not: Some(match &self.shapes {
                     None => "--no-cull".to_string(),
@@ -469,7 +460,7 @@ impl SlotIndices {
         self.ranges.clear();
         self.report.clear();
         for (i, ((o, s), clip)) in p.objects.iter().zip(shapes).zip(&key).enumerate() {
-            let triangles = c.triangles[i];
+            let triangles = o.triangles;
             let mut entry = ObjectCulling {
                 object: i,
                 mesh: o.mesh_name.clone(),

@@ -119,6 +119,12 @@ fn mapped(b: &mut Option<Buffer>, n: usize) -> &mut [u8] {
     }
 }
 
+/// The triangles of a polygon whose `len` corners are the vertices from `first` on, fanned
+/// from its first corner, in the order the mesh's triangles have them.
+pub(crate) fn fan(first: u32, len: u32) -> impl Iterator<Item = [u32; 3]> {
+    (1..len.saturating_sub(1)).map(move |k| [first, first + k, first + k + 1])
+}
+
 fn f3(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
@@ -183,12 +189,8 @@ impl<'p> Geometry<'p> {
                             };
                         }
                         fv += corners.len();
-                        for k in 1..poly.len.saturating_sub(1) {
-                            out.flat_indices[fi..fi + 3].copy_from_slice(&[
-                                local,
-                                local + k,
-                                local + k + 1,
-                            ]);
+                        for t in fan(local, poly.len) {
+                            out.flat_indices[fi..fi + 3].copy_from_slice(&t);
                             fi += 3;
                         }
                         local += poly.len;
