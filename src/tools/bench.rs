@@ -321,7 +321,7 @@ fn measure(
 
 /// Runs the benchmark on `scene`. `process_start` is taken at the top of `main`.
 pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<BenchReport> {
-    // The device opens while another thread loads the scene, as `sheen render` does
+    // The device opens on another thread while this one loads the scene, as `sheen render` does
     // (`Renderer::with_scene`), so that the first image is timed the way a user meets it.
     // The scene's error wins where both fail.
     let ((renderer, setup_ms), p) = crate::render::load_beside(scene, None, || {
