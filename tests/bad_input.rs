@@ -145,42 +145,42 @@ fn bad_obj_files_name_the_file_and_the_fault() {
         (
             "nan.obj",
             b"v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
-            &["nan.obj", "vertex 1"],
+            &["nan.obj:1:", "vertex 1 "],
         ),
         (
             "inf.obj",
             b"v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
-            &["inf.obj", "vertex 2"],
+            &["inf.obj:2:", "vertex 2 "],
         ),
         (
             "huge.obj",
             b"v 0 0 0\nv 1e300 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
-            &["huge.obj", "vertex 2"],
+            &["huge.obj:2:", "vertex 2 "],
         ),
         (
             "index.obj",
             format!("{tri}f 1 2 4\n").into_bytes(),
-            &["index.obj", "out of bounds"],
+            &["index.obj", "vertex 4 beyond the 3"],
         ),
         (
             "zero.obj",
             format!("{tri}f 0 1 2\n").into_bytes(),
-            &["zero.obj"],
+            &["zero.obj:4:", "\"0\""],
         ),
         (
             "negative.obj",
             format!("{tri}f -1 -2 -9\n").into_bytes(),
-            &["negative.obj"],
+            &["negative.obj:4:", "\"-9\""],
         ),
         (
             "normal.obj",
             format!("{tri}vn 0 0 1\nf 1//1 2//1 3//7\n").into_bytes(),
-            &["normal.obj"],
+            &["normal.obj", "normal 7 beyond the 1"],
         ),
         (
             "two.obj",
             format!("{tri}f 1 2\n").into_bytes(),
-            &["two.obj", "3"],
+            &["two.obj:4:", "3 corners"],
         ),
         (
             "faceless.obj",

@@ -1,4 +1,4 @@
-//! A line-counting reader for the text formats tobj parses (OBJ and MTL).
+//! A line-counting reader for the text format tobj parses for sheen (MTL).
 //!
 //! tobj reads line by line through `BufRead::lines`, which calls `read_line`: this adapter
 //! overrides it, so it knows the line tobj is on (for error messages tobj cannot give) and

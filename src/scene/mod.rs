@@ -13,6 +13,7 @@ mod lines;
 mod mesh;
 mod mtl;
 mod obj;
+mod obj_text;
 mod ply;
 mod shapes;
 mod study;

@@ -1,27 +1,33 @@
-//! Wavefront OBJ files through tobj, keeping polygons whole, with their MTL materials.
+//! Wavefront OBJ files, keeping polygons whole, with their MTL materials (through tobj).
 //!
-//! tobj reads the geometry. `mtllib` and `usemtl` lines are taken out of its input by a
-//! line-counting reader (`lines.rs`) and resolved here, so that materials never split the
-//! mesh (a vertex shared by two materials stays one vertex, and averaged normals do not
-//! change with the materials) and every missing library or unknown name has its line.
+//! The geometry has a reader of its own (`obj_text.rs`) that means by each line what tobj
+//! means, and here the objects are given their vertices as tobj's models have them. tobj
+//! parsed at 160 MB/s, three fifths of the time a 500k-triangle file took from start to
+//! PNG (docs/performance.md, "A reader of sheen's own"). The file is read in windows, each
+//! cut in two halves parsed on two threads.
+//!
+//! `mtllib` and `usemtl` lines are noted with their line and resolved here, so that
+//! materials never split the mesh (a vertex shared by two materials stays one vertex, and
+//! averaged normals do not change with the materials) and every missing library or unknown
+//! name has its line.
 
-use super::lines::{Counted, Line};
 use super::mesh::{FaceGroup, Mesh, NO_NORMAL};
 use super::mtl::{self, FileMaterial};
-use super::validate::MAX_COORD;
+use super::obj_text::{self, Counts, Piece, Stop, MISSING};
 use super::Materials;
 use crate::{Error, Result};
 use glam::DVec3;
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::Path;
 
-/// The largest OBJ (or PLY) file sheen reads. tobj keeps the whole file's numbers in memory
-/// and the mesh and its triangles take a few times that again, so the bound keeps a stray
+/// The largest OBJ (or PLY) file sheen reads. The reader keeps the whole file's numbers in
+/// memory and the mesh and its triangles take a few times that again, so the bound keeps a stray
 /// multi-GB file from exhausting memory; 512 MiB is about 20 million triangles.
 pub const MAX_OBJ_BYTES: u64 = 512 << 20;
 
 /// What the file says about materials, before any library is read.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub(super) struct MaterialRefs {
     /// `mtllib` lines: line number and the rest of the line.
     pub libraries: Vec<(usize, String)>,
@@ -59,8 +65,7 @@ pub(super) fn open_bounded(path: &Path) -> Result<std::fs::File> {
 /// Loads every object and group of the file into one mesh, with its materials as `mode`
 /// asks.
 pub(super) fn load_with_materials(path: &Path, mode: Materials) -> Result<Loaded> {
-    let mut reader = std::io::BufReader::new(open_bounded(path)?);
-    let (mut mesh, refs) = parse_with_refs(&mut reader, path)?;
+    let (mut mesh, refs) = parse_with_refs(&mut open_bounded(path)?, path)?;
     if mode == Materials::Scene {
         return Ok(Loaded {
             mesh,
@@ -211,165 +216,293 @@ pub(super) fn resolve_materials(
 }
 
 /// Parses OBJ text from `reader`, ignoring materials; `path` names it in errors.
-pub fn parse(reader: &mut impl std::io::BufRead, path: &Path) -> Result<Mesh> {
+pub fn parse(reader: &mut impl Read, path: &Path) -> Result<Mesh> {
     parse_with_refs(reader, path).map(|(mesh, _)| mesh)
 }
 
-/// The rest of a line after its first word (`mtllib`, `usemtl`), trimmed.
-fn rest_of(text: &str, keyword: &str) -> String {
-    text.trim_start()[keyword.len()..].trim().to_string()
+/// How a file is cut for reading: windows of `window` bytes (whole lines), each split in
+/// two halves read at once when it is at least `split_at` bytes long.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Cuts {
+    pub window: usize,
+    pub split_at: usize,
+}
+
+impl Cuts {
+    /// 8 MiB windows keep the text in memory small beside the mesh (the 10M-triangle OBJ
+    /// is 364 MB); below 256 KiB a second thread costs more than it saves.
+    pub const DEFAULT: Cuts = Cuts {
+        window: 8 << 20,
+        split_at: 256 << 10,
+    };
 }
 
 /// Parses OBJ text and notes its `mtllib` and `usemtl` lines.
-pub(super) fn parse_with_refs(
-    reader: &mut impl std::io::BufRead,
-    path: &Path,
-) -> Result<(Mesh, MaterialRefs)> {
-    let fail = |message: String| Error::mesh(path, None, message);
-    let options = tobj::LoadOptions {
-        single_index: false,
-        triangulate: false,
-        ..Default::default()
-    };
-    let mut refs = MaterialRefs::default();
-    // Polygons so far: tobj keeps every `f` (or `l`) line of three or more corners, in file
-    // order, and drops shorter ones.
-    let mut polygons = 0u32;
-    let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
-        // Most lines are `v`, `vn` or `vt`: their first byte tells them from the keywords
-        // below without splitting them into words.
-        let first = line.text.bytes().find(|&b| !is_space(b));
-        if first.is_some_and(|b| b.is_ascii() && !matches!(b, b'f' | b'l' | b'm' | b'u')) {
-            return Ok(());
-        }
-        let mut words = line.text.split_whitespace();
-        match words.next() {
-            Some("f" | "l") if words.nth(2).is_some() => {
-                polygons = polygons.saturating_add(1);
-            }
-            Some("mtllib") => {
-                refs.libraries
-                    .push((line.number, rest_of(line.text, "mtllib")));
-                *line.replace = Some("\n".into());
-            }
-            Some("usemtl") => {
-                let name = rest_of(line.text, "usemtl");
-                // A nameless usemtl goes on to tobj, which refuses it.
-                if !name.is_empty() {
-                    refs.uses.push((line.number, name, polygons));
-                    *line.replace = Some("\n".into());
-                }
-            }
-            _ => {}
-        }
-        Ok(())
-    });
-    // tobj never sees an mtllib line, so its material loader is never called.
-    let loaded = tobj::load_obj_buf(&mut lines, &options, |_| {
-        Err(tobj::LoadError::OpenFileFailed)
-    });
-    let stopped_at = lines.line();
-    drop(lines);
-    let (models, _materials) = loaded.map_err(|e| {
-        Error::mesh(
-            path,
-            Some(stopped_at),
-            format!("not a usable OBJ file ({e})"),
-        )
-    })?;
-    let mut mesh = Mesh::default();
-    let mut any_without_normals = false;
-    for model in &models {
-        let m = &model.mesh;
-        let base_p = mesh.positions.len() as u32;
-        let base_n = mesh.normals.len() as u32;
-        for p in m.positions.chunks_exact(3) {
-            let v = DVec3::new(p[0], p[1], p[2]);
-            if !v.is_finite() {
-                return Err(fail(format!(
-                    "vertex {} has a non-finite coordinate {:?}",
-                    mesh.positions.len() + 1,
-                    [p[0], p[1], p[2]]
-                )));
-            }
-            if v.abs().max_element() > MAX_COORD {
-                return Err(fail(format!(
-                    "vertex {} has a coordinate beyond ±{MAX_COORD:e}: {:?}",
-                    mesh.positions.len() + 1,
-                    [p[0], p[1], p[2]]
-                )));
-            }
-            mesh.positions.push(v);
-        }
-        for n in m.normals.chunks_exact(3) {
-            let v = DVec3::new(n[0], n[1], n[2]);
-            if !v.is_finite() {
-                return Err(fail(format!(
-                    "normal {} has a non-finite component",
-                    mesh.normals.len() + 1
-                )));
-            }
-            mesh.normals.push(v);
-        }
-        let has_normals = m.normal_indices.len() == m.indices.len() && !m.indices.is_empty();
-        any_without_normals |= !has_normals;
-        let arities: Vec<u32> = if m.face_arities.is_empty() {
-            vec![3; m.indices.len() / 3]
-        } else {
-            m.face_arities.clone()
-        };
-        let mut at = 0usize;
-        for &n in &arities {
-            if n < 3 {
-                return Err(fail(format!(
-                    "face {} has {n} vertices; a polygon needs at least 3",
-                    mesh.arities.len() + 1
-                )));
-            }
-            for k in at..at + n as usize {
-                let p = *m
-                    .indices
-                    .get(k)
-                    .ok_or_else(|| fail("face list is truncated".into()))?;
-                let nrm = if has_normals {
-                    base_n + m.normal_indices[k]
-                } else {
-                    NO_NORMAL
-                };
-                mesh.corners.push([base_p + p, nrm]);
-            }
-            mesh.arities.push(n);
-            at += n as usize;
-        }
-    }
-    if mesh.arities.is_empty() {
-        return Err(fail("has no faces".into()));
-    }
-    let np = mesh.positions.len() as u32;
-    let nn = mesh.normals.len() as u32;
-    if let Some(c) = mesh
-        .corners
-        .iter()
-        .find(|c| c[0] >= np || (c[1] != NO_NORMAL && c[1] >= nn))
-    {
-        return Err(fail(format!(
-            "a face refers to vertex {} or normal {} beyond the {np} vertices and {nn} normals",
-            c[0] + 1,
-            c[1].wrapping_add(1)
-        )));
-    }
-    if any_without_normals {
-        for c in &mut mesh.corners {
-            c[1] = NO_NORMAL;
-        }
-    }
-    Ok((mesh, refs))
+pub(super) fn parse_with_refs(reader: &mut impl Read, path: &Path) -> Result<(Mesh, MaterialRefs)> {
+    parse_cut(reader, path, Cuts::DEFAULT)
 }
 
-/// Whether `b` is an ASCII character that `split_whitespace` (tobj's splitting) skips:
-/// `u8::is_ascii_whitespace` leaves out the vertical tab.
-fn is_space(b: u8) -> bool {
-    b == b' ' || (b'\t'..=b'\r').contains(&b)
+/// [`parse_with_refs`], reading `cuts.window` bytes at a time.
+pub(super) fn parse_cut(
+    reader: &mut impl Read,
+    path: &Path,
+    cuts: Cuts,
+) -> Result<(Mesh, MaterialRefs)> {
+    let mut text = Text::default();
+    let mut pieces = [Piece::reserved(), Piece::reserved()];
+    let mut buf = vec![0u8; cuts.window.max(1)];
+    let mut filled = 0;
+    let mut eof = false;
+    while !eof || filled > 0 {
+        while !eof && filled < buf.len() {
+            match reader.read(&mut buf[filled..]) {
+                Ok(0) => eof = true,
+                Ok(n) => filled += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(Error::io(path, e)),
+            }
+        }
+        let cut = if eof {
+            filled
+        } else {
+            match buf[..filled].iter().rposition(|&b| b == b'\n') {
+                Some(i) => i + 1,
+                None => {
+                    // One line longer than the window: widen it.
+                    buf.resize(buf.len() * 2, 0);
+                    continue;
+                }
+            }
+        };
+        text.take(&buf[..cut], cuts.split_at, &mut pieces, path)?;
+        buf.copy_within(cut..filled, 0);
+        filled -= cut;
+    }
+    text.finish(path)
+}
+
+/// The whole file's records, as its stretches arrive, and the objects they end.
+#[derive(Default)]
+struct Text {
+    before: Counts,
+    positions: Vec<DVec3>,
+    normals: Vec<DVec3>,
+    corners: Vec<[u32; 2]>,
+    arities: Vec<u32>,
+    refs: MaterialRefs,
+    /// Objects (tobj's models) so far: the faces of each have their own vertices.
+    objects: Vec<Object>,
+    /// Where the open object began, and its texture indices' largest so far.
+    open: Counts,
+    open_texcoord: Option<u64>,
+}
+
+/// One object's faces, and what the file had defined when it ended: its faces may refer
+/// to anything defined up to there (tobj's rule).
+#[derive(Clone, Copy, Debug)]
+struct Object {
+    start: Counts,
+    end: Counts,
+    max_texcoord: Option<u64>,
+}
+
+fn fail(path: &Path, line: usize, message: String) -> Error {
+    Error::mesh(path, Some(line), message)
+}
+
+impl Text {
+    /// Reads the whole lines `bytes`, in two halves at once when it is long enough, into
+    /// `pieces` (reused from window to window).
+    fn take(
+        &mut self,
+        bytes: &[u8],
+        split_at: usize,
+        pieces: &mut [Piece; 2],
+        path: &Path,
+    ) -> Result<()> {
+        let mid = if bytes.len() >= split_at {
+            bytes[bytes.len() / 2..]
+                .iter()
+                .position(|&b| b == b'\n')
+                .map(|i| bytes.len() / 2 + i + 1)
+                .filter(|&m| m < bytes.len())
+        } else {
+            None
+        };
+        let [first, second] = pieces;
+        let Some(mid) = mid else {
+            let read = obj_text::read(bytes, Some(&self.before), first);
+            return self.add(first, read, path);
+        };
+        let (a, b) = bytes.split_at(mid);
+        let before = self.before;
+        let (read_first, read_second) = std::thread::scope(|s| {
+            let worker = s.spawn(|| obj_text::read(b, None, second));
+            let read_first = obj_text::read(a, Some(&before), first);
+            let read_second = worker
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (read_first, read_second)
+        });
+        self.add(first, read_first, path)?;
+        let read_second = match read_second {
+            Err(Stop::NeedsBase) => obj_text::read(b, Some(&self.before), second),
+            other => other,
+        };
+        self.add(second, read_second, path)
+    }
+
+    /// Appends a stretch that followed everything so far.
+    fn add(
+        &mut self,
+        piece: &mut Piece,
+        read: std::result::Result<(), Stop>,
+        path: &Path,
+    ) -> Result<()> {
+        match read {
+            Ok(()) => {}
+            Err(Stop::Bad {
+                line,
+                record,
+                message,
+            }) => {
+                let message = match record {
+                    Some(r) => format!("{} {message}", r.name(&self.before)),
+                    None => message,
+                };
+                return Err(fail(path, self.before.lines + line, message));
+            }
+            Err(Stop::NeedsBase) => unreachable!("a stretch read with its base never waits"),
+        }
+        let b = self.before;
+        for brk in &piece.breaks {
+            self.open_texcoord = max_of(self.open_texcoord, brk.max_texcoord);
+            let at = b.plus(&brk.at);
+            self.end_object(at);
+        }
+        self.open_texcoord = max_of(self.open_texcoord, piece.max_texcoord);
+        self.positions.extend_from_slice(&piece.positions);
+        self.normals.extend_from_slice(&piece.normals);
+        self.corners.extend_from_slice(&piece.corners);
+        self.arities.extend_from_slice(&piece.arities);
+        for (line, rest) in piece.libraries.drain(..) {
+            self.refs.libraries.push((b.lines + line, rest));
+        }
+        for (line, name, polygons) in piece.uses.drain(..) {
+            let first = u32::try_from(b.polygons + polygons).unwrap_or(u32::MAX);
+            self.refs.uses.push((b.lines + line, name, first));
+        }
+        self.before = b.plus(&piece.counts);
+        Ok(())
+    }
+
+    /// Ends the open object at `at` if it has faces (an `o` or `g` line, or the end).
+    fn end_object(&mut self, at: Counts) {
+        if at.polygons > self.open.polygons {
+            self.objects.push(Object {
+                start: self.open,
+                end: at,
+                max_texcoord: self.open_texcoord.take(),
+            });
+            self.open = at;
+        }
+    }
+
+    /// Gives each object its own vertices and normals, in the order its faces first use
+    /// them, as tobj's models have them; checks every index against its object's end.
+    fn finish(mut self, path: &Path) -> Result<(Mesh, MaterialRefs)> {
+        let end = self.before;
+        self.end_object(end);
+        let no_line = |message: String| Error::mesh(path, None, message);
+        if self.arities.is_empty() {
+            return Err(no_line("has no faces".into()));
+        }
+        let mut mesh = Mesh {
+            positions: Vec::with_capacity(self.positions.len()),
+            normals: Vec::with_capacity(self.normals.len()),
+            ..Mesh::default()
+        };
+        // Per file position and normal: the object that last used it, and its index there.
+        let mut position_of = vec![(u32::MAX, 0u32); self.positions.len()];
+        let mut normal_of = vec![(u32::MAX, 0u32); self.normals.len()];
+        let mut without_normals = false;
+        for (o, object) in self.objects.iter().enumerate() {
+            let o = o as u32;
+            let e = &object.end;
+            if let Some(vt) = object
+                .max_texcoord
+                .filter(|&vt| e.texcoords > 0 && vt >= e.texcoords as u64)
+            {
+                return Err(no_line(format!(
+                    "a face refers to texture coordinate {} beyond the {} there are",
+                    vt.wrapping_add(1),
+                    e.texcoords
+                )));
+            }
+            let has_normals = e.normals > 0;
+            without_normals |= !has_normals;
+            let mut last_normal = None;
+            for c in &mut self.corners[object.start.corners..e.corners] {
+                let v = c[0] as usize;
+                if v >= e.positions {
+                    return Err(no_line(format!(
+                        "a face refers to vertex {} beyond the {} vertices",
+                        v + 1,
+                        e.positions
+                    )));
+                }
+                let slot = &mut position_of[v];
+                if slot.0 != o {
+                    *slot = (o, mesh.positions.len() as u32);
+                    mesh.positions.push(self.positions[v]);
+                }
+                c[0] = slot.1;
+                if !has_normals {
+                    c[1] = NO_NORMAL;
+                    continue;
+                }
+                // A corner without a normal takes the one before it in its object (the
+                // object's first, the file's first normal): tobj's rule.
+                let n = match (c[1], last_normal) {
+                    (MISSING, Some(last)) => {
+                        c[1] = last;
+                        continue;
+                    }
+                    (MISSING, None) => 0,
+                    (n, _) if n as usize >= e.normals => {
+                        return Err(no_line(format!(
+                            "a face refers to normal {} beyond the {} normals",
+                            u64::from(n) + 1,
+                            e.normals
+                        )))
+                    }
+                    (n, _) => n as usize,
+                };
+                let slot = &mut normal_of[n];
+                if slot.0 != o {
+                    *slot = (o, mesh.normals.len() as u32);
+                    mesh.normals.push(self.normals[n]);
+                }
+                c[1] = slot.1;
+                last_normal = Some(slot.1);
+            }
+        }
+        if without_normals {
+            for c in &mut self.corners {
+                c[1] = NO_NORMAL;
+            }
+        }
+        mesh.corners = self.corners;
+        mesh.arities = self.arities;
+        Ok((mesh, self.refs))
+    }
+}
+
+fn max_of(a: Option<u64>, b: Option<u64>) -> Option<u64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(a.max(b)),
+        (a, b) => a.or(b),
+    }
 }
 
 #[cfg(test)]
@@ -466,6 +599,76 @@ mod tests {
         // A bad library is an error in either mode.
         let e = with_materials(TWO_MATERIALS, "newmtl red\nKd 1 0\n", Materials::Auto).unwrap_err();
         assert!(e.to_string().starts_with("m.mtl:2: "), "{e}");
+    }
+
+    /// Objects, relative indices (in every stretch), materials, a missing normal, CRLF and
+    /// a non-ASCII space: everything a cut could separate from what it depends on.
+    const MIXED: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\n\
+        vt 0 0\nf 1/1/1 2//1 3//1\ng side\r\nv 0 0 1 2\nf -1//1 -2//1 -3//1 -4//1\n\
+        usemtl red\nf 2 3 5\no next\nvn 0 1 0\nf 1//-1 4//-1 5 3//2\n\
+        v\u{a0}1 1 1\nf -1//1 -2//1 -3//1\ng\ng\nusemtl blue\nf 1//1 2//1 -1//1\n";
+
+    #[test]
+    fn every_cut_of_a_file_reads_as_the_whole() {
+        let path = Path::new("m.obj");
+        let (whole, refs) = parse_cut(
+            &mut MIXED.as_bytes(),
+            path,
+            Cuts {
+                window: 1 << 20,
+                split_at: 256 << 10,
+            },
+        )
+        .unwrap();
+        assert_eq!(whole.arities, [3, 4, 3, 4, 3, 3]);
+        assert_eq!(refs.uses.iter().map(|u| u.2).collect::<Vec<_>>(), [2, 5]);
+        // Windows smaller than a line widen; halves of every size wait for their base.
+        for window in [1, 7, 20, 33, 64, 100, 1 << 10] {
+            for split_at in [0, 10, 50, usize::MAX] {
+                let cuts = Cuts { window, split_at };
+                let (m, r) = parse_cut(&mut MIXED.as_bytes(), path, cuts).unwrap();
+                assert_eq!(m.positions, whole.positions, "{cuts:?}");
+                assert_eq!(m.normals, whole.normals, "{cuts:?}");
+                assert_eq!(m.corners, whole.corners, "{cuts:?}");
+                assert_eq!(m.arities, whole.arities, "{cuts:?}");
+                assert_eq!(r, refs, "{cuts:?}");
+            }
+        }
+        // An error names the same line however the file was cut.
+        let broken = MIXED.replace("f 2 3 5", "f 2 3 x");
+        for window in [16, 64, 1 << 20] {
+            let cuts = Cuts {
+                window,
+                split_at: 0,
+            };
+            let e = parse_cut(&mut broken.as_bytes(), path, cuts).unwrap_err();
+            assert!(e.to_string().starts_with("m.obj:13: "), "{cuts:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn objects_have_their_own_vertices_and_normals() {
+        let (m, _) = parse_with_refs(&mut MIXED.as_bytes(), Path::new("m.obj")).unwrap();
+        // Each object lists the vertices its faces use, in the order they first use them:
+        // the first uses 1, 2, 3; `side` then uses 5 (weighted), 4, 3, 2.
+        let p = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        assert_eq!(
+            m.positions[..7],
+            [
+                p(0., 0., 0.),
+                p(1., 0., 0.),
+                p(1., 1., 0.),
+                p(0., 0., 0.5),
+                p(0., 1., 0.),
+                p(1., 1., 0.),
+                p(1., 0., 0.)
+            ]
+        );
+        assert_eq!(m.corners[..3], [[0, 0], [1, 0], [2, 0]]);
+        // `side` has its own copy of normal 1; its face without normals takes the last.
+        assert_eq!(m.corners[7..10], [[6, 1], [5, 1], [3, 1]]);
+        // Four objects (the second `g` ends none): 15 vertices, 5 normals.
+        assert_eq!((m.positions.len(), m.normals.len()), (15, 5));
     }
 
     #[test]

@@ -1,0 +1,275 @@
+//! sheen's OBJ reader against tobj, which read sheen's OBJ geometry before it: on the
+//! fuzzers' corpus, the project's OBJ files and generated files (objects, relative indices,
+//! weights, colours, texture indices, missing normals, CRLF, non-ASCII spaces; some long
+//! enough to be read on two threads), both give the same mesh or both refuse the file.
+//!
+//! The two differ by design in two ways (docs/robustness.md): sheen refuses a non-finite or
+//! out-of-range vertex or normal even where no face uses it (naming its line), and does not
+//! refuse a face whose vertices have no colour while others do (sheen never reads colours).
+
+use glam::DVec3;
+use sheen::scene::{parse_obj, Mesh};
+
+/// A corner without a normal, as `Mesh` marks it.
+const NO_NORMAL: u32 = u32::MAX;
+use std::path::Path;
+
+/// tobj's reading, converted as sheen converted it, `mtllib` and `usemtl` lines taken out.
+fn reference(text: &[u8]) -> Result<Mesh, String> {
+    let text = std::str::from_utf8(text).map_err(|e| e.to_string())?;
+    let kept: String = text
+        .split_inclusive('\n')
+        .map(|line| {
+            let mut words = line.split_whitespace();
+            match words.next() {
+                Some("mtllib") => "\n",
+                Some("usemtl") if words.next().is_some() => "\n",
+                _ => line,
+            }
+        })
+        .collect();
+    let options = tobj::LoadOptions {
+        single_index: false,
+        triangulate: false,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj_buf(&mut kept.as_bytes(), &options, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| format!("tobj: {e}"))?;
+    let mut mesh = Mesh::default();
+    let mut any_without_normals = false;
+    for model in models.iter().filter(|m| !m.mesh.indices.is_empty()) {
+        let m = &model.mesh;
+        let base_p = mesh.positions.len() as u32;
+        let base_n = mesh.normals.len() as u32;
+        for p in m.positions.chunks_exact(3) {
+            let v = DVec3::new(p[0], p[1], p[2]);
+            if !v.is_finite() || v.abs().max_element() > 1e15 {
+                return Err("position".into());
+            }
+            mesh.positions.push(v);
+        }
+        for n in m.normals.chunks_exact(3) {
+            let v = DVec3::new(n[0], n[1], n[2]);
+            if !v.is_finite() {
+                return Err("normal".into());
+            }
+            mesh.normals.push(v);
+        }
+        let has_normals = m.normal_indices.len() == m.indices.len();
+        any_without_normals |= !has_normals;
+        let arities = if m.face_arities.is_empty() {
+            vec![3; m.indices.len() / 3]
+        } else {
+            m.face_arities.clone()
+        };
+        let mut at = 0usize;
+        for &n in &arities {
+            if n < 3 {
+                return Err("short face".into());
+            }
+            for k in at..at + n as usize {
+                let nrm = if has_normals {
+                    base_n + m.normal_indices[k]
+                } else {
+                    NO_NORMAL
+                };
+                mesh.corners.push([base_p + m.indices[k], nrm]);
+            }
+            mesh.arities.push(n);
+            at += n as usize;
+        }
+    }
+    if mesh.arities.is_empty() {
+        return Err("no faces".into());
+    }
+    if any_without_normals {
+        for c in &mut mesh.corners {
+            c[1] = NO_NORMAL;
+        }
+    }
+    Ok(mesh)
+}
+
+/// Compares the two readings of `text`; returns whether sheen read it.
+fn agree(name: &str, text: &[u8]) -> bool {
+    let ours = parse_obj(&mut &text[..], Path::new("t.obj"));
+    let theirs = reference(text);
+    match (&ours, &theirs) {
+        (Ok(a), Ok(b)) => {
+            assert_eq!(a.positions, b.positions, "{name}: positions");
+            assert_eq!(a.normals, b.normals, "{name}: normals");
+            assert_eq!(a.corners, b.corners, "{name}: corners");
+            assert_eq!(a.arities, b.arities, "{name}: arities");
+        }
+        (Err(e), Err(_)) => {
+            let e = e.to_string();
+            assert!(e.starts_with("t.obj") && !e.contains('\n'), "{name}: {e}");
+        }
+        (Err(e), Ok(_)) => {
+            let e = e.to_string();
+            assert!(
+                e.contains("non-finite") || e.contains("beyond ±"),
+                "{name}: sheen refuses what tobj reads: {e}"
+            );
+        }
+        (Ok(_), Err(e)) => assert!(
+            e.contains("color"),
+            "{name}: sheen reads what tobj refuses: {e}"
+        ),
+    }
+    ours.is_ok()
+}
+
+fn files_under(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out: Vec<_> = std::fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    out.retain(|p| p.is_file());
+    out.sort();
+    out
+}
+
+#[test]
+fn corpus_and_project_files_read_as_tobj_reads_them() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = files_under(&root.join("fuzz/corpus/obj"));
+    files.extend(files_under(&root.join("fuzz/regressions/obj")));
+    let corpus = files.len();
+    assert!(corpus >= 100, "the OBJ corpus is missing");
+    for dir in ["tests/data", "assets", "examples"] {
+        files.extend(
+            files_under(&root.join(dir))
+                .into_iter()
+                .filter(|p| p.extension().is_some_and(|e| e == "obj")),
+        );
+    }
+    assert!(files.len() > corpus, "no project OBJ files found");
+    let mut read = 0;
+    for path in &files {
+        let bytes = std::fs::read(path).unwrap();
+        read += agree(&path.display().to_string(), &bytes) as usize;
+    }
+    // The corpus is made of near misses, but many of its files are meshes.
+    assert!(read >= 50, "only {read} of {} files read", files.len());
+}
+
+/// A small deterministic generator (SplitMix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+
+    fn coord(&mut self) -> String {
+        match self.below(6) {
+            0 => format!("{}", self.below(5) as i64 - 2),
+            1 => format!("{:e}", (self.next() as f64 / u64::MAX as f64) * 1e3),
+            _ => format!("{}", (self.next() as f64 / u64::MAX as f64) * 2.0 - 1.0),
+        }
+    }
+}
+
+/// An OBJ file of about `faces` faces that uses what files in the wild use.
+fn generated(seed: u64, faces: usize) -> String {
+    let mut r = Rng(seed);
+    let mut out = String::new();
+    let (mut v, mut vt, mut vn) = (0i64, 0i64, 0i64);
+    let with_normals = r.below(3) != 0;
+    let eol = if r.below(4) == 0 { "\r\n" } else { "\n" };
+    let space = |r: &mut Rng| match r.below(40) {
+        0 => "\t",
+        1 => "  ",
+        2 => "\u{a0}",
+        3 => "\u{b}",
+        _ => " ",
+    };
+    for _ in 0..faces {
+        for _ in 0..r.below(3) {
+            let s = space(&mut r);
+            let mut line = format!("v{s}{} {} {}", r.coord(), r.coord(), r.coord());
+            match r.below(12) {
+                0 => line += &format!(" {}", 1 + r.below(3)),
+                1 => line += " 0.5 0.25 1",
+                _ => {}
+            }
+            out += &line;
+            out += eol;
+            v += 1;
+            if with_normals || r.below(20) == 0 {
+                out += &format!("vn {} {} {}{eol}", r.coord(), r.coord(), r.coord());
+                vn += 1;
+            }
+            if r.below(4) == 0 {
+                out += &format!("vt {} {}{eol}", r.coord(), r.coord());
+                vt += 1;
+            }
+        }
+        match r.below(30) {
+            0 => out += &format!("g part{}{eol}", r.below(5)),
+            1 => out += &format!("o thing{eol}"),
+            2 => out += &format!("usemtl m{}{eol}", r.below(3)),
+            3 => out += &format!("# a comment{eol}s 1{eol}{eol}"),
+            _ => {}
+        }
+        if v < 3 {
+            continue;
+        }
+        let n = 3 + r.below(4) * r.below(2);
+        let mut line = String::from(if r.below(50) == 0 { "l" } else { "f" });
+        for _ in 0..n {
+            let pick = |r: &mut Rng, count: i64| {
+                let i = 1 + r.below(count.min(50) as u64) as i64;
+                // Mostly near the end, as exporters write them; sometimes relative.
+                if r.below(5) == 0 {
+                    (-i).to_string()
+                } else {
+                    (count + 1 - i).to_string()
+                }
+            };
+            let p = pick(&mut r, v);
+            let corner = match (vt > 0, vn > 0, r.below(10)) {
+                (_, true, 0) => p,
+                (true, true, 1..=3) => format!("{p}/{}/{}", pick(&mut r, vt), pick(&mut r, vn)),
+                (_, true, _) => format!("{p}//{}", pick(&mut r, vn)),
+                (true, false, 0..=4) => format!("{p}/{}", pick(&mut r, vt)),
+                _ => p,
+            };
+            line += space(&mut r);
+            line += &corner;
+        }
+        out += &line;
+        out += eol;
+    }
+    out
+}
+
+#[test]
+fn generated_files_read_as_tobj_reads_them() {
+    let mut read = 0;
+    for seed in 0..300 {
+        let text = generated(seed, 1 + (seed as usize % 40));
+        read += agree(&format!("seed {seed}"), text.as_bytes()) as usize;
+    }
+    assert!(read >= 250, "only {read} of 300 generated files read");
+    // Long enough to be read as two halves at once (the second half's relative indices
+    // wait for the first), and as several windows.
+    for seed in [1000, 1001, 1002] {
+        let text = generated(seed, 40_000);
+        assert!(text.len() > 1 << 20, "{}", text.len());
+        assert!(
+            agree(&format!("seed {seed}"), text.as_bytes()),
+            "seed {seed}"
+        );
+    }
+}
