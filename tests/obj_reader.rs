@@ -3,9 +3,11 @@
 //! weights, colours, texture indices, missing normals, CRLF, non-ASCII spaces; some long
 //! enough to be read on two threads), both give the same mesh or both refuse the file.
 //!
-//! The two differ by design in two ways (docs/robustness.md): sheen refuses a non-finite or
-//! out-of-range vertex or normal even where no face uses it (naming its line), and does not
-//! refuse a face whose vertices have no colour while others do (sheen never reads colours).
+//! The two differ by design in three ways (docs/robustness.md): sheen refuses a non-finite or
+//! out-of-range vertex or normal even where no face uses it (naming its line), and a
+//! `usemtl` without a name however its line begins (tobj took ` usemtl` as the name
+//! "usemtl"), and does not refuse a face whose vertices have no colour while others do
+//! (sheen never reads colours).
 
 use glam::DVec3;
 use sheen::scene::{parse_obj, Mesh};
@@ -39,7 +41,12 @@ fn reference(text: &[u8]) -> Result<Mesh, String> {
     .map_err(|e| format!("tobj: {e}"))?;
     let mut mesh = Mesh::default();
     let mut any_without_normals = false;
-    for model in models.iter().filter(|m| !m.mesh.indices.is_empty()) {
+    // tobj ends a model at the end of the file even when it has no faces; sheen's
+    // conversion counted such a model as one without normals and dropped every normal of
+    // the file (a trailing `g` line did it). The reader fixed that, so here it is skipped.
+    let has_faces =
+        |m: &&tobj::Model| !m.mesh.indices.is_empty() || !m.mesh.face_arities.is_empty();
+    for model in models.iter().filter(has_faces) {
         let m = &model.mesh;
         let base_p = mesh.positions.len() as u32;
         let base_n = mesh.normals.len() as u32;
@@ -110,7 +117,9 @@ fn agree(name: &str, text: &[u8]) -> bool {
         (Err(e), Ok(_)) => {
             let e = e.to_string();
             assert!(
-                e.contains("non-finite") || e.contains("beyond ±"),
+                e.contains("non-finite")
+                    || e.contains("beyond ±")
+                    || e.contains("names no material"),
                 "{name}: sheen refuses what tobj reads: {e}"
             );
         }
@@ -252,6 +261,91 @@ fn generated(seed: u64, faces: usize) -> String {
         out += eol;
     }
     out
+}
+
+/// Pieces an OBJ mutation splices in: the syntax where the two readers could part.
+const SPLICES: &[&str] = &[
+    " ",
+    "\n",
+    "\r\n",
+    "\t",
+    "\u{a0}",
+    "\u{b}",
+    "/",
+    "//",
+    "-",
+    "+",
+    "0",
+    "1",
+    "7",
+    "-1",
+    ".",
+    "e",
+    "e-3",
+    "inf",
+    "nan",
+    "#",
+    "v ",
+    "vn ",
+    "vt ",
+    "f ",
+    "l ",
+    "o x\n",
+    "g\n",
+    "usemtl a\n",
+    "mtllib m.mtl\n",
+    "usemtl\n",
+    "\u{e9}",
+    "\u{0}",
+    "99999999999999999999",
+];
+
+#[test]
+fn mutated_files_read_as_tobj_reads_them() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // The corpus's files are near misses, the generated ones meshes: half of each.
+    let corpus: Vec<Vec<u8>> = files_under(&root.join("fuzz/corpus/obj"))
+        .iter()
+        .map(|p| std::fs::read(p).unwrap())
+        .filter(|b| b.len() < 4096)
+        .collect();
+    let meshes: Vec<Vec<u8>> = (0..40)
+        .map(|s| generated(5000 + s, 8).into_bytes())
+        .collect();
+    let mut r = Rng(7);
+    let mut read = 0;
+    // SHEEN_OBJ_MUTATIONS=N runs a longer campaign.
+    let rounds = std::env::var("SHEEN_OBJ_MUTATIONS")
+        .ok()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(20_000);
+    for round in 0..rounds {
+        let seeds = if round % 2 == 0 { &corpus } else { &meshes };
+        let mut bytes = seeds[r.below(seeds.len() as u64) as usize].clone();
+        for _ in 0..1 + r.below(3) {
+            let at = r.below(bytes.len() as u64 + 1) as usize;
+            let splice = SPLICES[r.below(SPLICES.len() as u64) as usize].as_bytes();
+            match r.below(3) {
+                0 if at < bytes.len() => {
+                    let end = (at + 1 + r.below(4) as usize).min(bytes.len());
+                    bytes.splice(at..end, splice.iter().copied());
+                }
+                1 if at < bytes.len() => {
+                    let end = (at + 1 + r.below(8) as usize).min(bytes.len());
+                    bytes.drain(at..end);
+                }
+                _ => {
+                    bytes.splice(at..at, splice.iter().copied());
+                }
+            }
+        }
+        read += agree(&format!("mutation {round}"), &bytes) as usize;
+    }
+    // Most mutations break a file; enough of them must still be meshes to compare.
+    assert!(
+        read >= rounds / 20,
+        "only {read} of {rounds} mutations read"
+    );
 }
 
 #[test]

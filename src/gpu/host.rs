@@ -43,8 +43,9 @@ pub fn keep_freed_heap() {
     }
 }
 
-/// While a GPU scene is prepared, blocks of 1 MiB and more get mappings of their own, until
-/// the guard returned is dropped ([`keep_freed_heap`] again).
+/// While a GPU scene is prepared (and while an OBJ file is read), blocks of 1 MiB and more
+/// get mappings of their own, until the guard returned is dropped ([`keep_freed_heap`]
+/// again). The setting is the process's: guards are meant to follow one another, not nest.
 ///
 /// Culling chooses the first frame's triangles on threads of their own, with tens of MiB of
 /// scratch at 500k triangles, and a thread's arena keeps a freed block that borders its free

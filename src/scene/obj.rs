@@ -248,6 +248,10 @@ pub(super) fn parse_cut(
     path: &Path,
     cuts: Cuts,
 ) -> Result<(Mesh, MaterialRefs)> {
+    // The window and the stretches' tables are freed before the mesh is resolved; mapped,
+    // they go back to the kernel then instead of staying in the heap beneath the
+    // resolution's peak (1142-1162 against 1137 MiB on the 10M-triangle OBJ).
+    let _mapped = crate::gpu::host::map_large_blocks();
     let mut text = Text::default();
     let mut pieces = [Piece::reserved(), Piece::reserved()];
     let mut buf = vec![0u8; cuts.window.max(1)];
