@@ -84,10 +84,18 @@ pub fn parse(reader: &mut impl BufRead, path: &Path) -> Result<Vec<FileMaterial>
     // (the spec's shorthand for three equal ones) would panic in tobj, and one with two is
     // no colour at all.
     let mut lines = Counted::new(reader, |line: &mut Line<'_>| {
-        let mut words = line.text.split_whitespace();
+        // A byte-order mark would hide the first line's keyword from tobj, as in an OBJ.
+        let text = match line.text.strip_prefix('\u{feff}') {
+            Some(rest) if line.number == 1 => {
+                *line.replace = Some(rest.to_string());
+                rest
+            }
+            _ => line.text,
+        };
+        let mut words = text.split_whitespace();
         let key = words.next().unwrap_or("");
         if key == "newmtl" {
-            starts.push((line.text.trim()[6..].trim().to_string(), line.number));
+            starts.push((text.trim()[6..].trim().to_string(), line.number));
         }
         if !matches!(key, "Ka" | "Kd" | "Ks" | "Ke") {
             return Ok(());
@@ -199,6 +207,19 @@ mod tests {
 
     fn parse_str(s: &str) -> Result<Vec<FileMaterial>> {
         parse(&mut s.as_bytes(), Path::new("m.mtl"))
+    }
+
+    #[test]
+    fn a_byte_order_mark_hides_no_material() {
+        let plain = parse_str("newmtl red\nKd 1 0 0\n").unwrap();
+        assert_eq!(parse_str("\u{feff}newmtl red\nKd 1 0 0\n").unwrap(), plain);
+        assert_eq!(plain[0].kd, Some([1.0, 0.0, 0.0]));
+        // The line after the mark is checked like any other.
+        let e = parse_str("\u{feff}Kd 0.5 0.5\nnewmtl a\n").unwrap_err();
+        assert!(
+            e.to_string().starts_with("m.mtl:1: Kd has two values"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -254,9 +254,10 @@ pub(super) fn parse_cut(
     let _mapped = crate::gpu::host::map_large_blocks();
     let mut text = Text::default();
     let mut pieces = [Piece::reserved(), Piece::reserved()];
-    let mut buf = vec![0u8; cuts.window.max(1)];
+    let mut buf = vec![0u8; cuts.window.max(BOM.len())];
     let mut filled = 0;
     let mut eof = false;
+    let mut first = true;
     while !eof || filled > 0 {
         while !eof && filled < buf.len() {
             match reader.read(&mut buf[filled..]) {
@@ -264,6 +265,15 @@ pub(super) fn parse_cut(
                 Ok(n) => filled += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(Error::io(path, e)),
+            }
+            // A byte-order mark, as Windows editors write: read as text it would hide the
+            // first line's keyword (tobj dropped that line, and with it the first vertex).
+            if first && (filled >= BOM.len() || eof) {
+                first = false;
+                if buf[..filled].starts_with(BOM) {
+                    buf.copy_within(BOM.len()..filled, 0);
+                    filled -= BOM.len();
+                }
             }
         }
         let cut = if eof {
@@ -284,6 +294,9 @@ pub(super) fn parse_cut(
     }
     text.finish(path)
 }
+
+/// UTF-8's byte-order mark.
+const BOM: &[u8] = b"\xef\xbb\xbf";
 
 /// The whole file's records, as its stretches arrive, and the objects they end.
 #[derive(Default)]
@@ -648,6 +661,29 @@ mod tests {
             let e = parse_cut(&mut broken.as_bytes(), path, cuts).unwrap_err();
             assert!(e.to_string().starts_with("m.obj:13: "), "{cuts:?}: {e}");
         }
+    }
+
+    #[test]
+    fn a_byte_order_mark_hides_no_line() {
+        let path = Path::new("m.obj");
+        let plain = parse(&mut MIXED.as_bytes(), path).unwrap();
+        let (_, refs) = parse_with_refs(&mut MIXED.as_bytes(), path).unwrap();
+        let marked = format!("\u{feff}{MIXED}");
+        for window in [1, 2, 3, 4, 64, 1 << 20] {
+            let cuts = Cuts {
+                window,
+                split_at: 0,
+            };
+            let (m, r) = parse_cut(&mut marked.as_bytes(), path, cuts).unwrap();
+            assert_eq!(m.positions, plain.positions, "{window}");
+            assert_eq!(m.corners, plain.corners, "{window}");
+            // The first line, `mtllib`, is still read.
+            assert_eq!(r, refs, "{window}");
+        }
+        // Only at the start: elsewhere it is a word like any other.
+        let inner = MIXED.replacen("v 0 0 0", "\u{feff}v 0 0 0", 1);
+        let e = parse(&mut inner.as_bytes(), path).unwrap_err();
+        assert!(e.to_string().contains("vertex"), "{e}");
     }
 
     #[test]

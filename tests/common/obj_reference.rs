@@ -1,13 +1,13 @@
 //! tobj's reading of an OBJ file, converted as sheen converted it before it had a reader of
 //! its own, and the comparison of the two readings: shared by `tests/obj_reader.rs` and the
 //! `obj` fuzz target (`fuzz/fuzz_targets/obj.rs`), which panics where they part.
-
 //!
-//! The two differ by design in three ways (docs/robustness.md), which [`agree`] allows:
-//! sheen refuses a non-finite or out-of-range vertex or normal even where no face uses it
-//! (naming its line), and a `usemtl` without a name however its line begins (tobj took
-//! ` usemtl` as the name "usemtl"), and does not refuse a face whose vertices have no colour
-//! while others do (sheen never reads colours).
+//! The two differ by design in four ways (docs/robustness.md), which [`agree`] allows or
+//! [`reference`] undoes: sheen skips a byte-order mark at the start of the file (tobj lost
+//! the first line to it); it refuses a non-finite or out-of-range vertex or normal even
+//! where no face uses it (naming its line), and a `usemtl` without a name however its line
+//! begins (tobj took ` usemtl` as the name "usemtl"); and it does not refuse a face whose
+//! vertices have no colour while others do (sheen never reads colours).
 
 use glam::DVec3;
 use sheen::scene::{parse_obj, Mesh};
@@ -18,6 +18,8 @@ const NO_NORMAL: u32 = u32::MAX;
 
 /// tobj's reading, converted as sheen converted it, `mtllib` and `usemtl` lines taken out.
 pub fn reference(text: &[u8]) -> Result<Mesh, String> {
+    // sheen skips a leading byte-order mark; tobj read it into the first line's keyword.
+    let text = text.strip_prefix(b"\xef\xbb\xbf").unwrap_or(text);
     let text = std::str::from_utf8(text).map_err(|e| e.to_string())?;
     let kept: String = text
         .split_inclusive('\n')
