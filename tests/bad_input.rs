@@ -170,7 +170,7 @@ fn bad_obj_files_name_the_file_and_the_fault() {
         (
             "negative.obj",
             format!("{tri}f -1 -2 -9\n").into_bytes(),
-            &["negative.obj:4:", "\"-9\""],
+            &["negative.obj:4:", "-9"],
         ),
         (
             "normal.obj",

@@ -376,6 +376,17 @@ impl Text {
         read: std::result::Result<(), Stop>,
         path: &Path,
     ) -> Result<()> {
+        let b = self.before;
+        // A relative position before the file's first vertex, on a corner read before the
+        // stretch stopped, is its first error, as it is when the stretch is read knowing
+        // its base (the index is checked as soon as its corner is read).
+        let read_corners = piece.corners.len();
+        for d in piece.deferred.iter().filter(|d| d.corner < read_corners) {
+            match d.resolve(&b) {
+                Ok(index) => piece.corners[d.corner][d.slot] = index,
+                Err(message) => return Err(fail(path, b.lines + d.line, message)),
+            }
+        }
         match read {
             Ok(()) => {}
             Err(Stop::Bad {
@@ -384,14 +395,13 @@ impl Text {
                 message,
             }) => {
                 let message = match record {
-                    Some(r) => format!("{} {message}", r.name(&self.before)),
+                    Some(r) => format!("{} {message}", r.name(&b)),
                     None => message,
                 };
-                return Err(fail(path, self.before.lines + line, message));
+                return Err(fail(path, b.lines + line, message));
             }
             Err(Stop::NeedsBase) => unreachable!("a stretch read with its base never waits"),
         }
-        let b = self.before;
         for brk in &piece.breaks {
             self.open_texcoord = max_of(self.open_texcoord, brk.max_texcoord);
             let at = b.plus(&brk.at);
@@ -651,15 +661,23 @@ mod tests {
                 assert_eq!(r, refs, "{cuts:?}");
             }
         }
-        // An error names the same line however the file was cut.
-        let broken = MIXED.replace("f 2 3 5", "f 2 3 x");
-        for window in [16, 64, 1 << 20] {
-            let cuts = Cuts {
-                window,
-                split_at: 0,
-            };
-            let e = parse_cut(&mut broken.as_bytes(), path, cuts).unwrap_err();
-            assert!(e.to_string().starts_with("m.obj:13: "), "{cuts:?}: {e}");
+        // An error is the same however the file was cut: a bad word, a relative index
+        // before the first vertex (which a half read without its base finds late), and the
+        // two on one line, the earlier one first.
+        for (bad, says) in [
+            ("f 2 3 x", "m.obj:13: face corner \"x\""),
+            ("f 2 -99 5", "m.obj:13: face corner index -99 refers"),
+            ("f -99 3 x", "m.obj:13: face corner index -99 refers"),
+            ("f 2 -99/x 5", "m.obj:13: face corner \"-99/x\""),
+        ] {
+            let broken = MIXED.replace("f 2 3 5", bad);
+            for window in [16, 64, 200, 1 << 20] {
+                for split_at in [0, usize::MAX] {
+                    let cuts = Cuts { window, split_at };
+                    let e = parse_cut(&mut broken.as_bytes(), path, cuts).unwrap_err();
+                    assert!(e.to_string().starts_with(says), "{bad} {cuts:?}: {e}");
+                }
+            }
         }
     }
 

@@ -3,9 +3,10 @@
 //!
 //! A file is read in stretches so that two of them can be parsed at once (see `obj.rs`).
 //! A stretch's positive indices are already global (OBJ counts from the file's start);
-//! only a relative (negative) index needs to know how many vertices came before it, so a
-//! stretch read without that knowledge stops at the first one and is read again once its
-//! predecessor is done.
+//! only a relative (negative) index needs to know how many vertices came before it. A
+//! stretch read without that knowledge keeps its relative position and normal indices
+//! aside ([`Deferred`]) until its predecessor is done, and stops at a relative texture
+//! index, to be read again then.
 //!
 //! What each line means is tobj's reading of OBJ, which sheen used before this reader and
 //! which `tests/obj_reader.rs` compares it with: `v x y z [w | r g b]` (a `w` divides the
@@ -73,6 +74,43 @@ pub(super) struct Piece {
     pub uses: Vec<(usize, String, usize)>,
     /// The stretch's totals (`lines` counts its line breaks).
     pub counts: Counts,
+    /// Relative position and normal indices read without the counts before the stretch.
+    pub deferred: Vec<Deferred>,
+}
+
+/// A relative index of a stretch read without its base: [`Deferred::resolve`] finishes it
+/// once the counts before the stretch are known.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Deferred {
+    /// The corner, in the stretch.
+    pub corner: usize,
+    /// 0 for the position, 1 for the normal.
+    pub slot: usize,
+    /// The index counted from the stretch's first position or normal (negative: before it).
+    pub index: i64,
+    /// The index as the file wrote it.
+    pub written: i64,
+    /// 1-based line, in the stretch.
+    pub line: usize,
+}
+
+impl Deferred {
+    /// The corner's index once `before` is known, as a stretch read with it would have
+    /// had it; `Err` for a position before the file's first.
+    pub fn resolve(&self, before: &Counts) -> Result<u32, String> {
+        let base = [before.positions, before.normals][self.slot] as i64;
+        let index = base + self.index;
+        match (self.slot, index) {
+            (0, i) if i < 0 => Err(format!(
+                "face corner index {} refers to no vertex",
+                self.written
+            )),
+            // -1 reads as no index, as in tobj.
+            (_, -1) => Ok(MISSING),
+            (_, i) if i < 0 => Ok(BEYOND),
+            (_, i) => Ok(i as u32),
+        }
+    }
 }
 
 /// Why a stretch stopped.
@@ -138,6 +176,7 @@ impl Piece {
             breaks: Vec::with_capacity(16),
             libraries: Vec::with_capacity(1),
             uses: Vec::with_capacity(16),
+            deferred: Vec::with_capacity(16),
             ..Piece::default()
         }
     }
@@ -151,6 +190,7 @@ impl Piece {
         self.max_texcoord = None;
         self.libraries.clear();
         self.uses.clear();
+        self.deferred.clear();
         self.counts = Counts::default();
     }
 }
@@ -243,9 +283,16 @@ fn corner_parts(word: &str) -> impl Iterator<Item = &str> {
 
 /// An OBJ index as `isize` reads it (an optional sign, then digits).
 fn integer(word: &str) -> Option<i64> {
-    let b = word.as_bytes();
-    if !b.is_empty() && b.len() <= 18 && b.iter().all(u8::is_ascii_digit) {
-        return Some(b.iter().fold(0i64, |n, &d| n * 10 + i64::from(d - b'0')));
+    let (sign, digits) = match word.strip_prefix('-') {
+        Some(rest) => (-1, rest.as_bytes()),
+        None => (1, word.as_bytes()),
+    };
+    if !digits.is_empty() && digits.len() <= 18 && digits.iter().all(u8::is_ascii_digit) {
+        return Some(
+            sign * digits
+                .iter()
+                .fold(0i64, |n, &d| n * 10 + i64::from(d - b'0')),
+        );
     }
     word.parse::<isize>().ok().map(|n| n as i64)
 }
@@ -370,6 +417,7 @@ impl Piece {
         let first = self.corners.len();
         for word in words {
             let mut index = [u64::MAX; 3];
+            let mut relative_position = None;
             for (k, part) in corner_parts(word).enumerate() {
                 if part.is_empty() {
                     continue;
@@ -377,9 +425,26 @@ impl Piece {
                 let x = integer(part)
                     .filter(|_| k < 3)
                     .ok_or_else(|| bad(number, format!("face corner {word:?} is not v/vt/vn")))?;
+                if k == 0 && x < 0 {
+                    relative_position = Some(x);
+                }
                 index[k] = if x < 0 {
-                    let count = self.so_far(before.ok_or(Stop::NeedsBase)?)[k];
-                    (count as i64).wrapping_add(x) as u64
+                    match before {
+                        Some(before) => (self.so_far(before)[k] as i64).wrapping_add(x) as u64,
+                        // A texture index only bounds the others: too rare to defer.
+                        None if k == 1 => return Err(Stop::NeedsBase),
+                        None => {
+                            let count = [self.positions.len(), 0, self.normals.len()][k];
+                            self.deferred.push(Deferred {
+                                corner: self.corners.len(),
+                                slot: k / 2,
+                                index: count as i64 + x,
+                                written: x,
+                                line: number,
+                            });
+                            0
+                        }
+                    }
                 } else {
                     // 0 is no index, as in tobj: an error for a position, none for the rest.
                     (x - 1) as u64
@@ -387,10 +452,12 @@ impl Piece {
             }
             let [v, vt, vn] = index;
             if v >= u64::from(BEYOND) {
-                return Err(bad(
-                    number,
-                    format!("face corner {word:?} refers to no vertex"),
-                ));
+                // Worded as a deferred index's error is, so that no cut changes it.
+                let message = match relative_position {
+                    Some(x) => format!("face corner index {x} refers to no vertex"),
+                    None => format!("face corner {word:?} refers to no vertex"),
+                };
+                return Err(bad(number, message));
             }
             if vt != u64::MAX {
                 self.max_texcoord = Some(self.max_texcoord.map_or(vt, |m| m.max(vt)));
@@ -444,6 +511,37 @@ mod tests {
     }
 
     #[test]
+    fn integers_read_as_isize_reads_them() {
+        for word in [
+            "0",
+            "-0",
+            "7",
+            "-7",
+            "+7",
+            "-",
+            "+",
+            "",
+            "--1",
+            "1-",
+            "0012",
+            "-0012",
+            "999999999999999999",
+            "-999999999999999999",
+            "9223372036854775807",
+            "-9223372036854775808",
+            "9223372036854775808",
+            "1e3",
+            " 1",
+        ] {
+            assert_eq!(
+                integer(word),
+                word.parse::<isize>().ok().map(|n| n as i64),
+                "{word:?}"
+            );
+        }
+    }
+
+    #[test]
     fn corners_split_as_split_does() {
         for word in ["", "1", "1/2", "1//3", "/", "1/2/3/", "//4/"] {
             let ours: Vec<&str> = corner_parts(word).collect();
@@ -464,17 +562,27 @@ mod tests {
 
     #[test]
     fn a_relative_index_waits_for_the_lines_before() {
-        let text = "v 0 0 0\nf 1 2 -1\n";
-        assert_eq!(
-            read_new(text.as_bytes(), None).unwrap_err(),
-            Stop::NeedsBase
-        );
+        let text = "v 0 0 0\nvn 0 0 1\nf 1 2 -1//-2\n";
         let before = Counts {
             positions: 5,
+            normals: 1,
             ..Counts::default()
         };
-        let p = read_new(text.as_bytes(), Some(&before)).unwrap();
-        assert_eq!(p.corners, [[0, MISSING], [1, MISSING], [5, MISSING]]);
+        let known = read_new(text.as_bytes(), Some(&before)).unwrap();
+        assert_eq!(known.corners, [[0, MISSING], [1, MISSING], [5, 0]]);
+        // Without the base, the relative position and normal wait, and resolve the same.
+        let mut p = read_new(text.as_bytes(), None).unwrap();
+        assert_eq!(p.deferred.len(), 2);
+        for d in &p.deferred {
+            p.corners[d.corner][d.slot] = d.resolve(&before).unwrap();
+        }
+        assert_eq!(p.corners, known.corners);
+        // Before the file's first vertex: an error once the base says so.
+        let early = read_new(b"f 1 2 -7\n", None).unwrap();
+        assert!(early.deferred[0].resolve(&before).is_err());
+        // A relative texture index stops the stretch instead.
+        let e = read_new(b"vt 0 0\nf 1/-1 2 3\n", None).unwrap_err();
+        assert_eq!(e, Stop::NeedsBase);
     }
 
     #[test]
