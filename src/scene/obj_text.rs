@@ -123,7 +123,7 @@ pub(super) enum Stop {
         record: Option<Record>,
         message: String,
     },
-    /// A relative index needs the counts of the lines before the stretch.
+    /// A relative texture index needs the counts of the lines before the stretch.
     NeedsBase,
 }
 
