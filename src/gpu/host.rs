@@ -5,10 +5,16 @@
 //! cores. Two process-wide settings follow from that; both are harmless on a real GPU.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// Whether the process took on the heap policy ([`adopt_heap_policy`]): it is the binary's
 /// choice, so a library user's process keeps its own.
 static ADOPTED: AtomicBool = AtomicBool::new(false);
+
+/// Live [`LargeBlocksMapped`] guards. The thresholds are the process's, so the first guard
+/// sets them and the last one dropped restores them, under this one lock, however guards
+/// on different threads overlap.
+static MAPPED_GUARDS: Mutex<usize> = Mutex::new(0);
 
 /// Takes on sheen's heap policy for this process: freed heap memory is kept for reuse
 /// ([`keep_freed_heap`]), except while a GPU scene is prepared ([`map_large_blocks`]). Call
@@ -36,7 +42,7 @@ pub fn adopt_heap_policy() {
 /// ceiling for the mmap threshold (32 MiB) come from the heap, and up to 512 MiB of free heap
 /// stays mapped; the cost is that a process keeps its peak frame storage until it exits,
 /// which suits a renderer. Loading reuses its own garbage the same way: a resolved mesh is
-/// built in the pages its parse freed.
+/// built in the pages its parse freed in blocks under 1 MiB.
 pub fn keep_freed_heap() {
     if ADOPTED.load(Ordering::Relaxed) {
         set_thresholds(32 << 20);
@@ -44,8 +50,8 @@ pub fn keep_freed_heap() {
 }
 
 /// While a GPU scene is prepared (and while an OBJ file is read), blocks of 1 MiB and more
-/// get mappings of their own, until the guard returned is dropped ([`keep_freed_heap`]
-/// again). The setting is the process's: guards are meant to follow one another, not nest.
+/// get mappings of their own, until the last guard alive is dropped ([`keep_freed_heap`]
+/// again).
 ///
 /// Culling chooses the first frame's triangles on threads of their own, with tens of MiB of
 /// scratch at 500k triangles, and a thread's arena keeps a freed block that borders its free
@@ -53,9 +59,11 @@ pub fn keep_freed_heap() {
 /// `malloc_trim` leaves it alone. Mapped, the scratch goes back to the kernel whole when
 /// freed, before the first frame.
 pub fn map_large_blocks() -> LargeBlocksMapped {
-    if ADOPTED.load(Ordering::Relaxed) {
+    let mut live = MAPPED_GUARDS.lock().unwrap_or_else(PoisonError::into_inner);
+    if *live == 0 && ADOPTED.load(Ordering::Relaxed) {
         set_thresholds(1 << 20);
     }
+    *live += 1;
     LargeBlocksMapped(())
 }
 
@@ -64,7 +72,11 @@ pub struct LargeBlocksMapped(());
 
 impl Drop for LargeBlocksMapped {
     fn drop(&mut self) {
-        keep_freed_heap();
+        let mut live = MAPPED_GUARDS.lock().unwrap_or_else(PoisonError::into_inner);
+        *live -= 1;
+        if *live == 0 {
+            keep_freed_heap();
+        }
     }
 }
 

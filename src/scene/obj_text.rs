@@ -165,7 +165,7 @@ impl Piece {
     /// them, so that growing them on another thread still takes memory from this one's
     /// heap (glibc grows a block in the arena it came from). Grown from nothing on a
     /// worker, the tables stayed in the worker's arena, whose free top `malloc_trim`
-    /// leaves resident: 2.7 MiB more peak on the 500k-triangle OBJ.
+    /// leaves resident: 2.1 MiB more peak on the 500k-triangle OBJ.
     pub fn reserved() -> Piece {
         const RECORDS: usize = 4096;
         Piece {
@@ -209,7 +209,10 @@ pub(super) fn read(bytes: &[u8], before: Option<&Counts>, piece: &mut Piece) -> 
     // Every line's words are split the same way: ASCII text (nearly every file) by bytes,
     // any other by `split_whitespace`, which also knows the non-ASCII spaces.
     let ascii = text.is_ascii();
+    // `split` gives one line more than there are line breaks.
+    let mut breaks = 0;
     for (i, line) in text.split('\n').enumerate() {
+        breaks = i;
         let number = i + 1;
         if ascii {
             piece.line(number, line, AsciiWords(line), before)?;
@@ -217,7 +220,7 @@ pub(super) fn read(bytes: &[u8], before: Option<&Counts>, piece: &mut Piece) -> 
             piece.line(number, line, line.split_whitespace(), before)?;
         }
     }
-    piece.counts.lines = text.bytes().filter(|&b| b == b'\n').count();
+    piece.counts.lines = breaks;
     piece.counts.positions = piece.positions.len();
     piece.counts.normals = piece.normals.len();
     piece.counts.polygons = piece.arities.len();
@@ -434,7 +437,7 @@ impl Piece {
                         // A texture index only bounds the others: too rare to defer.
                         None if k == 1 => return Err(Stop::NeedsBase),
                         None => {
-                            let count = [self.positions.len(), 0, self.normals.len()][k];
+                            let count = self.so_far(&Counts::default())[k];
                             self.deferred.push(Deferred {
                                 corner: self.corners.len(),
                                 slot: k / 2,
