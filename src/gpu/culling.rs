@@ -31,7 +31,7 @@ use super::buffer::Buffer;
 use super::context::Device;
 use super::features::ResourceInfo;
 use super::geometry::{fan, Draw};
-use crate::scene::topology::{self, Topology};
+use crate::scene::topology;
 use crate::scene::CameraFrame;
 use crate::shading::{Prepared, PreparedObject};
 use crate::{Error, Result};
@@ -48,8 +48,10 @@ use std::sync::Arc;
 const SNAP: f64 = 1.0 / 64.0;
 
 /// Meshes from files with more triangles than this are not checked for closedness, and so
-/// not culled: the check sorts every edge, about 0.15 s per million triangles here, which a
-/// single image of such a mesh would not win back.
+/// not culled: the check and the choice cost more than a single image of such a mesh wins
+/// back. With the limit lifted, a 2M-triangle sphere at 1920x1080 took 0.52-0.56 s from
+/// start to PNG against 0.45-0.58 s with `--no-cull`, and a 10M one 2.40-2.45 s against
+/// 1.93-2.17 s (and 57 MiB more at its peak).
 const CHECKED_TRIANGLES: usize = 1_000_000;
 
 /// What an object's mesh allows, found once per scene, and what choosing its triangles
@@ -78,9 +80,9 @@ struct Solid {
 }
 
 impl Solid {
-    fn of(o: &PreparedObject) -> Self {
+    /// `o`'s solid, given [`topology::position_ids`]' ids and count for its mesh.
+    fn of(o: &PreparedObject, mesh_ids: Vec<u32>, count: usize) -> Self {
         let m = &o.mesh;
-        let (mesh_ids, count) = topology::position_ids(m);
         let mut positions = vec![Vec3::ZERO; count];
         for (p, &id) in m.positions.iter().zip(&mesh_ids) {
             positions[id as usize] = p.as_vec3();
@@ -122,18 +124,19 @@ impl Shape {
         );
         let unchecked = !matches!(o.mesh_name.as_str(), "sphere" | "cube" | "plane" | "torus")
             && m.triangles.len() > CHECKED_TRIANGLES;
+        let ids = || topology::position_ids(m);
         let solid = match o.mesh_name.as_str() {
-            "sphere" | "cube" => !m.triangles.is_empty(),
-            "plane" => false,
-            _ if unchecked => false,
+            "sphere" | "cube" if !m.triangles.is_empty() => Some(ids()),
+            "sphere" | "cube" | "plane" => None,
+            _ if unchecked => None,
             _ => {
-                let Topology { outward, .. } = topology::analyse(m);
-                outward
+                let (id, count) = ids();
+                topology::outward(m, &id, count).then_some((id, count))
             }
         };
         Shape {
             unchecked,
-            solid: solid.then(|| Solid::of(o)),
+            solid: solid.map(|(id, count)| Solid::of(o, id, count)),
             min,
             max,
         }

@@ -4,8 +4,9 @@
 //!
 //! Connectivity is by position, not by render vertex: a cube whose faces carry their own
 //! normals has each corner three times over, and is closed all the same. Positions and edges
-//! are matched by sorting, not hash tables: a mesh file chooses its coordinates, and no
-//! choice of them can make a sort slow.
+//! are matched by counting them into buckets and sorting each bucket, not by hash tables: a
+//! mesh file chooses its coordinates, and however it chooses them, a crowded bucket costs
+//! no more than one sort of its own length.
 
 use super::mesh::RenderMesh;
 use glam::DVec3;
@@ -44,34 +45,71 @@ fn mix(k: [u64; 3]) -> u64 {
 }
 
 /// One id per distinct position of `m`'s vertices, in vertex order, and the number of
-/// distinct positions.
+/// distinct positions. Ids are given in order of first use, so a mesh's neighbouring
+/// vertices keep neighbouring ids.
 ///
-/// Vertices are sorted by a 64-bit mix of their position beside their index (16 contiguous
-/// bytes a comparison), and only runs of equal mixes are sorted again by the position itself:
-/// equal positions mix equally, so each lands in one run, and however a mesh file chooses
-/// its coordinates, a run of colliding mixes costs one more sort of its own length. At 250k
-/// vertices this takes 10.5 ms where sorting vertex indices by position took 15.
+/// Vertices are spread into buckets by the top bits of a 64-bit mix of their position (one
+/// counting pass and one scatter), and only buckets holding more
+/// than one are sorted, by mix and then by the position itself: equal positions mix
+/// equally, so each lands in one bucket, and however a mesh file chooses its coordinates, a
+/// crowded bucket costs one comparison sort of its own length. At 250k vertices this takes
+/// 5-7 ms, where sorting every vertex by its mix took 7-9.
 pub fn position_ids(m: &RenderMesh) -> (Vec<u32>, usize) {
-    let mut order: Vec<(u64, u32)> = m
-        .positions
-        .iter()
-        .zip(0u32..)
-        .map(|(&p, v)| (mix(key(p)), v))
-        .collect();
-    order.sort_unstable();
-    let mut ids = vec![0u32; m.positions.len()];
-    let mut count = 0u32;
-    for run in order.chunk_by_mut(|a, b| a.0 == b.0) {
-        if run.len() > 1 {
-            run.sort_unstable_by_key(|&(_, v)| key(m.positions[v as usize]));
+    let n = m.positions.len();
+    let mixes: Vec<u64> = m.positions.iter().map(|&p| mix(key(p))).collect();
+    // About two vertices a bucket, and at most 4M buckets (16 MiB of counts).
+    let bits = (usize::BITS - n.leading_zeros()).saturating_sub(1).clamp(1, 22);
+    let bucket = |x: u64| (x >> (64 - bits)) as usize;
+    let mut slot = vec![0u32; 1 << bits];
+    for &x in &mixes {
+        slot[bucket(x)] += 1;
+    }
+    let mut at = 0;
+    for s in &mut slot {
+        (*s, at) = (at, at + *s);
+    }
+    // Each bucket holds its vertices with their mixes, so that a bucket is read without
+    // going back to the positions unless two mixes are equal.
+    let mut order = vec![(0u64, 0u32); n];
+    for (&x, v) in mixes.iter().zip(0u32..) {
+        let s = &mut slot[bucket(x)];
+        order[*s as usize] = (x, v);
+        *s += 1;
+    }
+    drop(mixes);
+    // Each vertex's first: the lowest-numbered vertex at its position.
+    let mut first: Vec<u32> = (0..n as u32).collect();
+    let mut begin = 0;
+    for &end in &slot {
+        let run = &mut order[begin as usize..end as usize];
+        begin = end;
+        if run.len() < 2 {
+            continue;
         }
-        for (i, &(_, v)) in run.iter().enumerate() {
-            let p = key(m.positions[v as usize]);
-            if i == 0 || key(m.positions[run[i - 1].1 as usize]) != p {
-                count += 1;
+        run.sort_unstable_by(|&(xa, a), &(xb, b)| {
+            xa.cmp(&xb)
+                .then_with(|| key(m.positions[a as usize]).cmp(&key(m.positions[b as usize])))
+                .then(a.cmp(&b))
+        });
+        for i in 1..run.len() {
+            let ((xa, a), (xv, v)) = (run[i - 1], run[i]);
+            if xa == xv && key(m.positions[a as usize]) == key(m.positions[v as usize]) {
+                first[v as usize] = first[a as usize];
             }
-            ids[v as usize] = count - 1;
         }
+    }
+    drop(order);
+    let mut ids = first;
+    let mut count = 0u32;
+    for v in 0..n {
+        let f = ids[v] as usize;
+        ids[v] = if f == v {
+            count += 1;
+            count - 1
+        } else {
+            // The first comes earlier, so its id is already given.
+            ids[f]
+        };
     }
     (ids, count as usize)
 }
@@ -86,6 +124,109 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
     x
 }
 
+/// For a closed mesh consistently oriented, its pieces: per position id, the least id of
+/// its connected piece, and whether it is on an edge; `None` for any other mesh.
+///
+/// Each polygon's directed edges, by position (an edge whose ends coincide, a pole of a UV
+/// sphere, is no edge), are bucketed by their lower end, one counting pass and one scatter,
+/// and each bucket holds its edges' higher ends with their directions. The mesh is closed
+/// and consistently oriented exactly when every bucket, sorted, comes in pairs, one edge
+/// each way: an edge met twice the same way puts two equal entries in one pair. For a
+/// 500k-triangle mesh's 1.5M edges this and the volumes take 15-18 ms, where sorting every
+/// edge, and the volumes, took 37.
+fn closed_pieces(m: &RenderMesh, id: &[u32], distinct: usize) -> Option<(Vec<u32>, Vec<bool>)> {
+    if distinct >= 1 << 31 {
+        return None;
+    }
+    // Each polygon's edges, the closing one first.
+    let edges = |f: &mut dyn FnMut(u32, u32)| {
+        for poly in &m.polygons {
+            let corners =
+                &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
+            let Some(&last) = corners.last() else {
+                continue;
+            };
+            let mut a = id[last as usize];
+            for &v in corners {
+                let b = id[v as usize];
+                if a != b {
+                    f(a, b);
+                }
+                a = b;
+            }
+        }
+    };
+    // `slot[lo]`: first the count of edges whose lower end is `lo`, then where its bucket
+    // starts, then, once filled, where it ends.
+    let mut slot = vec![0u32; distinct];
+    let mut total = 0u32;
+    edges(&mut |a, b| {
+        slot[a.min(b) as usize] += 1;
+        total += 1;
+    });
+    if total == 0 || total % 2 == 1 {
+        return None;
+    }
+    let mut at = 0;
+    for s in &mut slot {
+        (*s, at) = (at, at + *s);
+    }
+    let mut bucketed = vec![0u32; total as usize];
+    edges(&mut |a, b| {
+        let s = &mut slot[a.min(b) as usize];
+        bucketed[*s as usize] = a.max(b) << 1 | u32::from(a > b);
+        *s += 1;
+    });
+    let mut piece: Vec<u32> = (0..distinct as u32).collect();
+    let mut on_edge = vec![false; distinct];
+    let mut begin = 0;
+    for (lo, &end) in slot.iter().enumerate() {
+        let run = &mut bucketed[begin as usize..end as usize];
+        begin = end;
+        if run.is_empty() {
+            continue;
+        }
+        run.sort_unstable();
+        on_edge[lo] = true;
+        for pair in run.chunks(2) {
+            let [forward, back] = pair else {
+                return None;
+            };
+            if forward >> 1 != back >> 1 || forward & 1 != 0 || back & 1 != 1 {
+                return None;
+            }
+            let hi = forward >> 1;
+            on_edge[hi as usize] = true;
+            let (a, b) = (find(&mut piece, lo as u32), find(&mut piece, hi));
+            piece[a.max(b) as usize] = a.min(b);
+        }
+    }
+    // Every parent is below its child, so in increasing order each parent is already its
+    // piece's root.
+    for i in 0..distinct {
+        piece[i] = piece[piece[i] as usize];
+    }
+    Some((piece, on_edge))
+}
+
+/// Whether `m`, given [`position_ids`]' ids and count, is closed, consistently oriented,
+/// and every connected piece encloses a positive volume (the divergence theorem over its
+/// triangles): [`Topology::outward`], without the rest of [`analyse`].
+pub fn outward(m: &RenderMesh, id: &[u32], distinct: usize) -> bool {
+    closed_pieces(m, id, distinct).is_some_and(|pieces| positive(m, id, &pieces))
+}
+
+/// Whether every piece of a closed mesh encloses a positive volume.
+fn positive(m: &RenderMesh, id: &[u32], (piece, on_edge): &(Vec<u32>, Vec<bool>)) -> bool {
+    let mut volume = vec![0.0f64; piece.len()];
+    for t in &m.triangles {
+        let [a, b, c] = t.map(|v| m.positions[v as usize]);
+        volume[piece[id[t[0] as usize] as usize] as usize] += a.dot(b.cross(c));
+    }
+    // A position on no edge belongs to polygons without area, which show nothing.
+    (0..piece.len()).all(|i| piece[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
+}
+
 /// Analyses `m`'s polygons.
 pub fn analyse(m: &RenderMesh) -> Topology {
     if m.polygons.is_empty() {
@@ -96,60 +237,9 @@ pub fn analyse(m: &RenderMesh) -> Topology {
     for (p, &i) in m.positions.iter().zip(&id) {
         points[i as usize] = *p;
     }
-    // Directed edges of every polygon, by position; an edge whose ends coincide (a pole of a
-    // UV sphere) is no edge. Each is keyed by its undirected edge and its direction, so that
-    // after one sort the mesh is closed and consistently oriented exactly when the keys come
-    // in pairs, one edge each way, and no undirected edge comes twice. Ids take 31 bits.
-    let closed_candidate = distinct < 1 << 31;
-    let mut edges: Vec<u64> = Vec::with_capacity(if closed_candidate {
-        m.polygon_vertices.len()
-    } else {
-        0
-    });
-    for poly in m.polygons.iter().filter(|_| closed_candidate) {
-        let corners = &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
-        for i in 0..corners.len() {
-            let a = id[corners[i] as usize];
-            let b = id[corners[(i + 1) % corners.len()] as usize];
-            if a != b {
-                let (lo, hi) = (u64::from(a.min(b)), u64::from(a.max(b)));
-                edges.push(lo << 33 | hi << 1 | u64::from(a > b));
-            }
-        }
-    }
-    edges.sort_unstable();
-    let undirected = |e: u64| e >> 1;
-    let closed = !edges.is_empty()
-        && edges.len() % 2 == 0
-        && edges
-            .chunks_exact(2)
-            .all(|p| undirected(p[0]) == undirected(p[1]) && p[0] & 1 == 0 && p[1] & 1 == 1)
-        && edges
-            .chunks_exact(2)
-            .zip(edges.chunks_exact(2).skip(1))
-            .all(|(p, q)| undirected(p[0]) != undirected(q[0]));
-    // Outward: each connected piece's signed volume (the divergence theorem over its
-    // triangles) is positive.
-    let outward = closed && {
-        let mut parent: Vec<u32> = (0..distinct as u32).collect();
-        let mut on_edge = vec![false; distinct];
-        for p in edges.chunks_exact(2) {
-            let (a, b) = ((p[0] >> 33) as u32, (p[0] >> 1) as u32);
-            on_edge[a as usize] = true;
-            on_edge[b as usize] = true;
-            let (a, b) = (find(&mut parent, a), find(&mut parent, b));
-            parent[a.max(b) as usize] = a.min(b);
-        }
-        let mut volume = vec![0.0f64; distinct];
-        for t in &m.triangles {
-            let [a, b, c] = t.map(|v| m.positions[v as usize]);
-            let root = find(&mut parent, id[t[0] as usize]);
-            volume[root as usize] += a.dot(b.cross(c));
-        }
-        // A position on no edge belongs to polygons without area, which show nothing.
-        (0..distinct).all(|i| parent[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
-    };
-    drop(edges);
+    let pieces = closed_pieces(m, &id, distinct);
+    let closed = pieces.is_some();
+    let outward = pieces.is_some_and(|pieces| positive(m, &id, &pieces));
     let scale = points
         .iter()
         .fold(0.0f64, |s, p| s.max(p.abs().max_element()))
@@ -184,8 +274,10 @@ pub fn analyse(m: &RenderMesh) -> Topology {
 
 #[cfg(test)]
 mod tests {
+    use super::outward as outward_of;
     use super::*;
     use crate::scene::shapes::builtin;
+    use crate::scene::Mesh;
 
     fn of(name: &str, s: u32) -> Topology {
         let mesh = builtin(name, s).expect("a built-in shape");
@@ -352,5 +444,212 @@ mod tests {
                 planar: true
             }
         );
+    }
+
+    /// A small deterministic generator (SplitMix64).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            z ^ (z >> 31)
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+    }
+
+    /// `closed` and `outward` as the definitions read, through ordered maps: every
+    /// undirected edge by position met exactly once each way, and each piece (positions
+    /// joined by edges) of positive volume.
+    fn reference(m: &RenderMesh) -> (bool, bool) {
+        use std::collections::BTreeMap;
+        let mut id = BTreeMap::new();
+        let ids: Vec<usize> = m
+            .positions
+            .iter()
+            .map(|&p| {
+                let n = id.len();
+                *id.entry(key(p)).or_insert(n)
+            })
+            .collect();
+        let mut ways: BTreeMap<(usize, usize), [u32; 2]> = BTreeMap::new();
+        for poly in &m.polygons {
+            let c = &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
+            for i in 0..c.len() {
+                let (a, b) = (ids[c[i] as usize], ids[c[(i + 1) % c.len()] as usize]);
+                if a != b {
+                    ways.entry((a.min(b), a.max(b))).or_default()[usize::from(a > b)] += 1;
+                }
+            }
+        }
+        let closed = !ways.is_empty() && ways.values().all(|w| *w == [1, 1]);
+        if !closed {
+            return (false, false);
+        }
+        // Pieces by repeated relabelling to the least neighbour, until nothing changes.
+        let mut piece: Vec<usize> = (0..id.len()).collect();
+        loop {
+            let mut changed = false;
+            for &(a, b) in ways.keys() {
+                let low = piece[a].min(piece[b]);
+                for x in [a, b] {
+                    if piece[x] != low {
+                        piece[x] = low;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let mut volume = BTreeMap::new();
+        for t in &m.triangles {
+            let [a, b, c] = t.map(|v| m.positions[v as usize]);
+            *volume.entry(piece[ids[t[0] as usize]]).or_insert(0.0) += a.dot(b.cross(c));
+        }
+        let on_edge: std::collections::BTreeSet<usize> =
+            ways.keys().flat_map(|&(a, b)| [a, b]).collect();
+        let outward = on_edge
+            .iter()
+            .all(|&x| volume.get(&piece[x]).is_some_and(|&v: &f64| v > 0.0));
+        (closed, outward)
+    }
+
+    /// `mesh` with random damage: faces flipped, removed, doubled or collapsed, positions
+    /// split into equal copies or moved onto another, every face turned inwards, a second
+    /// piece.
+    fn damaged(rng: &mut Rng, mesh: &Mesh) -> Mesh {
+        let mut m = mesh.clone();
+        let polygons = |m: &Mesh| {
+            let mut at = 0;
+            m.arities
+                .iter()
+                .map(|&n| {
+                    at += n as usize;
+                    at - n as usize..at
+                })
+                .collect::<Vec<_>>()
+        };
+        for _ in 0..rng.below(3) {
+            let spans = polygons(&m);
+            let span = spans[rng.below(spans.len())].clone();
+            match rng.below(6) {
+                0 => m.corners[span].reverse(),
+                1 => {
+                    m.corners.drain(span.clone());
+                    m.arities
+                        .remove(spans.iter().position(|s| *s == span).unwrap());
+                }
+                2 => {
+                    let copy: Vec<_> = m.corners[span.clone()].to_vec();
+                    m.arities.push(copy.len() as u32);
+                    m.corners.extend(copy);
+                }
+                3 => {
+                    let c = m.corners[span.start];
+                    m.corners[span.start + 1] = c;
+                }
+                4 => {
+                    // An equal copy of a position, used by one corner: the same mesh.
+                    let c = rng.below(m.corners.len());
+                    m.positions.push(m.positions[m.corners[c][0] as usize]);
+                    m.corners[c][0] = m.positions.len() as u32 - 1;
+                }
+                _ => {
+                    let (a, b) = (rng.below(m.positions.len()), rng.below(m.positions.len()));
+                    m.positions[a] = m.positions[b];
+                }
+            }
+        }
+        if rng.below(6) == 0 {
+            // Wound inwards throughout.
+            for span in polygons(&m) {
+                m.corners[span].reverse();
+            }
+        }
+        if rng.below(4) == 0 {
+            // A second piece: the same shape moved away, wound either way.
+            let (n, offset) = (m.positions.len() as u32, DVec3::new(9.0, 0.0, 0.0));
+            let flip = rng.below(2) == 0;
+            let more: Vec<DVec3> = m.positions.iter().map(|&p| p + offset).collect();
+            m.positions.extend(more);
+            let spans = polygons(&m);
+            for span in spans {
+                let mut c: Vec<[u32; 2]> =
+                    m.corners[span].iter().map(|&[p, q]| [p + n, q]).collect();
+                if flip {
+                    c.reverse();
+                }
+                m.arities.push(c.len() as u32);
+                m.corners.extend(c);
+            }
+        }
+        m
+    }
+
+    #[test]
+    fn closed_and_outward_agree_with_the_definitions_on_damaged_meshes() {
+        let mut rng = Rng(12);
+        let shapes: Vec<Mesh> = [("sphere", 5), ("cube", 2), ("torus", 8), ("plane", 3)]
+            .iter()
+            .map(|&(name, s)| builtin(name, s).expect("a built-in shape"))
+            .collect();
+        let (mut closed, mut outward) = (0, 0);
+        for i in 0..600 {
+            let m = damaged(&mut rng, &shapes[i % shapes.len()])
+                .resolve(crate::scene::NormalSource::Average);
+            let want = reference(&m);
+            let (id, n) = position_ids(&m);
+            let t = analyse(&m);
+            assert_eq!((t.closed, t.outward), want, "case {i}");
+            assert_eq!(outward_of(&m, &id, n), want.1, "case {i}");
+            closed += usize::from(want.0);
+            outward += usize::from(want.1);
+        }
+        // Both answers come up often enough to mean something.
+        assert!(
+            closed > 150 && closed - outward > 50 && outward > 100,
+            "{closed} {outward}"
+        );
+    }
+
+    #[test]
+    fn crowded_positions_share_ids_exactly_where_equal() {
+        // Many vertices on few positions fill buckets far beyond one a bucket.
+        let mut rng = Rng(3);
+        let few: Vec<DVec3> = (0..7)
+            .map(|i| DVec3::new(f64::from(i), -0.0, 1.0))
+            .collect();
+        let mesh = RenderMesh {
+            positions: (0..5000)
+                .map(|i| {
+                    if i % 3 == 0 {
+                        DVec3::splat(i as f64)
+                    } else {
+                        few[rng.below(7)]
+                    }
+                })
+                .collect(),
+            ..RenderMesh::default()
+        };
+        let (ids, count) = position_ids(&mesh);
+        let mut seen = std::collections::BTreeMap::new();
+        for (v, &p) in mesh.positions.iter().enumerate() {
+            let first = *seen.entry(key(p)).or_insert(ids[v]);
+            assert_eq!(ids[v], first, "vertex {v}");
+        }
+        assert_eq!(count, seen.len());
+        // Ids come in order of first use.
+        let mut next = 0;
+        for &id in &ids {
+            assert!(id <= next);
+            next = next.max(id + 1);
+        }
     }
 }
