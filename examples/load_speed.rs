@@ -1,6 +1,7 @@
 //! How fast a mesh file loads, against the floor of copying its bytes: reads the file into
 //! memory and copies it (the floor), parses it as PLY or OBJ (the reader alone), and loads
-//! it as a scene's mesh (parse, check and resolve into triangles: the report's `load`).
+//! it as a scene's mesh (parse, check and resolve into triangles), in f64 and in f32 (the
+//! report's `load` in `sheen render`, where only the GPU reads the mesh).
 //! Each figure is the best of five runs, with the file in the page cache.
 //!
 //! `cargo run --release --example load_speed MESH.ply`
@@ -55,6 +56,11 @@ fn main() -> Result<(), sheen::Error> {
         std::hint::black_box(scene.load_meshes()?);
         Ok(())
     })?;
+    // As `sheen render` loads for the GPU: positions and normals stored in f32.
+    let drawn = best(|| {
+        std::hint::black_box(scene.load_meshes_as::<glam::Vec3>()?);
+        Ok(())
+    })?;
     let mb = bytes as f64 / 1e6;
     println!("{arg}: {mb:.1} MB, {triangles} triangles");
     println!(
@@ -66,5 +72,6 @@ fn main() -> Result<(), sheen::Error> {
         mb / parse * 1e3
     );
     println!("  load (parse, resolve): {load:8.1} ms");
+    println!("  the same, f32 meshes:  {drawn:8.1} ms");
     Ok(())
 }

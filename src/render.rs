@@ -199,7 +199,10 @@ impl Renderer {
         }
         let t = Instant::now();
         let sized = sized(options, scene);
-        let (engine, prepared) = load_beside(&sized, options.shading, || open_engine(options));
+        let (engine, prepared) =
+            load_beside(&sized, options.shading, options.backend.reader(), || {
+                open_engine(options)
+            });
         let prepared = prepared?;
         let (engine, setup_ms) = engine?;
         Ok(Renderer {
@@ -258,7 +261,7 @@ impl Renderer {
             .take();
         match preloaded {
             Some((s, p)) if s == *scene => Ok(p),
-            _ => load(scene, self.options.shading),
+            _ => load(scene, self.options.shading, self.backend().reader()),
         }
     }
 
@@ -393,7 +396,7 @@ impl Renderer {
                         cull: !self.options.no_cull,
                     },
                 )?;
-                // The GPU scene holds all it needs: the f64 meshes would lie beneath every
+                // The GPU scene holds all it needs: the meshes would lie beneath every
                 // frame's storage.
                 p.release_meshes();
                 timings.pipelines = gpu_scene.timings.pipelines;
@@ -454,6 +457,7 @@ fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
 pub(crate) fn load_beside<T: Send>(
     scene: &Scene,
     shading: Option<Shading>,
+    reader: Reader,
     open: impl FnOnce() -> T + Send,
 ) -> (T, Result<Prepared>) {
     let open = std::sync::Mutex::new(Some(open));
@@ -467,7 +471,7 @@ pub(crate) fn load_beside<T: Send>(
         let opening = std::thread::Builder::new()
             .name("sheen-open".into())
             .spawn_scoped(s, run_open);
-        let prepared = load(scene, shading);
+        let prepared = load(scene, shading, reader);
         let opened = match opening {
             Ok(h) => h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)),
             // No thread to be had: open after loading instead.
@@ -485,10 +489,32 @@ pub(crate) fn load_beside<T: Send>(
 /// trim threshold ([`gpu::host::adopt_heap_policy`]) would otherwise hold it resident
 /// beneath the first frame's storage, which lavapipe takes from its own threads' heaps (28
 /// MiB of a 500k-triangle sphere's 272 MiB peak, 33 of a 500k-triangle OBJ's 289).
-fn load(scene: &Scene, shading: Option<Shading>) -> Result<Prepared> {
-    let prepared = Prepared::new(scene, shading);
+fn load(scene: &Scene, shading: Option<Shading>, reader: Reader) -> Result<Prepared> {
+    let prepared = match reader {
+        Reader::Gpu => Prepared::drawn(scene, shading),
+        Reader::Any => Prepared::new(scene, shading),
+    };
     gpu::host::release_freed_heap();
     prepared
+}
+
+/// Who reads a scene's meshes once they are loaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Reader {
+    /// The GPU alone: meshes in f32 ([`Prepared::drawn`]).
+    Gpu,
+    /// The CPU reference too: meshes in f64.
+    Any,
+}
+
+impl Backend {
+    /// Who reads the meshes this backend renders.
+    fn reader(self) -> Reader {
+        match self {
+            Backend::Gpu => Reader::Gpu,
+            Backend::Cpu | Backend::Analytic => Reader::Any,
+        }
+    }
 }
 
 /// `scene` with the size overrides of `options` applied.

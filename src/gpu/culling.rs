@@ -32,8 +32,8 @@ use super::context::Device;
 use super::features::ResourceInfo;
 use super::geometry::{fan, Draw};
 use crate::scene::topology;
-use crate::scene::CameraFrame;
-use crate::shading::{Prepared, PreparedObject};
+use crate::scene::{CameraFrame, Point, RenderMesh};
+use crate::shading::{DrawnMesh, Prepared, PreparedObject};
 use crate::{Error, Result};
 use ash::vk;
 use glam::{DMat4, DVec2, DVec3, Vec3};
@@ -80,12 +80,16 @@ struct Solid {
 }
 
 impl Solid {
-    /// `o`'s solid, given [`topology::position_ids`]' ids and count for its mesh.
-    fn of(o: &PreparedObject, mesh_ids: Vec<u32>, count: usize) -> Self {
-        let m = &o.mesh;
+    /// `o`'s solid, drawn from `m`, given [`topology::position_ids`]' ids and count for it.
+    fn of<P: Point>(
+        o: &PreparedObject,
+        m: &RenderMesh<P>,
+        mesh_ids: Vec<u32>,
+        count: usize,
+    ) -> Self {
         let mut positions = vec![Vec3::ZERO; count];
         for (p, &id) in m.positions.iter().zip(&mesh_ids) {
-            positions[id as usize] = p.as_vec3();
+            positions[id as usize] = Vec3::from_array(p.to_f32());
         }
         let (ids, corners) = if o.shading == crate::scene::Shading::Flat {
             let ids = m
@@ -117,10 +121,17 @@ impl Shape {
     /// construction (the torus once its tube has three sides); the plane and meshes from
     /// files are analysed.
     pub fn of(o: &PreparedObject) -> Self {
-        let m = &o.mesh;
+        match o.drawn_mesh() {
+            DrawnMesh::F64(m) => Self::drawn_from(o, m),
+            DrawnMesh::F32(m) => Self::drawn_from(o, m),
+        }
+    }
+
+    /// [`Shape::of`] `o`, drawn from `m`.
+    fn drawn_from<P: Point>(o: &PreparedObject, m: &RenderMesh<P>) -> Self {
         let (min, max) = m.positions.iter().fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            |(lo, hi), p| (lo.min(p.to_f64()), hi.max(p.to_f64())),
         );
         let unchecked = !matches!(o.mesh_name.as_str(), "sphere" | "cube" | "plane" | "torus")
             && m.triangles.len() > CHECKED_TRIANGLES;
@@ -136,7 +147,7 @@ impl Shape {
         };
         Shape {
             unchecked,
-            solid: solid.map(|(id, count)| Solid::of(o, id, count)),
+            solid: solid.map(|(id, count)| Solid::of(o, m, id, count)),
             min,
             max,
         }

@@ -5,11 +5,10 @@ use super::buffer::Buffer;
 use super::commands::OneShots;
 use super::context::Device;
 use super::layout::{FlatVertex, SmoothVertex};
-use crate::scene::{Interpolation, Shading};
-use crate::shading::{Prepared, PreparedObject};
+use crate::scene::{Interpolation, Point, RenderMesh, Shading};
+use crate::shading::{DrawnMesh, Prepared, PreparedObject};
 use crate::Result;
 use ash::vk;
-use glam::DVec3;
 use gpu_allocator::MemoryLocation;
 use std::sync::Arc;
 
@@ -125,8 +124,67 @@ pub(crate) fn fan(first: u32, len: u32) -> impl Iterator<Item = [u32; 3]> {
     (1..len.saturating_sub(1)).map(move |k| [first, first + k, first + k + 1])
 }
 
-fn f3(v: DVec3) -> [f32; 3] {
-    [v.x as f32, v.y as f32, v.z as f32]
+/// How many vertices each layout takes for `m`, and its triangles.
+fn counts<P: Point>(m: &RenderMesh<P>) -> (usize, usize, usize) {
+    (
+        m.positions.len(),
+        m.polygon_vertices.len(),
+        m.triangles.len(),
+    )
+}
+
+/// Writes `m`'s vertices and indices for `shading` into `out` at `at` (smooth vertices and
+/// indices, flat vertices and indices), and moves `at` past them.
+fn fill_object<P: Point>(
+    m: &RenderMesh<P>,
+    shading: Shading,
+    out: &mut Out<'_>,
+    at: &mut [usize; 4],
+) {
+    if m.triangles.is_empty() {
+        return;
+    }
+    let [sv, si, fv, fi] = at;
+    match shading {
+        Shading::Flat => {
+            // Each polygon gets its own corners, all carrying its centroid and normal.
+            let mut local = 0u32;
+            for poly in &m.polygons {
+                let corners =
+                    &m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize];
+                let centroid = m.centroid(poly).as_vec3().to_array();
+                let normal = poly.normal.to_f32();
+                for (&v, dst) in corners.iter().zip(&mut out.flat[*fv..]) {
+                    *dst = FlatVertex {
+                        position: m.positions[v as usize].to_f32(),
+                        centroid,
+                        normal,
+                    };
+                }
+                *fv += corners.len();
+                for t in fan(local, poly.len) {
+                    out.flat_indices[*fi..*fi + 3].copy_from_slice(&t);
+                    *fi += 3;
+                }
+                local += poly.len;
+            }
+        }
+        Shading::Gouraud | Shading::Phong => {
+            let vertices = m.positions.iter().zip(&m.normals);
+            for ((pp, n), dst) in vertices.zip(&mut out.smooth[*sv..]) {
+                *dst = SmoothVertex {
+                    position: pp.to_f32(),
+                    normal: n.to_f32(),
+                };
+            }
+            *sv += m.positions.len();
+            let indices = out.smooth_indices[*si..].chunks_exact_mut(3);
+            for (t, dst) in m.triangles.iter().zip(indices) {
+                dst.copy_from_slice(t);
+            }
+            *si += 3 * m.triangles.len();
+        }
+    }
 }
 
 impl<'p> Geometry<'p> {
@@ -140,8 +198,11 @@ impl<'p> Geometry<'p> {
             draws: Vec::new(),
         };
         for (i, o) in p.objects.iter().enumerate() {
-            let m = &o.mesh;
-            if m.triangles.is_empty() {
+            let (positions, corners, triangles) = match o.drawn_mesh() {
+                DrawnMesh::F64(m) => counts(m),
+                DrawnMesh::F32(m) => counts(m),
+            };
+            if triangles == 0 {
                 continue;
             }
             // Three indices per triangle in both layouts: each polygon fans into as many
@@ -149,14 +210,14 @@ impl<'p> Geometry<'p> {
             match o.shading {
                 Shading::Flat => {
                     let (base, first) = (g.flat as i32, g.flat_indices as u32);
-                    g.flat += m.polygon_vertices.len();
-                    g.flat_indices += 3 * m.triangles.len();
+                    g.flat += corners;
+                    g.flat_indices += 3 * triangles;
                     g.push_parts(i, o, Interpolation::Perspective, first, base);
                 }
                 Shading::Gouraud | Shading::Phong => {
                     let (base, first) = (g.smooth as i32, g.smooth_indices as u32);
-                    g.smooth += m.positions.len();
-                    g.smooth_indices += 3 * m.triangles.len();
+                    g.smooth += positions;
+                    g.smooth_indices += 3 * triangles;
                     g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
@@ -166,55 +227,16 @@ impl<'p> Geometry<'p> {
 
     /// Writes every object's vertices and indices into `out`, in the order and at the
     /// offsets [`Geometry::build`] counted.
-    fn fill(&self, out: Out<'_>) {
-        let (mut sv, mut si, mut fv, mut fi) = (0, 0, 0, 0);
+    fn fill(&self, mut out: Out<'_>) {
+        let mut at = [0usize; 4];
         for o in &self.prepared.objects {
-            let m = &o.mesh;
-            if m.triangles.is_empty() {
-                continue;
-            }
-            match o.shading {
-                Shading::Flat => {
-                    // Each polygon gets its own corners, all carrying its centroid and normal.
-                    let mut local = 0u32;
-                    for poly in &m.polygons {
-                        let corners = &m.polygon_vertices
-                            [poly.first as usize..(poly.first + poly.len) as usize];
-                        let (centroid, normal) = (f3(m.centroid(poly)), f3(poly.normal));
-                        for (&v, dst) in corners.iter().zip(&mut out.flat[fv..]) {
-                            *dst = FlatVertex {
-                                position: f3(m.positions[v as usize]),
-                                centroid,
-                                normal,
-                            };
-                        }
-                        fv += corners.len();
-                        for t in fan(local, poly.len) {
-                            out.flat_indices[fi..fi + 3].copy_from_slice(&t);
-                            fi += 3;
-                        }
-                        local += poly.len;
-                    }
-                }
-                Shading::Gouraud | Shading::Phong => {
-                    let vertices = m.positions.iter().zip(&m.normals);
-                    for ((pp, n), dst) in vertices.zip(&mut out.smooth[sv..]) {
-                        *dst = SmoothVertex {
-                            position: f3(*pp),
-                            normal: f3(*n),
-                        };
-                    }
-                    sv += m.positions.len();
-                    let indices = out.smooth_indices[si..].chunks_exact_mut(3);
-                    for (t, dst) in m.triangles.iter().zip(indices) {
-                        dst.copy_from_slice(t);
-                    }
-                    si += 3 * m.triangles.len();
-                }
+            match o.drawn_mesh() {
+                DrawnMesh::F64(m) => fill_object(m, o.shading, &mut out, &mut at),
+                DrawnMesh::F32(m) => fill_object(m, o.shading, &mut out, &mut at),
             }
         }
         debug_assert_eq!(
-            [sv, si, fv, fi],
+            at,
             [
                 self.smooth,
                 self.smooth_indices,

@@ -10,7 +10,7 @@
 use super::mtl::FileMaterial;
 use super::{shapes, Materials, Normals, Object, Scene};
 use crate::{Error, Result};
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -65,33 +65,71 @@ pub enum NormalSource {
     Average,
 }
 
+/// What a resolved mesh stores its positions and normals in: f64 ([`DVec3`]) for the CPU
+/// reference, f32 ([`Vec3`]) where only the GPU reads them. Every value is computed in f64
+/// from the parsed mesh either way and stored once, so an f32 mesh holds exactly what the
+/// GPU was given from an f64 one, rounded where the f64 one was rounded on upload.
+pub trait Point: Copy + Default + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+    /// `v` as stored (rounded to nearest for f32).
+    fn from_f64(v: DVec3) -> Self;
+    /// The stored value, exactly.
+    fn to_f64(self) -> DVec3;
+    /// The value as the GPU reads it.
+    fn to_f32(self) -> [f32; 3];
+}
+
+impl Point for DVec3 {
+    fn from_f64(v: DVec3) -> Self {
+        v
+    }
+    fn to_f64(self) -> DVec3 {
+        self
+    }
+    fn to_f32(self) -> [f32; 3] {
+        self.as_vec3().to_array()
+    }
+}
+
+impl Point for Vec3 {
+    fn from_f64(v: DVec3) -> Self {
+        v.as_vec3()
+    }
+    fn to_f64(self) -> DVec3 {
+        self.as_dvec3()
+    }
+    fn to_f32(self) -> [f32; 3] {
+        self.to_array()
+    }
+}
+
 /// One polygon of a resolved mesh. Its centroid is computed where it is needed
 /// ([`RenderMesh::centroid`]): kept here it was 24 of the polygon's 56 bytes, 120 MiB of a
 /// 10M-triangle mesh's resolution.
 #[derive(Clone, Copy, Debug)]
-pub struct Polygon {
+pub struct Polygon<P = DVec3> {
     /// Geometric unit normal (Newell's method; counter-clockwise is the front); zero for a
     /// polygon without area.
-    pub normal: DVec3,
+    pub normal: P,
     /// First corner in [`RenderMesh::polygon_vertices`].
     pub first: u32,
     /// Number of corners.
     pub len: u32,
 }
 
-/// Triangles ready to draw, with one normal per vertex.
+/// Triangles ready to draw, with one normal per vertex, in f64 unless `P` says otherwise
+/// ([`Point`]).
 #[derive(Clone, Debug, Default)]
-pub struct RenderMesh {
+pub struct RenderMesh<P = DVec3> {
     /// Vertex positions, object space.
-    pub positions: Vec<DVec3>,
+    pub positions: Vec<P>,
     /// Unit vertex normals, object space.
-    pub normals: Vec<DVec3>,
+    pub normals: Vec<P>,
     /// Triangles as vertex indices, fanned from each polygon's first corner.
     pub triangles: Vec<[u32; 3]>,
     /// The polygon each triangle belongs to.
     pub triangle_polygon: Vec<u32>,
     /// Whole polygons, for flat shading.
-    pub polygons: Vec<Polygon>,
+    pub polygons: Vec<Polygon<P>>,
     /// Vertex indices of every polygon's corners, in order.
     pub polygon_vertices: Vec<u32>,
     /// The file materials of [`RenderMesh::runs`].
@@ -165,6 +203,46 @@ impl Hasher for IndexHasher {
     }
 }
 
+/// The seed's rule for vertex normals: the normalised sum of the unit normals of all
+/// polygons sharing a vertex. Where that sum vanishes (polygons facing opposite ways
+/// cancel), the vertex takes the normal of the first polygon that has one, so it still
+/// faces somewhere; that fallback is kept as a polygon index.
+struct Average {
+    /// Per position, the sum of its polygons' f64 normals, in polygon order.
+    sum: Vec<DVec3>,
+    /// Per position, the first polygon with a normal (`u32::MAX`: none).
+    first: Vec<u32>,
+}
+
+impl Average {
+    /// Adds polygon `p`'s f64 `normal` to its corners' positions.
+    fn add(&mut self, p: u32, normal: DVec3, corners: &[[u32; 2]]) {
+        for c in corners {
+            let i = c[0] as usize;
+            self.sum[i] += normal;
+            if self.first[i] == u32::MAX && normal != DVec3::ZERO {
+                self.first[i] = p;
+            }
+        }
+    }
+
+    /// The vertex normals, per position, in f64; the sums are normalised in place.
+    fn normals<P: Point>(self, polygons: &[Polygon<P>]) -> Vec<DVec3> {
+        let Average { mut sum, first } = self;
+        for (s, &f) in sum.iter_mut().zip(&first) {
+            *s = if s.length() > 1e-9 {
+                s.normalize()
+            } else if f == u32::MAX {
+                DVec3::ZERO
+            } else {
+                // Stored as the polygon's was: the same value again.
+                polygons[f as usize].normal.to_f64()
+            };
+        }
+        sum
+    }
+}
+
 impl Mesh {
     /// Number of polygons.
     pub fn polygon_count(&self) -> usize {
@@ -177,16 +255,25 @@ impl Mesh {
         newell(points.len(), |i| points[i])
     }
 
-    /// Chooses vertex normals (`source` or `average`) and fans polygons into triangles.
+    /// Chooses vertex normals (`source` or `average`) and fans polygons into triangles, in
+    /// f64.
+    pub fn resolve(&self, normals: NormalSource) -> RenderMesh {
+        self.resolve_as(normals)
+    }
+
+    /// [`Mesh::resolve`], storing positions and normals as `P`: every value is computed in
+    /// f64 and then stored, so the f32 resolution is the f64 one rounded.
     ///
-    /// Polygons (centroid, normal) come first, since the average rule needs every normal,
+    /// Polygons (normal, corners) come first, since the average rule needs every normal,
     /// and are the only per-polygon table: no corner offsets or normals beside them, which
     /// with the average's tables were a third of the peak resolving a 10M-triangle mesh.
-    pub fn resolve(&self, normals: NormalSource) -> RenderMesh {
+    /// The average sums the f64 normals as they are found, so a rounded table never feeds
+    /// it, in one pass over the corners with the polygons.
+    pub fn resolve_as<P: Point>(&self, normals: NormalSource) -> RenderMesh<P> {
         // Every output sized up front: grown by doubling, each vector was copied as it
         // went and its old storage freed, which the kept heap held resident.
         let triangles: usize = self.arities.iter().map(|&n| n.max(2) as usize - 2).sum();
-        let mut out = RenderMesh {
+        let mut out = RenderMesh::<P> {
             positions: Vec::with_capacity(self.positions.len()),
             normals: Vec::with_capacity(self.positions.len()),
             triangles: Vec::with_capacity(triangles),
@@ -195,21 +282,28 @@ impl Mesh {
             polygon_vertices: Vec::with_capacity(self.corners.len()),
             ..RenderMesh::default()
         };
+        // The average rule's sums and first normals, gathered as each polygon's normal is
+        // found, in f64 whatever the polygons keep.
+        let mut average = (normals == NormalSource::Average).then(|| Average {
+            sum: vec![DVec3::ZERO; self.positions.len()],
+            first: vec![u32::MAX; self.positions.len()],
+        });
         let mut at = 0usize;
-        for &n in &self.arities {
+        for (p, &n) in self.arities.iter().enumerate() {
             let corners = &self.corners[at..at + n as usize];
+            let normal = newell(corners.len(), |i| self.positions[corners[i][0] as usize]);
             out.polygons.push(Polygon {
-                normal: newell(corners.len(), |i| self.positions[corners[i][0] as usize]),
+                normal: P::from_f64(normal),
                 // Each polygon's corners follow the ones before it.
                 first: at as u32,
                 len: n,
             });
+            if let Some(a) = &mut average {
+                a.add(p as u32, normal, corners);
+            }
             at += n as usize;
         }
-        let averaged = match normals {
-            NormalSource::Average => Some(self.average_normals(&out.polygons)),
-            NormalSource::Source => None,
-        };
+        let averaged = average.map(|a| a.normals(&out.polygons));
         let mut vertex_of = VertexTable::new(self.positions.len());
         let mut groups = self.groups.iter().peekable();
         let mut at = 0usize;
@@ -223,7 +317,7 @@ impl Mesh {
                 });
             }
             let first = out.polygon_vertices.len();
-            let polygon_normal = out.polygons[p].normal;
+            let polygon_normal = out.polygons[p].normal.to_f64();
             for corner in &self.corners[at..at + n as usize] {
                 let key = match normals {
                     NormalSource::Average => [corner[0], NO_NORMAL],
@@ -237,8 +331,8 @@ impl Mesh {
                             .try_normalize()
                             .unwrap_or(polygon_normal),
                     };
-                    out.positions.push(pos);
-                    out.normals.push(nrm);
+                    out.positions.push(P::from_f64(pos));
+                    out.normals.push(P::from_f64(nrm));
                     (out.positions.len() - 1) as u32
                 });
                 out.polygon_vertices.push(v);
@@ -255,49 +349,20 @@ impl Mesh {
         out
     }
 
-    /// The seed's rule: the normalised sum of the unit normals of all polygons sharing a
-    /// vertex. Where that sum vanishes (polygons facing opposite ways cancel), the vertex
-    /// takes the normal of the first polygon that has one, so it still faces somewhere.
-    /// The sums are normalised in place, and the fallback is kept as a polygon index.
-    fn average_normals(&self, polygons: &[Polygon]) -> Vec<DVec3> {
-        let mut sum = vec![DVec3::ZERO; self.positions.len()];
-        let mut first = vec![u32::MAX; self.positions.len()];
-        let mut at = 0usize;
-        for (p, (&n, poly)) in self.arities.iter().zip(polygons).enumerate() {
-            for c in &self.corners[at..at + n as usize] {
-                let i = c[0] as usize;
-                sum[i] += poly.normal;
-                if first[i] == u32::MAX && poly.normal != DVec3::ZERO {
-                    first[i] = p as u32;
-                }
-            }
-            at += n as usize;
-        }
-        for (s, &f) in sum.iter_mut().zip(&first) {
-            *s = if s.length() > 1e-9 {
-                s.normalize()
-            } else if f == u32::MAX {
-                DVec3::ZERO
-            } else {
-                polygons[f as usize].normal
-            };
-        }
-        sum
-    }
-
     /// Whether every corner has a source normal.
     pub fn has_normals(&self) -> bool {
         !self.corners.is_empty() && self.corners.iter().all(|c| c[1] != NO_NORMAL)
     }
 }
 
-impl RenderMesh {
-    /// The mean of `p`'s corner positions, object space, summed in corner order.
-    pub fn centroid(&self, p: &Polygon) -> DVec3 {
+impl<P: Point> RenderMesh<P> {
+    /// The mean of `p`'s corner positions as stored, object space, summed in f64 in corner
+    /// order.
+    pub fn centroid(&self, p: &Polygon<P>) -> DVec3 {
         let corners = &self.polygon_vertices[p.first as usize..(p.first + p.len) as usize];
         let sum = corners
             .iter()
-            .fold(DVec3::ZERO, |s, &v| s + self.positions[v as usize]);
+            .fold(DVec3::ZERO, |s, &v| s + self.positions[v as usize].to_f64());
         sum / f64::from(p.len)
     }
 
@@ -331,9 +396,9 @@ impl RenderMesh {
 
 /// A loaded object mesh and what loading it found.
 #[derive(Clone, Debug, Default)]
-pub struct LoadedMesh {
+pub struct LoadedMesh<P = DVec3> {
     /// The resolved mesh.
-    pub mesh: RenderMesh,
+    pub mesh: RenderMesh<P>,
     /// Things let through that the user should hear of: one line each.
     pub warnings: Vec<String>,
     /// What was changed or ignored (clamped values, MTL keys outside the model), for
@@ -359,8 +424,13 @@ fn format_of(mesh: &str) -> Option<Format> {
     }
 }
 
-/// Loads or tessellates object `index` of `scene`, resolves its normals and its materials.
-pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<LoadedMesh> {
+/// Loads or tessellates object `index` of `scene`, resolves its normals and its materials,
+/// storing positions and normals as `P`.
+pub fn load_object_mesh<P: Point>(
+    scene: &Scene,
+    index: usize,
+    object: &Object,
+) -> Result<LoadedMesh<P>> {
     let key = |k: &str| format!("object[{index}].{k}");
     let mut loaded = super::obj::Loaded::default();
     let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
@@ -457,7 +527,7 @@ pub fn load_object_mesh(scene: &Scene, index: usize, object: &Object) -> Result<
         Normals::Average => NormalSource::Average,
     };
     Ok(LoadedMesh {
-        mesh: mesh.resolve(source),
+        mesh: mesh.resolve_as(source),
         warnings,
         notes,
     })
@@ -542,5 +612,43 @@ mod tests {
             Mesh::newell_normal(&[DVec3::ZERO, DVec3::X, DVec3::X * 2.0]),
             DVec3::ZERO
         );
+    }
+
+    #[test]
+    fn an_f32_resolution_is_the_f64_one_rounded() {
+        use glam::Vec3;
+        let cancelling = Mesh {
+            positions: vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(0.1, 0.7, 1e-9)],
+            corners: [0, 1, 2, 0, 2, 1, 1, 3, 2, 3, 3, 3]
+                .iter()
+                .map(|&p| [p, NO_NORMAL])
+                .collect(),
+            arities: vec![3, 3, 3, 3],
+            ..Mesh::default()
+        };
+        let mut meshes = vec![quad_pair(), cancelling];
+        for (name, s) in [("sphere", 7), ("cube", 3), ("torus", 9), ("plane", 2)] {
+            meshes.push(crate::scene::shapes::builtin(name, s).expect("a built-in shape"));
+        }
+        for (i, m) in meshes.iter().enumerate() {
+            for source in [NormalSource::Average, NormalSource::Source] {
+                if source == NormalSource::Source && !m.has_normals() {
+                    continue;
+                }
+                let exact = m.resolve(source);
+                let drawn: RenderMesh<Vec3> = m.resolve_as(source);
+                let round = |v: &[DVec3]| v.iter().map(|p| p.as_vec3()).collect::<Vec<_>>();
+                let case = format!("mesh {i}, {source:?}");
+                assert_eq!(drawn.positions, round(&exact.positions), "{case}");
+                assert_eq!(drawn.normals, round(&exact.normals), "{case}");
+                let normals = |p: &[Polygon<Vec3>]| p.iter().map(|p| p.normal).collect::<Vec<_>>();
+                let exact_normals: Vec<DVec3> = exact.polygons.iter().map(|p| p.normal).collect();
+                assert_eq!(normals(&drawn.polygons), round(&exact_normals), "{case}");
+                assert_eq!(drawn.triangles, exact.triangles, "{case}");
+                assert_eq!(drawn.triangle_polygon, exact.triangle_polygon, "{case}");
+                assert_eq!(drawn.polygon_vertices, exact.polygon_vertices, "{case}");
+                assert_eq!(drawn.runs, exact.runs, "{case}");
+            }
+        }
     }
 }

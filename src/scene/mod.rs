@@ -24,7 +24,9 @@ mod validate;
 pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, Projection};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
-pub use mesh::{FaceGroup, LoadedMesh, MaterialRun, Mesh, NormalSource, Polygon, RenderMesh};
+pub use mesh::{
+    FaceGroup, LoadedMesh, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh,
+};
 pub use mtl::{parse as parse_mtl, FileMaterial, Illum};
 pub use obj::parse as parse_obj;
 pub use ply::parse as parse_ply;
@@ -487,6 +489,12 @@ impl Scene {
     /// Loads (or tessellates) every object's mesh, in scene order, with what loading each
     /// found (warnings, notes).
     pub fn load_meshes(&self) -> crate::Result<Vec<LoadedMesh>> {
+        self.load_meshes_as()
+    }
+
+    /// [`Scene::load_meshes`], storing positions and normals as `P` (f32 for a renderer that
+    /// reads nothing else: [`mesh::Point`]).
+    pub fn load_meshes_as<P: Point>(&self) -> crate::Result<Vec<LoadedMesh<P>>> {
         self.objects
             .iter()
             .enumerate()

@@ -8,7 +8,7 @@
 //! mesh file chooses its coordinates, and however it chooses them, a crowded bucket costs
 //! no more than one sort of its own length.
 
-use super::mesh::RenderMesh;
+use super::mesh::{Point, RenderMesh};
 use glam::DVec3;
 
 /// What [`analyse`] found.
@@ -29,8 +29,9 @@ pub struct Topology {
 /// O(polygons x vertices) test); they are treated as not convex.
 const CONVEXITY_WORK: u64 = 50_000_000;
 
-/// The key of a position: its bits, with -0.0 folded into 0.0.
-fn key(p: DVec3) -> [u64; 3] {
+/// The key of a position: its bits in f64 (exact for f32), with -0.0 folded into 0.0.
+fn key(p: impl Point) -> [u64; 3] {
+    let p = p.to_f64();
     [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
 }
 
@@ -54,11 +55,13 @@ fn mix(k: [u64; 3]) -> u64 {
 /// equally, so each lands in one bucket, and however a mesh file chooses its coordinates, a
 /// crowded bucket costs one comparison sort of its own length. At 250k vertices this takes
 /// 5-7 ms, where sorting every vertex by its mix took 7-9.
-pub fn position_ids(m: &RenderMesh) -> (Vec<u32>, usize) {
+pub fn position_ids<P: Point>(m: &RenderMesh<P>) -> (Vec<u32>, usize) {
     let n = m.positions.len();
     let mixes: Vec<u64> = m.positions.iter().map(|&p| mix(key(p))).collect();
     // About two vertices a bucket, and at most 4M buckets (16 MiB of counts).
-    let bits = (usize::BITS - n.leading_zeros()).saturating_sub(1).clamp(1, 22);
+    let bits = (usize::BITS - n.leading_zeros())
+        .saturating_sub(1)
+        .clamp(1, 22);
     let bucket = |x: u64| (x >> (64 - bits)) as usize;
     let mut slot = vec![0u32; 1 << bits];
     for &x in &mixes {
@@ -134,7 +137,11 @@ fn find(parent: &mut [u32], mut x: u32) -> u32 {
 /// each way: an edge met twice the same way puts two equal entries in one pair. For a
 /// 500k-triangle mesh's 1.5M edges this and the volumes take 15-18 ms, where sorting every
 /// edge, and the volumes, took 37.
-fn closed_pieces(m: &RenderMesh, id: &[u32], distinct: usize) -> Option<(Vec<u32>, Vec<bool>)> {
+fn closed_pieces<P: Point>(
+    m: &RenderMesh<P>,
+    id: &[u32],
+    distinct: usize,
+) -> Option<(Vec<u32>, Vec<bool>)> {
     if distinct >= 1 << 31 {
         return None;
     }
@@ -212,15 +219,19 @@ fn closed_pieces(m: &RenderMesh, id: &[u32], distinct: usize) -> Option<(Vec<u32
 /// Whether `m`, given [`position_ids`]' ids and count, is closed, consistently oriented,
 /// and every connected piece encloses a positive volume (the divergence theorem over its
 /// triangles): [`Topology::outward`], without the rest of [`analyse`].
-pub fn outward(m: &RenderMesh, id: &[u32], distinct: usize) -> bool {
+pub fn outward<P: Point>(m: &RenderMesh<P>, id: &[u32], distinct: usize) -> bool {
     closed_pieces(m, id, distinct).is_some_and(|pieces| positive(m, id, &pieces))
 }
 
 /// Whether every piece of a closed mesh encloses a positive volume.
-fn positive(m: &RenderMesh, id: &[u32], (piece, on_edge): &(Vec<u32>, Vec<bool>)) -> bool {
+fn positive<P: Point>(
+    m: &RenderMesh<P>,
+    id: &[u32],
+    (piece, on_edge): &(Vec<u32>, Vec<bool>),
+) -> bool {
     let mut volume = vec![0.0f64; piece.len()];
     for t in &m.triangles {
-        let [a, b, c] = t.map(|v| m.positions[v as usize]);
+        let [a, b, c] = t.map(|v| m.positions[v as usize].to_f64());
         volume[piece[id[t[0] as usize] as usize] as usize] += a.dot(b.cross(c));
     }
     // A position on no edge belongs to polygons without area, which show nothing.

@@ -2,7 +2,9 @@
 //!
 //! [`Prepared`] is computed once per render, on the CPU, in f64: camera matrices, light
 //! samples, meshes and per-object transforms relative to the eye. The CPU reference consumes
-//! it directly; the GPU path rounds it to f32 only at upload.
+//! it directly; the GPU path rounds it to f32 only at upload, or, where only the GPU will
+//! read the scene ([`Prepared::drawn`]), stores the meshes rounded to f32 when they are
+//! resolved, which is what the upload would have made of them.
 
 #![forbid(unsafe_code)]
 
@@ -11,11 +13,11 @@ pub mod lighting;
 pub use lighting::SurfaceMaterial;
 
 use crate::scene::{
-    expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, RenderMesh,
-    Scene, Shading,
+    expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, LoadedMesh,
+    Point, RenderMesh, Scene, Shading,
 };
 use crate::Result;
-use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot};
+use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot, Vec3};
 use std::sync::Arc;
 
 /// Consecutive triangles (and the polygons they fan) of one object under one material:
@@ -34,8 +36,12 @@ pub struct Part {
 #[derive(Clone, Debug)]
 pub struct PreparedObject {
     /// Its triangles, object space (shared between frames of a batch); empty once
-    /// released ([`Prepared::release_meshes`]).
+    /// released ([`Prepared::release_meshes`]), and in a scene resolved only for the GPU
+    /// ([`Prepared::drawn`]).
     pub mesh: Arc<RenderMesh>,
+    /// Its triangles in f32, in a scene resolved only for the GPU; empty otherwise, and
+    /// once released.
+    pub drawn: Arc<RenderMesh<Vec3>>,
     /// How many triangles its mesh has, kept when the mesh is released.
     pub triangles: usize,
     /// The scene's `mesh` value: a built-in shape's name or a file path.
@@ -55,6 +61,26 @@ pub struct PreparedObject {
     pub shading: Shading,
     /// Interpolation of vertex outputs.
     pub interpolation: Interpolation,
+}
+
+/// An object's mesh as the GPU reads it ([`PreparedObject::drawn_mesh`]).
+pub enum DrawnMesh<'a> {
+    /// The f64 mesh, rounded as it is uploaded.
+    F64(&'a RenderMesh),
+    /// The f32 mesh of a scene resolved for the GPU alone.
+    F32(&'a RenderMesh<Vec3>),
+}
+
+impl PreparedObject {
+    /// The mesh the GPU draws: the f32 one where the scene was resolved for the GPU alone
+    /// ([`Prepared::drawn`]), else the f64 one.
+    pub fn drawn_mesh(&self) -> DrawnMesh<'_> {
+        if self.drawn.triangles.is_empty() {
+            DrawnMesh::F64(&self.mesh)
+        } else {
+            DrawnMesh::F32(&self.drawn)
+        }
+    }
 }
 
 /// A scene resolved for rendering.
@@ -92,10 +118,27 @@ pub struct Prepared {
 impl Prepared {
     /// Resolves `scene` (loading its meshes); `shading` overrides every object's technique.
     pub fn new(scene: &Scene, shading: Option<Shading>) -> Result<Self> {
+        Self::resolve(scene, shading, |o, mesh| o.mesh = Arc::new(mesh))
+    }
+
+    /// [`Prepared::new`] for the GPU alone: the meshes are stored in f32
+    /// ([`PreparedObject::drawn`]), as the GPU reads them, and the f64 ones are never made.
+    /// At 10M triangles that is 230 MiB less at the peak of resolving. The CPU reference has
+    /// nothing to draw from it, as after [`Prepared::release_meshes`].
+    pub fn drawn(scene: &Scene, shading: Option<Shading>) -> Result<Self> {
+        Self::resolve(scene, shading, |o, mesh| o.drawn = Arc::new(mesh))
+    }
+
+    /// Resolves `scene` with its meshes stored as `P`, each given to its object by `place`.
+    fn resolve<P: Point>(
+        scene: &Scene,
+        shading: Option<Shading>,
+        place: impl Fn(&mut PreparedObject, RenderMesh<P>),
+    ) -> Result<Self> {
         let t = std::time::Instant::now();
         scene.validate()?;
         let camera = CameraFrame::new(&scene.camera, scene.output.width, scene.output.height);
-        let meshes = scene.load_meshes()?;
+        let meshes: Vec<LoadedMesh<P>> = scene.load_meshes_as()?;
         let mut warnings = Vec::new();
         let mut notes = Vec::new();
         let objects = scene
@@ -124,9 +167,10 @@ impl Prepared {
                         },
                     })
                     .collect();
-                PreparedObject {
+                let mut object = PreparedObject {
                     triangles: mesh.triangle_count(),
-                    mesh: Arc::new(mesh),
+                    mesh: Arc::default(),
+                    drawn: Arc::default(),
                     mesh_name: o.mesh.clone(),
                     world,
                     normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
@@ -135,7 +179,9 @@ impl Prepared {
                     parts,
                     shading: shading.unwrap_or(o.shading),
                     interpolation: o.interpolation,
-                }
+                };
+                place(&mut object, mesh);
+                object
             })
             .collect();
         Ok(Prepared {
@@ -180,6 +226,7 @@ impl Prepared {
     pub fn release_meshes(&mut self) {
         for o in &mut self.objects {
             o.mesh = Arc::default();
+            o.drawn = Arc::default();
         }
         crate::gpu::host::release_freed_heap();
     }

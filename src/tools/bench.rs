@@ -324,7 +324,8 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     // The device opens on another thread while this one loads the scene, as `sheen render` does
     // (`Renderer::with_scene`), so that the first image is timed the way a user meets it.
     // The scene's error wins where both fail.
-    let ((renderer, setup_ms), p) = crate::render::load_beside(scene, None, || {
+    let reader = crate::render::Reader::Gpu;
+    let ((renderer, setup_ms), p) = crate::render::load_beside(scene, None, reader, || {
         let t = Instant::now();
         (GpuRenderer::new(&o.context_options()), ms(t))
     });
