@@ -123,7 +123,7 @@ impl Prepared {
 
     /// [`Prepared::new`] for the GPU alone: the meshes are stored in f32
     /// ([`PreparedObject::drawn`]), as the GPU reads them, and the f64 ones are never made.
-    /// At 10M triangles that is 230 MiB less at the peak of resolving. The CPU reference has
+    /// At 10M triangles that is 171 MiB less at the peak of resolving. The CPU reference has
     /// nothing to draw from it, as after [`Prepared::release_meshes`].
     pub fn drawn(scene: &Scene, shading: Option<Shading>) -> Result<Self> {
         Self::resolve(scene, shading, |o, mesh| o.drawn = Arc::new(mesh))
