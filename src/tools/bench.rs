@@ -626,7 +626,7 @@ pub struct Threads {
 /// throughputs. Both runs are repeated three times, alternating, and the medians compared.
 pub fn threads(scene: &Scene, o: &BenchOptions, threads: usize) -> Result<Threads> {
     let renderer = GpuRenderer::new(&o.context_options())?;
-    let p = Prepared::new(scene, None)?;
+    let p = Prepared::drawn(scene, None)?;
     let run = |n: usize| -> Result<f64> {
         let t = Instant::now();
         std::thread::scope(|scope| {
@@ -717,7 +717,7 @@ pub fn scaling(
             subdivisions,
             ..Object::new("sphere")
         }];
-        let p = Prepared::new(&s, None)?;
+        let p = Prepared::drawn(&s, None)?;
         let mut g = renderer.prepare(&p, Format::Png, true, 1)?;
         let b = measure(&mut g, &p, o, 0.0, 0.0)?;
         progress(&format!(

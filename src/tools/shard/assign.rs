@@ -51,7 +51,8 @@ pub fn units_of(owners: &[u32], shard: u32) -> Vec<usize> {
 /// tube light) times the MSAA count. A relative measure for balancing, not a time. A scene
 /// whose meshes cannot be loaded counts as one triangle: it fails fast.
 pub fn estimated_cost(scene: &Scene) -> u128 {
-    let triangles = Prepared::new(scene, None).map_or(1, |p| p.triangle_count().max(1));
+    // Counted from f32 meshes, the lighter resolution.
+    let triangles = Prepared::drawn(scene, None).map_or(1, |p| p.triangle_count().max(1));
     let pixels = u128::from(scene.output.width) * u128::from(scene.output.height);
     let light_samples: u128 = sample_counts(&scene.lights)
         .iter()
