@@ -81,14 +81,9 @@ struct Solid {
 
 impl Solid {
     /// `o`'s solid, drawn from `m`, given [`topology::position_ids`]' ids and count for it.
-    fn of<P: Point>(
-        o: &PreparedObject,
-        m: &RenderMesh<P>,
-        mesh_ids: Vec<u32>,
-        count: usize,
-    ) -> Self {
+    fn of<P: Point>(o: &PreparedObject, m: &RenderMesh<P>, mesh_ids: &[u32], count: usize) -> Self {
         let mut positions = vec![Vec3::ZERO; count];
-        for (p, &id) in m.positions.iter().zip(&mesh_ids) {
+        for (p, &id) in m.positions.iter().zip(mesh_ids) {
             positions[id as usize] = Vec3::from_array(p.to_f32());
         }
         let (ids, corners) = if o.shading == crate::scene::Shading::Flat {
@@ -106,7 +101,7 @@ impl Solid {
                 .collect();
             (ids, corners)
         } else {
-            (mesh_ids, m.triangles.clone())
+            (mesh_ids.to_vec(), m.triangles.clone())
         };
         Solid {
             positions,
@@ -116,40 +111,82 @@ impl Solid {
     }
 }
 
+/// The triangles an object's first frame leaves out, and the object-to-clip matrix they
+/// were chosen for.
+type First = Option<(DMat4, Vec<bool>)>;
+
 impl Shape {
-    /// The shape of `o`'s mesh: the built-in sphere, cube and torus are closed solids by
-    /// construction (the torus once its tube has three sides); the plane and meshes from
-    /// files are analysed.
-    pub fn of(o: &PreparedObject) -> Self {
+    /// The shape of `o`'s mesh, and its first frame's choice under `camera` into a `width` x
+    /// `height` target where one can be made. The built-in sphere, cube and torus are closed
+    /// solids by construction (the torus once its tube has three sides); the plane and
+    /// meshes from files are analysed.
+    pub fn of(o: &PreparedObject, camera: &CameraFrame, width: u32, height: u32) -> (Self, First) {
         match o.drawn_mesh() {
-            DrawnMesh::F64(m) => Self::drawn_from(o, m),
-            DrawnMesh::F32(m) => Self::drawn_from(o, m),
+            DrawnMesh::F64(m) => Self::drawn_from(o, m, camera, width, height),
+            DrawnMesh::F32(m) => Self::drawn_from(o, m, camera, width, height),
         }
     }
 
     /// [`Shape::of`] `o`, drawn from `m`.
-    fn drawn_from<P: Point>(o: &PreparedObject, m: &RenderMesh<P>) -> Self {
+    fn drawn_from<P: Point>(
+        o: &PreparedObject,
+        m: &RenderMesh<P>,
+        camera: &CameraFrame,
+        width: u32,
+        height: u32,
+    ) -> (Self, First) {
         let (min, max) = m.positions.iter().fold(
             (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
             |(lo, hi), p| (lo.min(p.to_f64()), hi.max(p.to_f64())),
         );
         let unchecked = !matches!(o.mesh_name.as_str(), "sphere" | "cube" | "plane" | "torus")
             && m.triangles.len() > CHECKED_TRIANGLES;
-        let ids = || topology::position_ids(m);
-        let solid = match o.mesh_name.as_str() {
-            "sphere" | "cube" if !m.triangles.is_empty() => Some(ids()),
-            "sphere" | "cube" | "plane" => None,
-            _ if unchecked => None,
-            _ => {
-                let (id, count) = ids();
-                topology::outward(m, &id, count).then_some((id, count))
-            }
-        };
-        Shape {
+        let open = || Shape {
             unchecked,
-            solid: solid.map(|(id, count)| Solid::of(o, m, id, count)),
+            solid: None,
             min,
             max,
+        };
+        // The solid, and the first frame's choice from it.
+        let solid = |id: &[u32], count: usize| {
+            let shape = Shape {
+                solid: Some(Solid::of(o, m, id, count)),
+                ..open()
+            };
+            let first = match (shape.clip(o, camera), &shape.solid) {
+                (Ok(clip), Some(solid)) => {
+                    Some((clip, left_out(o, solid, camera, &clip, width, height)))
+                }
+                _ => None,
+            };
+            (shape, first)
+        };
+        match o.mesh_name.as_str() {
+            "sphere" | "cube" if !m.triangles.is_empty() => {
+                let (id, count) = topology::position_ids(m);
+                solid(&id, count)
+            }
+            "sphere" | "cube" | "plane" => (open(), None),
+            _ if unchecked => (open(), None),
+            _ => {
+                let (id, count) = topology::position_ids(m);
+                // The check and the solid it would allow are made at once: the solid needs
+                // only the positions' ids, and on a 500k-triangle OBJ culling waited about
+                // 30 ms past the pipelines and upload, the check alone 14-15 ms of it. A
+                // mesh that is not closed drops its solid unused.
+                std::thread::scope(|s| {
+                    let check = s.spawn(|| topology::outward(m, &id, count));
+                    let made = solid(&id, count);
+                    let closed = check
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+                    if closed {
+                        made
+                    } else {
+                        (open(), None)
+                    }
+                })
+            }
         }
     }
 
@@ -327,14 +364,23 @@ pub(crate) struct Culling {
     pub indices: u32,
     /// Per object, the triangles left out under the camera the scene was prepared with,
     /// chosen while the pipelines build: the first frame of every slot uses them.
-    first: Vec<Option<(DMat4, Vec<bool>)>>,
+    first: Vec<First>,
 }
 
 impl Culling {
     /// Finds the shapes of `p`'s objects (none when `allowed` is false, as `--no-cull`).
     /// Nothing of `p`'s meshes is read after this.
     pub fn new(p: &Prepared, allowed: bool) -> Self {
-        let shapes: Option<Vec<Shape>> = allowed.then(|| p.objects.iter().map(Shape::of).collect());
+        let (shapes, first): (Option<Vec<Shape>>, Vec<First>) = if allowed {
+            let (shapes, first) = p
+                .objects
+                .iter()
+                .map(|o| Shape::of(o, &p.camera, p.width, p.height))
+                .unzip();
+            (Some(shapes), first)
+        } else {
+            (None, Vec::new())
+        };
         let mut indices = 0u32;
         let base = p
             .objects
@@ -350,22 +396,6 @@ impl Culling {
                 })
             })
             .collect();
-        let first = match &shapes {
-            None => Vec::new(),
-            Some(shapes) => p
-                .objects
-                .iter()
-                .zip(shapes)
-                .map(|(o, s)| {
-                    let clip = s.clip(o, &p.camera).ok()?;
-                    let solid = s.solid.as_ref()?;
-                    Some((
-                        clip,
-                        left_out(o, solid, &p.camera, &clip, p.width, p.height),
-                    ))
-                })
-                .collect(),
-        };
         Culling {
             shapes,
             base,
