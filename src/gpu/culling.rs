@@ -368,8 +368,8 @@ pub(crate) struct Culling {
 }
 
 impl Culling {
-    /// Finds the shapes of `p`'s objects (none when `allowed` is false, as `--no-cull`).
-    /// Nothing of `p`'s meshes is read after this.
+    /// Finds the shapes of `p`'s objects and their first frame's choice (none when
+    /// `allowed` is false, as `--no-cull`). Nothing of `p`'s meshes is read after this.
     pub fn new(p: &Prepared, allowed: bool) -> Self {
         let (shapes, first): (Option<Vec<Shape>>, Vec<First>) = if allowed {
             let (shapes, first) = p
