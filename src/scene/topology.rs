@@ -238,7 +238,9 @@ fn positive<P: Point>(
     (0..piece.len()).all(|i| piece[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
 }
 
-/// Analyses `m`'s polygons.
+/// Analyses `m`'s polygons: all of [`Topology`]. Culling reads only [`outward`]; convexity
+/// and planarity are for a caller that would leave out the depth target, which none does
+/// yet (docs/specialization.md says why).
 pub fn analyse(m: &RenderMesh) -> Topology {
     if m.polygons.is_empty() {
         return Topology::default();
