@@ -229,10 +229,13 @@ pub(super) struct Cuts {
 }
 
 impl Cuts {
-    /// 8 MiB windows keep the text in memory small beside the mesh (the 10M-triangle OBJ
-    /// is 364 MB); below 256 KiB a second thread costs more than it saves.
+    /// 2 MiB windows keep the text in memory small beside the mesh (the 10M-triangle OBJ
+    /// is 364 MB), and the window and the halves' tables in the caches: the 500k-triangle
+    /// OBJ loaded in 114 ms against 135 with 8 MiB windows and 131 with 1 MiB ones
+    /// (`load_speed`, medians of 8 runs alternating). Below 256 KiB a second thread costs
+    /// more than it saves.
     pub const DEFAULT: Cuts = Cuts {
-        window: 8 << 20,
+        window: 2 << 20,
         split_at: 256 << 10,
     };
 }
@@ -248,6 +251,11 @@ pub(super) fn parse_cut(
     path: &Path,
     cuts: Cuts,
 ) -> Result<(Mesh, MaterialRefs)> {
+    read_text(reader, path, cuts)?.finish(path)
+}
+
+/// The file's records, read `cuts.window` bytes at a time, before objects are remapped.
+fn read_text(reader: &mut impl Read, path: &Path, cuts: Cuts) -> Result<Text> {
     // The window and the stretches' tables are freed before the mesh is resolved; mapped,
     // they go back to the kernel then instead of staying in the heap beneath the
     // resolution's peak (1142-1162 against 1137 MiB on the 10M-triangle OBJ).
@@ -292,14 +300,16 @@ pub(super) fn parse_cut(
         buf.copy_within(cut..filled, 0);
         filled -= cut;
     }
-    text.finish(path)
+    let end = text.before;
+    text.end_object(end);
+    Ok(text)
 }
 
 /// UTF-8's byte-order mark.
 const BOM: &[u8] = b"\xef\xbb\xbf";
 
 /// The whole file's records, as its stretches arrive, and the objects they end.
-#[derive(Default)]
+#[derive(Clone, Default)]
 struct Text {
     before: Counts,
     positions: Vec<DVec3>,
@@ -438,12 +448,22 @@ impl Text {
     /// Gives each object its own vertices and normals, in the order its faces first use
     /// them, as tobj's models have them; checks every index against its object's end.
     fn finish(mut self, path: &Path) -> Result<(Mesh, MaterialRefs)> {
-        let end = self.before;
-        self.end_object(end);
         let no_line = |message: String| Error::mesh(path, None, message);
         if self.arities.is_empty() {
             return Err(no_line("has no faces".into()));
         }
+        let refs = std::mem::take(&mut self.refs);
+        let mesh = if self.in_file_order() {
+            self.kept_in_file_order()
+        } else {
+            self.remapped(path)?
+        };
+        Ok((mesh, refs))
+    }
+
+    /// The remap of [`Text::finish`], for any file.
+    fn remapped(mut self, path: &Path) -> Result<Mesh> {
+        let no_line = |message: String| Error::mesh(path, None, message);
         let mut mesh = Mesh {
             positions: Vec::with_capacity(self.positions.len()),
             normals: Vec::with_capacity(self.normals.len()),
@@ -521,7 +541,80 @@ impl Text {
         }
         mesh.corners = self.corners;
         mesh.arities = self.arities;
-        Ok((mesh, self.refs))
+        Ok(mesh)
+    }
+}
+
+impl Text {
+    /// Whether the file is one object whose faces first use its positions and normals in
+    /// the order the file defines them, every index in range: then the remap in
+    /// [`Text::finish`] would copy them as they are. Exporters write most files this way;
+    /// on the 500k-triangle OBJ, copying and the remap's tables took 3,600 page faults.
+    fn in_file_order(&self) -> bool {
+        let [object] = self.objects[..] else {
+            return false;
+        };
+        let e = &object.end;
+        if object
+            .max_texcoord
+            .is_some_and(|vt| e.texcoords > 0 && vt >= e.texcoords as u64)
+        {
+            return false;
+        }
+        let (mut positions, mut normals, mut used_normal) = (0, 0, false);
+        for c in &self.corners[object.start.corners..e.corners] {
+            let v = c[0] as usize;
+            if v > positions || v >= e.positions {
+                return false;
+            }
+            positions += usize::from(v == positions);
+            if e.normals == 0 {
+                continue;
+            }
+            let n = match c[1] {
+                MISSING if used_normal => continue,
+                MISSING => 0,
+                n => n as usize,
+            };
+            if n > normals || n >= e.normals {
+                return false;
+            }
+            normals += usize::from(n == normals);
+            used_normal = true;
+        }
+        true
+    }
+
+    /// The mesh [`Text::finish`] makes of a file [`Text::in_file_order`]: the positions and
+    /// normals the faces use, kept where they are, and each corner without a normal given
+    /// the one before it (tobj's rule, as in the remap).
+    fn kept_in_file_order(mut self) -> Mesh {
+        let has_normals = !self.normals.is_empty();
+        let (mut positions, mut normals, mut last) = (0, 0, None);
+        for c in &mut self.corners {
+            positions = positions.max(c[0] as usize + 1);
+            if !has_normals {
+                c[1] = NO_NORMAL;
+                continue;
+            }
+            let n = match (c[1], last) {
+                (MISSING, Some(last)) => last,
+                (MISSING, None) => 0,
+                (n, _) => n,
+            };
+            c[1] = n;
+            last = Some(n);
+            normals = normals.max(n as usize + 1);
+        }
+        self.positions.truncate(positions);
+        self.normals.truncate(normals);
+        Mesh {
+            positions: self.positions,
+            normals: self.normals,
+            corners: self.corners,
+            arities: self.arities,
+            ..Mesh::default()
+        }
     }
 }
 
@@ -538,6 +631,89 @@ mod tests {
 
     fn parse_str(s: &str) -> Result<Mesh> {
         parse(&mut s.as_bytes(), Path::new("m.obj"))
+    }
+
+    /// One object's faces over `positions` positions and `normals` normals, made by a
+    /// small LCG: in the file's order where `in_order` (each corner an index used before or
+    /// the next new one), else anywhere; some corners without a normal; some positions and
+    /// normals after the last one used.
+    fn one_object(seed: u64, in_order: bool) -> String {
+        let mut state = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let mut next = |n: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize % n.max(1)
+        };
+        let (positions, normals) = (3 + next(40), next(3) * (1 + next(30)));
+        let mut out = String::new();
+        for i in 0..positions {
+            out += &format!("v {i} {} 0.5\n", i % 7);
+        }
+        for i in 0..normals {
+            out += &format!("vn 0 {} 1\n", i % 5);
+        }
+        let (mut used_p, mut used_n) = (0, 0);
+        let mut pick = |used: &mut usize, count: usize, next: &mut dyn FnMut(usize) -> usize| {
+            let i = if in_order {
+                let i = next(*used + 1).min(count - 1);
+                *used = (*used).max(i + 1);
+                i
+            } else {
+                next(count)
+            };
+            i + 1
+        };
+        for _ in 0..1 + next(30) {
+            out += "f";
+            for _ in 0..3 + next(3) {
+                let v = pick(&mut used_p, positions, &mut next);
+                if normals > 0 && next(4) > 0 {
+                    let n = pick(&mut used_n, normals, &mut next);
+                    out += &format!(" {v}//{n}");
+                } else {
+                    out += &format!(" {v}");
+                }
+            }
+            out += "\n";
+        }
+        out
+    }
+
+    #[test]
+    fn a_file_in_order_keeps_its_arrays_as_the_remap_would_make_them() {
+        let path = Path::new("m.obj");
+        let mut kept = 0;
+        for seed in 0..400 {
+            let text = one_object(seed, seed % 4 != 0);
+            let read = read_text(&mut text.as_bytes(), path, Cuts::DEFAULT).unwrap();
+            let in_order = read.in_file_order();
+            if seed % 4 != 0 {
+                assert!(in_order, "{text}");
+            }
+            if in_order {
+                kept += 1;
+                let remapped = read.clone().remapped(path).unwrap();
+                let kept = read.kept_in_file_order();
+                assert_eq!(kept.positions, remapped.positions, "{text}");
+                assert_eq!(kept.normals, remapped.normals, "{text}");
+                assert_eq!(kept.corners, remapped.corners, "{text}");
+                assert_eq!(kept.arities, remapped.arities, "{text}");
+            }
+        }
+        assert!(kept >= 300, "{kept}");
+        // Out of order, two objects, or an index out of range: the remap decides.
+        for text in [
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 2 1 3\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no b\nf 1 2 3\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//1\n",
+        ] {
+            let read = read_text(&mut text.as_bytes(), path, Cuts::DEFAULT).unwrap();
+            assert!(!read.in_file_order(), "{text}");
+        }
     }
 
     #[test]
