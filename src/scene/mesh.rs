@@ -243,6 +243,10 @@ impl Average {
     }
 }
 
+/// Polygons from which a mesh with source normals finds its polygons on a thread of their
+/// own: below it the thread costs more than it saves.
+const PARALLEL_POLYGONS: usize = 1 << 14;
+
 impl Mesh {
     /// Number of polygons.
     pub fn polygon_count(&self) -> usize {
@@ -270,6 +274,16 @@ impl Mesh {
     /// The average sums the f64 normals as they are found, so a rounded table never feeds
     /// it, in one pass over the corners with the polygons.
     pub fn resolve_as<P: Point>(&self, normals: NormalSource) -> RenderMesh<P> {
+        self.resolve_split::<P>(normals, PARALLEL_POLYGONS)
+    }
+
+    /// [`Mesh::resolve_as`], finding the polygons on a thread of their own from
+    /// `parallel_from` polygons.
+    fn resolve_split<P: Point>(
+        &self,
+        normals: NormalSource,
+        parallel_from: usize,
+    ) -> RenderMesh<P> {
         // Every output sized up front: grown by doubling, each vector was copied as it
         // went and its old storage freed, which the kept heap held resident.
         let triangles: usize = self.arities.iter().map(|&n| n.max(2) as usize - 2).sum();
@@ -278,32 +292,79 @@ impl Mesh {
             normals: Vec::with_capacity(self.positions.len()),
             triangles: Vec::with_capacity(triangles),
             triangle_polygon: Vec::with_capacity(triangles),
-            polygons: Vec::with_capacity(self.arities.len()),
             polygon_vertices: Vec::with_capacity(self.corners.len()),
             ..RenderMesh::default()
         };
-        // The average rule's sums and first normals, gathered as each polygon's normal is
-        // found, in f64 whatever the polygons keep.
-        let mut average = (normals == NormalSource::Average).then(|| Average {
-            sum: vec![DVec3::ZERO; self.positions.len()],
-            first: vec![u32::MAX; self.positions.len()],
-        });
+        match normals {
+            // Source normals need a polygon's normal only where theirs has no direction,
+            // so the polygons are found beside the vertices on a big mesh: on the
+            // 500k-triangle OBJ they took 9 ms of the resolution's 27, on one core while
+            // the other waited.
+            NormalSource::Source if self.arities.len() >= parallel_from => {
+                // Unrounded: a vertex stores it as `P`, the same value as from the polygon's.
+                let own_normal = |_: usize, corners: &[[u32; 2]]| {
+                    newell(corners.len(), |i| self.positions[corners[i][0] as usize])
+                };
+                out.polygons = std::thread::scope(|s| {
+                    let polygons = s.spawn(|| self.polygons_of::<P>(None));
+                    self.vertices_into(&mut out, normals, None, own_normal);
+                    polygons
+                        .join()
+                        .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+                });
+            }
+            _ => {
+                // The average rule's sums and first normals, gathered as each polygon's
+                // normal is found, in f64 whatever the polygons keep.
+                let mut average = (normals == NormalSource::Average).then(|| Average {
+                    sum: vec![DVec3::ZERO; self.positions.len()],
+                    first: vec![u32::MAX; self.positions.len()],
+                });
+                let polygons = self.polygons_of::<P>(average.as_mut());
+                let averaged = average.map(|a| a.normals(&polygons));
+                self.vertices_into(&mut out, normals, averaged.as_deref(), |p, _| {
+                    polygons[p].normal.to_f64()
+                });
+                out.polygons = polygons;
+            }
+        }
+        out.materials = self.materials.clone();
+        out
+    }
+
+    /// Each polygon's normal (in f64, then stored as `P`) and corners, adding the f64
+    /// normals to `average` where the average rule needs them.
+    fn polygons_of<P: Point>(&self, mut average: Option<&mut Average>) -> Vec<Polygon<P>> {
+        let mut polygons = Vec::with_capacity(self.arities.len());
         let mut at = 0usize;
         for (p, &n) in self.arities.iter().enumerate() {
             let corners = &self.corners[at..at + n as usize];
             let normal = newell(corners.len(), |i| self.positions[corners[i][0] as usize]);
-            out.polygons.push(Polygon {
+            polygons.push(Polygon {
                 normal: P::from_f64(normal),
                 // Each polygon's corners follow the ones before it.
                 first: at as u32,
                 len: n,
             });
-            if let Some(a) = &mut average {
+            if let Some(a) = average.as_deref_mut() {
                 a.add(p as u32, normal, corners);
             }
             at += n as usize;
         }
-        let averaged = average.map(|a| a.normals(&out.polygons));
+        polygons
+    }
+
+    /// The vertices of `out` (one per distinct position, or position and normal), each
+    /// polygon's vertices, its fan of triangles and the runs by material. A vertex's
+    /// normal is `averaged`'s for its position, else its source normal, or where that has
+    /// no direction the polygon's own (`polygon_normal(p, corners)`, as stored).
+    fn vertices_into<P: Point>(
+        &self,
+        out: &mut RenderMesh<P>,
+        normals: NormalSource,
+        averaged: Option<&[DVec3]>,
+        polygon_normal: impl Fn(usize, &[[u32; 2]]) -> DVec3,
+    ) {
         let mut vertex_of = VertexTable::new(self.positions.len());
         let mut groups = self.groups.iter().peekable();
         let mut at = 0usize;
@@ -317,19 +378,19 @@ impl Mesh {
                 });
             }
             let first = out.polygon_vertices.len();
-            let polygon_normal = out.polygons[p].normal.to_f64();
-            for corner in &self.corners[at..at + n as usize] {
+            let corners = &self.corners[at..at + n as usize];
+            for corner in corners {
                 let key = match normals {
                     NormalSource::Average => [corner[0], NO_NORMAL],
                     NormalSource::Source => *corner,
                 };
                 let v = vertex_of.get_or_insert(key, || {
                     let pos = self.positions[corner[0] as usize];
-                    let nrm = match &averaged {
+                    let nrm = match averaged {
                         Some(avg) => avg[corner[0] as usize],
                         None => self.normals[corner[1] as usize]
                             .try_normalize()
-                            .unwrap_or(polygon_normal),
+                            .unwrap_or_else(|| polygon_normal(p, corners)),
                     };
                     out.positions.push(P::from_f64(pos));
                     out.normals.push(P::from_f64(nrm));
@@ -345,8 +406,6 @@ impl Mesh {
             }
         }
         out.close_run(self.arities.len() as u32);
-        out.materials = self.materials.clone();
-        out
     }
 
     /// Whether every corner has a source normal.
@@ -612,6 +671,54 @@ mod tests {
             Mesh::newell_normal(&[DVec3::ZERO, DVec3::X, DVec3::X * 2.0]),
             DVec3::ZERO
         );
+    }
+
+    #[test]
+    fn polygons_found_beside_the_vertices_are_the_ones_found_first() {
+        use glam::Vec3;
+        // Source normals with no direction take their polygon's, and two material runs.
+        let mut odd = quad_pair();
+        odd.positions[2].y = 0.3;
+        odd.positions[5].x = 0.7;
+        odd.normals = vec![DVec3::ZERO, DVec3::new(0.0, 0.0, 1e-300), DVec3::Y];
+        for (i, c) in odd.corners.iter_mut().enumerate() {
+            c[1] = [0, 2, 2, 1, 2, 2, 0, 2][i];
+        }
+        odd.groups = vec![
+            FaceGroup {
+                first_polygon: 0,
+                material: None,
+            },
+            FaceGroup {
+                first_polygon: 1,
+                material: Some(0),
+            },
+        ];
+        let mut meshes = vec![odd];
+        for (name, s) in [("sphere", 40), ("cube", 9), ("torus", 24)] {
+            meshes.push(crate::scene::shapes::builtin(name, s).expect("a built-in shape"));
+        }
+        for (i, m) in meshes.iter().enumerate() {
+            assert!(m.has_normals(), "mesh {i}");
+            let split: RenderMesh<Vec3> = m.resolve_split(NormalSource::Source, 0);
+            let serial: RenderMesh<Vec3> = m.resolve_split(NormalSource::Source, usize::MAX);
+            assert_eq!(split.positions, serial.positions, "mesh {i}");
+            assert_eq!(split.normals, serial.normals, "mesh {i}");
+            let normals = |p: &[Polygon<Vec3>]| {
+                p.iter()
+                    .map(|p| (p.normal, p.first, p.len))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(
+                normals(&split.polygons),
+                normals(&serial.polygons),
+                "mesh {i}"
+            );
+            assert_eq!(split.triangles, serial.triangles, "mesh {i}");
+            assert_eq!(split.triangle_polygon, serial.triangle_polygon, "mesh {i}");
+            assert_eq!(split.polygon_vertices, serial.polygon_vertices, "mesh {i}");
+            assert_eq!(split.runs, serial.runs, "mesh {i}");
+        }
     }
 
     #[test]
