@@ -174,9 +174,19 @@ impl Image {
                     image::codecs::png::CompressionType::Fast,
                     image::codecs::png::FilterType::Adaptive,
                 );
+                // 8-bit pixels are encoded where they lie: a copy of a 1080p frame was 2,000
+                // page faults, 5-8 ms before the first byte was compressed.
+                let converted;
+                let rgba = match &self.pixels {
+                    Pixels::Rgba8(b) => b.as_slice(),
+                    Pixels::Rgba32F(_) => {
+                        converted = self.rgba8();
+                        &converted
+                    }
+                };
                 encoder
                     .write_image(
-                        &self.rgba8(),
+                        rgba,
                         self.width,
                         self.height,
                         image::ExtendedColorType::Rgba8,
