@@ -262,29 +262,18 @@ fn read_text(reader: &mut impl Read, path: &Path, cuts: Cuts) -> Result<Text> {
     let _mapped = crate::gpu::host::map_large_blocks();
     let mut text = Text::default();
     let mut pieces = [Piece::reserved(), Piece::reserved()];
+    let mut source = Source {
+        reader,
+        eof: false,
+        first: true,
+    };
+    // The next window is read while this one's second half is parsed.
     let mut buf = vec![0u8; cuts.window.max(BOM.len())];
+    let mut next = vec![0u8; buf.len()];
     let mut filled = 0;
-    let mut eof = false;
-    let mut first = true;
-    while !eof || filled > 0 {
-        while !eof && filled < buf.len() {
-            match reader.read(&mut buf[filled..]) {
-                Ok(0) => eof = true,
-                Ok(n) => filled += n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => return Err(Error::io(path, e)),
-            }
-            // A byte-order mark, as Windows editors write: read as text it would hide the
-            // first line's keyword (tobj dropped that line, and with it the first vertex).
-            if first && (filled >= BOM.len() || eof) {
-                first = false;
-                if buf[..filled].starts_with(BOM) {
-                    buf.copy_within(BOM.len()..filled, 0);
-                    filled -= BOM.len();
-                }
-            }
-        }
-        let cut = if eof {
+    source.fill(&mut buf, &mut filled, path)?;
+    while filled > 0 {
+        let cut = if source.eof {
             filled
         } else {
             match buf[..filled].iter().rposition(|&b| b == b'\n') {
@@ -292,17 +281,57 @@ fn read_text(reader: &mut impl Read, path: &Path, cuts: Cuts) -> Result<Text> {
                 None => {
                     // One line longer than the window: widen it.
                     buf.resize(buf.len() * 2, 0);
+                    source.fill(&mut buf, &mut filled, path)?;
                     continue;
                 }
             }
         };
-        text.take(&buf[..cut], cuts.split_at, &mut pieces, path)?;
-        buf.copy_within(cut..filled, 0);
-        filled -= cut;
+        if next.len() < buf.len() {
+            next.resize(buf.len(), 0);
+        }
+        let mut next_filled = filled - cut;
+        next[..next_filled].copy_from_slice(&buf[cut..filled]);
+        text.take(&buf[..cut], cuts.split_at, &mut pieces, path, &mut || {
+            source.fill(&mut next, &mut next_filled, path)
+        })?;
+        std::mem::swap(&mut buf, &mut next);
+        filled = next_filled;
     }
     let end = text.before;
     text.end_object(end);
     Ok(text)
+}
+
+/// The file being read, window by window.
+struct Source<'a, R> {
+    reader: &'a mut R,
+    eof: bool,
+    /// Whether nothing has been read yet.
+    first: bool,
+}
+
+impl<R: Read> Source<'_, R> {
+    /// Reads into `buf` after its first `filled` bytes until it is full or the file ends.
+    fn fill(&mut self, buf: &mut [u8], filled: &mut usize, path: &Path) -> Result<()> {
+        while !self.eof && *filled < buf.len() {
+            match self.reader.read(&mut buf[*filled..]) {
+                Ok(0) => self.eof = true,
+                Ok(n) => *filled += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(Error::io(path, e)),
+            }
+            // A byte-order mark, as Windows editors write: read as text it would hide the
+            // first line's keyword (tobj dropped that line, and with it the first vertex).
+            if self.first && (*filled >= BOM.len() || self.eof) {
+                self.first = false;
+                if buf[..*filled].starts_with(BOM) {
+                    buf.copy_within(BOM.len()..*filled, 0);
+                    *filled -= BOM.len();
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// UTF-8's byte-order mark.
@@ -339,19 +368,22 @@ fn fail(path: &Path, line: usize, message: String) -> Error {
 
 impl Text {
     /// Reads the whole lines `bytes`, in two halves at once when it is long enough, into
-    /// `pieces` (reused from window to window).
+    /// `pieces` (reused from window to window), and calls `read_next` once (an error it
+    /// returns comes after any in `bytes`).
     ///
-    /// The first half is appended while the second is still being read, so it is cut a
-    /// little short of the middle: appending took a sixth of the time reading did on the
-    /// 500k-triangle OBJ, 19 ms in all on one core while the other waited.
+    /// The first half is appended, and the next window read, while the second half is
+    /// still being parsed, so the first is cut short of the middle: on the 500k-triangle
+    /// OBJ appending took a sixth of the time parsing did, and reading about as long, 19
+    /// and 10-15 ms in all on one core while the other waited.
     fn take(
         &mut self,
         bytes: &[u8],
         split_at: usize,
         pieces: &mut [Piece; 2],
         path: &Path,
+        read_next: &mut dyn FnMut() -> Result<()>,
     ) -> Result<()> {
-        let near = bytes.len() * 15 / 32;
+        let near = bytes.len() * 7 / 16;
         let mid = if bytes.len() >= split_at {
             bytes[near..]
                 .iter()
@@ -364,23 +396,26 @@ impl Text {
         let [first, second] = pieces;
         let Some(mid) = mid else {
             let read = obj_text::read(bytes, Some(&self.before), first);
-            return self.add(first, read, path);
+            self.add(first, read, path)?;
+            return read_next();
         };
         let (a, b) = bytes.split_at(mid);
-        let read_second = std::thread::scope(|s| {
+        let (read_second, next) = std::thread::scope(|s| {
             let worker = s.spawn(|| obj_text::read(b, None, &mut *second));
             let read_first = obj_text::read(a, Some(&self.before), first);
             let added = self.add(first, read_first, path);
+            let next = if added.is_ok() { read_next() } else { Ok(()) };
             let read_second = worker
                 .join()
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-            added.map(|()| read_second)
+            added.map(|()| (read_second, next))
         })?;
         let read_second = match read_second {
             Err(Stop::NeedsBase) => obj_text::read(b, Some(&self.before), second),
             other => other,
         };
-        self.add(second, read_second, path)
+        self.add(second, read_second, path)?;
+        next
     }
 
     /// Appends a stretch that followed everything so far.
@@ -857,6 +892,79 @@ mod tests {
                     let e = parse_cut(&mut broken.as_bytes(), path, cuts).unwrap_err();
                     assert!(e.to_string().starts_with(says), "{bad} {cuts:?}: {e}");
                 }
+            }
+        }
+    }
+
+    /// Gives at most `step` bytes a read, then fails once `fail_at` bytes are given.
+    struct Trickle<'a> {
+        bytes: &'a [u8],
+        at: usize,
+        step: usize,
+        fail_at: usize,
+    }
+
+    impl Read for Trickle<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            if self.at >= self.fail_at {
+                return Err(std::io::Error::other("the disk went away"));
+            }
+            let n = out
+                .len()
+                .min(self.step)
+                .min(self.bytes.len() - self.at)
+                .min(self.fail_at - self.at);
+            out[..n].copy_from_slice(&self.bytes[self.at..self.at + n]);
+            self.at += n;
+            Ok(n)
+        }
+    }
+
+    #[test]
+    fn short_reads_and_a_failing_disk_read_as_a_file_should() {
+        let path = Path::new("m.obj");
+        let whole = parse(&mut MIXED.as_bytes(), path).unwrap();
+        let marked = format!("\u{feff}{MIXED}");
+        for text in [MIXED.to_string(), marked] {
+            for step in [1, 2, 5, 64] {
+                for window in [16, 64, 1 << 10] {
+                    for split_at in [0, usize::MAX] {
+                        let mut r = Trickle {
+                            bytes: text.as_bytes(),
+                            at: 0,
+                            step,
+                            fail_at: usize::MAX,
+                        };
+                        let (m, _) = parse_cut(&mut r, path, Cuts { window, split_at }).unwrap();
+                        assert_eq!(m.corners, whole.corners, "{step} {window} {split_at}");
+                        assert_eq!(m.positions, whole.positions, "{step} {window} {split_at}");
+                    }
+                }
+            }
+        }
+        // The disk fails after the first window's worth: the read fails, naming the file,
+        // unless that window already held a bad line, in either half, which is named first.
+        let early = MIXED.replace("v 0 1 0", "v 0 x 0");
+        let late = MIXED.replace("v 0 0 1 2", "v 0 x 1 2");
+        assert!(early != MIXED && late != MIXED);
+        for (text, says) in [
+            (MIXED, "the disk went away"),
+            (early.as_str(), "m.obj:5:"),
+            (late.as_str(), "m.obj:10:"),
+        ] {
+            for split_at in [0, usize::MAX] {
+                let mut r = Trickle {
+                    bytes: text.as_bytes(),
+                    at: 0,
+                    step: 1 << 20,
+                    fail_at: 120,
+                };
+                let cuts = Cuts {
+                    window: 120,
+                    split_at,
+                };
+                let e = parse_cut(&mut r, path, cuts).unwrap_err().to_string();
+                assert!(e.contains("m.obj") && e.contains(says), "{split_at}: {e}");
             }
         }
     }
