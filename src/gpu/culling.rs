@@ -163,13 +163,13 @@ impl Shape {
         };
         match o.mesh_name.as_str() {
             "sphere" | "cube" if !m.triangles.is_empty() => {
-                let (id, count) = topology::position_ids(m);
+                let (id, count) = ids(m);
                 solid(&id, count)
             }
             "sphere" | "cube" | "plane" => (open(), None),
             _ if unchecked => (open(), None),
             _ => {
-                let (id, count) = topology::position_ids(m);
+                let (id, count) = ids(m);
                 // The check and the solid it would allow are made at once: the solid needs
                 // only the positions' ids, and on a 500k-triangle OBJ culling waited about
                 // 30 ms past the pipelines and upload, the check alone 14-15 ms of it. A
@@ -211,6 +211,17 @@ impl Shape {
             return Err("the camera is inside or on its bounding box, or the near plane cuts it");
         }
         Ok(clip)
+    }
+}
+
+/// `m`'s position ids ([`topology::position_ids`]), as resolving found them where it did.
+fn ids<P: Point>(m: &RenderMesh<P>) -> (std::borrow::Cow<'_, [u32]>, usize) {
+    match &m.position_ids {
+        Some((id, count)) => (id.as_slice().into(), *count),
+        None => {
+            let (id, count) = topology::position_ids(m);
+            (id.into(), count)
+        }
     }
 }
 

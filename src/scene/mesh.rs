@@ -8,7 +8,7 @@
 //! triangles, so each run is one draw.
 
 use super::mtl::FileMaterial;
-use super::{shapes, Materials, Normals, Object, Scene};
+use super::{shapes, topology, Materials, Normals, Object, Scene};
 use crate::{Error, Result};
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
@@ -137,6 +137,9 @@ pub struct RenderMesh<P = DVec3> {
     /// Runs by material covering every polygon, in order; empty when the whole mesh takes
     /// the object's `material`.
     pub runs: Vec<MaterialRun>,
+    /// [`topology::position_ids`] of this mesh, where resolving found them on a core that
+    /// would otherwise have waited (a big mesh with source normals); culling reads them.
+    pub(crate) position_ids: Option<(Vec<u32>, usize)>,
 }
 
 /// Newell's method over `len` corners given by `at`, as [`Mesh::newell_normal`] describes.
@@ -243,6 +246,26 @@ impl Average {
     }
 }
 
+/// Each vertex's position id, given `file_ids` for the positions it was made from (`source`,
+/// per vertex): the ids [`topology::position_ids`] gives the vertices, in their first-use
+/// order.
+fn first_use_ids(file_ids: &[u32], source: &[u32]) -> (Vec<u32>, usize) {
+    let mut renumbered = vec![u32::MAX; file_ids.len()];
+    let mut count = 0;
+    let ids = source
+        .iter()
+        .map(|&s| {
+            let r = &mut renumbered[file_ids[s as usize] as usize];
+            if *r == u32::MAX {
+                *r = count;
+                count += 1;
+            }
+            *r
+        })
+        .collect();
+    (ids, count as usize)
+}
+
 /// Polygons from which a mesh with source normals finds its polygons on a thread of their
 /// own: below it the thread costs more than it saves.
 const PARALLEL_POLYGONS: usize = 1 << 14;
@@ -305,13 +328,25 @@ impl Mesh {
                 let own_normal = |_: usize, corners: &[[u32; 2]]| {
                     newell(corners.len(), |i| self.positions[corners[i][0] as usize])
                 };
-                out.polygons = std::thread::scope(|s| {
-                    let polygons = s.spawn(|| self.polygons_of::<P>(None));
-                    self.vertices_into(&mut out, normals, None, own_normal);
-                    polygons
+                // The positions' ids too: culling found them 12-17 ms into preparing the
+                // 500k OBJ, beside the pipelines and upload. The file's positions are
+                // grouped as they will be stored, and each vertex takes its position's.
+                let mut source = Vec::with_capacity(self.positions.len());
+                let (polygons, (file_ids, _)) = std::thread::scope(|s| {
+                    let found = s.spawn(|| {
+                        let polygons = self.polygons_of::<P>(None);
+                        let ids = topology::ids_of(self.positions.len(), |i| {
+                            P::from_f64(self.positions[i])
+                        });
+                        (polygons, ids)
+                    });
+                    self.vertices_into(&mut out, normals, None, own_normal, Some(&mut source));
+                    found
                         .join()
                         .unwrap_or_else(|panic| std::panic::resume_unwind(panic))
                 });
+                out.polygons = polygons;
+                out.position_ids = Some(first_use_ids(&file_ids, &source));
             }
             _ => {
                 // The average rule's sums and first normals, gathered as each polygon's
@@ -322,9 +357,8 @@ impl Mesh {
                 });
                 let polygons = self.polygons_of::<P>(average.as_mut());
                 let averaged = average.map(|a| a.normals(&polygons));
-                self.vertices_into(&mut out, normals, averaged.as_deref(), |p, _| {
-                    polygons[p].normal.to_f64()
-                });
+                let polygon_normal = |p: usize, _: &[[u32; 2]]| polygons[p].normal.to_f64();
+                self.vertices_into(&mut out, normals, averaged.as_deref(), polygon_normal, None);
                 out.polygons = polygons;
             }
         }
@@ -357,13 +391,15 @@ impl Mesh {
     /// The vertices of `out` (one per distinct position, or position and normal), each
     /// polygon's vertices, its fan of triangles and the runs by material. A vertex's
     /// normal is `averaged`'s for its position, else its source normal, or where that has
-    /// no direction the polygon's own (`polygon_normal(p, corners)`, as stored).
+    /// no direction the polygon's own (`polygon_normal(p, corners)`, as stored). `source`
+    /// gets each vertex's position index in `self`.
     fn vertices_into<P: Point>(
         &self,
         out: &mut RenderMesh<P>,
         normals: NormalSource,
         averaged: Option<&[DVec3]>,
         polygon_normal: impl Fn(usize, &[[u32; 2]]) -> DVec3,
+        mut source: Option<&mut Vec<u32>>,
     ) {
         let mut vertex_of = VertexTable::new(self.positions.len());
         let mut groups = self.groups.iter().peekable();
@@ -394,6 +430,9 @@ impl Mesh {
                     };
                     out.positions.push(P::from_f64(pos));
                     out.normals.push(P::from_f64(nrm));
+                    if let Some(s) = source.as_deref_mut() {
+                        s.push(corner[0]);
+                    }
                     (out.positions.len() - 1) as u32
                 });
                 out.polygon_vertices.push(v);
@@ -719,6 +758,72 @@ mod tests {
             assert_eq!(split.polygon_vertices, serial.polygon_vertices, "mesh {i}");
             assert_eq!(split.runs, serial.runs, "mesh {i}");
         }
+    }
+
+    #[test]
+    fn ids_found_while_resolving_are_the_ones_culling_would_find() {
+        use glam::Vec3;
+        // Positions equal in value at other indices, -0 beside 0, two that differ in f64
+        // but not once stored in f32, and a position with two normals (two vertices).
+        let tiny = 1e-12;
+        let mesh = Mesh {
+            positions: vec![
+                DVec3::new(0.0, 0.0, 0.0),
+                DVec3::new(1.0, 0.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+                DVec3::new(-0.0, 0.0, -0.0),
+                DVec3::new(1.0 + tiny, 0.0, 0.0),
+                DVec3::new(0.0, 0.0, 1.0),
+                DVec3::new(0.0, 1.0, 0.0),
+            ],
+            normals: vec![DVec3::Z, DVec3::X, DVec3::Y],
+            corners: vec![
+                [0, 0],
+                [1, 0],
+                [2, 0],
+                [3, 1],
+                [5, 1],
+                [4, 1],
+                [6, 2],
+                [5, 2],
+                [0, 2],
+                [4, 0],
+            ],
+            arities: vec![3, 3, 4],
+            ..Mesh::default()
+        };
+        let mut meshes = vec![mesh];
+        for (name, s) in [("sphere", 24), ("cube", 4), ("torus", 12)] {
+            meshes.push(crate::scene::shapes::builtin(name, s).expect("a built-in shape"));
+        }
+        for (i, m) in meshes.iter().enumerate() {
+            let drawn: RenderMesh<Vec3> = m.resolve_split(NormalSource::Source, 0);
+            let exact: RenderMesh = m.resolve_split(NormalSource::Source, 0);
+            assert_eq!(
+                drawn.position_ids,
+                Some(topology::position_ids(&drawn)),
+                "mesh {i}"
+            );
+            assert_eq!(
+                exact.position_ids,
+                Some(topology::position_ids(&exact)),
+                "mesh {i}"
+            );
+            let serial: RenderMesh<Vec3> = m.resolve_split(NormalSource::Source, usize::MAX);
+            assert_eq!(serial.position_ids, None, "mesh {i}");
+        }
+        // The f32 mesh merges what f64 keeps apart.
+        let (f32_ids, f64_ids) = (
+            meshes[0]
+                .resolve_split::<Vec3>(NormalSource::Source, 0)
+                .position_ids
+                .unwrap(),
+            meshes[0]
+                .resolve_split::<DVec3>(NormalSource::Source, 0)
+                .position_ids
+                .unwrap(),
+        );
+        assert!(f32_ids.1 < f64_ids.1, "{f32_ids:?} {f64_ids:?}");
     }
 
     #[test]

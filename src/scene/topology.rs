@@ -56,8 +56,12 @@ fn mix(k: [u64; 3]) -> u64 {
 /// crowded bucket costs one comparison sort of its own length. At 250k vertices this takes
 /// 5-7 ms, where sorting every vertex by its mix took 7-9.
 pub fn position_ids<P: Point>(m: &RenderMesh<P>) -> (Vec<u32>, usize) {
-    let n = m.positions.len();
-    let mixes: Vec<u64> = m.positions.iter().map(|&p| mix(key(p))).collect();
+    ids_of(m.positions.len(), |i| m.positions[i])
+}
+
+/// [`position_ids`] of the `n` positions `at(0)`, `at(1)`, ...
+pub(crate) fn ids_of<P: Point>(n: usize, position: impl Fn(usize) -> P) -> (Vec<u32>, usize) {
+    let mixes: Vec<u64> = (0..n).map(|i| mix(key(position(i)))).collect();
     // About two vertices a bucket, and at most 4M buckets (16 MiB of counts).
     let bits = (usize::BITS - n.leading_zeros())
         .saturating_sub(1)
@@ -91,12 +95,12 @@ pub fn position_ids<P: Point>(m: &RenderMesh<P>) -> (Vec<u32>, usize) {
         }
         run.sort_unstable_by(|&(xa, a), &(xb, b)| {
             xa.cmp(&xb)
-                .then_with(|| key(m.positions[a as usize]).cmp(&key(m.positions[b as usize])))
+                .then_with(|| key(position(a as usize)).cmp(&key(position(b as usize))))
                 .then(a.cmp(&b))
         });
         for i in 1..run.len() {
             let ((xa, a), (xv, v)) = (run[i - 1], run[i]);
-            if xa == xv && key(m.positions[a as usize]) == key(m.positions[v as usize]) {
+            if xa == xv && key(position(a as usize)) == key(position(v as usize)) {
                 first[v as usize] = first[a as usize];
             }
         }
