@@ -139,6 +139,8 @@ pub struct RenderMesh<P = DVec3> {
     pub runs: Vec<MaterialRun>,
     /// [`topology::position_ids`] of this mesh, where resolving found them on a core that
     /// would otherwise have waited (a big mesh with source normals); culling reads them.
+    /// They hold for the positions as resolved: whoever moves a vertex onto or off another
+    /// sets this to `None`.
     pub(crate) position_ids: Option<(Vec<u32>, usize)>,
 }
 
@@ -266,8 +268,8 @@ fn first_use_ids(file_ids: &[u32], source: &[u32]) -> (Vec<u32>, usize) {
     (ids, count as usize)
 }
 
-/// Polygons from which a mesh with source normals finds its polygons on a thread of their
-/// own: below it the thread costs more than it saves.
+/// The polygon count from which a mesh with source normals is resolved on two threads:
+/// below it the second thread costs more than it saves.
 const PARALLEL_POLYGONS: usize = 1 << 14;
 
 impl Mesh {

@@ -338,7 +338,8 @@ impl<R: Read> Source<'_, R> {
 const BOM: &[u8] = b"\xef\xbb\xbf";
 
 /// The whole file's records, as its stretches arrive, and the objects they end.
-#[derive(Clone, Default)]
+#[derive(Default)]
+#[cfg_attr(test, derive(Clone))]
 struct Text {
     before: Counts,
     positions: Vec<DVec3>,
@@ -582,9 +583,7 @@ impl Text {
         mesh.arities = self.arities;
         Ok(mesh)
     }
-}
 
-impl Text {
     /// Whether the file is one object whose faces first use its positions and normals in
     /// the order the file defines them, every index in range: then the remap in
     /// [`Text::finish`] would copy them as they are. Exporters write most files this way;
