@@ -271,9 +271,10 @@ impl Context {
             clear,
             readback: Readback::Copy(&target.readback),
             timestamps: None,
+            passes: 1,
         };
         self.one_shots.run(|cb| {
-            pass.record(device, cb, || {
+            pass.record(device, cb, |_| {
                 for d in draws {
                     // SAFETY: the pipeline renders to this target's format (the caller's spec).
                     unsafe {

@@ -35,49 +35,98 @@ pub(crate) struct Pass<'a> {
     /// Timestamps around the pass: the start before the first barrier, the end after
     /// rendering and before the readback.
     pub timestamps: Option<&'a Timestamps>,
+    /// The render passes the draws are split over ([`Renderings`]; 0 counts as 1).
+    pub passes: u32,
 }
 
-const COLOR_STAGE: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
-const COLOR_WRITE: vk::AccessFlags2 = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
+/// The render passes of one [`Pass`], recorded one after another: the first clears the
+/// attachments, each later one loads what the one before stored, and only the last
+/// resolves the multisampled image and discards depth.
+///
+/// A frame split this way draws the same triangles in the same order into the same
+/// attachments, so its image is the same bit for bit. lavapipe rasterizes a pass on its
+/// threads while its queue thread bins the next one; in one pass, binning every
+/// triangle came first, on one core.
+pub(crate) struct Renderings<'a> {
+    pass: &'a Pass<'a>,
+    device: &'a Device,
+    cb: vk::CommandBuffer,
+    at: u32,
+}
 
-impl Pass<'_> {
-    /// Records the whole pass into `cb`, with `draw` recording the draws inside it.
-    pub fn record(&self, device: &Device, cb: vk::CommandBuffer, draw: impl FnOnce()) {
-        let raw = &device.raw;
-        if let Some(ts) = self.timestamps {
-            ts.reset(cb);
-            // Before the barrier: lavapipe records a timestamp when it rasterizes the batch
-            // it was binned into, and its barriers close a batch, so here the start is taken
-            // before the draws' vertex processing and binning rather than after.
-            ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+impl Renderings<'_> {
+    /// Ends this render pass and begins the next, if the pass has one left.
+    pub fn next(&mut self) {
+        if self.at + 1 >= self.pass.passes.max(1) {
+            return;
         }
-        pipeline_barrier(device, cb, &self.barriers(), &[]);
+        let raw = &self.device.raw;
+        // SAFETY: matches the cmd_begin_rendering of `begin`.
+        unsafe { raw.cmd_end_rendering(self.cb) };
+        let pass = self.pass;
+        let depth_stage = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
+        let depth_access = vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE
+            | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ;
+        let color_access = COLOR_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ;
+        let color = pass.msaa.unwrap_or(pass.target);
+        let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let mut barriers = vec![image_barrier(
+            color,
+            layout,
+            layout,
+            COLOR_STAGE,
+            COLOR_WRITE,
+            COLOR_STAGE,
+            color_access,
+        )];
+        if let Some(d) = pass.depth {
+            let layout = vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL;
+            barriers.push(image_barrier(
+                d,
+                layout,
+                layout,
+                depth_stage,
+                vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE,
+                depth_stage,
+                depth_access,
+            ));
+        }
+        pipeline_barrier(self.device, self.cb, &barriers, &[]);
+        self.at += 1;
+        self.begin();
+    }
+
+    /// Begins render pass `self.at`, with the viewport and scissor over the target.
+    fn begin(&self) {
+        let (pass, raw, cb) = (self.pass, &self.device.raw, self.cb);
+        let ops = Ops::of(self.at, pass.passes, pass.msaa.is_some());
         let clear = vk::ClearValue {
             color: vk::ClearColorValue {
-                float32: self.clear,
+                float32: pass.clear,
             },
         };
         let color = vk::RenderingAttachmentInfo::default()
             .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(vk::AttachmentLoadOp::CLEAR)
-            .store_op(vk::AttachmentStoreOp::STORE)
+            .load_op(ops.load)
+            .store_op(ops.color_store)
             .clear_value(clear);
-        let color = match self.msaa {
-            Some(m) => color
+        let color = match pass.msaa {
+            Some(m) if ops.resolve => color
                 .image_view(m.view())
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
                 .resolve_mode(vk::ResolveModeFlags::AVERAGE)
-                .resolve_image_view(self.target.view())
+                .resolve_image_view(pass.target.view())
                 .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
-            None => color.image_view(self.target.view()),
+            Some(m) => color.image_view(m.view()),
+            None => color.image_view(pass.target.view()),
         };
         let colors = [color];
-        let depth = self.depth.map(|d| {
+        let depth = pass.depth.map(|d| {
             vk::RenderingAttachmentInfo::default()
                 .image_view(d.view())
                 .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(vk::AttachmentStoreOp::DONT_CARE)
+                .load_op(ops.load)
+                .store_op(ops.depth_store)
                 .clear_value(vk::ClearValue {
                     depth_stencil: vk::ClearDepthStencilValue {
                         depth: 0.0,
@@ -85,7 +134,7 @@ impl Pass<'_> {
                     },
                 })
         });
-        let (w, h) = (self.target.desc.width, self.target.desc.height);
+        let (w, h) = (pass.target.desc.width, pass.target.desc.height);
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D {
@@ -114,9 +163,120 @@ impl Pass<'_> {
         unsafe { raw.cmd_set_viewport(cb, 0, &[viewport]) };
         // SAFETY: as above, for the scissor.
         unsafe { raw.cmd_set_scissor(cb, 0, &[area]) };
-        draw();
-        // SAFETY: matches cmd_begin_rendering above.
-        unsafe { raw.cmd_end_rendering(cb) };
+    }
+}
+
+/// What render pass `at` of a [`Pass`] does with its attachments: the first clears them
+/// and each later one loads what the one before stored; the last resolves a multisampled
+/// image into the target, and discards depth and the multisampled image, which nothing
+/// reads after it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Ops {
+    load: vk::AttachmentLoadOp,
+    /// For the image drawn into: the multisampled one, or else the target.
+    color_store: vk::AttachmentStoreOp,
+    resolve: bool,
+    depth_store: vk::AttachmentStoreOp,
+}
+
+impl Ops {
+    fn of(at: u32, passes: u32, msaa: bool) -> Ops {
+        let last = at + 1 >= passes.max(1);
+        let keep = |kept| {
+            if kept {
+                vk::AttachmentStoreOp::STORE
+            } else {
+                vk::AttachmentStoreOp::DONT_CARE
+            }
+        };
+        Ops {
+            load: if at == 0 {
+                vk::AttachmentLoadOp::CLEAR
+            } else {
+                vk::AttachmentLoadOp::LOAD
+            },
+            // A single-sampled target is read back after the last pass.
+            color_store: keep(!last || !msaa),
+            resolve: msaa && last,
+            depth_store: keep(!last),
+        }
+    }
+}
+
+/// A stretch of one draw's triangles in a frame split over render passes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Piece {
+    /// Which draw.
+    pub draw: usize,
+    /// Its first triangle, counted from the draw's first.
+    pub start: u32,
+    pub count: u32,
+    /// Whether the piece begins the next render pass.
+    pub new_pass: bool,
+}
+
+/// Draws of `triangles[i]` triangles each, in order, cut into pieces over at most
+/// `passes` render passes of equal triangle counts (the last may have fewer). Draws without
+/// triangles have no piece.
+pub(crate) fn split_draws(triangles: &[u32], passes: u32) -> Vec<Piece> {
+    let total: u64 = triangles.iter().map(|&t| u64::from(t)).sum();
+    let per = total.div_ceil(u64::from(passes.max(1))).max(1);
+    let mut pieces = Vec::with_capacity(triangles.len() + passes as usize);
+    let (mut left, mut new_pass) = (per, false);
+    for (draw, &count) in triangles.iter().enumerate() {
+        let mut start = 0;
+        while start < count {
+            let n = (u64::from(count - start)).min(left) as u32;
+            pieces.push(Piece {
+                draw,
+                start,
+                count: n,
+                new_pass,
+            });
+            new_pass = false;
+            start += n;
+            left -= u64::from(n);
+            if left == 0 {
+                (left, new_pass) = (per, true);
+            }
+        }
+    }
+    pieces
+}
+
+const COLOR_STAGE: vk::PipelineStageFlags2 = vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT;
+const COLOR_WRITE: vk::AccessFlags2 = vk::AccessFlags2::COLOR_ATTACHMENT_WRITE;
+
+impl Pass<'_> {
+    /// Records the whole pass into `cb`, with `draw` recording the draws inside it, over
+    /// `self.passes` render passes that it moves through with [`Renderings::next`].
+    pub fn record(
+        &self,
+        device: &Device,
+        cb: vk::CommandBuffer,
+        draw: impl FnOnce(&mut Renderings<'_>),
+    ) {
+        if let Some(ts) = self.timestamps {
+            ts.reset(cb);
+            // Before the barrier: lavapipe records a timestamp when it rasterizes the batch
+            // it was binned into, and its barriers close a batch, so here the start is taken
+            // before the draws' vertex processing and binning rather than after.
+            ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+        }
+        pipeline_barrier(device, cb, &self.barriers(), &[]);
+        let mut renderings = Renderings {
+            pass: self,
+            device,
+            cb,
+            at: 0,
+        };
+        renderings.begin();
+        draw(&mut renderings);
+        while renderings.at + 1 < self.passes.max(1) {
+            renderings.next();
+        }
+        // SAFETY: matches the last cmd_begin_rendering of `renderings`.
+        unsafe { device.raw.cmd_end_rendering(cb) };
         if let Some(ts) = self.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
@@ -165,5 +325,85 @@ impl Pass<'_> {
             ));
         }
         barriers
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_pass_stores_what_the_next_loads_and_the_last_leaves_the_image() {
+        use vk::{AttachmentLoadOp as Load, AttachmentStoreOp as Store};
+        for passes in 1..6 {
+            for msaa in [false, true] {
+                let ops: Vec<Ops> = (0..passes).map(|at| Ops::of(at, passes, msaa)).collect();
+                let case = format!("{passes} passes, msaa {msaa}: {ops:?}");
+                assert_eq!(ops[0].load, Load::CLEAR, "{case}");
+                for w in ops.windows(2) {
+                    assert_eq!(w[1].load, Load::LOAD, "{case}");
+                    assert_eq!(w[0].color_store, Store::STORE, "{case}");
+                    assert_eq!(w[0].depth_store, Store::STORE, "{case}");
+                    assert!(!w[0].resolve, "{case}");
+                }
+                let last = ops[ops.len() - 1];
+                assert_eq!(last.depth_store, Store::DONT_CARE, "{case}");
+                // The target holds the image: resolved into, or drawn into and stored.
+                if msaa {
+                    assert!(
+                        last.resolve && last.color_store == Store::DONT_CARE,
+                        "{case}"
+                    );
+                } else {
+                    assert!(!last.resolve && last.color_store == Store::STORE, "{case}");
+                }
+            }
+        }
+        // Passes counted as 0 are one.
+        assert_eq!(Ops::of(0, 0, true), Ops::of(0, 1, true));
+    }
+
+    #[test]
+    fn draws_split_into_equal_passes_in_order() {
+        for (triangles, passes) in [
+            (vec![10u32], 1u32),
+            (vec![10], 3),
+            (vec![10], 10),
+            (vec![10], 50),
+            (vec![3, 0, 7, 1, 9], 4),
+            (vec![0, 0], 3),
+            (vec![1, 1, 1, 1], 2),
+            (vec![100_000, 250_000, 1], 8),
+        ] {
+            let pieces = split_draws(&triangles, passes);
+            let case = format!("{triangles:?} over {passes}");
+            // Every triangle once, in draw order and in order within a draw.
+            let mut next = vec![0u32; triangles.len()];
+            let mut last_draw = 0;
+            for p in &pieces {
+                assert!(p.count > 0, "{case}: {p:?}");
+                assert!(p.draw >= last_draw, "{case}: {p:?}");
+                assert_eq!(p.start, next[p.draw], "{case}: {p:?}");
+                next[p.draw] += p.count;
+                last_draw = p.draw;
+            }
+            assert_eq!(next, triangles, "{case}");
+            // Passes of equal size but the last, never more than asked for.
+            let total: u32 = triangles.iter().sum();
+            let mut sizes = vec![];
+            for p in &pieces {
+                if p.new_pass || sizes.is_empty() {
+                    sizes.push(0);
+                }
+                *sizes.last_mut().unwrap() += p.count;
+            }
+            assert!(!pieces.first().is_some_and(|p| p.new_pass), "{case}");
+            assert!(sizes.len() as u32 <= passes.max(1), "{case}: {sizes:?}");
+            let per = total.div_ceil(passes.max(1));
+            if let Some((last, full)) = sizes.split_last() {
+                assert!(full.iter().all(|&s| s == per), "{case}: {sizes:?}");
+                assert!(*last <= per && *last > 0, "{case}: {sizes:?}");
+            }
+        }
     }
 }

@@ -9,7 +9,7 @@ use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Geometry, Uploaded};
 use super::layout::{DrawConstants, GpuLight, GpuObject};
-use super::pass::{Pass, Readback};
+use super::pass::{split_draws, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
 use crate::image::{Format, Image as OutImage};
@@ -405,6 +405,7 @@ impl GpuRenderer {
             plan,
             next: 0,
             timing: true,
+            passes: passes_for(device, p.triangle_count()),
             draw_constants: p
                 .objects
                 .iter()
@@ -419,6 +420,24 @@ impl GpuRenderer {
             pool: PixelPool::default(),
             renderer: self,
         })
+    }
+}
+
+/// Triangles a render pass of a frame on a CPU device, where it pays to split one: at
+/// 500k triangles and 1920x1080, frames took 128 ms in one pass, 108 in 8, 98 in 16 and
+/// 103 in 32 (medians of 6, the built-in sphere).
+const TRIANGLES_PER_PASS: usize = 25_000;
+
+/// How many render passes a frame of `triangles` triangles is split over on `device`.
+///
+/// lavapipe bins a pass's triangles on its one queue thread and rasterizes them on its
+/// other threads only once the pass ends; split, the rasterizer works on one pass while
+/// the next is binned. On a GPU, one pass.
+fn passes_for(device: &Device, triangles: usize) -> u32 {
+    if device.info.kind == "cpu" {
+        triangles.div_ceil(TRIANGLES_PER_PASS).clamp(1, 16) as u32
+    } else {
+        1
     }
 }
 
@@ -445,6 +464,8 @@ pub struct GpuScene<'r> {
     pool: PixelPool,
     /// Whether frames record timestamp queries (see [`GpuScene::set_timing`]).
     timing: bool,
+    /// The render passes a frame's draws are split over (see [`GpuScene::set_passes`]).
+    passes: u32,
     renderer: &'r GpuRenderer,
 }
 
@@ -468,6 +489,12 @@ impl GpuScene<'_> {
     /// batches and throughput measurements that report no GPU time turn them off.
     pub fn set_timing(&mut self, on: bool) {
         self.timing = on;
+    }
+
+    /// Splits each frame's draws over `passes` render passes (at most; 1 draws them in one),
+    /// in place of the device's choice ([`passes_for`]). Images are the same bit for bit.
+    pub fn set_passes(&mut self, passes: u32) {
+        self.passes = passes.max(1);
     }
 
     /// Renders one frame of `p` and waits for it.
@@ -541,39 +568,17 @@ impl GpuScene<'_> {
         let timestamps = s.timestamps.as_ref().filter(|_| self.timing);
         let timed = timestamps.is_some();
         let bg = p.background;
-        let pass = Pass {
-            target: &s.target,
-            msaa: s.msaa.as_ref(),
-            depth: s.depth.as_ref(),
-            clear: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
-            readback: match &s.readback {
-                Some(buffer) => Readback::Copy(buffer),
-                None => Readback::InPlace,
-            },
-            timestamps,
-        };
-        let recording = s.commands.begin()?;
-        let cb = recording.raw();
         let (pipelines, features, uploaded) = (&self.pipelines, &self.features, &self.uploaded);
         let draw_constants = &self.draw_constants;
-        pass.record(device, cb, || {
-            // SAFETY: the set matches the shared layout; its buffers live as long as the slot.
-            unsafe {
-                raw.cmd_bind_descriptor_sets(
-                    cb,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    r.layout.raw(),
-                    0,
-                    &[s.descriptors.set],
-                    &[],
-                )
-            };
-            for draw in &uploaded.draws {
-                let Some(index) = features.pipelines.iter().position(|k| {
+        // What each draw binds and draws: its pipeline, buffers and index range (the
+        // chosen triangles where culling chose).
+        let chosen: Vec<_> = uploaded
+            .draws
+            .iter()
+            .filter_map(|draw| {
+                let index = features.pipelines.iter().position(|k| {
                     k.shading == draw.shading && k.interpolation == draw.interpolation
-                }) else {
-                    continue;
-                };
+                })?;
                 let (vb, ib) = match draw.shading {
                     Shading::Flat => (
                         uploaded.flat_vertices.as_ref(),
@@ -584,47 +589,93 @@ impl GpuScene<'_> {
                         uploaded.smooth_indices.as_ref(),
                     ),
                 };
-                let (Some(vb), Some(ib)) = (vb, ib) else {
-                    continue;
-                };
+                let (vb, ib) = (vb?, ib?);
                 let (ib, first_index, index_count) =
                     match s.culled.as_ref().and_then(|c| c.range(draw)) {
                         Some(chosen) => chosen,
                         None => (ib.raw(), draw.first_index, draw.index_count),
                     };
-                if index_count == 0 {
-                    continue;
+                (index_count > 0).then_some((draw, index, vb, ib, first_index, index_count))
+            })
+            .collect();
+        let triangles: Vec<u32> = chosen.iter().map(|c| c.5 / 3).collect();
+        let pieces = split_draws(&triangles, self.passes);
+        let pass = Pass {
+            target: &s.target,
+            msaa: s.msaa.as_ref(),
+            depth: s.depth.as_ref(),
+            clear: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
+            readback: match &s.readback {
+                Some(buffer) => Readback::Copy(buffer),
+                None => Readback::InPlace,
+            },
+            timestamps,
+            passes: 1 + pieces.iter().filter(|piece| piece.new_pass).count() as u32,
+        };
+        let recording = s.commands.begin()?;
+        let cb = recording.raw();
+        let set = s.descriptors.set;
+        pass.record(device, cb, |renderings| {
+            let mut bound = None;
+            for piece in &pieces {
+                if piece.new_pass {
+                    renderings.next();
+                    bound = None;
                 }
-                // SAFETY: the pipeline is compatible with the bound layout and the pass's
-                // formats.
+                let (draw, index, vb, ib, first_index, _) = chosen[piece.draw];
+                if bound != Some(piece.draw) {
+                    bound = Some(piece.draw);
+                    // SAFETY: the set matches the shared layout; its buffers live as long
+                    // as the slot.
+                    unsafe {
+                        raw.cmd_bind_descriptor_sets(
+                            cb,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            r.layout.raw(),
+                            0,
+                            &[set],
+                            &[],
+                        )
+                    };
+                    // SAFETY: the pipeline is compatible with the bound layout and the
+                    // pass's formats.
+                    unsafe {
+                        raw.cmd_bind_pipeline(
+                            cb,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            pipelines[index].raw(),
+                        )
+                    };
+                    let constants = &draw_constants[draw.object as usize][draw.part as usize];
+                    // SAFETY: the push range is DrawConstants for both stages.
+                    unsafe {
+                        raw.cmd_push_constants(
+                            cb,
+                            r.layout.raw(),
+                            vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                            0,
+                            bytemuck::bytes_of(constants),
+                        )
+                    };
+                    // SAFETY: the buffers are live and were made visible to vertex input by
+                    // the upload, or (culled indices) written through coherent host memory
+                    // before this submission.
+                    unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
+                    // SAFETY: as above.
+                    unsafe { raw.cmd_bind_index_buffer(cb, ib, 0, vk::IndexType::UINT32) };
+                }
+                // SAFETY: the piece lies inside its draw's index range, which lies inside
+                // the bound index buffer, and its indices inside the object's vertices at
+                // the vertex offset.
                 unsafe {
-                    raw.cmd_bind_pipeline(
+                    raw.cmd_draw_indexed(
                         cb,
-                        vk::PipelineBindPoint::GRAPHICS,
-                        pipelines[index].raw(),
-                    )
-                };
-                let constants = &draw_constants[draw.object as usize][draw.part as usize];
-                // SAFETY: the push range is DrawConstants for both stages.
-                unsafe {
-                    raw.cmd_push_constants(
-                        cb,
-                        r.layout.raw(),
-                        vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
+                        3 * piece.count,
+                        1,
+                        first_index + 3 * piece.start,
+                        draw.vertex_offset,
                         0,
-                        bytemuck::bytes_of(constants),
                     )
-                };
-                // SAFETY: the buffers are live and were made visible to vertex input by the
-                // upload, or (culled indices) written through coherent host memory before
-                // this submission.
-                unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
-                // SAFETY: as above.
-                unsafe { raw.cmd_bind_index_buffer(cb, ib, 0, vk::IndexType::UINT32) };
-                // SAFETY: the index range lies inside the bound index buffer and its indices
-                // inside the object's vertices at the vertex offset.
-                unsafe {
-                    raw.cmd_draw_indexed(cb, index_count, 1, first_index, draw.vertex_offset, 0)
                 };
             }
         });
