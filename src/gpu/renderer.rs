@@ -492,7 +492,8 @@ impl GpuScene<'_> {
     }
 
     /// Splits each frame's draws over `passes` render passes (at most; 1 draws them in one),
-    /// in place of the device's choice ([`passes_for`]). Images are the same bit for bit.
+    /// in place of the device's choice: on a CPU device one per 25,000 of the scene's
+    /// triangles, up to 16, and on a GPU one. Images are the same bit for bit.
     pub fn set_passes(&mut self, passes: u32) {
         self.passes = passes.max(1);
     }
