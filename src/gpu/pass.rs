@@ -5,7 +5,7 @@
 //!
 //! Not a render graph: sheen draws one pass per frame, and the frame's fence (waited for
 //! before its resources are touched again) orders it against the next. On a CPU device a
-//! big frame's pass is recorded as several render passes in a row ([`Renderings`]).
+//! big scene's first frame is recorded as several render passes in a row ([`Renderings`]).
 
 use super::barrier::{image_barrier, pipeline_barrier, record_host_read, record_readback};
 use super::buffer::Buffer;

@@ -406,6 +406,8 @@ impl GpuRenderer {
             next: 0,
             timing: true,
             passes: passes_for(device, p.triangle_count()),
+            passes_forced: false,
+            submitted: false,
             draw_constants: p
                 .objects
                 .iter()
@@ -428,11 +430,14 @@ impl GpuRenderer {
 /// 103 in 32 (medians of 6, the built-in sphere).
 const TRIANGLES_PER_PASS: usize = 25_000;
 
-/// How many render passes a frame of `triangles` triangles is split over on `device`.
+/// How many render passes the first frame of `triangles` triangles is split over on
+/// `device`.
 ///
-/// lavapipe bins a pass's triangles on its one queue thread and rasterizes them on its
-/// other threads only once the pass ends; split, the rasterizer works on one pass while
-/// the next is binned. On a GPU, one pass.
+/// lavapipe bins a pass's triangles into storage it takes fresh for the first frame (page
+/// by page, 11,000 page faults at 500k triangles) and keeps for the next; a pass of a
+/// sixteenth of the triangles needs a sixteenth of it. Later frames find it kept, and the
+/// passes' own cost shows: 76.7 ms a frame in 16 passes against 59.4 in one (`sheen bench`,
+/// medians of 4). So only the first frame is split. On a GPU, one pass.
 fn passes_for(device: &Device, triangles: usize) -> u32 {
     if device.info.kind == "cpu" {
         triangles.div_ceil(TRIANGLES_PER_PASS).clamp(1, 16) as u32
@@ -464,8 +469,12 @@ pub struct GpuScene<'r> {
     pool: PixelPool,
     /// Whether frames record timestamp queries (see [`GpuScene::set_timing`]).
     timing: bool,
-    /// The render passes a frame's draws are split over (see [`GpuScene::set_passes`]).
+    /// The render passes the first frame's draws are split over, or every frame's where
+    /// `passes_forced` (see [`GpuScene::set_passes`]).
     passes: u32,
+    passes_forced: bool,
+    /// Whether a frame has been submitted.
+    submitted: bool,
     renderer: &'r GpuRenderer,
 }
 
@@ -492,10 +501,12 @@ impl GpuScene<'_> {
     }
 
     /// Splits each frame's draws over `passes` render passes (at most; 1 draws them in one),
-    /// in place of the device's choice: on a CPU device one per 25,000 of the scene's
-    /// triangles, up to 16, and on a GPU one. Images are the same bit for bit.
+    /// in place of the device's choice: on a CPU device the first frame in one pass per
+    /// 25,000 of the scene's triangles, up to 16, and later frames in one; on a GPU one.
+    /// Images are the same bit for bit.
     pub fn set_passes(&mut self, passes: u32) {
         self.passes = passes.max(1);
+        self.passes_forced = true;
     }
 
     /// Renders one frame of `p` and waits for it.
@@ -600,7 +611,13 @@ impl GpuScene<'_> {
             })
             .collect();
         let triangles: Vec<u32> = chosen.iter().map(|c| c.5 / 3).collect();
-        let pieces = split_draws(&triangles, self.passes);
+        let passes = if self.passes_forced || !self.submitted {
+            self.passes
+        } else {
+            1
+        };
+        self.submitted = true;
+        let pieces = split_draws(&triangles, passes);
         let pass = Pass {
             target: &s.target,
             msaa: s.msaa.as_ref(),
