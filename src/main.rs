@@ -250,6 +250,11 @@ enum Command {
         /// took from the process's start: the floor under any first image.
         #[arg(long)]
         open: bool,
+        /// With --open: then draw one triangle with the least pipeline and wait for it, and
+        /// print how long that took from the process's start too: the floor under any first
+        /// image drawn (on lavapipe a first draw compiles, whatever the shaders).
+        #[arg(long, requires = "open")]
+        draw: bool,
         /// With --open: pick the first device whose name contains NAME (also SHEEN_DEVICE).
         #[arg(long, value_name = "NAME")]
         device: Option<String>,
@@ -835,17 +840,24 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 None => run_study(&scene_data, &study, &out, &options, diagrams),
             }
         }
-        Command::Devices { open, device } => {
+        Command::Devices { open, draw, device } => {
             if open {
                 let ctx = sheen::gpu::core::Context::new(&sheen::gpu::ContextOptions {
                     device,
                     ..Default::default()
                 })?;
+                let opened = process_start.elapsed().as_secs_f64() * 1e3;
+                if draw {
+                    ctx.draw_least()?;
+                }
                 println!("{}", ctx.info().name);
-                println!(
-                    "opened in {:.3} ms",
-                    process_start.elapsed().as_secs_f64() * 1e3
-                );
+                println!("opened in {opened:.3} ms");
+                if draw {
+                    println!(
+                        "drew in {:.3} ms",
+                        process_start.elapsed().as_secs_f64() * 1e3
+                    );
+                }
                 return Ok(());
             }
             let devices = sheen::gpu::list_devices()?;

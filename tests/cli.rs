@@ -381,7 +381,18 @@ fn bench_reports_the_documented_keys() {
         (num("above_floor_ms") - (num("total_ms") - num("floor_ms"))).abs() < 1e-9,
         "{f}"
     );
+    // The floor with a first draw lies between the floor and the first image, which draws
+    // more than it does.
+    assert!(
+        num("least_draw_ms") > num("floor_ms") && num("least_draw_ms") < num("total_ms"),
+        "{f}"
+    );
+    assert!(
+        (num("above_least_draw_ms") - (num("total_ms") - num("least_draw_ms"))).abs() < 1e-9,
+        "{f}"
+    );
     assert!(table.contains("floor (instance + device alone)"), "{table}");
+    assert!(table.contains("with the least first draw"), "{table}");
     std::fs::remove_dir_all(&d).unwrap();
 }
 

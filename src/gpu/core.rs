@@ -16,6 +16,7 @@ use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::error::VkResultExt;
 use super::image::{Image, ImageDesc};
+use super::least_draw::least_draw;
 use super::pass::{Pass, Readback};
 use super::pipeline::{create_graphics_pipeline, GraphicsState, ShaderModule};
 use crate::image::{Image as OutImage, Pixels};
@@ -58,6 +59,13 @@ impl Context {
         &self.device.info
     }
 
+    /// Builds the least pipeline (one triangle of one colour, no vertex buffer, no
+    /// descriptors), draws it once into a small target and waits: the least any first
+    /// image costs above creating the device (`sheen devices --open --draw` measures it).
+    pub fn draw_least(&self) -> Result<()> {
+        least_draw(&self.device).map(drop)
+    }
+
     /// Validation messages since the last call (empty without validation).
     pub fn take_messages(&self) -> Vec<String> {
         self.device.take_messages()
@@ -93,6 +101,15 @@ pub struct Target {
 impl Target {
     /// A `width x height` target of `format` (`R8G8B8A8_UNORM` or `R32G32B32A32_SFLOAT`).
     pub fn new(ctx: &Context, width: u32, height: u32, format: vk::Format) -> Result<Self> {
+        Target::on(&ctx.device, width, height, format)
+    }
+
+    pub(crate) fn on(
+        device: &Arc<Device>,
+        width: u32,
+        height: u32,
+        format: vk::Format,
+    ) -> Result<Self> {
         let texel = match format {
             vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => 4,
             vk::Format::R32G32B32A32_SFLOAT => 16,
@@ -111,9 +128,9 @@ impl Target {
             aspect: vk::ImageAspectFlags::COLOR,
             host_readable: false,
         };
-        let image = Image::new(&ctx.device, "target", desc)?;
+        let image = Image::new(device, "target", desc)?;
         let readback = Buffer::new(
-            &ctx.device,
+            device,
             "target readback",
             u64::from(width) * u64::from(height) * texel,
             vk::BufferUsageFlags::TRANSFER_DST,
@@ -124,6 +141,16 @@ impl Target {
             image,
             format,
         })
+    }
+}
+
+impl Target {
+    pub(crate) fn image(&self) -> &Image {
+        &self.image
+    }
+
+    pub(crate) fn readback(&self) -> &Buffer {
+        &self.readback
     }
 }
 
@@ -154,7 +181,10 @@ pub struct ShaderPipeline {
 impl ShaderPipeline {
     /// Builds the pipeline.
     pub fn new(ctx: &Context, spec: &PipelineSpec<'_>) -> Result<Self> {
-        let device = &ctx.device;
+        ShaderPipeline::on(&ctx.device, spec)
+    }
+
+    pub(crate) fn on(device: &Arc<Device>, spec: &PipelineSpec<'_>) -> Result<Self> {
         if spec.push_constant_bytes > device.properties.limits.max_push_constants_size {
             return Err(Error::Usage(format!(
                 "{} push-constant bytes exceed the device's {}",
@@ -218,6 +248,12 @@ impl ShaderPipeline {
             },
         )?;
         Ok(pipeline)
+    }
+}
+
+impl ShaderPipeline {
+    pub(crate) fn raw(&self) -> vk::Pipeline {
+        self.raw
     }
 }
 

@@ -49,6 +49,7 @@ mod geometry;
 pub mod host;
 mod image;
 mod layout;
+mod least_draw;
 mod pass;
 mod pipeline;
 mod pixel_pool;

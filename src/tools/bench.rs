@@ -29,8 +29,8 @@ pub struct BenchOptions {
     pub device: Option<String>,
     /// The memory path (`--memory`).
     pub memory: MemoryPath,
-    /// The sheen binary, to measure the floor with `sheen devices --open` in a process of
-    /// its own (`None`: no floor).
+    /// The sheen binary, to measure the floors with `sheen devices --open --draw` in a
+    /// process of its own (`None`: no floors).
     pub floor_command: Option<std::path::PathBuf>,
     /// Milliseconds the caller spent reading the scene file, counted in `load_ms`.
     pub scene_load_ms: f64,
@@ -138,9 +138,10 @@ pub struct BenchReport {
     pub fps_batch: f64,
 }
 
-/// The first image's time split into its steps, and the floor under it: a process that only
-/// creates the Vulkan instance and device (`sheen devices --open`), timed from its start,
-/// the median of 3, measured in the same run.
+/// The first image's time split into its steps, and the floors under it, measured in the
+/// same run by a process that creates the Vulkan instance and device and then draws one
+/// triangle with the least pipeline (`sheen devices --open --draw`), timed from its start,
+/// the medians of 3.
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct FirstImage {
     /// The floor (`None` where no floor command was given).
@@ -149,6 +150,12 @@ pub struct FirstImage {
     pub total_ms: f64,
     /// `total - floor`: what sheen adds to the driver's own start.
     pub above_floor_ms: Option<f64>,
+    /// The floor with a first draw: the instance, the device and one triangle drawn with
+    /// the least pipeline and read back. What it adds to `floor` is the driver's cost of any
+    /// first draw (on lavapipe, its one-time compile set-up).
+    pub least_draw_ms: Option<f64>,
+    /// `total - least_draw`: what sheen's own shading, buffers and PNG add.
+    pub above_least_draw_ms: Option<f64>,
     /// Instance, device, pipeline cache and layouts in this process.
     pub setup_ms: f64,
     /// Building the scene's pipelines, cold cache.
@@ -165,13 +172,13 @@ pub struct FirstImage {
     pub rest_ms: f64,
 }
 
-/// Runs `cmd devices --open` three times and returns the median time it reports from its
-/// process start to its device ready.
-fn floor(cmd: &std::path::Path, o: &BenchOptions) -> Result<f64> {
-    let mut v = Vec::new();
+/// Runs `cmd devices --open --draw` three times and returns the median times it reports
+/// from its process start to its device ready and to its first draw done.
+fn floors(cmd: &std::path::Path, o: &BenchOptions) -> Result<(f64, f64)> {
+    let (mut opened, mut drew) = (Vec::new(), Vec::new());
     for _ in 0..3 {
         let mut c = std::process::Command::new(cmd);
-        c.args(["devices", "--open"]);
+        c.args(["devices", "--open", "--draw"]);
         if let Some(d) = &o.device {
             c.args(["--device", d]);
         }
@@ -180,24 +187,25 @@ fn floor(cmd: &std::path::Path, o: &BenchOptions) -> Result<f64> {
             .output()
             .map_err(|e| crate::Error::io(cmd, e))?;
         let text = String::from_utf8_lossy(&out.stdout);
-        let ms = text
-            .lines()
-            .find_map(|l| {
-                l.strip_prefix("opened in ")?
+        let time = |prefix: &str| {
+            text.lines().find_map(|l| {
+                l.strip_prefix(prefix)?
                     .strip_suffix(" ms")?
-                    .parse()
+                    .parse::<f64>()
                     .ok()
             })
-            .ok_or_else(|| {
-                crate::Error::Usage(format!(
-                    "{} devices --open printed no time: {}",
-                    cmd.display(),
-                    String::from_utf8_lossy(&out.stderr).trim()
-                ))
-            })?;
-        v.push(ms);
+        };
+        let (Some(o), Some(d)) = (time("opened in "), time("drew in ")) else {
+            return Err(crate::Error::Usage(format!(
+                "{} devices --open --draw printed no times: {}",
+                cmd.display(),
+                String::from_utf8_lossy(&out.stderr).trim()
+            )));
+        };
+        opened.push(o);
+        drew.push(d);
     }
-    Ok(median(v))
+    Ok((median(opened), median(drew)))
 }
 
 impl FirstImage {
@@ -209,8 +217,14 @@ impl FirstImage {
             }
             _ => String::new(),
         };
+        let least = match (self.least_draw_ms, self.above_least_draw_ms) {
+            (Some(l), Some(a)) => format!(
+                "with the least first draw (one triangle, the least pipeline) {l:.1} ms, {a:.1} ms above it; "
+            ),
+            _ => String::new(),
+        };
         format!(
-            "first image {:.1} ms: {floor}set-up {:.1}, pipelines {:.1}, upload {:.1}, first draw {:.1}, write {:.1}, rest {:.1}\n",
+            "first image {:.1} ms: {floor}{least}set-up {:.1}, pipelines {:.1}, upload {:.1}, first draw {:.1}, write {:.1}, rest {:.1}\n",
             self.total_ms,
             self.setup_ms,
             self.pipelines_ms,
@@ -343,9 +357,12 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
     let write_ms = ms(t);
     let first_image_ms = ms(process_start);
     let _ = std::fs::remove_file(&tmp);
-    let floor_ms = match &o.floor_command {
-        Some(cmd) => Some(floor(cmd, o)?),
-        None => None,
+    let (floor_ms, least_draw_ms) = match &o.floor_command {
+        Some(cmd) => {
+            let (f, l) = floors(cmd, o)?;
+            (Some(f), Some(l))
+        }
+        None => (None, None),
     };
     let parts = setup_ms
         + cold
@@ -357,6 +374,8 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
         floor_ms,
         total_ms: first_image_ms,
         above_floor_ms: floor_ms.map(|f| first_image_ms - f),
+        least_draw_ms,
+        above_least_draw_ms: least_draw_ms.map(|l| first_image_ms - l),
         setup_ms,
         pipelines_ms: cold,
         upload_ms: spec.timings.upload + spec.timings.targets,
