@@ -3,7 +3,10 @@
 //! shaders of `examples/shaders/` likewise go to `$OUT_DIR/example_shaders.rs`.
 //!
 //! A shader that uses the `INTERP` macro is compiled twice: `_PERSPECTIVE` with `smooth`
-//! and `_SCREEN` with `noperspective` varyings. A GLSL error fails the build with glslang's
+//! and `_SCREEN` with `noperspective` varyings. A shader that includes `interface.glsl` is
+//! compiled again for each path: `_GENERIC` with `GENERIC` defined and `_SPECIALIZED`, and
+//! if it lights (calls `shade`) `_SPECIALIZED_AREA` with `AREA_LIGHTS` defined too, so that
+//! each module holds only the code its pipelines run. A GLSL error fails the build with glslang's
 //! `file:line: error` message.
 
 use std::fmt::Write as _;
@@ -77,12 +80,30 @@ fn compile_dir(
             .expect("shader names are UTF-8")
             .replace('.', "_")
             .to_uppercase();
-        let variants: &[(&str, &str)] = if text.contains("INTERP") {
+        let interps: &[(&str, &str)] = if text.contains("INTERP") {
             &[("_PERSPECTIVE", "smooth"), ("_SCREEN", "noperspective")]
         } else {
             &[("", "")]
         };
-        for (suffix, interp) in variants {
+        // (suffix, macros): the generic and specialized paths, and for a shader that lights
+        // (calls `shade`) the specialized path with and without the area-light loops.
+        let builds: &[(&str, &[&str])] = if text.contains("shade(") {
+            &[
+                ("_GENERIC", &["GENERIC"]),
+                ("_SPECIALIZED", &[]),
+                ("_SPECIALIZED_AREA", &["AREA_LIGHTS"]),
+            ]
+        } else if text.contains("interface.glsl") {
+            &[("_GENERIC", &["GENERIC"]), ("_SPECIALIZED", &[])]
+        } else {
+            &[("", &[])]
+        };
+        let variants = interps.iter().flat_map(|&(interp_suffix, interp)| {
+            builds.iter().map(move |&(build_suffix, macros)| {
+                (format!("{interp_suffix}{build_suffix}"), interp, macros)
+            })
+        });
+        for (suffix, interp, macros) in variants {
             let mut options =
                 shaderc::CompileOptions::new().unwrap_or_else(|e| fail(&format!("shaderc: {e}")));
             options.set_target_env(
@@ -96,6 +117,9 @@ fn compile_dir(
             }
             if !interp.is_empty() {
                 options.add_macro_definition("INTERP", Some(interp));
+            }
+            for name in macros {
+                options.add_macro_definition(name, None);
             }
             let inc = include_dir.to_path_buf();
             options.set_include_callback(move |name, _ty, _from, _depth| {

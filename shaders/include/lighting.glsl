@@ -117,9 +117,13 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
         base += POINT_LIGHTS;
         for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL);
         base += DIRECTIONAL_LIGHTS;
+#ifdef AREA_LIGHTS
+        // Only in the build for scenes with area lights (build.rs): elsewhere these loops,
+        // whose counts are 0, would still be compiled by the driver before it drops them.
         for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_PANEL);
         base += RECT_SAMPLES;
         for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_POINT);
+#endif
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];

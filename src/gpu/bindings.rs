@@ -20,9 +20,9 @@ pub const BINDING_OBJECTS_UNIFORM: u32 = 4;
 /// Objects the uniform block holds: 128 x 128 bytes, the guaranteed 16 KiB.
 pub const OBJECT_UNIFORM_CAPACITY: u32 = 128;
 
-/// Specialization constant: 1 for the scene-specialized path, 0 for the generic one (light
-/// counts and kinds read at run time, every term on).
-pub const SPEC_SPECIALIZED: u32 = 0;
+// Specialization constant 0 is unused: whether a pipeline is specialized at all is chosen at
+// build time instead (build.rs compiles every shader as `_SPECIALIZED` and `_GENERIC`), so
+// that neither module carries the other's code for the driver to compile and throw away.
 /// Specialization constant: point lights (first group of the light buffer).
 pub const SPEC_POINT_LIGHTS: u32 = 1;
 /// Specialization constant: directional lights (second group).
@@ -86,7 +86,6 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_UNIFORM_CAPACITY", LIGHT_UNIFORM_CAPACITY),
     ("BINDING_OBJECTS_UNIFORM", BINDING_OBJECTS_UNIFORM),
     ("OBJECT_UNIFORM_CAPACITY", OBJECT_UNIFORM_CAPACITY),
-    ("SPEC_SPECIALIZED", SPEC_SPECIALIZED),
     ("SPEC_POINT_LIGHTS", SPEC_POINT_LIGHTS),
     ("SPEC_DIRECTIONAL_LIGHTS", SPEC_DIRECTIONAL_LIGHTS),
     ("SPEC_RECT_SAMPLES", SPEC_RECT_SAMPLES),

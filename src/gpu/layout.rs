@@ -162,7 +162,8 @@ const _: () = assert!(std::mem::size_of::<FlatVertex>() == 36);
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq, Eq)]
 pub(crate) struct Specialization {
-    /// `SPECIALIZED`: 0 builds the generic pipeline.
+    /// 0: the generic pipeline. Not a constant: it picks the `_GENERIC` or `_SPECIALIZED`
+    /// build of the shaders, where `SPECIALIZED` is fixed (interface.glsl).
     pub specialized: u32,
     /// `POINT_LIGHTS`.
     pub point_lights: u32,

@@ -5,8 +5,7 @@ use super::bindings::{
     BINDING_OBJECTS_UNIFORM, MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL,
     SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT,
     SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECIALIZED, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
-    SPEC_TUBE_SAMPLES,
+    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -146,20 +145,78 @@ impl Drop for ShaderModule {
     }
 }
 
-fn spirv(shading: Shading, interp: Interpolation) -> (&'static [u32], &'static [u32]) {
-    use Interpolation::{Perspective as P, Screen as S};
-    match (shading, interp) {
-        (Shading::Flat, _) => (shaders::FLAT_VERT, shaders::FLAT_FRAG),
-        (Shading::Gouraud, P) => (
-            shaders::GOURAUD_VERT_PERSPECTIVE,
-            shaders::GOURAUD_FRAG_PERSPECTIVE,
+/// Which build of the shaders a pipeline uses (build.rs compiles each): a module holds only
+/// the path its pipeline runs, since lavapipe compiles the whole module before it drops
+/// code that constants make dead (docs/performance.md, "The first image against the
+/// driver's floor").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Build {
+    /// The run-time light loop (`--no-specialize`).
+    Generic,
+    /// Specialized, with point and directional lights only.
+    Specialized,
+    /// Specialized, with the rect and tube sample loops as well.
+    SpecializedArea,
+}
+
+impl Build {
+    fn of(s: &Specialization) -> Self {
+        if s.specialized == 0 {
+            Build::Generic
+        } else if s.rect_samples > 0 || s.tube_samples > 0 {
+            Build::SpecializedArea
+        } else {
+            Build::Specialized
+        }
+    }
+}
+
+/// The vertex and fragment SPIR-V of a technique, for its varyings' interpolation and build.
+fn spirv(
+    shading: Shading,
+    interp: Interpolation,
+    build: Build,
+) -> (&'static [u32], &'static [u32]) {
+    use shaders::*;
+    use Build::{Generic as G, Specialized as S, SpecializedArea as A};
+    use Interpolation::{Perspective, Screen};
+    use Shading::{Flat, Gouraud, Phong};
+    // Flat and Gouraud fragment shaders only pass a colour on and have one build; a Phong
+    // vertex shader does not light, and has no area build.
+    match (shading, interp, build) {
+        (Flat, _, G) => (FLAT_VERT_GENERIC, FLAT_FRAG),
+        (Flat, _, S) => (FLAT_VERT_SPECIALIZED, FLAT_FRAG),
+        (Flat, _, A) => (FLAT_VERT_SPECIALIZED_AREA, FLAT_FRAG),
+        (Gouraud, Perspective, G) => (GOURAUD_VERT_PERSPECTIVE_GENERIC, GOURAUD_FRAG_PERSPECTIVE),
+        (Gouraud, Perspective, S) => (
+            GOURAUD_VERT_PERSPECTIVE_SPECIALIZED,
+            GOURAUD_FRAG_PERSPECTIVE,
         ),
-        (Shading::Gouraud, S) => (shaders::GOURAUD_VERT_SCREEN, shaders::GOURAUD_FRAG_SCREEN),
-        (Shading::Phong, P) => (
-            shaders::PHONG_VERT_PERSPECTIVE,
-            shaders::PHONG_FRAG_PERSPECTIVE,
+        (Gouraud, Perspective, A) => (
+            GOURAUD_VERT_PERSPECTIVE_SPECIALIZED_AREA,
+            GOURAUD_FRAG_PERSPECTIVE,
         ),
-        (Shading::Phong, S) => (shaders::PHONG_VERT_SCREEN, shaders::PHONG_FRAG_SCREEN),
+        (Gouraud, Screen, G) => (GOURAUD_VERT_SCREEN_GENERIC, GOURAUD_FRAG_SCREEN),
+        (Gouraud, Screen, S) => (GOURAUD_VERT_SCREEN_SPECIALIZED, GOURAUD_FRAG_SCREEN),
+        (Gouraud, Screen, A) => (GOURAUD_VERT_SCREEN_SPECIALIZED_AREA, GOURAUD_FRAG_SCREEN),
+        (Phong, Perspective, G) => (
+            PHONG_VERT_PERSPECTIVE_GENERIC,
+            PHONG_FRAG_PERSPECTIVE_GENERIC,
+        ),
+        (Phong, Perspective, S) => (
+            PHONG_VERT_PERSPECTIVE_SPECIALIZED,
+            PHONG_FRAG_PERSPECTIVE_SPECIALIZED,
+        ),
+        (Phong, Perspective, A) => (
+            PHONG_VERT_PERSPECTIVE_SPECIALIZED,
+            PHONG_FRAG_PERSPECTIVE_SPECIALIZED_AREA,
+        ),
+        (Phong, Screen, G) => (PHONG_VERT_SCREEN_GENERIC, PHONG_FRAG_SCREEN_GENERIC),
+        (Phong, Screen, S) => (PHONG_VERT_SCREEN_SPECIALIZED, PHONG_FRAG_SCREEN_SPECIALIZED),
+        (Phong, Screen, A) => (
+            PHONG_VERT_SCREEN_SPECIALIZED,
+            PHONG_FRAG_SCREEN_SPECIALIZED_AREA,
+        ),
     }
 }
 
@@ -177,7 +234,11 @@ impl Pipeline {
         desc: PipelineDesc,
         cache: vk::PipelineCache,
     ) -> Result<Self> {
-        let (vs, fs) = spirv(desc.shading, desc.interpolation);
+        let (vs, fs) = spirv(
+            desc.shading,
+            desc.interpolation,
+            Build::of(&desc.specialization),
+        );
         let vs = ShaderModule::new(device, vs)?;
         let fs = ShaderModule::new(device, fs)?;
         let entry = |constant_id: u32, offset: usize| vk::SpecializationMapEntry {
@@ -186,7 +247,6 @@ impl Pipeline {
             size: size_of::<u32>(),
         };
         let mut entries = vec![
-            entry(SPEC_SPECIALIZED, offset_of!(Specialization, specialized)),
             entry(SPEC_POINT_LIGHTS, offset_of!(Specialization, point_lights)),
             entry(
                 SPEC_DIRECTIONAL_LIGHTS,
