@@ -45,9 +45,11 @@ pub(crate) struct Pass<'a> {
 /// resolves the multisampled image and discards depth.
 ///
 /// A frame split this way draws the same triangles in the same order into the same
-/// attachments, so its image is the same bit for bit. lavapipe rasterizes a pass on its
-/// threads while its queue thread bins the next one; in one pass, binning every
-/// triangle came first, on one core.
+/// attachments, so its image is the same bit for bit. Why split: lavapipe bins a whole
+/// pass before it rasterizes any of it, into frame storage it takes fresh, page by page, for
+/// a scene's first frame. Each of several passes needs only its share of that storage (most
+/// of the gain, and of the peak it saves), and its tiles are rasterized while the next
+/// pass is binned (docs/performance.md, "A frame in several render passes").
 pub(crate) struct Renderings<'a> {
     pass: &'a Pass<'a>,
     device: &'a Device,
