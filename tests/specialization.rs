@@ -207,6 +207,70 @@ fn specialized_and_generic_pipelines_give_identical_images() {
     }
 }
 
+/// A lone plane draws without a depth target; the generic pipeline keeps one, so the two
+/// images must agree wherever the plane's quads could meet: grazing views (down to half a
+/// degree above the plane, where its far quads are slivers whose corners the rasterizer
+/// snaps), fine and coarse tessellations, flat and Phong, MSAA 1 and 4.
+#[test]
+fn a_lone_plane_without_depth_draws_what_it_draws_with_depth() {
+    let (spec, generic) = (renderer(false), renderer(true));
+    let mut drawn = 0;
+    for subdivisions in [8, 512] {
+        for elevation in [0.5f64, 1.0, 3.0, 30.0] {
+            for azimuth in [0.0f64, 17.0] {
+                for shading in ["flat", "phong"] {
+                    for msaa in [1, 4] {
+                        let (e, a) = (elevation.to_radians(), azimuth.to_radians());
+                        let eye = [
+                            2.5 * e.cos() * a.sin(),
+                            2.5 * e.sin(),
+                            2.5 * e.cos() * a.cos(),
+                        ];
+                        let text = format!(
+                            "[output]\nwidth = 160\nheight = 120\nmsaa = {msaa}\n\
+                             [camera]\nposition = [{:.9}, {:.9}, {:.9}]\nlook_at = [0.0, 0.0, 0.0]\n\
+                             [[light]]\ntype = \"point\"\nposition = [0.3, 1.0, 0.2]\n\
+                             [[object]]\nmesh = \"plane\"\nsubdivisions = {subdivisions}\nshading = \"{shading}\"\n",
+                            eye[0], eye[1], eye[2]
+                        );
+                        let s = scene(&text);
+                        let case = format!("plane {subdivisions}, {elevation} deg, {azimuth} deg, {shading}, msaa {msaa}");
+                        let a = spec
+                            .render(&s, Format::Png)
+                            .unwrap_or_else(|e| panic!("{case}: {e}"));
+                        let b = generic
+                            .render(&s, Format::Png)
+                            .unwrap_or_else(|e| panic!("{case}: {e}"));
+                        let depth = |r: &sheen::Rendered| {
+                            serde_json::to_value(&r.report).unwrap()["resources"]
+                                .as_array()
+                                .unwrap()
+                                .iter()
+                                .any(|r| r["name"] == "depth")
+                        };
+                        assert!(
+                            !depth(&a) && depth(&b),
+                            "{case}: the depth target is left out only when specialized"
+                        );
+                        if a.image != b.image {
+                            let dir =
+                                save_artifacts(&format!("plane-depth-{drawn}"), &a.image, &b.image);
+                            panic!("{case}: the images differ; see {}", dir.display());
+                        }
+                        let Pixels::Rgba8(px) = &a.image.pixels else {
+                            panic!("{case}: PNG pixels are 8-bit")
+                        };
+                        if px.chunks(4).any(|p| p != &px[..4]) {
+                            drawn += 1;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(drawn, 64, "every view shows the plane");
+}
+
 #[test]
 fn specialization_follows_the_scene_and_is_reported() {
     let r = renderer(false);

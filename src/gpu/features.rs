@@ -235,7 +235,10 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     // Nothing can occlude when the scene has at most one object and it is the built-in
     // plane: its quads tile the plane without overlapping, so no fragment can hide another.
     // Every other mesh can overlap itself once back faces are drawn (they are not culled).
-    let depth = !(p.objects.len() <= 1 && p.objects.iter().all(|o| o.mesh_name == "plane"));
+    // The generic path keeps the depth target, as it keeps everything else, so comparing
+    // the two tests this rule too.
+    let depth =
+        !specialize || !(p.objects.len() <= 1 && p.objects.iter().all(|o| o.mesh_name == "plane"));
     if !depth {
         left_out
             .push("depth target: at most one object, a plane, which cannot occlude itself".into());
