@@ -271,6 +271,135 @@ fn a_lone_plane_without_depth_draws_what_it_draws_with_depth() {
     assert_eq!(drawn, 64, "every view shows the plane");
 }
 
+/// A ring of irregular quads around a hole, in a plane tilted out of every axis plane, as
+/// an OBJ file; with `twice`, its first quad is listed twice, so two faces overlap.
+fn ring_obj(dir: &std::path::Path, twice: bool) -> String {
+    let n = glam::DVec3::new(0.2, 1.0, 0.35).normalize();
+    let u = glam::DVec3::new(1.0, 0.3, 0.2).reject_from(n).normalize();
+    let v = n.cross(u);
+    let (rings, segments) = ([0.4, 0.55, 0.8, 1.0], 40u32);
+    let mut text = String::new();
+    for r in rings {
+        for j in 0..segments {
+            // Irregular, but every ring's j-th vertex at the same angle, so quads stay convex.
+            let t = (f64::from(j) + 0.3 * (f64::from(j) * 2.7).sin()) / f64::from(segments);
+            let (x, y) = (
+                r * (t * std::f64::consts::TAU).cos(),
+                r * (t * std::f64::consts::TAU).sin(),
+            );
+            let p = x * u + y * v;
+            text += &format!("v {:.9} {:.9} {:.9}\n", p.x, p.y, p.z);
+        }
+    }
+    let at = |ring: u32, j: u32| ring * segments + j % segments + 1;
+    let mut faces = Vec::new();
+    for ring in 0..rings.len() as u32 - 1 {
+        for j in 0..segments {
+            faces.push([
+                at(ring, j),
+                at(ring, j + 1),
+                at(ring + 1, j + 1),
+                at(ring + 1, j),
+            ]);
+        }
+    }
+    if twice {
+        faces.push(faces[0]);
+    }
+    for f in faces {
+        text += &format!("f {} {} {} {}\n", f[0], f[1], f[2], f[3]);
+    }
+    let path = dir.join(if twice { "ring-twice.obj" } else { "ring.obj" });
+    std::fs::write(&path, text).expect("write the OBJ");
+    path.display().to_string()
+}
+
+/// A planar mesh from a file draws without a depth target where its triangles tile the
+/// plane, and the image is the generic pipeline's, which keeps depth: a tilted ring with a
+/// hole, mirrored or not, seen from 1 to 40 degrees above its plane and from below. The ring
+/// with one face twice keeps the depth target.
+#[test]
+fn a_planar_mesh_from_a_file_draws_without_depth_only_where_it_tiles() {
+    let dir = std::env::temp_dir().join(format!("sheen-tiling-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (spec, generic) = (renderer(false), renderer(true));
+    let n = glam::DVec3::new(0.2, 1.0, 0.35).normalize();
+    let along = glam::DVec3::new(1.0, 0.3, 0.2).reject_from(n).normalize();
+    let mut cases = 0;
+    for twice in [false, true] {
+        let mesh = ring_obj(&dir, twice);
+        for scale in ["[1.0, 1.0, 1.0]", "[-1.0, 1.0, 1.0]"] {
+            for elevation in [1.0f64, 5.0, 40.0, -20.0] {
+                for (shading, msaa) in [("flat", 4), ("phong", 1), ("phong", 4)] {
+                    let e = elevation.to_radians();
+                    let eye = 2.5 * (e.cos() * along.rotate_axis(n, 0.4) + e.sin() * n);
+                    let text = format!(
+                        "[output]\nwidth = 320\nheight = 240\nmsaa = {msaa}\n\
+                         [camera]\nposition = [{:.9}, {:.9}, {:.9}]\nlook_at = [0.0, 0.0, 0.0]\n\
+                         [[light]]\ntype = \"point\"\nposition = [0.3, 1.5, 0.2]\n\
+                         [[object]]\nmesh = \"{mesh}\"\nscale = {scale}\nshading = \"{shading}\"\n",
+                        eye.x, eye.y, eye.z
+                    );
+                    let s = scene(&text);
+                    let case = format!("ring (twice: {twice}), scale {scale}, {elevation} deg, {shading}, msaa {msaa}");
+                    let a = spec
+                        .render(&s, Format::Png)
+                        .unwrap_or_else(|e| panic!("{case}: {e}"));
+                    let b = generic
+                        .render(&s, Format::Png)
+                        .unwrap_or_else(|e| panic!("{case}: {e}"));
+                    let depth = |r: &sheen::Rendered| {
+                        serde_json::to_value(&r.report).unwrap()["resources"]
+                            .as_array()
+                            .unwrap()
+                            .iter()
+                            .any(|r| r["name"] == "depth")
+                    };
+                    assert_eq!(
+                        depth(&a),
+                        twice,
+                        "{case}: depth only for the ring that overlaps itself"
+                    );
+                    assert!(depth(&b), "{case}: the generic path keeps depth");
+                    if a.image != b.image {
+                        let dir =
+                            save_artifacts(&format!("ring-depth-{cases}"), &a.image, &b.image);
+                        panic!("{case}: the images differ; see {}", dir.display());
+                    }
+                    let Pixels::Rgba8(px) = &a.image.pixels else {
+                        panic!("{case}: PNG pixels are 8-bit")
+                    };
+                    assert!(
+                        px.chunks(4).any(|p| p != &px[..4]),
+                        "{case}: the ring is in view"
+                    );
+                    cases += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(cases, 48);
+    // At 64x48 a depth target is 12 KiB, and checking the ring's 240 triangles would cost
+    // more than it: the check is not run and the depth target stays.
+    let small = scene(&format!(
+        "[output]\nwidth = 64\nheight = 48\n[[light]]\ntype = \"point\"\nposition = [0.3, 1.5, 0.2]\n\
+         [[object]]\nmesh = \"{}\"\n",
+        ring_obj(&dir, false)
+    ));
+    let out = spec.render(&small, Format::Png).unwrap();
+    let json = serde_json::to_value(&out.report).unwrap();
+    assert!(
+        json["resources"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|r| r["name"] == "depth"),
+        "{json}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn specialization_follows_the_scene_and_is_reported() {
     let r = renderer(false);

@@ -13,8 +13,8 @@ use super::bindings::{
     SPECULAR_PER_OBJECT, SPECULAR_PHONG,
 };
 use super::layout::{DrawConstants, GpuLight, Specialization};
-use crate::scene::{sample_counts, Interpolation, Light, Shading, SpecularModel};
-use crate::shading::{Prepared, SurfaceMaterial};
+use crate::scene::{sample_counts, shapes, tiling, Interpolation, Light, Shading, SpecularModel};
+use crate::shading::{DrawnMesh, Prepared, PreparedObject, SurfaceMaterial};
 use serde::Serialize;
 
 /// One pipeline to build.
@@ -102,6 +102,27 @@ fn bake_material(materials: &[SurfaceMaterial]) -> Option<[u32; 10]> {
     };
     let first = baked(materials.first()?);
     materials.iter().all(|m| baked(m) == first).then_some(first)
+}
+
+/// Whether `o`'s triangles tile a plane: by construction for the built-in shapes (only the
+/// plane does), by [`tiling::tiles_a_plane`] for a mesh file where the check costs less
+/// than the depth target it would leave out. It takes about 0.4 us a triangle here, where
+/// each 4 KiB of depth target costs about 3 us to fault in, so the check runs on at most
+/// one triangle per 512 bytes of depth target (2,048 at 512x512, 64,800 at 1920x1080 with
+/// MSAA 4).
+fn tiles(p: &Prepared, o: &PreparedObject) -> bool {
+    match o.mesh_name.as_str() {
+        "plane" => true,
+        name if shapes::NAMES.contains(&name) => false,
+        _ => {
+            let depth_bytes = u64::from(p.width) * u64::from(p.height) * u64::from(p.msaa) * 4;
+            o.triangles as u64 <= depth_bytes / 512
+                && match o.drawn_mesh() {
+                    DrawnMesh::F64(m) => tiling::tiles_a_plane(m),
+                    DrawnMesh::F32(m) => tiling::tiles_a_plane(m),
+                }
+        }
+    }
 }
 
 /// Derives the features of `p`. With `specialize` false every pipeline is the generic one.
@@ -232,16 +253,16 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
             }
         }
     }
-    // Nothing can occlude when the scene has at most one object and it is the built-in
-    // plane: its quads tile the plane without overlapping, so no fragment can hide another.
-    // Every other mesh can overlap itself once back faces are drawn (they are not culled).
-    // The generic path keeps the depth target, as it keeps everything else, so comparing
-    // the two tests this rule too.
-    let depth =
-        !specialize || !(p.objects.len() <= 1 && p.objects.iter().all(|o| o.mesh_name == "plane"));
+    // Nothing can occlude when the scene has at most one object and its triangles tile a
+    // plane (the built-in plane, or a mesh the check finds so): no fragment can hide
+    // another. Every other mesh can overlap itself once back faces are drawn (they are not
+    // culled). The generic path keeps the depth target, as it keeps everything else, so
+    // comparing the two tests this rule too.
+    let depth = !(specialize && p.objects.len() <= 1 && p.objects.iter().all(|o| tiles(p, o)));
     if !depth {
-        left_out
-            .push("depth target: at most one object, a plane, which cannot occlude itself".into());
+        left_out.push(
+            "depth target: one object whose triangles tile a plane, so nothing can occlude".into(),
+        );
     }
     if p.msaa == 1 {
         left_out.push("multisampled colour target and resolve: msaa = 1".into());

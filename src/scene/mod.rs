@@ -15,9 +15,10 @@ mod mtl;
 mod obj;
 mod obj_text;
 mod ply;
-mod shapes;
+pub(crate) mod shapes;
 mod study;
 mod test_table;
+pub mod tiling;
 pub mod topology;
 mod validate;
 

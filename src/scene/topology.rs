@@ -242,9 +242,10 @@ fn positive<P: Point>(
     (0..piece.len()).all(|i| piece[i] != i as u32 || !on_edge[i] || volume[i] > 0.0)
 }
 
-/// Analyses `m`'s polygons: all of [`Topology`]. Culling reads only [`outward`]; convexity
-/// and planarity are for a caller that would leave out the depth target, which none does
-/// yet (docs/specialization.md says why).
+/// Analyses `m`'s polygons: all of [`Topology`]. Culling reads only [`outward`]. Whether a
+/// lone mesh can go without a depth target is [`super::tiling::tiles_a_plane`]'s question:
+/// planarity alone does not answer it, and convexity cannot (docs/specialization.md says
+/// why).
 pub fn analyse(m: &RenderMesh) -> Topology {
     if m.polygons.is_empty() {
         return Topology::default();
