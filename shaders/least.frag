@@ -1,5 +1,5 @@
 #version 450
-// The least draw's colour (src/gpu/least_draw.rs): opaque black.
+// The least draw's colour (gpu::core::Context::draw_least): opaque black.
 layout(location = 0) out vec4 out_color;
 
 void main() {

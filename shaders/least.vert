@@ -1,6 +1,6 @@
 #version 450
-// The least draw's triangle (src/gpu/least_draw.rs): it covers the whole target, from the
-// vertex index alone.
+// The least draw's triangle (gpu::core::Context::draw_least): it covers the whole target,
+// from the vertex index alone.
 void main() {
     vec2 p = vec2(float((gl_VertexIndex << 1) & 2), float(gl_VertexIndex & 2));
     gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);

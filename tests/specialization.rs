@@ -207,6 +207,37 @@ fn specialized_and_generic_pipelines_give_identical_images() {
     }
 }
 
+/// Whether a render's report lists a depth target.
+fn has_depth(r: &sheen::Rendered) -> bool {
+    serde_json::to_value(&r.report).unwrap()["resources"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| r["name"] == "depth")
+}
+
+/// Renders `text` specialized and generic and fails unless the images are the same bit for
+/// bit; whether each had a depth target, and whether the image shows more than one colour.
+fn both_paths(spec: &Renderer, generic: &Renderer, text: &str, case: &str) -> (bool, bool, bool) {
+    let s = scene(text);
+    let a = spec
+        .render(&s, Format::Png)
+        .unwrap_or_else(|e| panic!("{case}: {e}"));
+    let b = generic
+        .render(&s, Format::Png)
+        .unwrap_or_else(|e| panic!("{case}: {e}"));
+    if a.image != b.image {
+        let name: String = case.chars().filter(char::is_ascii_alphanumeric).collect();
+        let dir = save_artifacts(&format!("depth-{name}"), &a.image, &b.image);
+        panic!("{case}: the images differ; see {}", dir.display());
+    }
+    let Pixels::Rgba8(px) = &a.image.pixels else {
+        panic!("{case}: PNG pixels are 8-bit")
+    };
+    let shown = px.chunks(4).any(|p| p != &px[..4]);
+    (has_depth(&a), has_depth(&b), shown)
+}
+
 /// A lone plane draws without a depth target; the generic pipeline keeps one, so the two
 /// images must agree wherever the plane's quads could meet: grazing views (down to half a
 /// degree above the plane, where its far quads are slivers whose corners the rasterizer
@@ -233,36 +264,13 @@ fn a_lone_plane_without_depth_draws_what_it_draws_with_depth() {
                              [[object]]\nmesh = \"plane\"\nsubdivisions = {subdivisions}\nshading = \"{shading}\"\n",
                             eye[0], eye[1], eye[2]
                         );
-                        let s = scene(&text);
                         let case = format!("plane {subdivisions}, {elevation} deg, {azimuth} deg, {shading}, msaa {msaa}");
-                        let a = spec
-                            .render(&s, Format::Png)
-                            .unwrap_or_else(|e| panic!("{case}: {e}"));
-                        let b = generic
-                            .render(&s, Format::Png)
-                            .unwrap_or_else(|e| panic!("{case}: {e}"));
-                        let depth = |r: &sheen::Rendered| {
-                            serde_json::to_value(&r.report).unwrap()["resources"]
-                                .as_array()
-                                .unwrap()
-                                .iter()
-                                .any(|r| r["name"] == "depth")
-                        };
+                        let (without, with, shown) = both_paths(&spec, &generic, &text, &case);
                         assert!(
-                            !depth(&a) && depth(&b),
+                            !without && with,
                             "{case}: the depth target is left out only when specialized"
                         );
-                        if a.image != b.image {
-                            let dir =
-                                save_artifacts(&format!("plane-depth-{drawn}"), &a.image, &b.image);
-                            panic!("{case}: the images differ; see {}", dir.display());
-                        }
-                        let Pixels::Rgba8(px) = &a.image.pixels else {
-                            panic!("{case}: PNG pixels are 8-bit")
-                        };
-                        if px.chunks(4).any(|p| p != &px[..4]) {
-                            drawn += 1;
-                        }
+                        drawn += usize::from(shown);
                     }
                 }
             }
@@ -341,39 +349,14 @@ fn a_planar_mesh_from_a_file_draws_without_depth_only_where_it_tiles() {
                          [[object]]\nmesh = \"{mesh}\"\nscale = {scale}\nshading = \"{shading}\"\n",
                         eye.x, eye.y, eye.z
                     );
-                    let s = scene(&text);
                     let case = format!("ring (twice: {twice}), scale {scale}, {elevation} deg, {shading}, msaa {msaa}");
-                    let a = spec
-                        .render(&s, Format::Png)
-                        .unwrap_or_else(|e| panic!("{case}: {e}"));
-                    let b = generic
-                        .render(&s, Format::Png)
-                        .unwrap_or_else(|e| panic!("{case}: {e}"));
-                    let depth = |r: &sheen::Rendered| {
-                        serde_json::to_value(&r.report).unwrap()["resources"]
-                            .as_array()
-                            .unwrap()
-                            .iter()
-                            .any(|r| r["name"] == "depth")
-                    };
+                    let (without, with, shown) = both_paths(&spec, &generic, &text, &case);
                     assert_eq!(
-                        depth(&a),
-                        twice,
+                        without, twice,
                         "{case}: depth only for the ring that overlaps itself"
                     );
-                    assert!(depth(&b), "{case}: the generic path keeps depth");
-                    if a.image != b.image {
-                        let dir =
-                            save_artifacts(&format!("ring-depth-{cases}"), &a.image, &b.image);
-                        panic!("{case}: the images differ; see {}", dir.display());
-                    }
-                    let Pixels::Rgba8(px) = &a.image.pixels else {
-                        panic!("{case}: PNG pixels are 8-bit")
-                    };
-                    assert!(
-                        px.chunks(4).any(|p| p != &px[..4]),
-                        "{case}: the ring is in view"
-                    );
+                    assert!(with, "{case}: the generic path keeps depth");
+                    assert!(shown, "{case}: the ring is in view");
                     cases += 1;
                 }
             }
@@ -387,16 +370,7 @@ fn a_planar_mesh_from_a_file_draws_without_depth_only_where_it_tiles() {
          [[object]]\nmesh = \"{}\"\n",
         ring_obj(&dir, false)
     ));
-    let out = spec.render(&small, Format::Png).unwrap();
-    let json = serde_json::to_value(&out.report).unwrap();
-    assert!(
-        json["resources"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .any(|r| r["name"] == "depth"),
-        "{json}"
-    );
+    assert!(has_depth(&spec.render(&small, Format::Png).unwrap()));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -16,9 +16,9 @@ use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
 use super::error::VkResultExt;
 use super::image::{Image, ImageDesc};
-use super::least_draw::least_draw;
 use super::pass::{Pass, Readback};
 use super::pipeline::{create_graphics_pipeline, GraphicsState, ShaderModule};
+use super::shaders;
 use crate::image::{Image as OutImage, Pixels};
 use crate::{Error, Result};
 use gpu_allocator::MemoryLocation;
@@ -59,11 +59,31 @@ impl Context {
         &self.device.info
     }
 
-    /// Builds the least pipeline (one triangle of one colour, no vertex buffer, no
-    /// descriptors), draws it once into a small target and waits: the least any first
-    /// image costs above creating the device (`sheen devices --open --draw` measures it).
-    pub fn draw_least(&self) -> Result<()> {
-        least_draw(&self.device).map(drop)
+    /// Builds the least pipeline (one triangle of one colour over the whole target, no
+    /// vertex buffer, no descriptors), draws it once into an 8x8 target and waits: the
+    /// least any first image costs above creating the device, which `sheen devices --open
+    /// --draw` measures. On lavapipe a first draw compiles, whatever the shaders.
+    pub fn draw_least(&self) -> Result<OutImage> {
+        let format = vk::Format::R8G8B8A8_UNORM;
+        let pipeline = ShaderPipeline::new(
+            self,
+            &PipelineSpec {
+                vertex: shaders::LEAST_VERT,
+                fragment: shaders::LEAST_FRAG,
+                color_format: format,
+                vertex_stride: 0,
+                attributes: vec![],
+                push_constant_bytes: 0,
+            },
+        )?;
+        let mut target = Target::new(self, 8, 8, format)?;
+        let draw = DrawCall {
+            pipeline: &pipeline,
+            vertices: None,
+            vertex_count: 3,
+            push_constants: &[],
+        };
+        self.draw(&mut target, [0.0; 4], &[draw])
     }
 
     /// Validation messages since the last call (empty without validation).
@@ -101,15 +121,6 @@ pub struct Target {
 impl Target {
     /// A `width x height` target of `format` (`R8G8B8A8_UNORM` or `R32G32B32A32_SFLOAT`).
     pub fn new(ctx: &Context, width: u32, height: u32, format: vk::Format) -> Result<Self> {
-        Target::on(&ctx.device, width, height, format)
-    }
-
-    pub(crate) fn on(
-        device: &Arc<Device>,
-        width: u32,
-        height: u32,
-        format: vk::Format,
-    ) -> Result<Self> {
         let texel = match format {
             vk::Format::R8G8B8A8_UNORM | vk::Format::R8G8B8A8_SRGB => 4,
             vk::Format::R32G32B32A32_SFLOAT => 16,
@@ -128,9 +139,9 @@ impl Target {
             aspect: vk::ImageAspectFlags::COLOR,
             host_readable: false,
         };
-        let image = Image::new(device, "target", desc)?;
+        let image = Image::new(&ctx.device, "target", desc)?;
         let readback = Buffer::new(
-            device,
+            &ctx.device,
             "target readback",
             u64::from(width) * u64::from(height) * texel,
             vk::BufferUsageFlags::TRANSFER_DST,
@@ -141,16 +152,6 @@ impl Target {
             image,
             format,
         })
-    }
-}
-
-impl Target {
-    pub(crate) fn image(&self) -> &Image {
-        &self.image
-    }
-
-    pub(crate) fn readback(&self) -> &Buffer {
-        &self.readback
     }
 }
 
@@ -181,10 +182,7 @@ pub struct ShaderPipeline {
 impl ShaderPipeline {
     /// Builds the pipeline.
     pub fn new(ctx: &Context, spec: &PipelineSpec<'_>) -> Result<Self> {
-        ShaderPipeline::on(&ctx.device, spec)
-    }
-
-    pub(crate) fn on(device: &Arc<Device>, spec: &PipelineSpec<'_>) -> Result<Self> {
+        let device = &ctx.device;
         if spec.push_constant_bytes > device.properties.limits.max_push_constants_size {
             return Err(Error::Usage(format!(
                 "{} push-constant bytes exceed the device's {}",
@@ -248,12 +246,6 @@ impl ShaderPipeline {
             },
         )?;
         Ok(pipeline)
-    }
-}
-
-impl ShaderPipeline {
-    pub(crate) fn raw(&self) -> vk::Pipeline {
-        self.raw
     }
 }
 
@@ -355,6 +347,32 @@ impl Context {
             pixels,
             encoding,
         })
+    }
+}
+
+#[cfg(test)]
+mod least {
+    use super::*;
+
+    /// The least draw must really draw, or what `sheen devices --open --draw` times is not
+    /// a draw: shaders/least.frag writes opaque black over the clear to transparent black.
+    #[test]
+    fn the_least_draw_covers_its_target_and_is_valid() {
+        let ctx = Context::new(&ContextOptions {
+            validate: true,
+            ..ContextOptions::default()
+        })
+        .expect("a Vulkan device with validation");
+        let image = ctx.draw_least().expect("the least draw");
+        let Pixels::Rgba8(px) = &image.pixels else {
+            panic!("an 8-bit target")
+        };
+        assert_eq!(px.len(), 8 * 8 * 4);
+        for (i, p) in px.chunks(4).enumerate() {
+            assert_eq!(p, [0, 0, 0, 255], "pixel {i}");
+        }
+        let messages = ctx.take_messages();
+        assert!(messages.is_empty(), "{messages:?}");
     }
 }
 

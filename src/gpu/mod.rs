@@ -49,7 +49,6 @@ mod geometry;
 pub mod host;
 mod image;
 mod layout;
-mod least_draw;
 mod pass;
 mod pipeline;
 mod pixel_pool;
