@@ -28,8 +28,8 @@ const TOLERANCE: f64 = 1e-9;
 /// 1e-6 radians of edge-on, where the whole mesh is a line on screen.
 const PLANE_TOLERANCE: f64 = 1e-6;
 
-/// Whether `m`'s triangles lie in one plane, are wound alike seen from its normal, share
-/// every common edge with opposite directions and overlap nowhere (see the module doc).
+/// Whether `m`'s triangles lie in one plane, are wound alike, none a sliver, and overlap
+/// nowhere, not even at a corner they share (see the module doc).
 pub fn tiles_a_plane<P: Point>(m: &RenderMesh<P>) -> bool {
     if m.triangles.is_empty() || m.triangles.len() > MAX_TRIANGLES {
         return false;
@@ -80,21 +80,12 @@ pub fn tiles_a_plane<P: Point>(m: &RenderMesh<P>) -> bool {
     }) {
         return false;
     }
-    // 2D coordinates: drop the normal's largest axis, keeping the winding as seen from the
-    // normal's side.
-    let axis = normal.abs().max_position();
-    let flip = normal[axis] < 0.0;
-    let flat = |p: DVec3| {
-        let (u, v) = match axis {
-            0 => (p.y, p.z),
-            1 => (p.z, p.x),
-            _ => (p.x, p.y),
-        };
-        if flip {
-            DVec2::new(v, u)
-        } else {
-            DVec2::new(u, v)
-        }
+    // 2D coordinates: the plane seen along the normal's largest axis, which keeps apart
+    // what is apart in it (windings may come out mirrored: made counter-clockwise below).
+    let flat = |p: DVec3| match normal.abs().max_position() {
+        0 => DVec2::new(p.y, p.z),
+        1 => DVec2::new(p.z, p.x),
+        _ => DVec2::new(p.x, p.y),
     };
     let (id, _) = ids_of(m.positions.len(), |i| {
         Vec3::from_array(m.positions[i].to_f32())
