@@ -7,7 +7,7 @@ use super::context::{ContextOptions, Device, DeviceInfo};
 use super::culling::{Culling, ObjectCulling};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
-use super::geometry::{Geometry, Uploaded};
+use super::geometry::{Draw, Geometry, Uploaded};
 use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
@@ -405,9 +405,7 @@ impl GpuRenderer {
             plan,
             next: 0,
             timing: true,
-            passes: passes_for(device, p.triangle_count()),
-            passes_forced: false,
-            submitted: false,
+            splitting: Splitting::First(passes_for(device, p.triangle_count())),
             draw_constants: p
                 .objects
                 .iter()
@@ -446,6 +444,27 @@ fn passes_for(device: &Device, triangles: usize) -> u32 {
     }
 }
 
+/// One draw of a frame as recorded: what it binds and the index range it draws (the
+/// triangles culling chose, where it chose).
+struct Bound<'a> {
+    draw: &'a Draw,
+    /// Into the scene's pipelines.
+    pipeline: usize,
+    vertices: vk::Buffer,
+    indices: vk::Buffer,
+    first_index: u32,
+    index_count: u32,
+}
+
+/// How a scene's frames are split over render passes.
+#[derive(Clone, Copy, Debug)]
+enum Splitting {
+    /// The device's choice ([`passes_for`]): the next frame in this many, later ones in one.
+    First(u32),
+    /// Every frame in this many ([`GpuScene::set_passes`]).
+    Every(u32),
+}
+
 /// A scene on the GPU: its pipelines, geometry and frame slots. Render it as often as you
 /// like; between frames only the camera may change (see [`Prepared::set_camera`]).
 pub struct GpuScene<'r> {
@@ -469,12 +488,8 @@ pub struct GpuScene<'r> {
     pool: PixelPool,
     /// Whether frames record timestamp queries (see [`GpuScene::set_timing`]).
     timing: bool,
-    /// The render passes the first frame's draws are split over, or every frame's where
-    /// `passes_forced` (see [`GpuScene::set_passes`]).
-    passes: u32,
-    passes_forced: bool,
-    /// Whether a frame has been submitted.
-    submitted: bool,
+    /// How the next frames' draws are split over render passes.
+    splitting: Splitting,
     renderer: &'r GpuRenderer,
 }
 
@@ -505,8 +520,7 @@ impl GpuScene<'_> {
     /// 25,000 of the scene's triangles, up to 16, and later frames in one; on a GPU one.
     /// Images are the same bit for bit.
     pub fn set_passes(&mut self, passes: u32) {
-        self.passes = passes.max(1);
-        self.passes_forced = true;
+        self.splitting = Splitting::Every(passes.max(1));
     }
 
     /// Renders one frame of `p` and waits for it.
@@ -582,9 +596,7 @@ impl GpuScene<'_> {
         let bg = p.background;
         let (pipelines, features, uploaded) = (&self.pipelines, &self.features, &self.uploaded);
         let draw_constants = &self.draw_constants;
-        // What each draw binds and draws: its pipeline, buffers and index range (the
-        // chosen triangles where culling chose).
-        let chosen: Vec<_> = uploaded
+        let chosen: Vec<Bound> = uploaded
             .draws
             .iter()
             .filter_map(|draw| {
@@ -607,16 +619,24 @@ impl GpuScene<'_> {
                         Some(chosen) => chosen,
                         None => (ib.raw(), draw.first_index, draw.index_count),
                     };
-                (index_count > 0).then_some((draw, index, vb, ib, first_index, index_count))
+                (index_count > 0).then_some(Bound {
+                    draw,
+                    pipeline: index,
+                    vertices: vb.raw(),
+                    indices: ib,
+                    first_index,
+                    index_count,
+                })
             })
             .collect();
-        let triangles: Vec<u32> = chosen.iter().map(|c| c.5 / 3).collect();
-        let passes = if self.passes_forced || !self.submitted {
-            self.passes
-        } else {
-            1
+        let triangles: Vec<u32> = chosen.iter().map(|c| c.index_count / 3).collect();
+        let passes = match self.splitting {
+            Splitting::Every(n) => n,
+            Splitting::First(n) => {
+                self.splitting = Splitting::First(1);
+                n
+            }
         };
-        self.submitted = true;
         let pieces = split_draws(&triangles, passes);
         let pass = Pass {
             target: &s.target,
@@ -634,34 +654,35 @@ impl GpuScene<'_> {
         let cb = recording.raw();
         let set = s.descriptors.set;
         pass.record(device, cb, |renderings| {
+            // SAFETY: the set matches the shared layout; its buffers live as long as the
+            // slot.
+            unsafe {
+                raw.cmd_bind_descriptor_sets(
+                    cb,
+                    vk::PipelineBindPoint::GRAPHICS,
+                    r.layout.raw(),
+                    0,
+                    &[set],
+                    &[],
+                )
+            };
+            // Bindings are command-buffer state: they hold across the render passes.
             let mut bound = None;
             for piece in &pieces {
                 if piece.new_pass {
                     renderings.next();
-                    bound = None;
                 }
-                let (draw, index, vb, ib, first_index, _) = chosen[piece.draw];
+                let c = &chosen[piece.draw];
+                let draw = c.draw;
                 if bound != Some(piece.draw) {
                     bound = Some(piece.draw);
-                    // SAFETY: the set matches the shared layout; its buffers live as long
-                    // as the slot.
-                    unsafe {
-                        raw.cmd_bind_descriptor_sets(
-                            cb,
-                            vk::PipelineBindPoint::GRAPHICS,
-                            r.layout.raw(),
-                            0,
-                            &[set],
-                            &[],
-                        )
-                    };
                     // SAFETY: the pipeline is compatible with the bound layout and the
                     // pass's formats.
                     unsafe {
                         raw.cmd_bind_pipeline(
                             cb,
                             vk::PipelineBindPoint::GRAPHICS,
-                            pipelines[index].raw(),
+                            pipelines[c.pipeline].raw(),
                         )
                     };
                     let constants = &draw_constants[draw.object as usize][draw.part as usize];
@@ -678,9 +699,9 @@ impl GpuScene<'_> {
                     // SAFETY: the buffers are live and were made visible to vertex input by
                     // the upload, or (culled indices) written through coherent host memory
                     // before this submission.
-                    unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[vb.raw()], &[0]) };
+                    unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[c.vertices], &[0]) };
                     // SAFETY: as above.
-                    unsafe { raw.cmd_bind_index_buffer(cb, ib, 0, vk::IndexType::UINT32) };
+                    unsafe { raw.cmd_bind_index_buffer(cb, c.indices, 0, vk::IndexType::UINT32) };
                 }
                 // SAFETY: the piece lies inside its draw's index range, which lies inside
                 // the bound index buffer, and its indices inside the object's vertices at
@@ -690,7 +711,7 @@ impl GpuScene<'_> {
                         cb,
                         3 * piece.count,
                         1,
-                        first_index + 3 * piece.start,
+                        c.first_index + 3 * piece.start,
                         draw.vertex_offset,
                         0,
                     )
