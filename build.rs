@@ -6,8 +6,8 @@
 //! and `_SCREEN` with `noperspective` varyings. A shader that includes `interface.glsl` is
 //! compiled again for each path: `_GENERIC` with `GENERIC` defined and `_SPECIALIZED`, and
 //! if it lights (calls `shade`) `_SPECIALIZED_AREA` with `AREA_LIGHTS` defined too, so that
-//! each module holds only the code its pipelines run. A GLSL error fails the build with glslang's
-//! `file:line: error` message.
+//! each module holds only the code its pipelines run. A GLSL error fails the build with
+//! glslang's `file:line: error` message.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -146,41 +146,65 @@ fn pseudo_angle(d: DVec2) -> f64 {
 /// when those angles do: this covers every pair that shares a position (an edge is two),
 /// a triangle given twice, and neighbours wound the same way along an edge.
 fn sectors_apart(tris: &[Tri], positions: usize) -> bool {
-    // The corners grouped by position: a count pass, then a fill.
-    let mut start = vec![0u32; positions + 1];
-    for t in tris {
-        for &v in &t.ids {
-            start[v as usize + 1] += 1;
+    // Corner k of triangle t is 3t + k.
+    let Some((start, corners)) = grouped(positions, usize::MAX, |put| {
+        for (t, tri) in tris.iter().enumerate() {
+            for (k, &v) in tri.ids.iter().enumerate() {
+                put(v as usize, 3 * t as u32 + k as u32);
+            }
         }
-    }
-    for i in 0..positions {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut sectors = vec![(0.0f64, 0.0f64); start[positions] as usize];
-    for t in tris {
-        for k in 0..3 {
-            let o = t.c[k];
-            let (from, to) = (
-                pseudo_angle(t.c[(k + 1) % 3] - o),
-                pseudo_angle(t.c[(k + 2) % 3] - o),
-            );
-            // A corner's angle is under half a turn (2 units): it ends after it starts.
-            let to = if to < from { to + 4.0 } else { to };
-            let f = &mut fill[t.ids[k] as usize];
-            sectors[*f as usize] = (from, to);
-            *f += 1;
-        }
-    }
+    }) else {
+        return false;
+    };
+    let mut here = Vec::new();
     (0..positions).all(|v| {
-        let here = &mut sectors[start[v] as usize..start[v + 1] as usize];
+        here.clear();
+        here.extend(
+            corners[start[v] as usize..start[v + 1] as usize]
+                .iter()
+                .map(|&corner| {
+                    let (t, k) = (&tris[corner as usize / 3], corner as usize % 3);
+                    let o = t.c[k];
+                    let (from, to) = (
+                        pseudo_angle(t.c[(k + 1) % 3] - o),
+                        pseudo_angle(t.c[(k + 2) % 3] - o),
+                    );
+                    // A corner's angle is under half a turn (2 units): it ends after it
+                    // starts.
+                    (from, if to < from { to + 4.0 } else { to })
+                }),
+        );
         if here.len() < 2 {
             return true;
         }
         here.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        let wrap = (here[0].0 + 4.0, 0.0);
-        here.windows(2).all(|w| w[1].0 >= w[0].1) && wrap.0 >= here[here.len() - 1].1
+        here.windows(2).all(|w| w[1].0 >= w[0].1) && here[0].0 + 4.0 >= here[here.len() - 1].1
     })
+}
+
+/// Values grouped by key in one array, by a count pass and a fill: `each` hands every
+/// (key, value) to `put`, and is called twice. Where each key's group starts (the end
+/// last) and the values; `None` if a group would hold more than `limit`.
+fn grouped(
+    keys: usize,
+    limit: usize,
+    each: impl Fn(&mut dyn FnMut(usize, u32)),
+) -> Option<(Vec<u32>, Vec<u32>)> {
+    let mut start = vec![0u32; keys + 1];
+    each(&mut |k, _| start[k + 1] += 1);
+    for i in 0..keys {
+        if start[i + 1] as usize > limit {
+            return None;
+        }
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut values = vec![0u32; start[keys] as usize];
+    each(&mut |k, v| {
+        values[fill[k] as usize] = v;
+        fill[k] += 1;
+    });
+    Some((start, values))
 }
 
 /// No two triangles that share no position come within `tol` of each other: the
@@ -215,34 +239,19 @@ fn unshared_apart(tris: &[Tri], tol: f64) -> bool {
             (c.y.max(0.0) as usize).min(side - 1),
         )
     };
-    // The cells' lists in one array: a count pass, then a fill.
-    let mut start = vec![0u32; side * side + 1];
-    for b in &boxes {
-        let ((x0, y0), (x1, y1)) = (cell(b.0), cell(b.1));
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                start[y * side + x + 1] += 1;
+    let cells = grouped(side * side, CELL_LIMIT, |put| {
+        for (i, b) in boxes.iter().enumerate() {
+            let ((x0, y0), (x1, y1)) = (cell(b.0), cell(b.1));
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    put(y * side + x, i as u32);
+                }
             }
         }
-    }
-    for i in 0..side * side {
-        if (start[i + 1] as usize) > CELL_LIMIT {
-            return false;
-        }
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut list = vec![0u32; start[side * side] as usize];
-    for (i, b) in boxes.iter().enumerate() {
-        let ((x0, y0), (x1, y1)) = (cell(b.0), cell(b.1));
-        for y in y0..=y1 {
-            for x in x0..=x1 {
-                let f = &mut fill[y * side + x];
-                list[*f as usize] = i as u32;
-                *f += 1;
-            }
-        }
-    }
+    });
+    let Some((start, list)) = cells else {
+        return false;
+    };
     (0..side * side).all(|c| {
         let here = &list[start[c] as usize..start[c + 1] as usize];
         here.iter().enumerate().all(|(k, &i)| {
