@@ -26,6 +26,7 @@ pub mod cpu;
 mod error;
 pub mod gpu;
 pub mod image;
+pub mod layers;
 pub mod render;
 pub mod report;
 pub mod scene;
@@ -34,6 +35,7 @@ pub mod tools;
 
 pub use error::{Error, Result, VkCode};
 pub use gpu::MemoryPath;
+pub use layers::{Layer, LayerSpec, Layers};
 pub use render::{Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT};
 pub use scene::Scene;
 pub use tools::{

@@ -4,6 +4,8 @@ use anyhow::{anyhow, Context as _, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use sheen::compare::{compare, Comparison, Reference};
 use sheen::image::{write_atomic, Format, Image};
+use sheen::layers::files::LayerFiles;
+use sheen::layers::{Layer, LayerSpec};
 use sheen::report::ErrorReport;
 use sheen::scene::Shading;
 use sheen::{Backend, MemoryPath, RenderOptions, Renderer, Scene};
@@ -121,6 +123,8 @@ enum Command {
         #[arg(long, value_name = "METRIC=VALUE")]
         target: Option<String>,
         #[command(flatten)]
+        layers: LayerArgs,
+        #[command(flatten)]
         shard: ShardArgs,
     },
     /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
@@ -150,6 +154,10 @@ enum Command {
         /// GPU memory path [default: SHEEN_MEMORY, else auto].
         #[arg(long, value_enum)]
         memory: Option<MemoryArg>,
+        /// Also measure what each of these output layers costs per frame, alone and all
+        /// together, against colour alone (e.g. depth,normal,object_id).
+        #[arg(long, value_name = "LIST")]
+        layers: Option<String>,
     },
     /// Compare two images: max abs error, RMSE and PSNR, all and interior pixels.
     Compare {
@@ -168,6 +176,8 @@ enum Command {
         /// Where actual/expected/diff images go when a threshold fails.
         #[arg(long, value_name = "DIR", default_value = "sheen-artifacts")]
         artifacts: PathBuf,
+        #[command(flatten)]
+        layer: CompareLayerArgs,
     },
     /// Render every DIR/*.toml and compare it with its golden image (DIR/NAME.png or .exr).
     #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -261,6 +271,70 @@ enum Command {
     },
 }
 
+/// `render`'s layer flags (see docs/layers.md).
+#[derive(clap::Args)]
+struct LayerArgs {
+    /// Also render these layers, e.g. depth,normal,object_id (overrides output.layers):
+    /// color, depth, distance, normal, position, object_id, material_id.
+    #[arg(long, value_name = "LIST")]
+    layers: Option<String>,
+    /// Write LAYER to PATH (.png or .exr), not beside -o; repeatable. A layer not asked for
+    /// otherwise is added.
+    #[arg(long = "layer-out", value_name = "LAYER=PATH")]
+    layer_out: Vec<String>,
+    /// PNG counts per scene unit of depth and distance (1000: millimetres of a scene in metres).
+    #[arg(long, value_name = "N", default_value_t = sheen::layers::files::DEFAULT_DEPTH_SCALE)]
+    depth_scale: f64,
+}
+
+impl LayerArgs {
+    fn given(&self) -> bool {
+        self.layers.is_some() || !self.layer_out.is_empty()
+    }
+
+    /// The `layers` override of the render options (`None`: the scene's own) and where the
+    /// layers go; `--layer-out` adds its layers to the ones asked for.
+    fn resolve(&self, scene: &Scene) -> Result<(Option<Vec<Layer>>, LayerFiles)> {
+        let asked = self.layers.as_deref().map(Layer::parse_list).transpose()?;
+        let paths = self
+            .layer_out
+            .iter()
+            .map(|s| LayerFiles::parse_path(s))
+            .collect::<sheen::Result<Vec<_>>>()?;
+        let override_ = if paths.is_empty() {
+            asked
+        } else {
+            let mut all = asked.unwrap_or_else(|| scene.output.layers.clone());
+            all.extend(paths.iter().map(|(l, _)| *l).filter(|l| *l != Layer::Color));
+            Some(all)
+        };
+        let files = LayerFiles {
+            paths,
+            depth_scale: self.depth_scale,
+            background_depth: LayerSpec::of(scene, override_.as_deref()).background_depth,
+        };
+        Ok((override_, files))
+    }
+}
+
+/// `compare --layer` and its limits.
+#[derive(clap::Args)]
+struct CompareLayerArgs {
+    /// Compare this layer instead of colour, read from EXR channels or from layer PNGs.
+    #[arg(long, value_name = "LAYER")]
+    layer: Option<String>,
+    /// With --layer (a value layer): fail if the relative error exceeds this.
+    #[arg(long, requires = "layer")]
+    max_rel: Option<f64>,
+    /// With --layer: fail if more pixels than this disagree (ids that differ, or a surface in
+    /// one file only); 0 when another limit is set.
+    #[arg(long, value_name = "N", requires = "layer")]
+    max_mismatch: Option<usize>,
+    /// With --layer depth or distance: PNG counts per scene unit.
+    #[arg(long, value_name = "N", default_value_t = sheen::layers::files::DEFAULT_DEPTH_SCALE)]
+    depth_scale: f64,
+}
+
 /// `--shard` and `--force`, on `render`, `study` and `test` (see docs/cluster.md).
 #[derive(clap::Args)]
 struct ShardArgs {
@@ -325,7 +399,8 @@ enum TestAction {
 /// Pass/fail thresholds of `sheen compare`.
 #[derive(clap::Args)]
 struct ThresholdArgs {
-    /// Fail if any channel differs by more than this (linear, 0..1).
+    /// Fail if any channel differs by more than this (linear, 0..1; with --layer, the
+    /// layer's own units).
     #[arg(long)]
     max_abs: Option<f64>,
     /// Fail if the RMSE exceeds this.
@@ -373,6 +448,7 @@ impl ThresholdArgs {
             flip_percentile,
             ignore_edges: self.ignore_edges,
             tolerance_px: self.tolerance_px,
+            ..sheen::golden::Thresholds::default()
         })
     }
 
@@ -453,6 +529,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             ss,
             memory,
             target,
+            layers: layer_args,
             shard,
             action: None,
         } => {
@@ -460,7 +537,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 .as_deref()
                 .map(sheen::target::Target::parse)
                 .transpose()?;
-            let options = RenderOptions {
+            let mut options = RenderOptions {
                 backend: match backend {
                     BackendArg::Gpu => Backend::Gpu,
                     BackendArg::Cpu => Backend::Cpu,
@@ -480,9 +557,16 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 no_cull,
                 supersample: ss,
                 memory: memory.map(MemoryArg::path),
+                layers: None,
             };
             if let Some(r) = &report {
                 check_writable(r)?;
+            }
+            if layer_args.given() && (shard.shard.is_some() || scenes.len() > 1 || target.is_some())
+            {
+                return Err(anyhow!(
+                    "--layers and --layer-out take a single scene and no --shard or --target"
+                ));
             }
             if let Some(s) = shard.get()? {
                 if compare.is_some() || report.is_some() || target.is_some() {
@@ -513,7 +597,9 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                             print_explain(report)
                         }
                     },
-                    |report, out, start| println!("{}", Done::new(report, start).line(out)),
+                    |report, out, start| {
+                        println!("{}", Done::new(report, start).line(out.display()))
+                    },
                 )?;
                 return Ok(());
             }
@@ -532,6 +618,14 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             if let Some(range) = &range {
                 sheen::batch::check_range(&scene_data, range)?;
             }
+            // Where every layer goes is settled before anything renders: a bad --layer-out
+            // fails at once.
+            let (layers, files) = layer_args.resolve(&scene_data)?;
+            options.layers = layers;
+            if range.is_none() {
+                let spec = LayerSpec::of(&scene_data, options.layers.as_deref());
+                sheen::layers::files::plan(&out, &spec.layers, &files)?;
+            }
             // Loading the meshes and opening the device run side by side; a --target
             // calibration renders other settings first, so it opens the device alone.
             let renderer = if target.is_none() {
@@ -549,10 +643,14 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                     )
                     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
                 );
-                let stats =
-                    sheen::batch::render_animation(&renderer, &scene_data, range, &out, |_| {
-                        bar.inc(1)
-                    })?;
+                let stats = sheen::batch::render_animation(
+                    &renderer,
+                    &scene_data,
+                    range,
+                    &out,
+                    &files,
+                    |_| bar.inc(1),
+                )?;
                 bar.finish_and_clear();
                 println!(
                     "sheen: wrote {} frames to {} ({:.1} fps, {:.1} ms)",
@@ -572,6 +670,7 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 report.as_deref(),
                 explain,
                 target,
+                &files,
                 process_start,
             )
         }
@@ -584,7 +683,9 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             max_triangles,
             threads,
             memory,
+            layers,
         } => {
+            let layers = layers.as_deref().map(Layer::parse_list).transpose()?;
             let t = Instant::now();
             let scene_data = match &scene {
                 Some(p) => Scene::load(p)?,
@@ -631,6 +732,11 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
                 print!("{}", t.line());
                 json["threads"] = serde_json::to_value(&t)?;
             }
+            if let Some(layers) = layers.filter(|l| !l.is_empty()) {
+                let l = sheen::bench::layer_costs(&scene_data, &options, &layers)?;
+                print!("{}", l.table());
+                json["layers"] = serde_json::to_value(&l)?;
+            }
             if let Some(r) = report {
                 write_atomic(&r, serde_json::to_string_pretty(&json)?.as_bytes())?;
             }
@@ -643,7 +749,19 @@ fn run(cli: Cli, process_start: Instant) -> Result<()> {
             report,
             thresholds,
             artifacts,
+            layer,
         } => {
+            if let Some(l) = layer.layer.as_deref() {
+                let l = Layer::parse(l).ok_or_else(|| {
+                    anyhow!(
+                        "--layer {l:?}: unknown layer (expected {})",
+                        Layer::ALL.map(Layer::name).join(", ")
+                    )
+                })?;
+                if l != Layer::Color {
+                    return compare_layer(&a, &b, l, &layer, &thresholds, diff, report);
+                }
+            }
             let (ia, ib) = (Image::load(&a)?, Image::load(&b)?);
             let limits = thresholds.thresholds()?;
             let c = compare_images(&ia, &ib)?;
@@ -894,6 +1012,7 @@ fn render_one(
     report: Option<&Path>,
     explain: bool,
     target: Option<sheen::target::Target>,
+    files: &LayerFiles,
     start: Instant,
 ) -> Result<()> {
     let format = Format::of(out)?;
@@ -927,11 +1046,15 @@ fn render_one(
         Some(r) => Some((r.name(), r.image(options, scene_data, format)?)),
     };
     let t = Instant::now();
-    let bytes = rendered.image.encode(format, out)?;
-    write_atomic(out, &bytes)?;
+    let written =
+        sheen::layers::files::write_outputs(&rendered.image, &rendered.layers, out, files)?;
     rendered.report.timings_ms.write = t.elapsed().as_secs_f64() * 1e3;
     rendered.report.timings_ms.total = start.elapsed().as_secs_f64() * 1e3;
-    println!("{}", Done::new(&rendered.report, start).line(out));
+    let names: Vec<String> = written.iter().map(|p| p.display().to_string()).collect();
+    println!(
+        "{}",
+        Done::new(&rendered.report, start).line(names.join(", "))
+    );
     if let Some((name, image)) = reference {
         let c = compare_images(&rendered.image, &image)
             .with_context(|| format!("comparing with {name}"))?;
@@ -981,10 +1104,9 @@ impl Done {
         }
     }
 
-    fn line(&self, out: &Path) -> String {
+    fn line(&self, out: impl std::fmt::Display) -> String {
         format!(
-            "sheen: wrote {} ({}, {:.1} ms)",
-            out.display(),
+            "sheen: wrote {out} ({}, {:.1} ms)",
             self.summary,
             self.start.elapsed().as_secs_f64() * 1e3
         )
@@ -1130,6 +1252,70 @@ fn study_shard(
     bar.finish_and_clear();
     println!("{}", run?.line("points"));
     Ok(())
+}
+
+/// `compare A B --layer LAYER` for a layer other than colour.
+fn compare_layer(
+    a: &Path,
+    b: &Path,
+    layer: Layer,
+    args: &CompareLayerArgs,
+    thresholds: &ThresholdArgs,
+    diff: Option<PathBuf>,
+    report: Option<PathBuf>,
+) -> Result<()> {
+    use sheen::layers::compare::{compare_layers, LayerThresholds};
+    let colour_only = [
+        ("--diff", diff.is_some()),
+        ("--min-psnr", thresholds.min_psnr.is_some()),
+        ("--flip-mean", thresholds.flip_mean.is_some()),
+        ("--flip-percentile", thresholds.flip_percentile.is_some()),
+        ("--ignore-edges", thresholds.ignore_edges),
+        ("--tolerance-px", thresholds.tolerance_px != 0),
+    ];
+    if let Some((flag, _)) = colour_only.iter().find(|(_, set)| *set) {
+        return Err(anyhow!(
+            "{flag} compares colour only, not --layer {}",
+            layer.name()
+        ));
+    }
+    if let Some(r) = &report {
+        check_writable(r)?;
+    }
+    let load = |p: &Path| sheen::layers::files::load_layer(p, layer, args.depth_scale);
+    let (la, lb) = (load(a)?, load(b)?);
+    let c = compare_layers(&la, &lb)?;
+    println!("{}", c.line(&b.display().to_string()));
+    let limits = LayerThresholds {
+        max_abs: thresholds.max_abs,
+        max_rmse: thresholds.max_rmse,
+        max_rel: args.max_rel,
+        max_mismatch: args.max_mismatch,
+    };
+    let verdict = if limits.any() {
+        Some(c.check(&limits)?)
+    } else {
+        None
+    };
+    if let Some(r) = report {
+        let json = serde_json::json!({ "a": a, "b": b, "layer": c, "verdict": verdict });
+        write_atomic(&r, serde_json::to_string_pretty(&json)?.as_bytes())?;
+    }
+    match verdict {
+        Some(v) if !v.pass => Err(Failed(format!(
+            "{} vs {}: {}: {}",
+            a.display(),
+            b.display(),
+            layer.name(),
+            v.line()
+        ))
+        .into()),
+        Some(v) => {
+            println!("{}", v.line());
+            Ok(())
+        }
+        None => Ok(()),
+    }
 }
 
 fn compare_images(a: &Image, b: &Image) -> Result<Comparison> {

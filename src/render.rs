@@ -12,6 +12,7 @@
 
 use crate::gpu::{self, MemoryPath, PixelPool};
 use crate::image::{Format, Image};
+use crate::layers::{IdTable, Layer, LayerSpec, Layers};
 use crate::report::{Explain, Report, Timings};
 use crate::scene::{Camera, Scene, Shading};
 use crate::shading::Prepared;
@@ -82,6 +83,8 @@ pub struct RenderOptions {
     /// GPU backend: which memory path runs (`--memory`); `None` reads `SHEEN_MEMORY`, and
     /// without it chooses by device type.
     pub memory: Option<MemoryPath>,
+    /// Overrides `output.layers` (`--layers`): the layers rendered besides colour.
+    pub layers: Option<Vec<Layer>>,
 }
 
 impl RenderOptions {
@@ -122,6 +125,8 @@ pub struct Rendered {
     pub image: Image,
     /// What was rendered, how, and how long it took.
     pub report: Report,
+    /// The layers asked for besides colour, in the order asked (empty for colour alone).
+    pub layers: Layers,
 }
 
 /// The backend's own state: the Vulkan device for the GPU; nothing for the others.
@@ -166,6 +171,9 @@ struct Run {
     triangles: usize,
     width: u32,
     height: u32,
+    /// With an id layer, what the ids name.
+    ids: Option<IdTable>,
+    layers: Vec<&'static str>,
 }
 
 impl Renderer {
@@ -274,11 +282,11 @@ impl Renderer {
     pub fn render(&self, scene: &Scene, format: Format) -> Result<Rendered> {
         let t = Instant::now();
         let mut image = None;
-        let run = self.run(scene, format, None, &mut |_, img| {
-            image = Some(img);
+        let run = self.run(scene, format, None, &mut |_, img, layers| {
+            image = Some((img, layers));
             Ok(())
         })?;
-        let image = image.ok_or_else(|| Error::Usage("no frame was rendered".into()))?;
+        let (image, layers) = image.ok_or_else(|| Error::Usage("no frame was rendered".into()))?;
         let mut timings = run.timings;
         timings.total = self.open_ms + t.elapsed().as_secs_f64() * 1e3;
         Ok(Rendered {
@@ -296,15 +304,19 @@ impl Renderer {
                 notes: run.notes,
                 explain: run.explain,
                 error: None,
+                layers: run.layers,
+                ids: run.ids,
                 target: None,
             },
+            layers,
         })
     }
 
     /// Renders `scene` once per camera of `cameras`, handing frame `i` to `sink` in order.
     /// On the GPU the scene's pipelines and buffers are built once and two frames are in
     /// flight; images come from `pool` where it has buffers (give them back with
-    /// [`PixelPool::recycle`]).
+    /// [`PixelPool::recycle`]). Layers other than colour are not rendered here: use
+    /// [`Renderer::render_cameras_with_layers`].
     pub fn render_cameras(
         &self,
         scene: &Scene,
@@ -313,8 +325,36 @@ impl Renderer {
         pool: &PixelPool,
         mut sink: impl FnMut(usize, Image) -> Result<()>,
     ) -> Result<()> {
+        if self.options.layers.as_ref().is_some_and(|l| !l.is_empty()) {
+            return Err(Error::Usage(
+                "render_cameras renders colour alone: use render_cameras_with_layers".into(),
+            ));
+        }
+        let mut scene = scene.clone();
+        scene.output.layers.clear();
+        self.run(&scene, format, Some((cameras, pool)), &mut |i, img, _| {
+            sink(i, img)
+        })
+        .map(|_| ())
+    }
+
+    /// [`Renderer::render_cameras`] with the scene's layers ([`crate::layers`]): frame `i`
+    /// comes with its layers.
+    pub fn render_cameras_with_layers(
+        &self,
+        scene: &Scene,
+        cameras: &[Camera],
+        format: Format,
+        pool: &PixelPool,
+        mut sink: impl FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<()> {
         self.run(scene, format, Some((cameras, pool)), &mut sink)
             .map(|_| ())
+    }
+
+    /// What `scene` asks for besides colour, with this renderer's `layers` override.
+    pub fn layer_spec(&self, scene: &Scene) -> LayerSpec {
+        LayerSpec::of(scene, self.options.layers.as_deref())
     }
 
     /// The dispatch over the backends: renders `scene` (once at its own camera, or once per
@@ -324,9 +364,12 @@ impl Renderer {
         scene: &Scene,
         format: Format,
         frames: Option<(&[Camera], &PixelPool)>,
-        sink: &mut dyn FnMut(usize, Image) -> Result<()>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
     ) -> Result<Run> {
         let mut scene = self.sized(scene);
+        let spec = self.layer_spec(&scene);
+        let layer_names: Vec<&'static str> = spec.layers.iter().map(|l| l.name()).collect();
+        let wants_ids = spec.layers.iter().any(|l| l.is_id());
         let mut timings = Timings {
             setup: self.setup_ms,
             ..Timings::default()
@@ -336,11 +379,15 @@ impl Renderer {
             Engine::Analytic => {
                 let ss = self.options.supersample.max(1);
                 match frames {
-                    None => sink(0, analytic::render(&scene, ss)?)?,
+                    None => {
+                        let (img, layers) = analytic::render_layers(&scene, ss, &spec)?;
+                        sink(0, img, layers)?
+                    }
                     Some((cameras, _)) => {
                         for (i, camera) in cameras.iter().enumerate() {
                             scene.camera = camera.clone();
-                            sink(i, analytic::render(&scene, ss)?)?;
+                            let (img, layers) = analytic::render_layers(&scene, ss, &spec)?;
+                            sink(i, img, layers)?;
                         }
                     }
                 }
@@ -354,6 +401,8 @@ impl Renderer {
                     triangles: 0,
                     width: scene.output.width,
                     height: scene.output.height,
+                    ids: wants_ids.then(|| IdTable::of_builtins(&scene)),
+                    layers: layer_names,
                 })
             }
             Engine::Cpu => {
@@ -362,11 +411,15 @@ impl Renderer {
                 check_cpu_memory(&p)?;
                 let t = Instant::now();
                 match frames {
-                    None => sink(0, cpu::render(&p))?,
+                    None => {
+                        let (img, layers) = cpu::render_layers(&p, &spec);
+                        sink(0, img, layers)?
+                    }
                     Some((cameras, _)) => {
                         for (i, camera) in cameras.iter().enumerate() {
                             p.set_camera(camera);
-                            sink(i, cpu::render(&p))?;
+                            let (img, layers) = cpu::render_layers(&p, &spec);
+                            sink(i, img, layers)?;
                         }
                     }
                 }
@@ -380,6 +433,8 @@ impl Renderer {
                     triangles: p.triangle_count(),
                     width: p.width,
                     height: p.height,
+                    ids: wants_ids.then(|| IdTable::of(&scene, &p)),
+                    layers: layer_names,
                 })
             }
             Engine::Gpu(g) => {
@@ -394,6 +449,7 @@ impl Renderer {
                         specialize,
                         slots,
                         cull: !self.options.no_cull,
+                        layers: spec.clone(),
                     },
                 )?;
                 // The GPU scene holds all it needs: the meshes would lie beneath every
@@ -407,7 +463,7 @@ impl Renderer {
                         timings.gpu = frame.timings.gpu;
                         timings.draw = frame.timings.frame - frame.timings.readback;
                         timings.readback = frame.timings.readback;
-                        sink(0, frame.image)?;
+                        sink(0, frame.image, frame.layers)?;
                     }
                     Some((cameras, pool)) => {
                         gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
@@ -421,7 +477,7 @@ impl Renderer {
                                 p.set_camera(&cameras[i]);
                                 Ok(())
                             },
-                            |i, f| sink(i, f.image),
+                            |i, f| sink(i, f.image, f.layers),
                         )?;
                         timings.draw = ms(t);
                     }
@@ -435,6 +491,8 @@ impl Renderer {
                     triangles: p.triangle_count(),
                     width: p.width,
                     height: p.height,
+                    ids: wants_ids.then(|| IdTable::of(&scene, &p)),
+                    layers: layer_names,
                 })
             }
         }

@@ -104,6 +104,13 @@ pub struct Report {
     /// Present when a comparison was asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<ErrorReport>,
+    /// The layers rendered besides colour, in the order asked (extension; see
+    /// docs/layers.md).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<&'static str>,
+    /// With an id layer: what each object and material id names (extension).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ids: Option<crate::layers::IdTable>,
     /// `--target`'s choice: the settings, the predicted error and time with their intervals,
     /// the achieved error and its reference (extension; see `tools::target`).
     #[serde(skip_serializing_if = "Option::is_none")]

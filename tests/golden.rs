@@ -160,7 +160,7 @@ fn the_example_suite_passes_fails_when_perturbed_and_bless_repairs_it() {
     );
     assert_eq!(o.status.code(), Some(0), "{}", text(&o));
     assert!(
-        String::from_utf8_lossy(&o.stdout).contains("3 passed, 0 failed"),
+        String::from_utf8_lossy(&o.stdout).contains("4 passed, 0 failed"),
         "{}",
         text(&o)
     );
@@ -191,7 +191,7 @@ fn the_example_suite_passes_fails_when_perturbed_and_bless_repairs_it() {
         out.contains("spheres") && out.contains("max_abs") && out.contains("exceeds"),
         "{out}"
     );
-    assert!(out.contains("2 passed, 1 failed"), "{out}");
+    assert!(out.contains("3 passed, 1 failed"), "{out}");
     for f in [
         "spheres-actual.png",
         "spheres-expected.png",
@@ -201,7 +201,7 @@ fn the_example_suite_passes_fails_when_perturbed_and_bless_repairs_it() {
     }
     let junit = std::fs::read_to_string(d.join("j.xml")).unwrap();
     assert!(
-        junit.contains("tests=\"3\" failures=\"1\"") && junit.contains("<failure"),
+        junit.contains("tests=\"4\" failures=\"1\"") && junit.contains("<failure"),
         "{junit}"
     );
     // Bless rewrites the golden; then the suite passes again.

@@ -413,10 +413,10 @@ fn suite_shards_write_their_junit_and_merge_into_one_table() {
         .arg("--junit")
         .arg(dir.join("all.xml")));
     assert_eq!(cases(&merged), cases(&whole), "{merged}");
-    assert!(merged.ends_with("3 passed, 0 failed\n"), "{merged}");
+    assert!(merged.ends_with("4 passed, 0 failed\n"), "{merged}");
     let junit = std::fs::read_to_string(dir.join("all.xml")).unwrap();
-    assert_eq!(junit.matches("<testcase ").count(), 3);
-    // Every case once: the shards' JUnit files together hold the three.
+    assert_eq!(junit.matches("<testcase ").count(), 4);
+    // Every case once: the shards' JUnit files together hold the four.
     let per_shard: usize = (0..2)
         .map(|i| {
             std::fs::read_to_string(arts[i].join(format!("junit-shard-{i}-of-2.xml")))
@@ -425,7 +425,7 @@ fn suite_shards_write_their_junit_and_merge_into_one_table() {
                 .count()
         })
         .sum();
-    assert_eq!(per_shard, 3);
+    assert_eq!(per_shard, 4);
     let e = fails(sheen().args(["test", "merge"]).arg(&arts[0]));
     assert!(
         e.contains("cases are missing from the 2 shards") && e.contains("(shard 1/2: no manifest)"),

@@ -538,8 +538,15 @@ position = [3.0, 2.0, 2.0]
     let r = renderer(false);
     let dir = std::env::temp_dir().join(format!("sheen-batch-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let stats =
-        sheen::batch::render_animation(&r, &s, 0..5, &dir.join("f-##.png"), |_| ()).unwrap();
+    let stats = sheen::batch::render_animation(
+        &r,
+        &s,
+        0..5,
+        &dir.join("f-##.png"),
+        &Default::default(),
+        |_| (),
+    )
+    .unwrap();
     assert_eq!(stats.frames, 5);
     let anim = s.animation.clone().unwrap();
     let mut previous: Option<Image> = None;

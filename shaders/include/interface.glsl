@@ -6,6 +6,12 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform Frame {
     vec4 ambient;      // rgb: I_a
     vec4 view_dir;     // xyz: unit vector towards the viewer (orthographic); w: 1 if orthographic
     uvec4 counts;      // x: light samples (read by the generic, unspecialized path only)
+#ifdef LAYER_OUTPUTS
+    // Only a scene with output layers has these (layers.glsl; FrameLayers in layout.rs).
+    vec4 eye;          // xyz: the eye in world space
+    vec4 forward;      // xyz: the unit vector the camera looks along
+    mat4 view;         // columns 0..2: camera-relative world -> camera space (OpenGL axes)
+#endif
 } frame;
 
 struct Light {
@@ -43,6 +49,9 @@ layout(set = 0, binding = BINDING_OBJECTS_UNIFORM, std140) uniform ObjectsUnifor
 // the cheapest memory a shader can read on every device.
 layout(push_constant, std430) uniform Push {
     uint object_index;
+#ifdef LAYER_OUTPUTS
+    uint material_id;   // 1-based (src/layers IdTable); in what was padding before ka
+#endif
     vec4 ka;
     vec4 kd;
     vec4 ks;

@@ -18,7 +18,9 @@
 //!   term by adaptive quadrature to [`lights::TOLERANCE`];
 //! - stored with [`crate::shading::lighting::store`], then averaged over the samples with the
 //!   background where a sample hits nothing. Alpha is coverage: the fraction of samples that
-//!   hit (0 or 1 without supersampling).
+//!   hit (0 or 1 without supersampling);
+//! - output layers ([`crate::layers`]) from one more ray through each pixel centre, whatever
+//!   `ss`: its nearest hit's exact point and normal, and its object's id.
 //!
 //! `output.msaa` does not apply: supersampling is `ss` here. Scenes with OBJ meshes are refused
 //! with an error naming the object.
@@ -32,6 +34,7 @@ pub mod quadrature;
 pub mod torus;
 
 use crate::image::Image;
+use crate::layers::{LayerSpec, Layers, Surface};
 use crate::scene::{expand_lights, CameraFrame, LightSample, Scene};
 use crate::shading::lighting::{shade, store, SurfaceMaterial};
 use crate::shading::model_matrix;
@@ -50,6 +53,8 @@ struct Body {
     inverse: DMat4,
     normal_matrix: DMat3,
     material: SurfaceMaterial,
+    /// 1-based index of its object in the scene.
+    id: u32,
 }
 
 /// Everything a sample needs, resolved once.
@@ -79,8 +84,12 @@ pub fn check_representable(scene: &Scene) -> Result<()> {
     Ok(())
 }
 
-/// Renders `scene` by ray casting with `ss x ss` stratified samples per pixel.
-pub fn render(scene: &Scene, ss: u32) -> Result<Image> {
+/// Renders `scene` and the layers of `spec`. The colour is [`render`]'s bit for bit; every
+/// layer comes from one ray through the pixel centre whatever `ss` is (the analytic
+/// counterpart of the rasterizers' sample 0 evaluated at the centre), so ids are never
+/// averaged and all layers of a pixel describe one surface. With no layer asked for, no ray
+/// is cast for them.
+pub fn render_layers(scene: &Scene, ss: u32, spec: &LayerSpec) -> Result<(Image, Layers)> {
     scene.validate()?;
     check_representable(scene)?;
     if !(1..=MAX_SS).contains(&ss) {
@@ -91,25 +100,49 @@ pub fn render(scene: &Scene, ss: u32) -> Result<Image> {
     let caster = Caster::new(scene);
     let (w, h) = (scene.output.width as usize, scene.output.height as usize);
     let mut pixels = vec![0.0f32; w * h * 4];
+    let mut surfaces: Vec<Option<Surface>> = if spec.is_empty() {
+        Vec::new()
+    } else {
+        vec![None; w * h]
+    };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let rows_per = h.div_ceil(threads).max(1);
     std::thread::scope(|s| {
+        // Empty without layers: every thread then gets `None`.
+        let mut surface_rows = surfaces.chunks_mut(rows_per * w);
         for (chunk, out) in pixels.chunks_mut(rows_per * w * 4).enumerate() {
             let caster = &caster;
-            s.spawn(move || {
-                for (k, px) in out.chunks_exact_mut(4).enumerate() {
-                    let (x, y) = (k % w, chunk * rows_per + k / w);
-                    px.copy_from_slice(&caster.pixel(x as u32, y as u32, w, h, ss));
-                }
-            });
+            let kept = surface_rows.next();
+            s.spawn(move || caster.rows(chunk * rows_per, out, kept, (w, h), ss));
         }
     });
-    Ok(Image::from_f32(
+    let mut layers = Layers::background(spec, scene.output.width, scene.output.height);
+    for (i, s) in surfaces.iter().enumerate() {
+        if let Some(s) = s {
+            layers.write((i % w) as u32, (i / w) as u32, s, &caster.camera, spec);
+        }
+    }
+    let image = Image::from_f32(
         scene.output.width,
         scene.output.height,
         pixels,
         scene.output.encoding,
-    ))
+    );
+    Ok((image, layers))
+}
+
+/// Renders `scene` by ray casting with `ss x ss` stratified samples per pixel.
+pub fn render(scene: &Scene, ss: u32) -> Result<Image> {
+    Ok(render_layers(scene, ss, &LayerSpec::default())?.0)
+}
+
+/// The nearest surface a ray meets.
+struct Hit<'a> {
+    /// Camera-relative point.
+    p: DVec3,
+    /// Exact unit normal, world space.
+    n: DVec3,
+    body: &'a Body,
 }
 
 impl Caster {
@@ -119,7 +152,8 @@ impl Caster {
         let bodies = scene
             .objects
             .iter()
-            .filter_map(|o| {
+            .enumerate()
+            .filter_map(|(i, o)| {
                 let shape = Shape::from_name(&o.mesh)?;
                 let model =
                     to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
@@ -128,6 +162,7 @@ impl Caster {
                     inverse: model.inverse(),
                     normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
                     material: SurfaceMaterial::from(&o.material),
+                    id: i as u32 + 1,
                 })
             })
             .collect();
@@ -150,6 +185,25 @@ impl Caster {
         }
     }
 
+    /// Fills `out` (RGBA rows from `first_row` on) and, where given, `surfaces` (the same
+    /// pixels' centre surfaces) of a `w` x `h` image.
+    fn rows(
+        &self,
+        first_row: usize,
+        out: &mut [f32],
+        mut surfaces: Option<&mut [Option<Surface>]>,
+        (w, h): (usize, usize),
+        ss: u32,
+    ) {
+        for (k, px) in out.chunks_exact_mut(4).enumerate() {
+            let (x, y) = (k % w, first_row + k / w);
+            px.copy_from_slice(&self.pixel(x as u32, y as u32, w, h, ss));
+            if let Some(s) = &mut surfaces {
+                s[k] = self.surface(x as f64 + 0.5, y as f64 + 0.5, w, h);
+            }
+        }
+    }
+
     /// RGBA of pixel `(x, y)`: the mean of its samples.
     fn pixel(&self, x: u32, y: u32, w: usize, h: usize, ss: u32) -> [f32; 4] {
         let mut sum = DVec4::ZERO;
@@ -169,6 +223,31 @@ impl Caster {
 
     /// The stored colour seen at window position `(sx, sy)`, `None` for the background.
     pub(crate) fn sample(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<DVec3> {
+        let Hit { p, n, body } = self.hit(sx, sy, w, h)?;
+        let v = self.camera.view_dir(p);
+        let m = &body.material;
+        let mut i = shade(p, n, v, m, self.ambient, &self.points);
+        for l in &self.distributed {
+            i += l.contribution(p, n, v, m);
+        }
+        Some(store(i))
+    }
+
+    /// What the layers see at window position `(sx, sy)`, `None` for the background. Each
+    /// built-in object has one material, so its material id is its object id
+    /// ([`crate::layers::IdTable::of_builtins`]).
+    fn surface(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<Surface> {
+        let Hit { p, n, body } = self.hit(sx, sy, w, h)?;
+        Some(Surface {
+            position: p,
+            normal: n,
+            object_id: body.id,
+            material_id: body.id,
+        })
+    }
+
+    /// The nearest hit of the ray through window position `(sx, sy)`.
+    fn hit(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<Hit<'_>> {
         let (o, d) = self.ray(sx, sy, w, h);
         let mut best: Option<(f64, DVec3, &Body)> = None;
         for body in &self.bodies {
@@ -184,15 +263,11 @@ impl Caster {
             }
         }
         let (t, n_obj, body) = best?;
-        let p = o + t * d;
-        let n = (body.normal_matrix * n_obj).normalize_or_zero();
-        let v = self.camera.view_dir(p);
-        let m = &body.material;
-        let mut i = shade(p, n, v, m, self.ambient, &self.points);
-        for l in &self.distributed {
-            i += l.contribution(p, n, v, m);
-        }
-        Some(store(i))
+        Some(Hit {
+            p: o + t * d,
+            n: (body.normal_matrix * n_obj).normalize_or_zero(),
+            body,
+        })
     }
 
     /// The ray through window position `(sx, sy)`: from the near plane (`t = 0`) to the far
@@ -210,6 +285,7 @@ impl Caster {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layers::{Layer, LayerImage};
     use crate::scene::Object;
 
     #[test]
@@ -242,5 +318,83 @@ mod tests {
         assert!(c.sample(0.5, 0.5, 9, 9).is_none());
         // Row 0 is the top: a ray through the upper half goes up.
         assert!(c.ray(4.5, 0.5, 9, 9).1.y > 0.0);
+    }
+
+    /// The camera-relative point where the ray through window `(sx, sy)` of the default
+    /// camera (eye (0, 0, 5), looking down -z, 45 degrees, square image) meets the unit
+    /// sphere, by the closed form: the ray `s (a, b, -1)` from the eye, `|e + s r|² = 1`.
+    fn default_camera_sphere_hit(sx: f64, sy: f64, n: f64) -> Option<DVec3> {
+        let t = (22.5f64).to_radians().tan();
+        let r = DVec3::new((2.0 * sx / n - 1.0) * t, (1.0 - 2.0 * sy / n) * t, -1.0);
+        let e = DVec3::new(0.0, 0.0, 5.0);
+        let (a, b, c) = (r.dot(r), e.dot(r), e.dot(e) - 1.0);
+        let disc = b * b - a * c;
+        (disc >= 0.0).then(|| r * ((-b - disc.sqrt()) / a))
+    }
+
+    #[test]
+    fn centre_surfaces_are_the_exact_sphere_in_f64_even_with_a_far_far_plane() {
+        for (near, far) in [(1e-3, 1e6), (0.1, 100.0)] {
+            let mut scene = Scene::default();
+            scene.output.width = 15;
+            scene.output.height = 15;
+            scene.camera.near = near;
+            scene.camera.far = far;
+            scene.objects.push(Object::new("sphere"));
+            let c = Caster::new(&scene);
+            let (mut hits, mut worst) = (0, 0.0f64);
+            for y in 0..15 {
+                for x in 0..15 {
+                    let (sx, sy) = (f64::from(x) + 0.5, f64::from(y) + 0.5);
+                    let got = c.surface(sx, sy, 15, 15);
+                    let want = default_camera_sphere_hit(sx, sy, 15.0);
+                    assert_eq!(got.is_some(), want.is_some(), "pixel ({x}, {y})");
+                    let (Some(got), Some(want)) = (got, want) else {
+                        continue;
+                    };
+                    hits += 1;
+                    worst = worst.max((got.position - want).length() / want.length());
+                    let normal = (want + c.camera.eye).normalize();
+                    assert!((got.normal - normal).length() < 1e-12, "{got:?}");
+                    assert_eq!((got.object_id, got.material_id), (1, 1));
+                }
+            }
+            assert!(hits > 20, "{hits}");
+            assert!(
+                worst <= 1e-9,
+                "near {near}, far {far}: relative error {worst:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn ids_follow_the_scene_order_and_colour_ignores_the_layers() {
+        let mut scene = Scene::default();
+        scene.output.width = 12;
+        scene.output.height = 6;
+        let mut left = Object::new("sphere");
+        left.translate = [-1.5, 0.0, 0.0];
+        let mut right = Object::new("cube");
+        right.translate = [1.5, 0.0, 0.0];
+        right.scale = [0.5; 3];
+        scene.objects = vec![left, right];
+        let spec = LayerSpec {
+            layers: vec![Layer::ObjectId, Layer::MaterialId],
+            ..LayerSpec::default()
+        };
+        let (img, layers) = render_layers(&scene, 2, &spec).unwrap();
+        assert_eq!(img, render(&scene, 2).unwrap());
+        let ids = layers.get(Layer::ObjectId).unwrap();
+        let row = |x: u32| ids.at(x, 3)[0];
+        assert_eq!((row(0), row(3), row(8), row(11)), (0.0, 1.0, 2.0, 0.0));
+        assert_eq!(
+            layers.get(Layer::MaterialId).unwrap(),
+            &LayerImage {
+                layer: Layer::MaterialId,
+                ..ids.clone()
+            }
+        );
+        let (_, none) = render_layers(&scene, 1, &LayerSpec::default()).unwrap();
+        assert!(none.is_empty());
     }
 }

@@ -4,7 +4,8 @@
 //! half-integers, vertices snapped to 1/256 pixel (lavapipe's `subPixelPrecisionBits` = 8),
 //! the top-left fill rule with exact edge functions, reverse-Z `GREATER` depth, Vulkan's
 //! standard multisample positions — and shades with the f64 mirror of `lighting.glsl`.
-//! Nothing here is fast; everything here is plain.
+//! Output layers ([`crate::layers`]) come from each pixel's sample 0, from the varyings its
+//! colour was shaded with. Nothing here is fast; everything here is plain.
 
 #![forbid(unsafe_code)]
 
@@ -13,125 +14,218 @@ mod raster;
 pub use raster::{sample_positions, SUBPIXEL_BITS};
 
 use crate::image::Image;
+use crate::layers::{LayerSpec, Layers, Surface};
 use crate::scene::{Interpolation, Shading};
 use crate::shading::{lighting, Prepared, PreparedObject};
 use glam::{DVec3, DVec4};
-use raster::{ClipVertex, Target, Varyings};
+use raster::{ClipVertex, Fragment, Target, Varyings};
 
-/// Renders `prepared` into linear f32 RGBA; alpha is coverage.
-pub fn render(prepared: &Prepared) -> Image {
+/// Renders `prepared` and the layers of `spec`. The colour is [`render`]'s bit for bit: the
+/// layers only read what the fragments already computed. Every layer comes from sample 0 of
+/// its pixel: the surface of the last fragment that passed the depth test there, evaluated at
+/// the pixel centre as its colour is; pixels whose sample 0 nothing covers keep the
+/// background. With no layer asked for, no surface is kept or computed.
+pub fn render_layers(prepared: &Prepared, spec: &LayerSpec) -> (Image, Layers) {
     let mut target = Target::new(
         prepared.width,
         prepared.height,
         prepared.msaa,
         prepared.background,
     );
-    for object in &prepared.objects {
-        draw_object(prepared, object, &mut target);
+    if !spec.is_empty() {
+        target = target.with_surfaces();
+    }
+    for (index, object) in prepared.objects.iter().enumerate() {
+        draw_object(prepared, object, index as u32 + 1, &mut target);
     }
     let pixels = target.resolve();
-    Image::from_f32(prepared.width, prepared.height, pixels, prepared.encoding)
+    let layers = layers_of(&target, prepared, spec);
+    let image = Image::from_f32(prepared.width, prepared.height, pixels, prepared.encoding);
+    (image, layers)
 }
 
-fn draw_object(p: &Prepared, o: &PreparedObject, target: &mut Target) {
-    let mesh = &o.mesh;
-    let clip =
-        |pos: DVec3| -> DVec4 { p.camera.view_proj * o.model.transform_point3(pos).extend(1.0) };
-    let world_normal = |n: DVec3| (o.normal_matrix * n).normalize_or_zero();
+/// Renders `prepared` into linear f32 RGBA; alpha is coverage.
+pub fn render(prepared: &Prepared) -> Image {
+    render_layers(prepared, &LayerSpec::default()).0
+}
+
+/// The layers of `spec` from the surfaces `target` kept, through [`Layers::write`] so every
+/// backend converts them alike.
+fn layers_of(target: &Target, p: &Prepared, spec: &LayerSpec) -> Layers {
+    let mut layers = Layers::background(spec, p.width, p.height);
+    let w = p.width as usize;
+    for (i, s) in target.surfaces().iter().enumerate() {
+        if let Some(s) = s {
+            layers.write((i % w) as u32, (i / w) as u32, s, &p.camera, spec);
+        }
+    }
+    layers
+}
+
+/// Draws object `object_id` (1-based, scene order) with its technique.
+fn draw_object(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
     // Each part is drawn in order with its own material, as the GPU draws one per part.
     match o.shading {
-        Shading::Flat => {
-            let clips: Vec<DVec4> = mesh.positions.iter().map(|&x| clip(x)).collect();
-            for part in &o.parts {
-                let polygons = part.polygons.start as usize..part.polygons.end as usize;
-                let colors: Vec<DVec3> = mesh.polygons[polygons.clone()]
-                    .iter()
-                    .map(|poly| {
-                        let c = o.model.transform_point3(mesh.centroid(poly));
-                        let n = world_normal(poly.normal);
-                        let v = p.camera.view_dir(c);
-                        lighting::store(lighting::shade(
-                            c,
-                            n,
-                            v,
-                            &part.material,
-                            p.ambient,
-                            &p.lights,
-                        ))
-                    })
-                    .collect();
-                for t in part.triangles.start as usize..part.triangles.end as usize {
-                    let color = colors[mesh.triangle_polygon[t] as usize - polygons.start];
-                    let verts = mesh.triangles[t].map(|i| ClipVertex {
-                        clip: clips[i as usize],
-                        varyings: Varyings::default(),
-                    });
-                    raster::draw_triangle(target, verts, o.interpolation, &|_| color);
-                }
-            }
+        Shading::Flat => draw_flat(p, o, object_id, target),
+        Shading::Gouraud => draw_gouraud(p, o, object_id, target),
+        Shading::Phong => draw_phong(p, o, object_id, target),
+    }
+}
+
+/// `o`'s vertex in clip space.
+fn clip(p: &Prepared, o: &PreparedObject, pos: DVec3) -> DVec4 {
+    p.camera.view_proj * o.model.transform_point3(pos).extend(1.0)
+}
+
+/// A normal of `o` in world space, unit (or zero).
+fn world_normal(o: &PreparedObject, n: DVec3) -> DVec3 {
+    (o.normal_matrix * n).normalize_or_zero()
+}
+
+/// One colour per polygon; the varyings carry only the camera-relative position, and only
+/// where layers are asked for. The layers' normal is the polygon's, as the lighting's is.
+fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+    let mesh = &o.mesh;
+    let clips: Vec<DVec4> = mesh.positions.iter().map(|&x| clip(p, o, x)).collect();
+    let relative: Vec<DVec3> = if target.keeps_surfaces() {
+        let to_eye = |&x: &DVec3| o.model.transform_point3(x);
+        mesh.positions.iter().map(to_eye).collect()
+    } else {
+        Vec::new()
+    };
+    for part in &o.parts {
+        let polygons = part.polygons.start as usize..part.polygons.end as usize;
+        // (stored colour, world normal) of each polygon.
+        let lit: Vec<(DVec3, DVec3)> = mesh.polygons[polygons.clone()]
+            .iter()
+            .map(|poly| {
+                let c = o.model.transform_point3(mesh.centroid(poly));
+                let n = world_normal(o, poly.normal);
+                let v = p.camera.view_dir(c);
+                let color = lighting::store(lighting::shade(
+                    c,
+                    n,
+                    v,
+                    &part.material,
+                    p.ambient,
+                    &p.lights,
+                ));
+                (color, n)
+            })
+            .collect();
+        for t in part.triangles.start as usize..part.triangles.end as usize {
+            let (color, normal) = lit[mesh.triangle_polygon[t] as usize - polygons.start];
+            let verts = mesh.triangles[t].map(|i| ClipVertex {
+                clip: clips[i as usize],
+                varyings: match relative.get(i as usize) {
+                    Some(&r) => Varyings::from3(r, DVec3::ZERO, DVec3::ZERO),
+                    None => Varyings::default(),
+                },
+            });
+            let surface = |var: &Varyings| Surface {
+                position: var.first(),
+                normal,
+                object_id,
+                material_id: part.material_id,
+            };
+            let frag = Fragment {
+                color: &|_| color,
+                surface: &surface,
+            };
+            raster::draw_triangle(target, verts, o.interpolation, &frag);
         }
-        Shading::Gouraud => {
-            for part in &o.parts {
-                // A vertex shared by two parts is lit once with each material, as the GPU's
-                // vertex shader runs once per draw.
-                let mut lit: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
-                let mut vertex = |i: u32| -> ClipVertex {
-                    *lit[i as usize].get_or_insert_with(|| {
-                        let pos = mesh.positions[i as usize];
-                        let w = o.model.transform_point3(pos);
-                        let n = world_normal(mesh.normals[i as usize]);
-                        let c = lighting::store(lighting::shade(
-                            w,
-                            n,
-                            p.camera.view_dir(w),
-                            &part.material,
-                            p.ambient,
-                            &p.lights,
-                        ));
-                        ClipVertex {
-                            clip: clip(pos),
-                            varyings: Varyings::from3(c, DVec3::ZERO),
-                        }
-                    })
-                };
-                for t in part.triangles.start as usize..part.triangles.end as usize {
-                    let v = mesh.triangles[t].map(&mut vertex);
-                    // Clamped again as gouraud.frag does: interpolation may overshoot by
-                    // rounding.
-                    raster::draw_triangle(target, v, o.interpolation, &|var: &Varyings| {
-                        var.first().clamp(DVec3::ZERO, DVec3::ONE)
-                    });
+    }
+}
+
+/// Colour lit per vertex; the varyings carry it, then the camera-relative position and the
+/// world normal for the layers (interpolated apart from it, so colour is unchanged).
+fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+    let mesh = &o.mesh;
+    for part in &o.parts {
+        // A vertex shared by two parts is lit once with each material, as the GPU's
+        // vertex shader runs once per draw.
+        let mut lit: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
+        let mut vertex = |i: u32| -> ClipVertex {
+            *lit[i as usize].get_or_insert_with(|| {
+                let pos = mesh.positions[i as usize];
+                let w = o.model.transform_point3(pos);
+                let n = world_normal(o, mesh.normals[i as usize]);
+                let c = lighting::store(lighting::shade(
+                    w,
+                    n,
+                    p.camera.view_dir(w),
+                    &part.material,
+                    p.ambient,
+                    &p.lights,
+                ));
+                ClipVertex {
+                    clip: clip(p, o, pos),
+                    varyings: Varyings::from3(c, w, n),
                 }
-            }
+            })
+        };
+        // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
+        let color = |var: &Varyings| var.first().clamp(DVec3::ZERO, DVec3::ONE);
+        let surface = |var: &Varyings| Surface {
+            position: var.second(),
+            normal: var.third().normalize_or_zero(),
+            object_id,
+            material_id: part.material_id,
+        };
+        let frag = Fragment {
+            color: &color,
+            surface: &surface,
+        };
+        for t in part.triangles.start as usize..part.triangles.end as usize {
+            let v = mesh.triangles[t].map(&mut vertex);
+            raster::draw_triangle(target, v, o.interpolation, &frag);
         }
-        Shading::Phong => {
-            let verts: Vec<ClipVertex> = mesh
-                .positions
-                .iter()
-                .zip(&mesh.normals)
-                .map(|(&pos, &nrm)| ClipVertex {
-                    clip: clip(pos),
-                    varyings: Varyings::from3(o.model.transform_point3(pos), world_normal(nrm)),
-                })
-                .collect();
-            for part in &o.parts {
-                let shade = |var: &Varyings| {
-                    let pos = var.first();
-                    let n = var.second().normalize_or_zero();
-                    lighting::store(lighting::shade(
-                        pos,
-                        n,
-                        p.camera.view_dir(pos),
-                        &part.material,
-                        p.ambient,
-                        &p.lights,
-                    ))
-                };
-                for t in part.triangles.start as usize..part.triangles.end as usize {
-                    let v = mesh.triangles[t].map(|i| verts[i as usize]);
-                    raster::draw_triangle(target, v, o.interpolation, &shade);
-                }
-            }
+    }
+}
+
+/// Lit per fragment from the interpolated camera-relative position and world normal, which
+/// the layers take as they are.
+fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+    let mesh = &o.mesh;
+    let verts: Vec<ClipVertex> = mesh
+        .positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(&pos, &nrm)| ClipVertex {
+            clip: clip(p, o, pos),
+            varyings: Varyings::from3(
+                o.model.transform_point3(pos),
+                world_normal(o, nrm),
+                DVec3::ZERO,
+            ),
+        })
+        .collect();
+    for part in &o.parts {
+        let color = |var: &Varyings| {
+            let pos = var.first();
+            let n = var.second().normalize_or_zero();
+            lighting::store(lighting::shade(
+                pos,
+                n,
+                p.camera.view_dir(pos),
+                &part.material,
+                p.ambient,
+                &p.lights,
+            ))
+        };
+        let surface = |var: &Varyings| Surface {
+            position: var.first(),
+            normal: var.second().normalize_or_zero(),
+            object_id,
+            material_id: part.material_id,
+        };
+        let frag = Fragment {
+            color: &color,
+            surface: &surface,
+        };
+        for t in part.triangles.start as usize..part.triangles.end as usize {
+            let v = mesh.triangles[t].map(|i| verts[i as usize]);
+            raster::draw_triangle(target, v, o.interpolation, &frag);
         }
     }
 }
@@ -139,4 +233,88 @@ fn draw_object(p: &Prepared, o: &PreparedObject, target: &mut Target) {
 /// Whether the interpolation is linear in window coordinates.
 pub(crate) fn is_screen(i: Interpolation) -> bool {
     i == Interpolation::Screen
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::layers::Layer;
+    use crate::scene::{Object, Scene};
+
+    /// The default camera's ray through window `(sx, sy)` of an `n` x `n` image, from the
+    /// eye (0, 0, 5) looking down -z with 45 degrees: `s (a, b, -1)`, camera-relative.
+    fn ray(sx: f64, sy: f64, n: f64) -> DVec3 {
+        let t = 22.5f64.to_radians().tan();
+        DVec3::new((2.0 * sx / n - 1.0) * t, (1.0 - 2.0 * sy / n) * t, -1.0)
+    }
+
+    /// A plane through the origin tilted 60 degrees about x, facing the camera, drawn by
+    /// `shading` into a target that keeps surfaces.
+    fn tilted_plane(shading: Shading, msaa: u32) -> (Prepared, Target) {
+        let mut scene = Scene::default();
+        scene.output.width = 16;
+        scene.output.height = 16;
+        scene.output.msaa = msaa;
+        let mut o = Object::new("plane");
+        o.rotate_degrees = [60.0, 0.0, 0.0];
+        o.scale = [1.5, 1.0, 1.5];
+        o.subdivisions = 3;
+        o.shading = shading;
+        scene.objects.push(o);
+        let p = Prepared::new(&scene, None).expect("the scene prepares");
+        let mut t = Target::new(16, 16, msaa, DVec3::ZERO).with_surfaces();
+        draw_object(&p, &p.objects[0], 1, &mut t);
+        (p, t)
+    }
+
+    #[test]
+    fn surfaces_are_the_exact_plane_at_the_pixel_centre_in_f64() {
+        let n = DVec3::new(0.0, 60f64.to_radians().cos(), 60f64.to_radians().sin());
+        let eye = DVec3::new(0.0, 0.0, 5.0);
+        for shading in [Shading::Flat, Shading::Gouraud, Shading::Phong] {
+            for msaa in [1, 4] {
+                let (p, t) = tilted_plane(shading, msaa);
+                let mut covered = 0;
+                for (i, s) in t.surfaces().iter().enumerate() {
+                    let Some(s) = s else { continue };
+                    covered += 1;
+                    let (x, y) = ((i % 16) as f64 + 0.5, (i / 16) as f64 + 0.5);
+                    let r = ray(x, y, 16.0);
+                    let want = r * (-eye.dot(n) / r.dot(n));
+                    let err = (s.position - want).length() / want.length();
+                    assert!(err <= 1e-9, "{shading:?} msaa {msaa} pixel {i}: {err:e}");
+                    assert!((s.normal - n).length() < 1e-12, "{shading:?}: {s:?}");
+                    let material = p.objects[0].parts[0].material_id;
+                    assert_eq!((s.object_id, s.material_id), (1, material));
+                }
+                assert!(covered > 40, "{shading:?} msaa {msaa}: {covered}");
+            }
+        }
+    }
+
+    #[test]
+    fn ids_are_one_based_in_scene_order_and_no_layer_costs_no_surface() {
+        let mut scene = Scene::default();
+        scene.output.width = 12;
+        scene.output.height = 6;
+        let mut left = Object::new("sphere");
+        left.translate = [-1.5, 0.0, 0.0];
+        let mut right = Object::new("cube");
+        right.translate = [1.5, 0.0, 0.0];
+        right.scale = [0.5; 3];
+        scene.objects = vec![left, right];
+        let p = Prepared::new(&scene, None).expect("the scene prepares");
+        let spec = LayerSpec {
+            layers: vec![Layer::ObjectId, Layer::MaterialId],
+            ..LayerSpec::default()
+        };
+        let (img, layers) = render_layers(&p, &spec);
+        assert_eq!(img, render(&p));
+        for l in [Layer::ObjectId, Layer::MaterialId] {
+            let ids = layers.get(l).expect("asked for");
+            let row: Vec<f64> = [0, 3, 8, 11].map(|x| ids.at(x, 3)[0]).to_vec();
+            assert_eq!(row, [0.0, 1.0, 2.0, 0.0], "{}", l.name());
+        }
+        assert!(render_layers(&p, &LayerSpec::default()).1.is_empty());
+    }
 }

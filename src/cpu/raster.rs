@@ -1,6 +1,7 @@
 //! Triangle setup, clipping and scan conversion in f64.
 
 use super::is_screen;
+use crate::layers::Surface;
 use crate::scene::Interpolation;
 use glam::{DVec3, DVec4};
 
@@ -33,19 +34,23 @@ pub fn sample_positions(samples: u32) -> &'static [(f64, f64)] {
     }
 }
 
-/// Up to six interpolated values (two vec3s).
+/// Up to nine interpolated values (three vec3s). Each component is interpolated on its own,
+/// so the ones the layers add never change those colour is computed from.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Varyings([f64; 6]);
+pub struct Varyings([f64; 9]);
 
 impl Varyings {
-    pub fn from3(a: DVec3, b: DVec3) -> Self {
-        Varyings([a.x, a.y, a.z, b.x, b.y, b.z])
+    pub fn from3(a: DVec3, b: DVec3, c: DVec3) -> Self {
+        Varyings([a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z])
     }
     pub fn first(&self) -> DVec3 {
         DVec3::new(self.0[0], self.0[1], self.0[2])
     }
     pub fn second(&self) -> DVec3 {
         DVec3::new(self.0[3], self.0[4], self.0[5])
+    }
+    pub fn third(&self) -> DVec3 {
+        DVec3::new(self.0[6], self.0[7], self.0[8])
     }
     fn lerp(&self, other: &Varyings, t: f64) -> Varyings {
         Varyings(std::array::from_fn(|i| {
@@ -61,13 +66,25 @@ pub struct ClipVertex {
     pub varyings: Varyings,
 }
 
-/// Colour and depth per sample.
+/// What a fragment is: its colour, and the surface the output layers describe.
+pub struct Fragment<'a> {
+    /// The stored colour of the fragment with these (pixel-centre) varyings.
+    pub color: &'a dyn Fn(&Varyings) -> DVec3,
+    /// Its surface; called only where the target keeps surfaces.
+    pub surface: &'a dyn Fn(&Varyings) -> Surface,
+}
+
+/// Colour and depth per sample, and the surface at sample 0 of each pixel where layers are
+/// asked for.
 pub struct Target {
     width: u32,
     height: u32,
     positions: &'static [(f64, f64)],
     color: Vec<[f64; 4]>,
     depth: Vec<f64>,
+    /// Per pixel, the surface of the last fragment that passed the depth test at sample 0
+    /// (the layers' sample, so ids are never averaged); `None` when no layer is asked for.
+    surfaces: Option<Vec<Option<Surface>>>,
 }
 
 impl Target {
@@ -81,7 +98,25 @@ impl Target {
             color: vec![[background.x, background.y, background.z, 0.0]; n],
             // Reverse-Z: cleared to 0 (the far plane), nearer is greater.
             depth: vec![0.0; n],
+            surfaces: None,
         }
+    }
+
+    /// Also keeps the surface seen at sample 0 of every pixel.
+    pub fn with_surfaces(mut self) -> Self {
+        self.surfaces = Some(vec![None; self.width as usize * self.height as usize]);
+        self
+    }
+
+    /// Whether surfaces are kept (layers were asked for).
+    pub fn keeps_surfaces(&self) -> bool {
+        self.surfaces.is_some()
+    }
+
+    /// The surface at sample 0 of each pixel, row-major (empty without
+    /// [`Target::with_surfaces`]).
+    pub fn surfaces(&self) -> &[Option<Surface>] {
+        self.surfaces.as_deref().unwrap_or(&[])
     }
 
     /// The average over samples of every pixel, as f32 RGBA.
@@ -103,11 +138,11 @@ pub fn draw_triangle(
     target: &mut Target,
     v: [ClipVertex; 3],
     interp: Interpolation,
-    shade: &dyn Fn(&Varyings) -> DVec3,
+    frag: &Fragment,
 ) {
     let inside = |p: &DVec4| p.z >= 0.0 && p.z <= p.w;
     if v.iter().all(|x| inside(&x.clip)) {
-        raster(target, v, interp, shade);
+        raster(target, v, interp, frag);
         return;
     }
     let mut poly: Vec<ClipVertex> = v.to_vec();
@@ -143,7 +178,7 @@ pub fn draw_triangle(
         }
     }
     for i in 1..poly.len() - 1 {
-        raster(target, [poly[0], poly[i], poly[i + 1]], interp, shade);
+        raster(target, [poly[0], poly[i], poly[i + 1]], interp, frag);
     }
 }
 
@@ -165,12 +200,7 @@ fn owns_boundary(a: (f64, f64), b: (f64, f64)) -> bool {
     dy < 0.0 || (dy == 0.0 && dx > 0.0)
 }
 
-fn raster(
-    target: &mut Target,
-    mut v: [ClipVertex; 3],
-    interp: Interpolation,
-    shade: &dyn Fn(&Varyings) -> DVec3,
-) {
+fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, frag: &Fragment) {
     let (w, h) = (f64::from(target.width), f64::from(target.height));
     let window = |c: &DVec4| -> (f64, f64, f64) {
         let inv = 1.0 / c.w;
@@ -265,8 +295,9 @@ fn raster(
     let (xs, ys) = (min_x as usize, min_y as usize);
     for py in ys..=(max_y as usize) {
         for px in xs..=(max_x as usize) {
-            let base = (py * target.width as usize + px) * n;
-            let mut color: Option<DVec3> = None;
+            let pixel = py * target.width as usize + px;
+            let base = pixel * n;
+            let mut shaded: Option<(Varyings, DVec3)> = None;
             for (k, &(ox, oy)) in target.positions.iter().enumerate() {
                 let q = (px as f64 + ox, py as f64 + oy);
                 if !covers(&coverage_edges(q)) {
@@ -279,11 +310,17 @@ fn raster(
                 }
                 // Attributes are evaluated at the pixel centre, once per pixel, as a
                 // fragment shader without sample shading does.
-                let c = *color.get_or_insert_with(|| {
-                    shade(&interpolate(bary((px as f64 + 0.5, py as f64 + 0.5))))
+                let (var, c) = *shaded.get_or_insert_with(|| {
+                    let var = interpolate(bary((px as f64 + 0.5, py as f64 + 0.5)));
+                    (var, (frag.color)(&var))
                 });
                 target.depth[base + k] = z;
                 target.color[base + k] = [c.x, c.y, c.z, 1.0];
+                if k == 0 {
+                    if let Some(surfaces) = &mut target.surfaces {
+                        surfaces[pixel] = Some((frag.surface)(&var));
+                    }
+                }
             }
         }
     }
@@ -299,6 +336,24 @@ mod tests {
             varyings: Varyings::default(),
         }
     }
+
+    fn white(_: &Varyings) -> DVec3 {
+        DVec3::ONE
+    }
+
+    fn untagged(_: &Varyings) -> Surface {
+        Surface {
+            position: DVec3::ZERO,
+            normal: DVec3::ZERO,
+            object_id: 0,
+            material_id: 0,
+        }
+    }
+
+    const WHITE: Fragment = Fragment {
+        color: &white,
+        surface: &untagged,
+    };
 
     fn coverage(t: &Target) -> Vec<bool> {
         t.color.iter().map(|c| c[3] > 0.0).collect()
@@ -316,11 +371,11 @@ mod tests {
         ];
         for tri in tris {
             let mut t = Target::new(4, 4, 1, DVec3::ZERO);
-            draw_triangle(&mut t, tri, Interpolation::Screen, &|_| DVec3::ONE);
+            draw_triangle(&mut t, tri, Interpolation::Screen, &WHITE);
             for (i, c) in coverage(&t).iter().enumerate() {
                 count[i] += u32::from(*c);
             }
-            draw_triangle(&mut a, tri, Interpolation::Screen, &|_| DVec3::ONE);
+            draw_triangle(&mut a, tri, Interpolation::Screen, &WHITE);
         }
         assert!(count.iter().all(|&c| c == 1), "{count:?}");
     }
@@ -332,7 +387,7 @@ mod tests {
         // on the right edge, which the top-left rule leaves out.
         let mut t = Target::new(4, 1, 1, DVec3::ZERO);
         let quad = [v(-2.5, -3.0), v(-0.25, -3.0), v(-0.25, 9.0)];
-        draw_triangle(&mut t, quad, Interpolation::Screen, &|_| DVec3::ONE);
+        draw_triangle(&mut t, quad, Interpolation::Screen, &WHITE);
         let cov = coverage(&t);
         assert_eq!(cov, vec![true, false, false, false]);
     }
@@ -346,9 +401,71 @@ mod tests {
             &mut t,
             [a, v(1.0, -1.0), v(1.0, 1.0)],
             Interpolation::Perspective,
-            &|_| DVec3::ONE,
+            &WHITE,
         );
         let n = coverage(&t).iter().filter(|c| **c).count();
         assert!(n > 0 && n < 32, "{n}");
+    }
+
+    /// A triangle at depth `z` given in window coordinates of a 1x1 target, whose first
+    /// varying is its window position (so its value at the pixel centre is known).
+    fn window_triangle(corners: [(f64, f64); 3], z: f64) -> [ClipVertex; 3] {
+        corners.map(|(x, y)| ClipVertex {
+            clip: DVec4::new(2.0 * x - 1.0, 2.0 * y - 1.0, z, 1.0),
+            varyings: Varyings::from3(DVec3::new(x, y, 0.0), DVec3::ZERO, DVec3::Z),
+        })
+    }
+
+    /// Draws `tri` with surfaces tagged `id`.
+    fn draw_tagged(t: &mut Target, tri: [ClipVertex; 3], id: u32) {
+        let surface = |var: &Varyings| Surface {
+            position: var.first(),
+            normal: var.third(),
+            object_id: id,
+            material_id: id,
+        };
+        let frag = Fragment {
+            color: &white,
+            surface: &surface,
+        };
+        draw_triangle(t, tri, Interpolation::Screen, &frag);
+    }
+
+    #[test]
+    fn the_layers_surface_is_sample_zeros_and_taken_at_the_pixel_centre() {
+        // 4 samples; the edge x + y = 0.6 leaves out sample 0 at (0.375, 0.125) and takes
+        // the other three.
+        let mut t = Target::new(1, 1, 4, DVec3::ZERO).with_surfaces();
+        let corner = window_triangle([(1.2, -0.6), (-0.6, 1.2), (3.0, 3.0)], 0.5);
+        draw_tagged(&mut t, corner, 1);
+        assert_eq!(t.resolve()[3], 0.75);
+        assert_eq!(t.surfaces(), &[None]);
+        // Covering everything, nearer: it is sample 0's, its varyings at (0.5, 0.5).
+        let all = [(-4.0, -4.0), (4.0, -4.0), (0.0, 4.0)];
+        draw_tagged(&mut t, window_triangle(all, 0.6), 2);
+        let s = t.surfaces()[0].expect("sample 0 is covered");
+        assert_eq!((s.object_id, s.material_id), (2, 2));
+        assert!(
+            (s.position - DVec3::new(0.5, 0.5, 0.0)).length() < 1e-15,
+            "{s:?}"
+        );
+        assert!((s.normal - DVec3::Z).length() < 1e-15, "{s:?}");
+        // Farther, and at equal depth: the depth test (GREATER) keeps the first.
+        draw_tagged(&mut t, window_triangle(all, 0.55), 3);
+        draw_tagged(&mut t, window_triangle(all, 0.6), 4);
+        assert_eq!(t.surfaces()[0].map(|s| s.object_id), Some(2));
+        // Nearer again: the last writer wins.
+        draw_tagged(&mut t, window_triangle(all, 0.7), 5);
+        assert_eq!(t.surfaces()[0].map(|s| s.object_id), Some(5));
+    }
+
+    #[test]
+    fn without_layers_no_surface_is_kept() {
+        let mut t = Target::new(2, 2, 4, DVec3::ZERO);
+        let all = [(-4.0, -4.0), (4.0, -4.0), (0.0, 4.0)];
+        draw_tagged(&mut t, window_triangle(all, 0.5), 1);
+        assert!(!t.keeps_surfaces());
+        assert!(t.surfaces().is_empty());
+        assert_eq!(t.resolve()[3], 1.0);
     }
 }

@@ -64,6 +64,19 @@ pub const SPEC_BAKED_DIRECTIONAL: u32 = SPEC_BAKED_POINT + 6 * MAX_BAKED_LIGHTS;
 pub const SPEC_BAKED_MATERIAL_VALUES: u32 = SPEC_BAKED_DIRECTIONAL + 3 * MAX_BAKED_LIGHTS;
 
 /// `Light.position.w` of a point sample (point lights and tube samples).
+// Output layers (src/layers): the layer at colour location k (1 ..= MAX_LAYER_OUTPUTS) is
+// SPEC_LAYER_AT + k - 1, one of the LAYER_CODE_* values (0: none); SPEC_NORMAL_CAMERA says
+// the normal layer is in camera space.
+pub const MAX_LAYER_OUTPUTS: u32 = 6;
+pub const SPEC_LAYER_AT: u32 = 64;
+pub const SPEC_NORMAL_CAMERA: u32 = SPEC_LAYER_AT + MAX_LAYER_OUTPUTS;
+pub const LAYER_CODE_DEPTH: u32 = 1;
+pub const LAYER_CODE_DISTANCE: u32 = 2;
+pub const LAYER_CODE_NORMAL: u32 = 3;
+pub const LAYER_CODE_POSITION: u32 = 4;
+pub const LAYER_CODE_OBJECT_ID: u32 = 5;
+pub const LAYER_CODE_MATERIAL_ID: u32 = 6;
+
 pub const LIGHT_POINT: u32 = 0;
 /// `Light.position.w` of a directional light.
 pub const LIGHT_DIRECTIONAL: u32 = 1;
@@ -102,6 +115,15 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPEC_BAKED_POINT", SPEC_BAKED_POINT),
     ("SPEC_BAKED_DIRECTIONAL", SPEC_BAKED_DIRECTIONAL),
     ("SPEC_BAKED_MATERIAL_VALUES", SPEC_BAKED_MATERIAL_VALUES),
+    ("MAX_LAYER_OUTPUTS", MAX_LAYER_OUTPUTS),
+    ("SPEC_LAYER_AT", SPEC_LAYER_AT),
+    ("SPEC_NORMAL_CAMERA", SPEC_NORMAL_CAMERA),
+    ("LAYER_CODE_DEPTH", LAYER_CODE_DEPTH),
+    ("LAYER_CODE_DISTANCE", LAYER_CODE_DISTANCE),
+    ("LAYER_CODE_NORMAL", LAYER_CODE_NORMAL),
+    ("LAYER_CODE_POSITION", LAYER_CODE_POSITION),
+    ("LAYER_CODE_OBJECT_ID", LAYER_CODE_OBJECT_ID),
+    ("LAYER_CODE_MATERIAL_ID", LAYER_CODE_MATERIAL_ID),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_PANEL", LIGHT_PANEL),

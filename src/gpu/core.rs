@@ -240,6 +240,7 @@ impl ShaderPipeline {
                 vertex_input: &vertex_input,
                 samples: vk::SampleCountFlags::TYPE_1,
                 color_format: spec.color_format,
+                layer_formats: &[],
                 depth_format: None,
                 layout,
                 cache: vk::PipelineCache::null(),
@@ -293,6 +294,7 @@ impl Context {
         }
         let (w, h) = (target.image.desc.width, target.image.desc.height);
         let pass = Pass {
+            layers: &[],
             target: &target.image,
             msaa: None,
             depth: None,

@@ -92,7 +92,7 @@ fn bake_lights(p: &Prepared, point: u32, directional: u32) -> Option<BakedLights
 /// `n` as the push constants would carry them.
 fn bake_material(materials: &[SurfaceMaterial]) -> Option<[u32; 10]> {
     let baked = |m: &SurfaceMaterial| {
-        let c = DrawConstants::new(0, m);
+        let c = DrawConstants::new(0, m, 0);
         let mut out = [0; 10];
         for (k, v) in [c.ka, c.kd, c.ks].iter().enumerate() {
             out[3 * k..3 * k + 3].copy_from_slice(&bits(*v)[..3]);

@@ -6,7 +6,8 @@ use super::context::Device;
 use super::culling::{Culling, SlotIndices};
 use super::features::ResourceInfo;
 use super::image::{Image, ImageDesc};
-use super::layout::{FrameUniforms, GpuLight, GpuObject};
+use super::layer_targets::{LayerOutputs, LayerTarget};
+use super::layout::{FrameLayers, FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Descriptors, Layout};
 use crate::shading::Prepared;
 use crate::{Error, Result};
@@ -26,6 +27,8 @@ pub(crate) struct TargetDesc {
     pub depth_format: Option<vk::Format>,
     pub samples: vk::SampleCountFlags,
     pub texel_bytes: u64,
+    /// The output layers besides colour, each with targets of its own.
+    pub layers: LayerOutputs,
 }
 
 /// Targets, uniforms, readback buffer, command buffer and fence of one frame in flight.
@@ -42,6 +45,8 @@ pub(crate) struct FrameSlot {
     pub target: Image,
     pub msaa: Option<Image>,
     pub depth: Option<Image>,
+    /// One per output layer, in location order; none for colour alone.
+    pub layers: Vec<LayerTarget>,
     /// `None` where the target itself is host-readable.
     pub readback: Option<Buffer>,
     pub timestamps: Option<Timestamps>,
@@ -62,7 +67,13 @@ impl FrameSlot {
         culling: &Culling,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
-        let frame_bytes = std::mem::size_of::<FrameUniforms>() as u64;
+        // The layers' camera follows the frame block only where there are layers.
+        let frame_bytes = (size_of::<FrameUniforms>()
+            + if t.layers.count > 0 {
+                size_of::<FrameLayers>()
+            } else {
+                0
+            }) as u64;
         // Sized to the scene (one element at least, so that an empty scene still binds a
         // buffer); the uniform-block bindings cover what the buffer holds, up to the block's
         // size (see `Descriptors::new`), and the shaders read only the first `count`.
@@ -193,6 +204,11 @@ impl FrameSlot {
         } else {
             None
         };
+        let layers = t
+            .layers
+            .iter()
+            .map(|l| LayerTarget::new(device, (t.width, t.height), t.samples, l, resources))
+            .collect::<Result<Vec<_>>>()?;
         let culled = SlotIndices::new(device, culling, resources)?;
         Ok(FrameSlot {
             commands: Commands::new(device)?,
@@ -204,6 +220,7 @@ impl FrameSlot {
             target,
             msaa,
             depth,
+            layers,
             readback,
             timestamps,
             in_flight: None,
@@ -234,6 +251,11 @@ impl FrameSlot {
         let frame = FrameUniforms::new(p);
         let f = bytemuck::bytes_of(&frame);
         self.frame.mapped_mut()[..f.len()].copy_from_slice(f);
+        if !self.layers.is_empty() {
+            let l = FrameLayers::new(p);
+            let l = bytemuck::bytes_of(&l);
+            self.frame.mapped_mut()[f.len()..f.len() + l.len()].copy_from_slice(l);
+        }
         if self.written_eye != Some(p.camera.eye) {
             write_each(
                 &mut self.lights.mapped_mut()[..light_bytes],

@@ -43,6 +43,28 @@ impl FrameUniforms {
     }
 }
 
+/// What the `Frame` block holds after [`FrameUniforms`] in a scene with output layers
+/// (`#ifdef LAYER_OUTPUTS` in interface.glsl): a scene without layers has a buffer without it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub(crate) struct FrameLayers {
+    pub eye: [f32; 4],
+    pub forward: [f32; 4],
+    pub view: [[f32; 4]; 4],
+}
+const _: () = assert!(std::mem::size_of::<FrameLayers>() == 96);
+
+impl FrameLayers {
+    /// The camera of `p` as the layers convert positions and normals with it.
+    pub fn new(p: &Prepared) -> Self {
+        FrameLayers {
+            eye: v4(p.camera.eye, 1.0),
+            forward: v4(p.camera.forward(), 0.0),
+            view: DMat4::from_mat3(p.camera.view).as_mat4().to_cols_array_2d(),
+        }
+    }
+}
+
 /// One element of the `Lights` buffer.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -107,7 +129,9 @@ pub(crate) const OBJECT_UNIFORM_BYTES: u64 =
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct DrawConstants {
     pub object_index: u32,
-    pub _pad: [u32; 3],
+    /// Read only by the layer shaders (`material_id` in interface.glsl's `Push`).
+    pub material_id: u32,
+    pub _pad: [u32; 2],
     pub ka: [f32; 4],
     pub kd: [f32; 4],
     pub ks: [f32; 4],
@@ -117,11 +141,13 @@ pub(crate) struct DrawConstants {
 const _: () = assert!(std::mem::size_of::<DrawConstants>() == 80);
 
 impl DrawConstants {
-    /// The push constants of the draw of object `object_index`, made of `m`.
-    pub fn new(object_index: u32, m: &SurfaceMaterial) -> Self {
+    /// The push constants of the draw of object `object_index`, made of `m`, whose id is
+    /// `material_id`.
+    pub fn new(object_index: u32, m: &SurfaceMaterial, material_id: u32) -> Self {
         DrawConstants {
             object_index,
-            _pad: [0; 3],
+            material_id,
+            _pad: [0; 2],
             ka: v4(m.ka, 0.0),
             kd: v4(m.kd, 0.0),
             ks: v4(m.ks, 0.0),

@@ -48,6 +48,7 @@ mod frame;
 mod geometry;
 pub mod host;
 mod image;
+mod layer_targets;
 mod layout;
 mod pass;
 mod pipeline;

@@ -22,10 +22,31 @@ pub(crate) enum Readback<'a> {
     InPlace,
 }
 
+/// One output layer's attachment in a pass (`gpu::layer_targets`): drawn, resolved by
+/// sample 0 where multisampled, and read back like the colour target.
+pub(crate) struct LayerPass<'a> {
+    /// The single-sampled image that is read back.
+    pub target: &'a Image,
+    /// A multisampled image drawn into and resolved into `target` by sample 0.
+    pub msaa: Option<&'a Image>,
+    /// The raw bits every pixel starts as: the layer's background.
+    pub clear: [u32; 4],
+    pub readback: Readback<'a>,
+}
+
+impl LayerPass<'_> {
+    /// The image drawn into.
+    fn drawn(&self) -> &Image {
+        self.msaa.unwrap_or(self.target)
+    }
+}
+
 /// The attachments of a pass and what happens to them.
 pub(crate) struct Pass<'a> {
     /// The single-sampled colour image that is read back.
     pub target: &'a Image,
+    /// The output layers' attachments, at colour locations 1 and on (empty: colour alone).
+    pub layers: &'a [LayerPass<'a>],
     /// A multisampled colour image rendered into and resolved (averaged) into `target`.
     pub msaa: Option<&'a Image>,
     /// A depth image, cleared to 0 (reverse-Z) and discarded after the pass.
@@ -74,15 +95,20 @@ impl Renderings<'_> {
         let color_access = COLOR_WRITE | vk::AccessFlags2::COLOR_ATTACHMENT_READ;
         let color = pass.msaa.unwrap_or(pass.target);
         let layout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let mut barriers = vec![image_barrier(
-            color,
-            layout,
-            layout,
-            COLOR_STAGE,
-            COLOR_WRITE,
-            COLOR_STAGE,
-            color_access,
-        )];
+        let mut barriers: Vec<_> = std::iter::once(color)
+            .chain(pass.layers.iter().map(LayerPass::drawn))
+            .map(|image| {
+                image_barrier(
+                    image,
+                    layout,
+                    layout,
+                    COLOR_STAGE,
+                    COLOR_WRITE,
+                    COLOR_STAGE,
+                    color_access,
+                )
+            })
+            .collect();
         if let Some(d) = pass.depth {
             let layout = vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL;
             barriers.push(image_barrier(
@@ -123,7 +149,28 @@ impl Renderings<'_> {
             Some(m) => color.image_view(m.view()),
             None => color.image_view(pass.target.view()),
         };
-        let colors = [color];
+        let mut colors = vec![color];
+        for layer in pass.layers {
+            let info = vk::RenderingAttachmentInfo::default()
+                .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                .load_op(ops.load)
+                .store_op(ops.color_store)
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        uint32: layer.clear,
+                    },
+                });
+            colors.push(match layer.msaa {
+                // Integer attachments resolve by sample 0: ids are never averaged.
+                Some(m) if ops.resolve => info
+                    .image_view(m.view())
+                    .resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                    .resolve_image_view(layer.target.view())
+                    .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL),
+                Some(m) => info.image_view(m.view()),
+                None => info.image_view(layer.target.view()),
+            });
+        }
         let depth = pass.depth.map(|d| {
             vk::RenderingAttachmentInfo::default()
                 .image_view(d.view())
@@ -283,9 +330,13 @@ impl Pass<'_> {
         if let Some(ts) = self.timestamps {
             ts.write(cb, vk::PipelineStageFlags2::BOTTOM_OF_PIPE, 1);
         }
-        match self.readback {
-            Readback::Copy(buffer) => record_readback(device, cb, self.target, buffer),
-            Readback::InPlace => record_host_read(device, cb, self.target),
+        let readbacks = std::iter::once((self.target, &self.readback))
+            .chain(self.layers.iter().map(|l| (l.target, &l.readback)));
+        for (target, readback) in readbacks {
+            match readback {
+                Readback::Copy(buffer) => record_readback(device, cb, target, buffer),
+                Readback::InPlace => record_host_read(device, cb, target),
+            }
         }
     }
 
@@ -295,15 +346,20 @@ impl Pass<'_> {
     fn barriers(&self) -> Vec<vk::ImageMemoryBarrier2<'static>> {
         let depth_stage = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS
             | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
-        let mut barriers = vec![image_barrier(
-            self.target,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            vk::PipelineStageFlags2::COPY | COLOR_STAGE,
-            COLOR_WRITE,
-            COLOR_STAGE,
-            COLOR_WRITE,
-        )];
+        let targets = std::iter::once(self.target).chain(self.layers.iter().map(|l| l.target));
+        let mut barriers: Vec<_> = targets
+            .map(|target| {
+                image_barrier(
+                    target,
+                    vk::ImageLayout::UNDEFINED,
+                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    vk::PipelineStageFlags2::COPY | COLOR_STAGE,
+                    COLOR_WRITE,
+                    COLOR_STAGE,
+                    COLOR_WRITE,
+                )
+            })
+            .collect();
         if let Some(d) = self.depth {
             barriers.push(image_barrier(
                 d,
@@ -316,7 +372,11 @@ impl Pass<'_> {
                     | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ,
             ));
         }
-        if let Some(m) = self.msaa {
+        let multisampled = self
+            .msaa
+            .into_iter()
+            .chain(self.layers.iter().filter_map(|l| l.msaa));
+        for m in multisampled {
             barriers.push(image_barrier(
                 m,
                 vk::ImageLayout::UNDEFINED,

@@ -4,11 +4,13 @@ use super::bindings::{
     BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
     BINDING_OBJECTS_UNIFORM, MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL,
     SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT,
-    SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
+    SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT, SPEC_LIGHTS_UNIFORM,
+    SPEC_OBJECTS_UNIFORM, SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
+    SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
+use super::layer_targets::LayerOutputs;
 use super::layout::{
     DrawConstants, FlatVertex, SmoothVertex, Specialization, LIGHT_UNIFORM_BYTES,
     OBJECT_UNIFORM_BYTES,
@@ -115,6 +117,9 @@ pub(crate) struct PipelineDesc {
     pub depth_format: Option<vk::Format>,
     pub samples: vk::SampleCountFlags,
     pub specialization: Specialization,
+    /// The output layers at colour locations 1 and on (none: colour alone, and the shaders
+    /// that write no layer).
+    pub layers: LayerOutputs,
 }
 
 /// A shader module, kept only while pipelines are built from it.
@@ -220,6 +225,46 @@ fn spirv(
     }
 }
 
+/// The SPIR-V of a technique that also writes `layers.count` output layers: the
+/// `*_layers` shaders, found by name in the table build.rs writes (Phong's vertex shader
+/// already passes on what the layers read).
+fn layer_spirv(
+    shading: Shading,
+    interp: Interpolation,
+    build: Build,
+    layers: &LayerOutputs,
+) -> Result<(&'static [u32], &'static [u32])> {
+    let interp_suffix = match interp {
+        Interpolation::Perspective => "_PERSPECTIVE",
+        Interpolation::Screen => "_SCREEN",
+    };
+    let build_suffix = match build {
+        Build::Generic => "_GENERIC",
+        Build::Specialized => "_SPECIALIZED",
+        Build::SpecializedArea => "_SPECIALIZED_AREA",
+    };
+    // Shaders that do not light have no area build: theirs is the specialized one.
+    let find = |name: String| {
+        let plain = name.replace("_SPECIALIZED_AREA", "_SPECIALIZED");
+        shaders::LAYER_MODULES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .or_else(|| shaders::LAYER_MODULES.iter().find(|(n, _)| *n == plain))
+            .map(|(_, code)| *code)
+            .ok_or_else(|| crate::Error::Usage(format!("no shader {name} was built")))
+    };
+    let tech = shading.name().to_uppercase();
+    let n = layers.count;
+    let fs = find(format!(
+        "{tech}_LAYERS_FRAG{interp_suffix}{build_suffix}_L{n}"
+    ))?;
+    let vs = match shading {
+        Shading::Phong => spirv(shading, interp, build).0,
+        _ => find(format!("{tech}_LAYERS_VERT{interp_suffix}{build_suffix}"))?,
+    };
+    Ok((vs, fs))
+}
+
 /// A graphics pipeline for one technique.
 pub(crate) struct Pipeline {
     raw: vk::Pipeline,
@@ -234,11 +279,12 @@ impl Pipeline {
         desc: PipelineDesc,
         cache: vk::PipelineCache,
     ) -> Result<Self> {
-        let (vs, fs) = spirv(
-            desc.shading,
-            desc.interpolation,
-            Build::of(&desc.specialization),
-        );
+        let build = Build::of(&desc.specialization);
+        let (vs, fs) = if desc.layers.count > 0 {
+            layer_spirv(desc.shading, desc.interpolation, build, &desc.layers)?
+        } else {
+            spirv(desc.shading, desc.interpolation, build)
+        };
         let vs = ShaderModule::new(device, vs)?;
         let fs = ShaderModule::new(device, fs)?;
         let entry = |constant_id: u32, offset: usize| vk::SpecializationMapEntry {
@@ -300,10 +346,19 @@ impl Pipeline {
                 entries.push(entry(first_id + i, offset + 4 * i as usize));
             }
         }
-        let spec_data = bytemuck::bytes_of(&desc.specialization);
+        // The layer constants follow the scene's, where there are layers.
+        let mut spec_data = bytemuck::bytes_of(&desc.specialization).to_vec();
+        if desc.layers.count > 0 {
+            let mut layer_words = desc.layers.codes().to_vec();
+            layer_words.push(u32::from(desc.layers.normal_camera));
+            for (k, word) in layer_words.iter().enumerate() {
+                entries.push(entry(SPEC_LAYER_AT + k as u32, spec_data.len()));
+                spec_data.extend_from_slice(&word.to_ne_bytes());
+            }
+        }
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
-            .data(spec_data);
+            .data(&spec_data);
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
@@ -375,6 +430,7 @@ impl Pipeline {
                 vertex_input: &vertex_input,
                 samples: desc.samples,
                 color_format: desc.color_format,
+                layer_formats: &desc.layers.formats(),
                 depth_format: desc.depth_format,
                 layout: layout.raw(),
                 cache,
@@ -494,6 +550,9 @@ pub(crate) struct GraphicsState<'a> {
     pub vertex_input: &'a vk::PipelineVertexInputStateCreateInfo<'a>,
     pub samples: vk::SampleCountFlags,
     pub color_format: vk::Format,
+    /// The output layers' attachments after the colour one (integer formats, never
+    /// blended).
+    pub layer_formats: &'a [vk::Format],
     /// `None`: no depth target, and no depth test.
     pub depth_format: Option<vk::Format>,
     pub layout: vk::PipelineLayout,
@@ -522,12 +581,17 @@ pub(crate) fn create_graphics_pipeline(
         .depth_test_enable(s.depth_format.is_some())
         .depth_write_enable(s.depth_format.is_some())
         .depth_compare_op(vk::CompareOp::GREATER);
-    let blend_attachments = [vk::PipelineColorBlendAttachmentState::default()
-        .color_write_mask(vk::ColorComponentFlags::RGBA)];
+    let blend_attachments = vec![
+        vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        1 + s.layer_formats.len()
+    ];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let color_formats = [s.color_format];
+    let color_formats: Vec<vk::Format> = std::iter::once(s.color_format)
+        .chain(s.layer_formats.iter().copied())
+        .collect();
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
         .color_attachment_formats(&color_formats)
         .depth_attachment_format(s.depth_format.unwrap_or(vk::Format::UNDEFINED));

@@ -8,11 +8,13 @@ use super::culling::{Culling, ObjectCulling};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Draw, Geometry, Uploaded};
+use super::layer_targets::LayerOutputs;
 use super::layout::{DrawConstants, GpuLight, GpuObject};
-use super::pass::{split_draws, Pass, Readback};
+use super::pass::{split_draws, LayerPass, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
 use crate::image::{Format, Image as OutImage};
+use crate::layers::{LayerSpec, Layers};
 use crate::scene::{Encoding, Shading};
 use crate::shading::Prepared;
 use crate::{Error, Result};
@@ -77,12 +79,14 @@ pub struct FrameTimings {
 pub struct GpuFrame {
     /// The image, row 0 at the top.
     pub image: OutImage,
+    /// The layers the scene was prepared with ([`PrepareOptions::layers`]), in that order.
+    pub layers: Layers,
     /// Timings.
     pub timings: FrameTimings,
 }
 
 /// How [`GpuRenderer::prepare_with`] builds a scene.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PrepareOptions {
     /// The output format (PNG: 8-bit targets; EXR: float targets).
     pub format: Format,
@@ -94,6 +98,9 @@ pub struct PrepareOptions {
     /// Leave out back faces that cannot be seen (`false`: `--no-cull`, every triangle
     /// drawn). The images are the same either way.
     pub cull: bool,
+    /// The layers rendered besides colour; each adds its own attachment and readback, and
+    /// none (the default) adds nothing.
+    pub layers: LayerSpec,
 }
 
 /// A Vulkan device ready to render scenes.
@@ -206,6 +213,7 @@ impl GpuRenderer {
                 specialize,
                 slots,
                 cull: true,
+                layers: LayerSpec::default(),
             },
         )
     }
@@ -237,6 +245,7 @@ impl GpuRenderer {
                 depth_format: target.depth_format,
                 samples: target.samples,
                 specialization: k.specialization,
+                layers: target.layers,
             })
             .collect();
         let pipelines = self.build_pipelines(descs)?;
@@ -265,6 +274,7 @@ impl GpuRenderer {
             specialize,
             slots,
             cull,
+            ref layers,
         } = *o;
         let device = &self.device;
         let supported = self.supported_msaa();
@@ -315,7 +325,11 @@ impl GpuRenderer {
             depth_format: features.depth.then_some(vk::Format::D32_SFLOAT),
             samples: vk::SampleCountFlags::from_raw(p.msaa),
             texel_bytes: if format == Format::Exr { 16 } else { 4 },
+            layers: LayerOutputs::of(layers)?,
         };
+        if target.layers.count == 0 {
+            left_out.push("layer attachments and their readback: only colour is asked for".into());
+        }
 
         // The back faces to leave out are chosen on a thread of their own while the
         // pipelines build and the geometry uploads: it reads only the scene.
@@ -413,7 +427,7 @@ impl GpuRenderer {
                 .map(|(o, i)| {
                     o.parts
                         .iter()
-                        .map(|part| DrawConstants::new(i, &part.material))
+                        .map(|part| DrawConstants::new(i, &part.material, part.material_id))
                         .collect()
                 })
                 .collect(),
@@ -638,8 +652,22 @@ impl GpuScene<'_> {
             }
         };
         let pieces = split_draws(&triangles, passes);
+        let layer_passes: Vec<LayerPass> = s
+            .layers
+            .iter()
+            .map(|l| LayerPass {
+                target: &l.target,
+                msaa: l.msaa.as_ref(),
+                clear: self.target.layers.clear(l.layer),
+                readback: match &l.readback {
+                    Some(buffer) => Readback::Copy(buffer),
+                    None => Readback::InPlace,
+                },
+            })
+            .collect();
         let pass = Pass {
             target: &s.target,
+            layers: &layer_passes,
             msaa: s.msaa.as_ref(),
             depth: s.depth.as_ref(),
             clear: [bg.x as f32, bg.y as f32, bg.z as f32, 0.0],
@@ -757,6 +785,13 @@ impl GpuScene<'_> {
             Format::Exr => self.pool.rgba32f(rows),
             Format::Png => self.pool.rgba8(rows),
         };
+        let layers = Layers {
+            images: s
+                .layers
+                .iter()
+                .map(|l| l.read(self.target.width, self.target.height))
+                .collect::<Result<_>>()?,
+        };
         let readback = ms(t);
         let encoding = if self.target.color_format == vk::Format::R8G8B8A8_SRGB {
             Encoding::Srgb
@@ -773,6 +808,7 @@ impl GpuScene<'_> {
             k,
             GpuFrame {
                 image,
+                layers,
                 timings: FrameTimings {
                     gpu,
                     frame: ms(start),

@@ -5,7 +5,7 @@
 //! small where precision matters: near the viewer.
 
 use super::Camera;
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DMat3, DMat4, DVec3, DVec4};
 use serde::{Deserialize, Serialize};
 
 /// Perspective or orthographic projection.
@@ -28,6 +28,9 @@ pub struct CameraFrame {
     pub view_proj: DMat4,
     /// For orthographic cameras, the constant unit vector towards the viewer.
     pub ortho_view_dir: Option<DVec3>,
+    /// Camera-relative world space to camera space, a rotation (OpenGL's camera axes: x
+    /// right, y up, z towards the viewer); the output layers' `depth` is `-z` of it.
+    pub view: DMat3,
 }
 
 impl CameraFrame {
@@ -59,7 +62,13 @@ impl CameraFrame {
                 Projection::Perspective => None,
                 Projection::Orthographic => Some(-forward),
             },
+            view: DMat3::from_mat4(view),
         }
+    }
+
+    /// The unit vector the camera looks along, in world space.
+    pub fn forward(&self) -> DVec3 {
+        -self.view.row(2)
     }
 
     /// V at a camera-relative point `p`.

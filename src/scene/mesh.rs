@@ -6,10 +6,13 @@
 //! the polygon list beside the triangles. Faces may carry materials of their own (an OBJ's
 //! `usemtl` runs): a resolved mesh keeps them as runs of consecutive polygons and
 //! triangles, so each run is one draw.
+//!
+//! It knows no file format and no built-in shape: the readers (`obj`, `ply`) and `shapes`
+//! build a [`Mesh`] through these types, and `load` chooses among them for an object.
+//! Position ids (`ids_of`) live here too, since resolving finds them; `topology` and
+//! `tiling` read them.
 
-use super::mtl::FileMaterial;
-use super::{shapes, topology, Materials, Normals, Object, Scene};
-use crate::{Error, Result};
+use super::file_material::FileMaterial;
 use glam::{DVec3, Vec3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -137,8 +140,9 @@ pub struct RenderMesh<P = DVec3> {
     /// Runs by material covering every polygon, in order; empty when the whole mesh takes
     /// the object's `material`.
     pub runs: Vec<MaterialRun>,
-    /// [`topology::position_ids`] of this mesh, where resolving found them on a core that
-    /// would otherwise have waited (a big mesh with source normals); culling reads them.
+    /// [`position_ids`](super::topology::position_ids) of this mesh, where resolving found
+    /// them on a core that would otherwise have waited (a big mesh with source normals);
+    /// culling reads them.
     /// They hold for the positions as resolved: whoever moves a vertex onto or off another
     /// sets this to `None`.
     pub(crate) position_ids: Option<(Vec<u32>, usize)>,
@@ -249,8 +253,8 @@ impl Average {
 }
 
 /// Each vertex's position id, given `file_ids` for the positions it was made from (`source`,
-/// per vertex): the ids [`topology::position_ids`] gives the vertices, in their first-use
-/// order.
+/// per vertex): the ids [`position_ids`](super::topology::position_ids) gives the vertices,
+/// in their first-use order.
 fn first_use_ids(file_ids: &[u32], source: &[u32]) -> (Vec<u32>, usize) {
     let mut renumbered = vec![u32::MAX; file_ids.len()];
     let mut count = 0;
@@ -265,6 +269,84 @@ fn first_use_ids(file_ids: &[u32], source: &[u32]) -> (Vec<u32>, usize) {
             *r
         })
         .collect();
+    (ids, count as usize)
+}
+
+/// The key of a position: its bits in f64 (exact for f32), with -0.0 folded into 0.0.
+pub(super) fn key(p: impl Point) -> [u64; 3] {
+    let p = p.to_f64();
+    [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
+}
+
+/// A 64-bit mix of a position's key, to sort by before the key itself.
+fn mix(k: [u64; 3]) -> u64 {
+    let mut h = k.iter().fold(0u64, |h, &x| {
+        (h.rotate_left(23) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    });
+    h ^= h >> 33;
+    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+    h ^ (h >> 33)
+}
+
+/// [`position_ids`](super::topology::position_ids) of the `n` positions `at(0)`, `at(1)`, ...
+pub(crate) fn ids_of<P: Point>(n: usize, position: impl Fn(usize) -> P) -> (Vec<u32>, usize) {
+    let mixes: Vec<u64> = (0..n).map(|i| mix(key(position(i)))).collect();
+    // About two vertices a bucket, and at most 4M buckets (16 MiB of counts).
+    let bits = (usize::BITS - n.leading_zeros())
+        .saturating_sub(1)
+        .clamp(1, 22);
+    let bucket = |x: u64| (x >> (64 - bits)) as usize;
+    let mut slot = vec![0u32; 1 << bits];
+    for &x in &mixes {
+        slot[bucket(x)] += 1;
+    }
+    let mut at = 0;
+    for s in &mut slot {
+        (*s, at) = (at, at + *s);
+    }
+    // Each bucket holds its vertices with their mixes, so that a bucket is read without
+    // going back to the positions unless two mixes are equal.
+    let mut order = vec![(0u64, 0u32); n];
+    for (&x, v) in mixes.iter().zip(0u32..) {
+        let s = &mut slot[bucket(x)];
+        order[*s as usize] = (x, v);
+        *s += 1;
+    }
+    drop(mixes);
+    // Each vertex's first: the lowest-numbered vertex at its position.
+    let mut first: Vec<u32> = (0..n as u32).collect();
+    let mut begin = 0;
+    for &end in &slot {
+        let run = &mut order[begin as usize..end as usize];
+        begin = end;
+        if run.len() < 2 {
+            continue;
+        }
+        run.sort_unstable_by(|&(xa, a), &(xb, b)| {
+            xa.cmp(&xb)
+                .then_with(|| key(position(a as usize)).cmp(&key(position(b as usize))))
+                .then(a.cmp(&b))
+        });
+        for i in 1..run.len() {
+            let ((xa, a), (xv, v)) = (run[i - 1], run[i]);
+            if xa == xv && key(position(a as usize)) == key(position(v as usize)) {
+                first[v as usize] = first[a as usize];
+            }
+        }
+    }
+    drop(order);
+    let mut ids = first;
+    let mut count = 0u32;
+    for v in 0..n {
+        let f = ids[v] as usize;
+        ids[v] = if f == v {
+            count += 1;
+            count - 1
+        } else {
+            // The first comes earlier, so its id is already given.
+            ids[f]
+        };
+    }
     (ids, count as usize)
 }
 
@@ -337,9 +419,7 @@ impl Mesh {
                 let (polygons, (file_ids, _)) = std::thread::scope(|s| {
                     let found = s.spawn(|| {
                         let polygons = self.polygons_of::<P>(None);
-                        let ids = topology::ids_of(self.positions.len(), |i| {
-                            P::from_f64(self.positions[i])
-                        });
+                        let ids = ids_of(self.positions.len(), |i| P::from_f64(self.positions[i]));
                         (polygons, ids)
                     });
                     self.vertices_into(&mut out, normals, None, own_normal, Some(&mut source));
@@ -494,148 +574,10 @@ impl<P: Point> RenderMesh<P> {
     }
 }
 
-/// A loaded object mesh and what loading it found.
-#[derive(Clone, Debug, Default)]
-pub struct LoadedMesh<P = DVec3> {
-    /// The resolved mesh.
-    pub mesh: RenderMesh<P>,
-    /// Things let through that the user should hear of: one line each.
-    pub warnings: Vec<String>,
-    /// What was changed or ignored (clamped values, MTL keys outside the model), for
-    /// `--explain` and the report.
-    pub notes: Vec<String>,
-}
-
-/// The mesh formats a path may name, by its extension.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Format {
-    Obj,
-    Ply,
-}
-
-fn format_of(mesh: &str) -> Option<Format> {
-    let lower = mesh.to_ascii_lowercase();
-    if lower.ends_with(".ply") {
-        Some(Format::Ply)
-    } else if lower.ends_with(".obj") {
-        Some(Format::Obj)
-    } else {
-        None
-    }
-}
-
-/// Loads or tessellates object `index` of `scene`, resolves its normals and its materials,
-/// storing positions and normals as `P`.
-pub fn load_object_mesh<P: Point>(
-    scene: &Scene,
-    index: usize,
-    object: &Object,
-) -> Result<LoadedMesh<P>> {
-    let key = |k: &str| format!("object[{index}].{k}");
-    let mut loaded = super::obj::Loaded::default();
-    let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
-        Some(m) => {
-            loaded.mesh = m;
-            true
-        }
-        None => {
-            let path = scene.base_dir.join(&object.mesh);
-            let format = match format_of(&object.mesh) {
-                Some(f) => f,
-                // An existing file of another name is read as OBJ, as before PLY support.
-                None if path.exists() => Format::Obj,
-                None => {
-                    return Err(Error::scene(
-                        scene.file.clone(),
-                        format!(
-                            "{}: {:?} is neither a built-in shape ({}) nor an .obj or .ply file",
-                            key("mesh"),
-                            object.mesh,
-                            shapes::NAMES.join(", ")
-                        ),
-                    ))
-                }
-            };
-            match format {
-                Format::Obj => {
-                    loaded = super::obj::load_with_materials(&path, object.materials)?;
-                }
-                Format::Ply => loaded.mesh = super::ply::load(&path)?,
-            }
-            false
-        }
-    };
-    if object.materials == Materials::File && (builtin || loaded.mesh.materials.is_empty()) {
-        let what = if builtin {
-            format!("the built-in \"{}\" has no materials", object.mesh)
-        } else {
-            format!("{} names no material its faces use", object.mesh)
-        };
-        return Err(Error::scene(
-            scene.file.clone(),
-            format!("{}: \"file\" but {what}", key("materials")),
-        ));
-    }
-    let label = |s: &String| format!("object[{index}] ({}): {s}", object.mesh);
-    let warnings = loaded.warnings.iter().map(label).collect();
-    let notes = loaded.notes.iter().map(label).collect();
-    let mesh = loaded.mesh;
-    let source = match object.normals {
-        Normals::Auto => {
-            if mesh.has_normals() {
-                NormalSource::Source
-            } else {
-                NormalSource::Average
-            }
-        }
-        Normals::File => {
-            if builtin {
-                return Err(Error::scene(
-                    scene.file.clone(),
-                    format!(
-                        "{}: \"file\" needs a mesh file, not the built-in \"{}\"",
-                        key("normals"),
-                        object.mesh
-                    ),
-                ));
-            }
-            if !mesh.has_normals() {
-                return Err(Error::scene(
-                    scene.file.clone(),
-                    format!(
-                        "{}: \"file\" but {} has no normals on every face (vn in OBJ, nx ny nz in PLY)",
-                        key("normals"),
-                        object.mesh
-                    ),
-                ));
-            }
-            NormalSource::Source
-        }
-        Normals::Analytic => {
-            if !builtin {
-                return Err(Error::scene(
-                    scene.file.clone(),
-                    format!(
-                        "{}: \"analytic\" needs a built-in shape, not {}",
-                        key("normals"),
-                        object.mesh
-                    ),
-                ));
-            }
-            NormalSource::Source
-        }
-        Normals::Average => NormalSource::Average,
-    };
-    Ok(LoadedMesh {
-        mesh: mesh.resolve_as(source),
-        warnings,
-        notes,
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::topology;
 
     fn quad_pair() -> Mesh {
         // Two unit quads folded 90 degrees along the shared edge x = 0.

@@ -8,8 +8,11 @@ mod animation;
 mod camera;
 mod default_scene;
 mod file;
+mod file_material;
+mod layer;
 mod light;
 mod lines;
+mod load;
 mod mesh;
 mod mtl;
 mod obj;
@@ -24,15 +27,16 @@ mod validate;
 
 pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, Projection};
+pub use file_material::{FileMaterial, Illum};
+pub use layer::{Layer, NormalSpace};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
-pub use mesh::{
-    FaceGroup, LoadedMesh, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh,
-};
-pub use mtl::{parse as parse_mtl, FileMaterial, Illum};
+pub use load::LoadedMesh;
+pub use mesh::{FaceGroup, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh};
+pub use mtl::parse as parse_mtl;
 pub use obj::parse as parse_obj;
 pub use ply::parse as parse_ply;
 pub use study::{Metric, Study};
-pub use test_table::Thresholds;
+pub use test_table::{LayerThresholds, Thresholds};
 
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -98,6 +102,21 @@ pub struct Output {
     pub encoding: Encoding,
     /// Samples per pixel: 1, 2, 4 or 8, as the device supports.
     pub msaa: u32,
+    /// Layers to render besides colour (`["depth", "normal", "object_id"]`, an extension;
+    /// see [`crate::layers`]). Empty: colour only.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<Layer>,
+    /// The space of the `normal` layer.
+    #[serde(skip_serializing_if = "is_world")]
+    pub normal_space: NormalSpace,
+    /// What `depth` and `distance` hold where nothing was drawn (default `+inf`; 0 in
+    /// 16-bit PNG files either way).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub background_depth: Option<f64>,
+}
+
+fn is_world(s: &NormalSpace) -> bool {
+    *s == NormalSpace::World
 }
 
 impl Default for Output {
@@ -108,6 +127,9 @@ impl Default for Output {
             background: [0.0; 3],
             encoding: Encoding::Linear,
             msaa: 1,
+            layers: Vec::new(),
+            normal_space: NormalSpace::World,
+            background_depth: None,
         }
     }
 }
@@ -330,6 +352,9 @@ pub struct Object {
     /// "sphere", "plane", "cube", "torus", or a path to a `.obj` or `.ply` file relative to
     /// the scene.
     pub mesh: String,
+    /// What the report's ids call it (an extension); the mesh by default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
     /// Tessellation level of built-in shapes, 3 ..= 4096.
     #[serde(default = "default_subdivisions")]
     pub subdivisions: u32,
@@ -365,6 +390,7 @@ impl Object {
     pub fn new(mesh: impl Into<String>) -> Self {
         Object {
             mesh: mesh.into(),
+            name: None,
             subdivisions: default_subdivisions(),
             shading: Shading::default(),
             normals: Normals::default(),
@@ -375,6 +401,11 @@ impl Object {
             material: Material::default(),
             materials: Materials::default(),
         }
+    }
+
+    /// Its `name`, or its mesh where it has none: what reports call it.
+    pub fn display_name(&self) -> String {
+        self.name.clone().unwrap_or_else(|| self.mesh.clone())
     }
 }
 
@@ -499,7 +530,7 @@ impl Scene {
         self.objects
             .iter()
             .enumerate()
-            .map(|(i, o)| mesh::load_object_mesh(self, i, o))
+            .map(|(i, o)| load::load_object_mesh(self, i, o))
             .collect()
     }
 }

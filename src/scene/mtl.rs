@@ -6,6 +6,7 @@
 //! model: it is kept by name so `--explain` can list it as ignored, and does not change
 //! the image.
 
+use super::file_material::FileMaterial;
 use super::lines::{Counted, Line};
 use crate::{Error, Result};
 use std::io::BufRead;
@@ -14,50 +15,6 @@ use std::path::Path;
 /// The largest MTL file sheen reads: material libraries are a few kilobytes; the bound only
 /// keeps a stray file from exhausting memory.
 pub const MAX_MTL_BYTES: u64 = 16 << 20;
-
-/// One `newmtl` entry, with only what the classic model uses. `None` where the file does not
-/// set the key: the object's own `material` fills it.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FileMaterial {
-    /// The name after `newmtl`.
-    pub name: String,
-    /// `Ka`, clamped to 0 ..= 1.
-    pub ka: Option<[f64; 3]>,
-    /// `Kd`, clamped to 0 ..= 1.
-    pub kd: Option<[f64; 3]>,
-    /// `Ks`, clamped to 0 ..= 1.
-    pub ks: Option<[f64; 3]>,
-    /// `Ns`, at least 0.
-    pub shininess: Option<f64>,
-    /// `illum`.
-    pub illum: Option<u8>,
-    /// What sheen did to the values as written: clamping, `illum` above 2.
-    pub notes: Vec<String>,
-    /// Keys present that the classic model has no use for (sorted, each once).
-    pub ignored: Vec<String>,
-}
-
-/// How a material's `illum` maps onto the model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Illum {
-    /// `illum 0`: the colour `Kd`, no lighting.
-    Constant,
-    /// `illum 1`: ambient and diffuse, no specular term.
-    Diffuse,
-    /// `illum 2` (and above, and absent): the whole equation as written.
-    Specular,
-}
-
-impl FileMaterial {
-    /// The illumination model: 0 constant, 1 no specular, 2 and above (and none) as written.
-    pub fn illum_model(&self) -> Illum {
-        match self.illum {
-            Some(0) => Illum::Constant,
-            Some(1) => Illum::Diffuse,
-            _ => Illum::Specular,
-        }
-    }
-}
 
 /// Reads the MTL library at `path`.
 pub fn load(path: &Path) -> Result<Vec<FileMaterial>> {
@@ -204,6 +161,7 @@ fn convert(m: tobj::Material, path: &Path, line: Option<usize>) -> Result<FileMa
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::Illum;
 
     fn parse_str(s: &str) -> Result<Vec<FileMaterial>> {
         parse(&mut s.as_bytes(), Path::new("m.mtl"))

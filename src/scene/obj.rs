@@ -11,8 +11,9 @@
 //! averaged normals do not change with the materials) and every missing library or unknown
 //! name has its line.
 
+use super::file_material::FileMaterial;
 use super::mesh::{FaceGroup, Mesh, NO_NORMAL};
-use super::mtl::{self, FileMaterial};
+use super::mtl;
 use super::obj_text::{self, Counts, Piece, Stop, MISSING};
 use super::Materials;
 use crate::{Error, Result};

@@ -6,8 +6,7 @@
 //! tolerance, a vertex on another triangle's edge, mixed windings, a crowded region) keeps
 //! the depth target.
 
-use super::mesh::{Point, RenderMesh};
-use super::topology::ids_of;
+use super::mesh::{ids_of, Point, RenderMesh};
 use glam::{DVec2, DVec3, Vec3};
 
 /// Meshes with more triangles than this are not tested; they keep the depth target. The

@@ -8,7 +8,7 @@
 //! mesh file chooses its coordinates, and however it chooses them, a crowded bucket costs
 //! no more than one sort of its own length.
 
-use super::mesh::{Point, RenderMesh};
+use super::mesh::{ids_of, Point, RenderMesh};
 use glam::DVec3;
 
 /// What [`analyse`] found.
@@ -29,22 +29,6 @@ pub struct Topology {
 /// O(polygons x vertices) test); they are treated as not convex.
 const CONVEXITY_WORK: u64 = 50_000_000;
 
-/// The key of a position: its bits in f64 (exact for f32), with -0.0 folded into 0.0.
-fn key(p: impl Point) -> [u64; 3] {
-    let p = p.to_f64();
-    [p.x + 0.0, p.y + 0.0, p.z + 0.0].map(f64::to_bits)
-}
-
-/// A 64-bit mix of a position's key, to sort by before the key itself.
-fn mix(k: [u64; 3]) -> u64 {
-    let mut h = k.iter().fold(0u64, |h, &x| {
-        (h.rotate_left(23) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15)
-    });
-    h ^= h >> 33;
-    h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
-    h ^ (h >> 33)
-}
-
 /// One id per distinct position of `m`'s vertices, in vertex order, and the number of
 /// distinct positions. Ids are given in order of first use, so a mesh's neighbouring
 /// vertices keep neighbouring ids.
@@ -57,68 +41,6 @@ fn mix(k: [u64; 3]) -> u64 {
 /// 5-7 ms, where sorting every vertex by its mix took 7-9.
 pub fn position_ids<P: Point>(m: &RenderMesh<P>) -> (Vec<u32>, usize) {
     ids_of(m.positions.len(), |i| m.positions[i])
-}
-
-/// [`position_ids`] of the `n` positions `at(0)`, `at(1)`, ...
-pub(crate) fn ids_of<P: Point>(n: usize, position: impl Fn(usize) -> P) -> (Vec<u32>, usize) {
-    let mixes: Vec<u64> = (0..n).map(|i| mix(key(position(i)))).collect();
-    // About two vertices a bucket, and at most 4M buckets (16 MiB of counts).
-    let bits = (usize::BITS - n.leading_zeros())
-        .saturating_sub(1)
-        .clamp(1, 22);
-    let bucket = |x: u64| (x >> (64 - bits)) as usize;
-    let mut slot = vec![0u32; 1 << bits];
-    for &x in &mixes {
-        slot[bucket(x)] += 1;
-    }
-    let mut at = 0;
-    for s in &mut slot {
-        (*s, at) = (at, at + *s);
-    }
-    // Each bucket holds its vertices with their mixes, so that a bucket is read without
-    // going back to the positions unless two mixes are equal.
-    let mut order = vec![(0u64, 0u32); n];
-    for (&x, v) in mixes.iter().zip(0u32..) {
-        let s = &mut slot[bucket(x)];
-        order[*s as usize] = (x, v);
-        *s += 1;
-    }
-    drop(mixes);
-    // Each vertex's first: the lowest-numbered vertex at its position.
-    let mut first: Vec<u32> = (0..n as u32).collect();
-    let mut begin = 0;
-    for &end in &slot {
-        let run = &mut order[begin as usize..end as usize];
-        begin = end;
-        if run.len() < 2 {
-            continue;
-        }
-        run.sort_unstable_by(|&(xa, a), &(xb, b)| {
-            xa.cmp(&xb)
-                .then_with(|| key(position(a as usize)).cmp(&key(position(b as usize))))
-                .then(a.cmp(&b))
-        });
-        for i in 1..run.len() {
-            let ((xa, a), (xv, v)) = (run[i - 1], run[i]);
-            if xa == xv && key(position(a as usize)) == key(position(v as usize)) {
-                first[v as usize] = first[a as usize];
-            }
-        }
-    }
-    drop(order);
-    let mut ids = first;
-    let mut count = 0u32;
-    for v in 0..n {
-        let f = ids[v] as usize;
-        ids[v] = if f == v {
-            count += 1;
-            count - 1
-        } else {
-            // The first comes earlier, so its id is already given.
-            ids[f]
-        };
-    }
-    (ids, count as usize)
 }
 
 /// The representative of `x`'s set, halving the path on the way.
@@ -294,6 +216,7 @@ pub fn analyse(m: &RenderMesh) -> Topology {
 mod tests {
     use super::outward as outward_of;
     use super::*;
+    use crate::scene::mesh::key;
     use crate::scene::shapes::builtin;
     use crate::scene::Mesh;
 

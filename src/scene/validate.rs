@@ -1,5 +1,6 @@
 //! Range checks on a parsed scene. Every message names the key and the value.
 
+use super::Layer;
 use super::{Camera, Light, Object, Output, Projection, Scene};
 use crate::{Error, Result};
 
@@ -40,6 +41,11 @@ pub fn scene(s: &Scene) -> Result<()> {
     for (i, o) in s.objects.iter().enumerate() {
         if let Err((k, m)) = object(o) {
             return fail(format!("object[{i}].{k}"), m);
+        }
+    }
+    if let Some(t) = &s.test {
+        if let Err((k, m)) = test_layers(t, &s.output.layers) {
+            return fail(k, m);
         }
     }
     Ok(())
@@ -121,6 +127,14 @@ fn output(o: &Output) -> Check {
             "output.msaa".into(),
             format!("{} is not one of 1, 2, 4, 8", o.msaa),
         ));
+    }
+    if let Some(d) = o.background_depth {
+        if d.is_nan() {
+            return Err((
+                "output.background_depth".into(),
+                "NaN is not a depth".into(),
+            ));
+        }
     }
     Ok(())
 }
@@ -298,6 +312,59 @@ fn object(o: &Object) -> Check {
     Ok(())
 }
 
+/// `[test.layers.LAYER]`: each table is for a layer `output.layers` asks for, sets a limit
+/// (an empty table would check nothing and pass whatever was rendered), puts no value limit
+/// on an id layer, and every value limit is a number >= 0 (a NaN limit would fail nothing).
+fn test_layers(t: &super::Thresholds, asked: &[Layer]) -> Check {
+    for (&layer, limits) in &t.layers {
+        let key = format!("test.layers.{}", layer.name());
+        if layer == Layer::Color {
+            return Err((
+                key,
+                "colour is checked by the [test] table's own keys (max_abs, ...)".into(),
+            ));
+        }
+        if !asked.contains(&layer) {
+            return Err((
+                key,
+                format!(
+                    "output.layers does not ask for {0}; add \"{0}\" to it or remove the table",
+                    layer.name()
+                ),
+            ));
+        }
+        if !limits.any() {
+            return Err((
+                key,
+                "sets no limit (max_abs, max_rmse, max_rel or max_mismatch); leave the table out for the defaults".into(),
+            ));
+        }
+        for (name, value) in [
+            ("max_abs", limits.max_abs),
+            ("max_rmse", limits.max_rmse),
+            ("max_rel", limits.max_rel),
+        ] {
+            let Some(v) = value else { continue };
+            if layer.is_id() {
+                return Err((
+                    format!("{key}.{name}"),
+                    format!(
+                        "the {} layer holds ids, which are equal or not; use max_mismatch",
+                        layer.name()
+                    ),
+                ));
+            }
+            if v.is_nan() || v < 0.0 {
+                return Err((
+                    format!("{key}.{name}"),
+                    format!("{v} must be a number >= 0"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use crate::scene::Scene;
@@ -328,6 +395,53 @@ mod tests {
         assert!(err("[[object]]\nmesh = \"sphere\"\nsubdivisions = 2")
             .contains("object[0].subdivisions"));
         assert!(err("[ambient]\nintensity = [nan, 0.0, 0.0]").contains("ambient.intensity"));
+    }
+
+    #[test]
+    fn layer_test_tables_parse_and_bad_limits_name_their_key() {
+        use super::Layer;
+        let asked = "[output]\nlayers = [\"depth\", \"object_id\"]\n";
+        let s = Scene::from_toml(
+            &format!("{asked}[test.layers.depth]\nmax_rel = 1e-4\n[test.layers.object_id]\nmax_mismatch = 20"),
+            None,
+        )
+        .unwrap();
+        let t = s.test.unwrap();
+        assert_eq!(t.layers[&Layer::Depth].max_rel, Some(1e-4));
+        assert_eq!(t.layers[&Layer::Depth].max_mismatch, None);
+        assert_eq!(t.layers[&Layer::ObjectId].max_mismatch, Some(20));
+        assert_eq!(t.max_abs, None, "colour keys stay unset");
+        let bad = |table: &str| err(&format!("{asked}{table}"));
+        let e = bad("[test.layers.depth]\nmax_rel = -1e-4");
+        assert!(e.contains("test.layers.depth.max_rel: -0.0001"), "{e}");
+        let e = bad("[test.layers.depth]\nmax_abs = nan");
+        assert!(e.contains("test.layers.depth.max_abs: NaN"), "{e}");
+        let e = bad("[test.layers.depth]\nmax_mismatch = -3");
+        assert!(
+            e.contains("max_mismatch: -3 is not a pixel count") && e.contains(":4:"),
+            "{e}"
+        );
+        let e = bad("[test.layers.normal]\nmax_abs = 1e-3");
+        assert!(
+            e.contains("test.layers.normal: output.layers does not ask for normal"),
+            "{e}"
+        );
+        let e = bad("[test.layers.object_id]\nmax_rel = 0.1");
+        assert!(
+            e.contains("test.layers.object_id.max_rel") && e.contains("ids"),
+            "{e}"
+        );
+        let e = bad("[test.layers.depth]\n");
+        assert!(e.contains("test.layers.depth: sets no limit"), "{e}");
+        let e = bad("[test.layers.color]\nmax_abs = 0.1");
+        assert!(e.contains("test.layers.color"), "{e}");
+        let e = bad("[test.layers.depth]\nmax_rell = 0.1");
+        assert!(e.contains("max_rell") && e.contains(":4:"), "{e}");
+        let e = bad("[test.layers.dpeth]\nmax_rel = 0.1");
+        assert!(e.contains("dpeth"), "{e}");
+        // A scene without layer tables serializes (and so hashes) as before they existed.
+        let plain = Scene::from_toml("[test]\nmax_abs = 0.1", None).unwrap();
+        assert!(!serde_json::to_string(&plain).unwrap().contains("layers"));
     }
 
     #[test]

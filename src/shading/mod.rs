@@ -30,6 +30,10 @@ pub struct Part {
     pub polygons: std::ops::Range<u32>,
     /// Their material.
     pub material: SurfaceMaterial,
+    /// The material's 1-based id in the scene ([`crate::layers::IdTable`]).
+    pub material_id: u32,
+    /// The material's name: the MTL name, or `"NAME.material"` for the object's own.
+    pub material_name: String,
 }
 
 /// One object ready to draw.
@@ -141,11 +145,16 @@ impl Prepared {
         let meshes: Vec<LoadedMesh<P>> = scene.load_meshes_as()?;
         let mut warnings = Vec::new();
         let mut notes = Vec::new();
+        // Material ids in order of first use: an object's own material once per object, an
+        // MTL material once per mesh file and name (`crate::layers::IdTable`).
+        let mut material_ids: std::collections::HashMap<(Option<usize>, String, String), u32> =
+            std::collections::HashMap::new();
         let objects = scene
             .objects
             .iter()
             .zip(meshes)
-            .map(|(o, loaded)| {
+            .enumerate()
+            .map(|(index, (o, loaded))| {
                 warnings.extend(loaded.warnings);
                 notes.extend(loaded.notes);
                 let mesh = loaded.mesh;
@@ -156,15 +165,32 @@ impl Prepared {
                     .material_runs()
                     .into_iter()
                     .filter(|r| !r.triangles.is_empty() || mesh.runs.is_empty())
-                    .map(|r| Part {
-                        triangles: r.triangles,
-                        polygons: r.polygons,
-                        material: match r.material {
+                    .map(|r| {
+                        let (key, name) = match r.material {
                             Some(i) => {
-                                SurfaceMaterial::from_file(&mesh.materials[i as usize], &o.material)
+                                let name = mesh.materials[i as usize].name.clone();
+                                ((None, o.mesh.clone(), name.clone()), name)
                             }
-                            None => material,
-                        },
+                            None => {
+                                let name = format!("{}.material", o.display_name());
+                                ((Some(index), String::new(), String::new()), name)
+                            }
+                        };
+                        let next = material_ids.len() as u32 + 1;
+                        let material_id = *material_ids.entry(key).or_insert(next);
+                        Part {
+                            triangles: r.triangles,
+                            polygons: r.polygons,
+                            material: match r.material {
+                                Some(i) => SurfaceMaterial::from_file(
+                                    &mesh.materials[i as usize],
+                                    &o.material,
+                                ),
+                                None => material,
+                            },
+                            material_id,
+                            material_name: name,
+                        }
                     })
                     .collect();
                 let mut object = PreparedObject {

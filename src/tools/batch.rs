@@ -8,6 +8,8 @@
 
 use crate::gpu::PixelPool;
 use crate::image::{write_atomic, Format, Image};
+use crate::layers::files::{write_outputs, LayerFiles};
+use crate::layers::Layers;
 use crate::report::Report;
 use crate::scene::Scene;
 use crate::writer::BackgroundWriter;
@@ -48,17 +50,40 @@ pub struct BatchStats {
 }
 
 /// Renders frames `range` of `scene`'s animation to `pattern` (see [`frame_path`]), with
-/// whichever backend `renderer` has. `progress` is called once per rendered frame.
+/// whichever backend `renderer` has, and the layers the scene or the renderer asks for as
+/// `files` places them (each `--layer-out` path a pattern too). `progress` is called once
+/// per rendered frame.
 pub fn render_animation(
     renderer: &Renderer,
     scene: &Scene,
     range: Range<u32>,
     pattern: &Path,
+    files: &LayerFiles,
     progress: impl FnMut(u32),
 ) -> Result<BatchStats> {
     check_range(scene, &range)?;
     let frames: Vec<u32> = range.collect();
-    render_frames(renderer, scene, &frames, pattern, progress, |_, _| Ok(()))
+    render_frames(
+        renderer,
+        scene,
+        &frames,
+        pattern,
+        files,
+        progress,
+        |_, _| Ok(()),
+    )
+}
+
+/// `files` for frame `k`: each named layer file's path as a frame pattern.
+fn frame_files(files: &LayerFiles, k: u32) -> LayerFiles {
+    LayerFiles {
+        paths: files
+            .paths
+            .iter()
+            .map(|(l, p)| (*l, frame_path(p, k)))
+            .collect(),
+        ..files.clone()
+    }
 }
 
 /// Checks that `scene` has an animation and that `range` is a non-empty part of it.
@@ -87,6 +112,7 @@ pub fn render_frames(
     scene: &Scene,
     frames: &[u32],
     pattern: &Path,
+    files: &LayerFiles,
     mut progress: impl FnMut(u32),
     written: impl Fn(u32, f64) -> Result<()> + Send + Sync + 'static,
 ) -> Result<BatchStats> {
@@ -108,24 +134,42 @@ pub fn render_frames(
         .map(|&k| animation.camera_at(&scene.camera, k))
         .collect();
     let writer_pattern = pattern.to_path_buf();
+    let layers = renderer.layer_spec(scene).layers;
+    // Where each frame's layers go is checked before the first frame renders.
+    if let Some(&k) = frames.first() {
+        crate::layers::files::plan(&frame_path(pattern, k), &layers, &frame_files(files, k))?;
+    }
+    let writer_files = files.clone();
     // The writer gives each image back to the pool once it is on disk.
     let pool = PixelPool::default();
     let writer_pool = pool.clone();
-    let writer = BackgroundWriter::new(2, move |(k, img, ms): (u32, Image, f64)| {
-        let path = frame_path(&writer_pattern, k);
-        let bytes = img.encode(format, &path)?;
-        write_atomic(&path, &bytes)?;
-        writer_pool.recycle(img);
-        written(k, ms)
-    });
+    let writer =
+        BackgroundWriter::new(2, move |(k, img, layers, ms): (u32, Image, Layers, f64)| {
+            let path = frame_path(&writer_pattern, k);
+            if layers.is_empty() {
+                let bytes = img.encode(format, &path)?;
+                write_atomic(&path, &bytes)?;
+            } else {
+                write_outputs(&img, &layers, &path, &frame_files(&writer_files, k))?;
+            }
+            writer_pool.recycle(img);
+            written(k, ms)
+        });
     let start = Instant::now();
     let mut last = start;
-    let rendered = renderer.render_cameras(scene, &cameras, format, &pool, |i, img| {
+    let mut sink = |i: usize, img: Image, layers: Layers| {
         progress(frames[i]);
         let ms = last.elapsed().as_secs_f64() * 1e3;
         last = Instant::now();
-        writer.write((frames[i], img, ms))
-    });
+        writer.write((frames[i], img, layers, ms))
+    };
+    let rendered = if layers.is_empty() {
+        renderer.render_cameras(scene, &cameras, format, &pool, |i, img| {
+            sink(i, img, Layers::default())
+        })
+    } else {
+        renderer.render_cameras_with_layers(scene, &cameras, format, &pool, &mut sink)
+    };
     let finished = writer.finish();
     rendered?;
     finished?;

@@ -396,6 +396,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
             specialize: true,
             slots: 1,
             cull: false,
+            layers: crate::layers::LayerSpec::default(),
         },
     )?;
     let unculled = measure(&mut every, &p, o, cold, cached)?;
@@ -792,4 +793,117 @@ mod tests {
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
     }
+}
+
+/// What each output layer costs per frame: the scene alone, with each layer alone, and with
+/// all of them (`sheen bench --layers`).
+#[derive(Clone, Debug, Serialize)]
+pub struct LayerCosts {
+    /// Colour alone: the baseline, measured in the same run.
+    pub color_ms_median: f64,
+    /// One row per configuration, in the order measured.
+    pub rows: Vec<LayerCost>,
+}
+
+/// One configuration of [`LayerCosts`].
+#[derive(Clone, Debug, Serialize)]
+pub struct LayerCost {
+    /// The layers besides colour, comma-separated.
+    pub layers: String,
+    /// Median wall time of a frame (render and readback).
+    pub frame_ms_median: f64,
+    /// `frame_ms_median` less the colour-alone median of the same round.
+    pub extra_ms: f64,
+    /// `frame_ms_median` over the colour-alone median of the same round.
+    pub ratio: f64,
+}
+
+impl LayerCosts {
+    /// The table `sheen bench --layers` prints.
+    pub fn table(&self) -> String {
+        let mut out = format!(
+            "layers (per frame, colour alone {:.3} ms):\n",
+            self.color_ms_median
+        );
+        let w = self.rows.iter().map(|r| r.layers.len()).max().unwrap_or(0);
+        for r in &self.rows {
+            out += &format!(
+                "  {:<w$} {:>9.3} ms  {:>+8.3} ms  {:>5.2}x\n",
+                r.layers, r.frame_ms_median, r.extra_ms, r.ratio
+            );
+        }
+        out
+    }
+}
+
+/// Measures `scene` per frame with colour alone, with each of `layers` alone, and with all
+/// of them; each configuration's frames alternate with colour-alone frames of the same
+/// round (three rounds), so that the ratios compare frames measured side by side.
+pub fn layer_costs(
+    scene: &Scene,
+    o: &BenchOptions,
+    layers: &[crate::layers::Layer],
+) -> Result<LayerCosts> {
+    use crate::layers::LayerSpec;
+    let renderer = GpuRenderer::new(&o.context_options())?;
+    let p = Prepared::drawn(scene, None)?;
+    let base_spec = LayerSpec::of(scene, Some(&[]));
+    let mut configs: Vec<Vec<crate::layers::Layer>> = layers.iter().map(|&l| vec![l]).collect();
+    if layers.len() > 1 {
+        configs.push(layers.to_vec());
+    }
+    let frames = |spec: &LayerSpec| -> Result<f64> {
+        let mut g = renderer.prepare_with(
+            &p,
+            &PrepareOptions {
+                format: Format::Png,
+                specialize: true,
+                slots: 1,
+                cull: true,
+                layers: spec.clone(),
+            },
+        )?;
+        g.set_timing(false);
+        let mut times = Vec::with_capacity(o.frames);
+        for i in 0..o.warmup + o.frames {
+            let f = g.render(&p)?;
+            if i >= o.warmup {
+                times.push(f.timings.frame);
+            }
+            g.pixel_pool().recycle(f.image);
+        }
+        Ok(median(times))
+    };
+    let mut color_all = Vec::new();
+    let mut rows = Vec::new();
+    for config in configs {
+        let spec = LayerSpec {
+            layers: config.clone(),
+            ..base_spec.clone()
+        };
+        let (mut with, mut without, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..3 {
+            let a = frames(&base_spec)?;
+            let b = frames(&spec)?;
+            ratios.push(b / a.max(1e-9));
+            without.push(a);
+            with.push(b);
+        }
+        let (a, b) = (median(without.clone()), median(with));
+        color_all.extend(without);
+        rows.push(LayerCost {
+            layers: config
+                .iter()
+                .map(|l| l.name())
+                .collect::<Vec<_>>()
+                .join(","),
+            frame_ms_median: b,
+            extra_ms: b - a,
+            ratio: median(ratios),
+        });
+    }
+    Ok(LayerCosts {
+        color_ms_median: median(color_all),
+        rows,
+    })
 }

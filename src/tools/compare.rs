@@ -8,7 +8,6 @@
 
 #![forbid(unsafe_code)]
 
-use crate::golden::Verdict;
 use crate::image::{Format, Image};
 use crate::scene::Scene;
 use crate::{Backend, Error, RenderOptions, Renderer, Result};
@@ -237,8 +236,10 @@ impl Reference {
     pub fn image(&self, options: &RenderOptions, scene: &Scene, format: Format) -> Result<Image> {
         match self {
             Reference::Backend(backend) => {
+                // Colour is compared: the reference renders no layers.
                 let options = RenderOptions {
                     backend: *backend,
+                    layers: Some(Vec::new()),
                     ..options.clone()
                 };
                 Ok(Renderer::new(&options)?.render(scene, format)?.image)
@@ -249,12 +250,14 @@ impl Reference {
 }
 
 /// The JSON `sheen compare --report` writes: both paths, both metric blocks, the coverage
-/// mismatch and the verdict of the thresholds, if any were given.
+/// mismatch and the verdict of the thresholds (a [`golden::Verdict`](crate::golden::Verdict)),
+/// if any were given. Any serializable verdict is taken, so that this module, which
+/// `golden` builds on, does not depend on `golden`.
 pub fn comparison_json(
     a: &Path,
     b: &Path,
     c: &Comparison,
-    verdict: Option<&Verdict>,
+    verdict: Option<&impl Serialize>,
 ) -> serde_json::Value {
     serde_json::json!({
         "a": a, "b": b, "all": c.all, "interior": c.interior,

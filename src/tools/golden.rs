@@ -5,11 +5,20 @@
 //! and a percentile, as wgpu's image tests do), optionally ignoring silhouette pixels, with a
 //! position tolerance in the spirit of the Vulkan CTS: a pixel passes if a pixel of the other
 //! image within `tolerance_px` (Chebyshev distance) matches it.
+//!
+//! Output layers have goldens of their own ([`check_layer_golden`]): one file per layer,
+//! compared by [`crate::layers::compare`]'s measures under a scene's `[test.layers.LAYER]`
+//! limits, with failures named by those keys.
 
 #![forbid(unsafe_code)]
 
 use crate::compare::interior_mask;
-use crate::image::{Format, Image};
+use crate::image::{write_atomic, Format, Image};
+use crate::layers::compare::{compare_layers, LayerComparison, LayerThresholds};
+use crate::layers::files::{
+    decode_png, encode_layer_exr, encode_png, load_layer, DEFAULT_DEPTH_SCALE,
+};
+use crate::layers::{Layer, LayerData, LayerImage};
 pub use crate::scene::Thresholds;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -254,6 +263,318 @@ pub fn check_golden(
     Ok(Outcome::Fail(v, files))
 }
 
+/// The failures of the layer comparison `c` under `t`, one message per limit missed, named
+/// by the `[test.layers.LAYER]` keys: which, the measured value, the limit and by how much.
+/// As [`LayerComparison::check`] has it, `max_mismatch` is 0 where another limit is set.
+pub fn layer_failures(c: &LayerComparison, t: &LayerThresholds) -> Vec<String> {
+    let mut failures = Vec::new();
+    if let Some(v) = &c.values {
+        for (name, measured, limit) in [
+            ("max_abs", v.max_abs, t.max_abs),
+            ("rmse", v.rmse, t.max_rmse),
+            ("max_rel", v.max_rel, t.max_rel),
+        ] {
+            if let Some(limit) = limit {
+                if measured.is_nan() || measured > limit {
+                    failures.push(format!(
+                        "{name} {measured:.3e} exceeds {limit} by {:.3e}",
+                        measured - limit
+                    ));
+                }
+            }
+        }
+    }
+    if t.any() {
+        let limit = t.max_mismatch.unwrap_or(0);
+        if c.mismatch > limit {
+            let what = if c.values.is_some() {
+                "background in one only at"
+            } else {
+                "ids differ at"
+            };
+            failures.push(format!(
+                "{what} {} px exceeds max_mismatch {limit} by {}",
+                c.mismatch,
+                c.mismatch - limit
+            ));
+        }
+    }
+    failures
+}
+
+/// Compares the layer `actual` with `expected` under `t`: the comparison (none when the
+/// sizes differ) and the failures, empty on a pass.
+pub fn evaluate_layer(
+    actual: &LayerImage,
+    expected: &LayerImage,
+    t: &LayerThresholds,
+) -> Result<(Option<LayerComparison>, Vec<String>)> {
+    if (actual.width, actual.height) != (expected.width, expected.height) {
+        return Ok((
+            None,
+            vec![format!(
+                "size {}x{} differs from the golden's {}x{}",
+                actual.width, actual.height, expected.width, expected.height
+            )],
+        ));
+    }
+    let c = compare_layers(actual, expected)?;
+    let failures = layer_failures(&c, t);
+    Ok((Some(c), failures))
+}
+
+/// One layer's golden check in a case of `sheen test`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct LayerCheck {
+    /// The layer checked.
+    pub layer: Layer,
+    /// Its golden: the file compared with, or the one blessing wrote.
+    pub golden: PathBuf,
+    /// What happened.
+    pub outcome: LayerOutcome,
+}
+
+/// What happened to one layer's golden comparison.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum LayerOutcome {
+    /// Within the limits.
+    Pass(LayerComparison),
+    /// Outside them; artifacts were written.
+    Fail {
+        /// One message per limit missed.
+        failures: Vec<String>,
+        /// The measures; `None` when the sizes differ.
+        comparison: Option<LayerComparison>,
+        /// The artifacts written.
+        artifacts: Vec<PathBuf>,
+    },
+    /// The golden was missing or failed and was (re)written as EXR.
+    Blessed {
+        /// The failures that made it rewrite; `None` for a new golden.
+        failures: Option<Vec<String>>,
+        /// The PNG golden that failed, which the new EXR now takes precedence over.
+        superseded: Option<PathBuf>,
+    },
+    /// The golden is missing and blessing is off.
+    Missing,
+}
+
+impl LayerCheck {
+    /// Whether the layer counts as passed (blessing counts as passed).
+    pub fn passed(&self) -> bool {
+        matches!(
+            self.outcome,
+            LayerOutcome::Pass(_) | LayerOutcome::Blessed { .. }
+        )
+    }
+
+    /// Whether its golden was (re)written.
+    pub fn blessed(&self) -> bool {
+        matches!(self.outcome, LayerOutcome::Blessed { .. })
+    }
+
+    /// The layer's part of a case's line, led by the layer's name.
+    pub fn line(&self) -> String {
+        let name = self.layer.name();
+        let golden = self.golden.display();
+        match &self.outcome {
+            LayerOutcome::Pass(c) => match &c.values {
+                Some(v) => format!(
+                    "{name} pass: max_abs {:.3e} rmse {:.3e} max_rel {:.3e} over {} px, background in one only at {} px",
+                    v.max_abs, v.rmse, v.max_rel, v.compared, c.mismatch
+                ),
+                None => format!("{name} pass: ids differ at {} of {} px", c.mismatch, c.pixels),
+            },
+            LayerOutcome::Fail {
+                failures,
+                artifacts,
+                ..
+            } => {
+                let names: Vec<String> = artifacts.iter().map(|f| f.display().to_string()).collect();
+                format!(
+                    "{name} FAIL: {} (artifacts: {})",
+                    failures.join("; "),
+                    names.join(", ")
+                )
+            }
+            LayerOutcome::Blessed {
+                failures: None,
+                ..
+            } => format!("{name} blessed: wrote new golden {golden}"),
+            LayerOutcome::Blessed {
+                failures: Some(f),
+                superseded,
+            } => {
+                let over = superseded.as_ref().map_or(String::new(), |p| {
+                    format!(", which now takes precedence over {}", p.display())
+                });
+                format!("{name} blessed: rewrote {golden}{over} (FAIL: {})", f.join("; "))
+            }
+            LayerOutcome::Missing => format!(
+                "{name} FAIL: golden {golden} is missing (run with --bless to write it)"
+            ),
+        }
+    }
+}
+
+/// Compares the layer `actual` with the golden at `golden`: an EXR of the layer's channels,
+/// or a layer PNG (read at [`DEFAULT_DEPTH_SCALE`]). Against a PNG the actual layer is
+/// compared as that PNG would hold it, as colour is rendered in its golden's format, so a
+/// render that has not changed matches it exactly. With `bless`, a missing or failing golden
+/// is written as EXR (lossless: `golden` with the extension `.exr`) instead; otherwise a failure writes `STEM-actual.exr`,
+/// `STEM-expected.exr` and, for depth and distance, `STEM-diff.png` into `artifacts`
+/// (`STEM` is the golden's file stem, `NAME.LAYER`).
+pub fn check_layer_golden(
+    actual: &LayerImage,
+    golden: &Path,
+    t: &LayerThresholds,
+    bless: bool,
+    artifacts: &Path,
+) -> Result<LayerCheck> {
+    let format = Format::of(golden)?;
+    let layer = actual.layer;
+    let done = |golden: &Path, outcome| {
+        Ok(LayerCheck {
+            layer,
+            golden: golden.to_path_buf(),
+            outcome,
+        })
+    };
+    let exr = golden.with_extension("exr");
+    if !golden.exists() {
+        if bless {
+            write_atomic(&exr, &encode_layer_exr(actual)?)?;
+            return done(
+                &exr,
+                LayerOutcome::Blessed {
+                    failures: None,
+                    superseded: None,
+                },
+            );
+        }
+        return done(golden, LayerOutcome::Missing);
+    }
+    let expected = load_layer(golden, layer, DEFAULT_DEPTH_SCALE)?;
+    let as_png;
+    let compared = match format {
+        Format::Exr => actual,
+        Format::Png => {
+            let named = |e: Error| match e {
+                Error::Usage(message) => Error::Image {
+                    path: golden.to_path_buf(),
+                    message,
+                },
+                e => e,
+            };
+            let bytes = encode_png(actual, DEFAULT_DEPTH_SCALE).map_err(named)?;
+            as_png = decode_png(&bytes, layer, DEFAULT_DEPTH_SCALE).map_err(named)?;
+            &as_png
+        }
+    };
+    let (comparison, failures) = evaluate_layer(compared, &expected, t)?;
+    if failures.is_empty() {
+        let c = comparison
+            .expect("invariant: only a size difference leaves no comparison, and it fails");
+        return done(golden, LayerOutcome::Pass(c));
+    }
+    if bless {
+        write_atomic(&exr, &encode_layer_exr(actual)?)?;
+        let superseded = (exr != golden).then(|| golden.to_path_buf());
+        return done(
+            &exr,
+            LayerOutcome::Blessed {
+                failures: Some(failures),
+                superseded,
+            },
+        );
+    }
+    let stem = golden.file_stem().map_or_else(
+        || layer.name().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    );
+    let files = write_layer_artifacts(artifacts, &stem, compared, &expected)?;
+    done(
+        golden,
+        LayerOutcome::Fail {
+            failures,
+            comparison,
+            artifacts: files,
+        },
+    )
+}
+
+/// Writes `STEM-actual.exr`, `STEM-expected.exr` and, for depth and distance of one size,
+/// `STEM-diff.png` (see [`relative_error_heatmap`]) into `dir`, and returns their paths.
+/// Every file is encoded before any is written.
+pub fn write_layer_artifacts(
+    dir: &Path,
+    stem: &str,
+    actual: &LayerImage,
+    expected: &LayerImage,
+) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut files = vec![
+        (
+            dir.join(format!("{stem}-actual.exr")),
+            encode_layer_exr(actual)?,
+        ),
+        (
+            dir.join(format!("{stem}-expected.exr")),
+            encode_layer_exr(expected)?,
+        ),
+    ];
+    if let Some(map) = relative_error_heatmap(actual, expected)? {
+        let path = dir.join(format!("{stem}-diff.png"));
+        let bytes = map.encode(Format::Png, &path)?;
+        files.push((path, bytes));
+    }
+    for (path, bytes) in &files {
+        write_atomic(path, bytes)?;
+    }
+    Ok(files.into_iter().map(|(p, _)| p).collect())
+}
+
+/// For a `depth` or `distance` layer pair of one size, the heatmap of `|a - e| / e` in
+/// [`crate::heatmap`]'s style and legend (black at 0 to white at the largest error); a
+/// pixel drawn in one and background in the other is white too, as the largest error. `None`
+/// for other layers, whose relative error is not one number a pixel.
+pub fn relative_error_heatmap(a: &LayerImage, e: &LayerImage) -> Result<Option<Image>> {
+    if !matches!(a.layer, Layer::Depth | Layer::Distance)
+        || a.layer != e.layer
+        || (a.width, a.height) != (e.width, e.height)
+    {
+        return Ok(None);
+    }
+    let (LayerData::F32(x), LayerData::F32(y)) = (&a.data, &e.data) else {
+        return Ok(None);
+    };
+    // Background as `crate::layers::compare` has it for depth: non-finite or non-positive.
+    let surface = |d: f32| d.is_finite() && d > 0.0;
+    let rel: Vec<Option<f32>> = x
+        .iter()
+        .zip(y)
+        .map(|(&p, &q)| match (surface(p), surface(q)) {
+            (true, true) => Some(((f64::from(p) - f64::from(q)).abs() / f64::from(q)) as f32),
+            (false, false) => Some(0.0),
+            _ => None,
+        })
+        .collect();
+    let max = rel.iter().flatten().copied().fold(0.0f32, f32::max);
+    let one_only = if max > 0.0 { max } else { 1.0 };
+    let px: Vec<f32> = rel
+        .iter()
+        .flat_map(|r| {
+            let v = r.unwrap_or(one_only);
+            [v, v, v, 1.0]
+        })
+        .collect();
+    let zeros = vec![0.0f32; px.len()];
+    let enc = crate::scene::Encoding::Linear;
+    let errors = Image::from_f32(a.width, a.height, px, enc);
+    let none = Image::from_f32(a.width, a.height, zeros, enc);
+    crate::heatmap::heatmap_with_legend(&errors, &none).map(Some)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,5 +708,155 @@ mod tests {
         )
         .unwrap();
         assert!(v.pass && v.measured.pixels == 4, "{v:?}");
+    }
+
+    fn depth(w: u32, h: u32, v: Vec<f32>) -> LayerImage {
+        LayerImage {
+            layer: Layer::Depth,
+            width: w,
+            height: h,
+            data: LayerData::F32(v),
+        }
+    }
+
+    #[test]
+    fn layer_failures_name_the_keys_and_agree_with_the_compare_check() {
+        let inf = f32::INFINITY;
+        let a = depth(5, 1, vec![4.0, 2.0, inf, inf, 3.0]);
+        let b = depth(5, 1, vec![4.0, 2.5, inf, 1.0, inf]);
+        let c = compare_layers(&a, &b).unwrap();
+        let limits = [
+            LayerThresholds::default(),
+            LayerThresholds {
+                max_rel: Some(0.3),
+                max_mismatch: Some(2),
+                ..Default::default()
+            },
+            LayerThresholds {
+                max_rel: Some(0.1),
+                max_mismatch: Some(2),
+                ..Default::default()
+            },
+            LayerThresholds {
+                max_abs: Some(1.0),
+                ..Default::default()
+            },
+            LayerThresholds {
+                max_rmse: Some(0.1),
+                max_mismatch: Some(1),
+                ..Default::default()
+            },
+        ];
+        for t in &limits {
+            let f = layer_failures(&c, t);
+            assert_eq!(f.is_empty(), c.check(t).unwrap().pass, "{t:?}: {f:?}");
+        }
+        assert_eq!(
+            layer_failures(&c, &limits[2]),
+            ["max_rel 2.000e-1 exceeds 0.1 by 1.000e-1"]
+        );
+        assert_eq!(
+            layer_failures(&c, &limits[3]),
+            ["background in one only at 2 px exceeds max_mismatch 0 by 2"]
+        );
+        let ids = |v: Vec<u32>| LayerImage {
+            layer: Layer::ObjectId,
+            width: 2,
+            height: 1,
+            data: LayerData::U32(v),
+        };
+        let c = compare_layers(&ids(vec![1, 2]), &ids(vec![1, 1])).unwrap();
+        let t = LayerThresholds {
+            max_mismatch: Some(0),
+            ..Default::default()
+        };
+        assert_eq!(
+            layer_failures(&c, &t),
+            ["ids differ at 1 px exceeds max_mismatch 0 by 1"]
+        );
+        let (none, f) = evaluate_layer(&depth(2, 1, vec![1.0; 2]), &a, &t).unwrap();
+        assert!(none.is_none() && f[0].contains("size 2x1 differs"), "{f:?}");
+    }
+
+    #[test]
+    fn a_layer_golden_is_blessed_then_passes_and_fails_with_its_artifacts() {
+        let dir = std::env::temp_dir().join(format!("sheen-layer-golden-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (golden, art) = (dir.join("case.depth.exr"), dir.join("art"));
+        let inf = f32::INFINITY;
+        let actual = depth(3, 2, vec![2.0, 2.5, inf, 3.0, 3.5, 4.0]);
+        let t = LayerThresholds {
+            max_rel: Some(1e-4),
+            ..Default::default()
+        };
+        let check =
+            |a: &LayerImage, g: &Path, bless| check_layer_golden(a, g, &t, bless, &art).unwrap();
+        assert_eq!(
+            check(&actual, &golden, false).outcome,
+            LayerOutcome::Missing
+        );
+        let blessed = check(&actual, &golden, true);
+        assert!(blessed.passed() && blessed.blessed(), "{blessed:?}");
+        assert!(blessed
+            .line()
+            .starts_with("depth blessed: wrote new golden"));
+        let pass = check(&actual, &golden, false);
+        assert!(matches!(pass.outcome, LayerOutcome::Pass(_)), "{pass:?}");
+        let mut moved = actual.clone();
+        if let LayerData::F32(v) = &mut moved.data {
+            v[4] = 3.6;
+        }
+        let fail = check(&moved, &golden, false);
+        assert!(!fail.passed(), "{fail:?}");
+        let line = fail.line();
+        assert!(
+            line.starts_with("depth FAIL: max_rel 2.857e-2 exceeds 0.0001 by"),
+            "{line}"
+        );
+        for f in [
+            "case.depth-actual.exr",
+            "case.depth-expected.exr",
+            "case.depth-diff.png",
+        ] {
+            assert!(art.join(f).exists() && line.contains(f), "{f}: {line}");
+        }
+        let back = load_layer(&art.join("case.depth-actual.exr"), Layer::Depth, 1000.0).unwrap();
+        assert_eq!(back, moved);
+
+        // A PNG golden: compared as the PNG holds the actual layer, so an unchanged render
+        // matches it; blessing a failure writes the EXR beside it.
+        std::fs::remove_file(&golden).unwrap();
+        let png = dir.join("case.depth.png");
+        std::fs::write(&png, encode_png(&actual, DEFAULT_DEPTH_SCALE).unwrap()).unwrap();
+        assert!(check(&actual, &png, false).passed());
+        let rewrote = check(&moved, &png, true);
+        assert_eq!(rewrote.golden, golden);
+        assert!(
+            rewrote.line().contains("which now takes precedence over"),
+            "{}",
+            rewrote.line()
+        );
+        assert!(golden.exists() && check(&moved, &golden, false).passed());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_relative_error_heatmap_is_for_depth_and_distance_only() {
+        let inf = f32::INFINITY;
+        let a = depth(40, 1, [vec![2.0, 2.2, inf], vec![1.0; 37]].concat());
+        let e = depth(40, 1, [vec![2.0, 2.0, 1.0], vec![1.0; 37]].concat());
+        let map = relative_error_heatmap(&a, &e).unwrap().unwrap();
+        // The largest error (0.1, and the pixel drawn in one only) is white, none is black.
+        assert_eq!(map.pixel(0, 0), [0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(map.pixel(1, 0), [1.0, 1.0, 1.0, 1.0]);
+        assert_eq!(map.pixel(2, 0), [1.0, 1.0, 1.0, 1.0]);
+        let ids = LayerImage {
+            layer: Layer::ObjectId,
+            width: 1,
+            height: 1,
+            data: LayerData::U32(vec![1]),
+        };
+        assert!(relative_error_heatmap(&ids, &ids).unwrap().is_none());
     }
 }

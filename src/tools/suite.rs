@@ -4,12 +4,19 @@
 //! format of a blessed new golden: PNG). Thresholds come from the scene's `[test]` table;
 //! without one, the defaults: `max_abs = 2/255` on interior pixels (`ignore_edges`), which
 //! forgives one 8-bit code and a rasterizer that places a silhouette pixel differently.
+//!
+//! Each layer the scene's `[output] layers` asks for has a golden of its own,
+//! `DIR/name.LAYER.exr` (or `DIR/name.LAYER.png`; a blessed new one is EXR, lossless), checked
+//! under the scene's `[test.layers.LAYER]` limits or [`default_layer_thresholds`]. A case
+//! passes when colour and every layer pass.
 
 #![forbid(unsafe_code)]
 
-use crate::golden::{check_golden, Outcome, Thresholds};
+use crate::golden::{check_golden, check_layer_golden, LayerCheck, Outcome, Thresholds};
 use crate::image::Format;
-use crate::{Renderer, Result, Scene};
+use crate::layers::compare::LayerThresholds;
+use crate::layers::{Layer, LayerSpec};
+use crate::{Error, Renderer, Result, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -23,6 +30,38 @@ pub fn default_thresholds() -> Thresholds {
     }
 }
 
+/// The limits of a layer the scene asks for without a `[test.layers.LAYER]` table, for an
+/// image of `pixels` pixels: 1% of the pixels (rounded up) may disagree, which forgives
+/// silhouette pixels that another rasterizer or driver gives to the other side of an edge;
+/// value layers also keep `max_rel = 1e-4`, ten times the error between the GPU and the f64
+/// reference (`1e-5`), so f32 interpolation on another driver passes and a moved camera or
+/// object (a 0.01 shift at 5 units is `2e-3`) fails.
+pub fn default_layer_thresholds(layer: Layer, pixels: usize) -> LayerThresholds {
+    LayerThresholds {
+        max_rel: (!layer.is_id()).then_some(1e-4),
+        max_mismatch: Some(pixels.div_ceil(100)),
+        ..LayerThresholds::default()
+    }
+}
+
+/// The layers `scene` asks for, in its order, each with its limits: its
+/// `[test.layers.LAYER]` table, else [`default_layer_thresholds`].
+pub fn layer_thresholds(scene: &Scene) -> Vec<(Layer, LayerThresholds)> {
+    let pixels = scene.output.width as usize * scene.output.height as usize;
+    LayerSpec::of(scene, None)
+        .layers
+        .into_iter()
+        .map(|l| {
+            let t = scene
+                .test
+                .as_ref()
+                .and_then(|t| t.layers.get(&l).cloned())
+                .unwrap_or_else(|| default_layer_thresholds(l, pixels));
+            (l, t)
+        })
+        .collect()
+}
+
 /// One scene of a suite.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Case {
@@ -32,8 +71,12 @@ pub struct Case {
     pub scene: PathBuf,
     /// Its golden image.
     pub golden: PathBuf,
-    /// What happened; `None` when the scene could not be rendered.
+    /// What happened to colour; `None` when the scene could not be rendered.
     pub outcome: Option<Outcome>,
+    /// What happened to each layer the scene asks for, in its order (empty without layers,
+    /// and then left out of the JSON, as before layers existed).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub layers: Vec<LayerCheck>,
     /// Why it could not be rendered.
     pub error: Option<String>,
     /// Render and compare time.
@@ -41,16 +84,44 @@ pub struct Case {
 }
 
 impl Case {
-    /// Whether the case counts as passed (blessing counts as passed).
+    /// Whether the case counts as passed: colour and every layer (blessing counts as
+    /// passed).
     pub fn passed(&self) -> bool {
         matches!(
             self.outcome,
             Some(Outcome::Pass(_)) | Some(Outcome::Blessed(_))
-        )
+        ) && self.layers.iter().all(LayerCheck::passed)
     }
 
-    /// One line for the summary table and failure logs.
+    /// The table's status word: `ERROR`, `FAIL`, `blessed` (something was written) or `pass`.
+    pub fn status(&self) -> &'static str {
+        if self.error.is_some() {
+            "ERROR"
+        } else if !self.passed() {
+            "FAIL"
+        } else if matches!(self.outcome, Some(Outcome::Blessed(_)))
+            || self.layers.iter().any(LayerCheck::blessed)
+        {
+            "blessed"
+        } else {
+            "pass"
+        }
+    }
+
+    /// One line for the summary table and failure logs. With layers, colour's part is led by
+    /// `color` and each layer's part follows, led by its name (`color pass: ... | depth FAIL:
+    /// max_rel ...`), so that a line names every failing layer with its measure and limit.
     pub fn line(&self) -> String {
+        let colour = self.colour_line();
+        if self.layers.is_empty() || self.error.is_some() {
+            return colour;
+        }
+        let mut parts = vec![format!("color {colour}")];
+        parts.extend(self.layers.iter().map(LayerCheck::line));
+        parts.join(" | ")
+    }
+
+    fn colour_line(&self) -> String {
         match (&self.outcome, &self.error) {
             (_, Some(e)) => format!("ERROR: {e}"),
             (Some(Outcome::Pass(v)), _) => v.line(),
@@ -80,6 +151,18 @@ pub fn golden_path(scene: &Path) -> PathBuf {
         exr
     } else {
         scene.with_extension("png")
+    }
+}
+
+/// The golden of `layer` of the scene at `scene`: `NAME.LAYER.exr`, or `NAME.LAYER.png` where
+/// that exists and the EXR does not; the EXR when neither does (what blessing writes).
+pub fn layer_golden_path(scene: &Path, layer: Layer) -> PathBuf {
+    let exr = scene.with_extension(format!("{}.exr", layer.name()));
+    let png = scene.with_extension(format!("{}.png", layer.name()));
+    if !exr.exists() && png.exists() {
+        png
+    } else {
+        exr
     }
 }
 
@@ -131,21 +214,37 @@ pub fn run(
 pub fn run_case(scene: &Path, renderer: &Renderer, bless: bool, artifacts: &Path) -> Case {
     let t = Instant::now();
     let golden = golden_path(scene);
-    let result = (|| -> Result<Outcome> {
+    let result = (|| -> Result<(Outcome, Vec<LayerCheck>)> {
         let s = Scene::load(scene)?;
         let thresholds = s.test.clone().unwrap_or_else(default_thresholds);
-        let image = renderer.render(&s, Format::of(&golden)?)?.image;
-        check_golden(&image, &golden, &thresholds, bless, artifacts)
+        let rendered = renderer.render(&s, Format::of(&golden)?)?;
+        let outcome = check_golden(&rendered.image, &golden, &thresholds, bless, artifacts)?;
+        let mut layers = Vec::new();
+        for (layer, limits) in layer_thresholds(&s) {
+            let actual = rendered.layers.get(layer).ok_or_else(|| {
+                Error::Usage(format!(
+                    "{}: the render has no {} layer, which output.layers asks for",
+                    scene.display(),
+                    layer.name()
+                ))
+            })?;
+            let path = layer_golden_path(scene, layer);
+            layers.push(check_layer_golden(
+                actual, &path, &limits, bless, artifacts,
+            )?);
+        }
+        Ok((outcome, layers))
     })();
-    let (outcome, error) = match result {
-        Ok(o) => (Some(o), None),
-        Err(e) => (None, Some(e.to_string())),
+    let (outcome, layers, error) = match result {
+        Ok((o, l)) => (Some(o), l, None),
+        Err(e) => (None, Vec::new(), Some(e.to_string())),
     };
     Case {
         name: case_name(scene),
         scene: scene.to_path_buf(),
         golden,
         outcome,
+        layers,
         error,
         ms: t.elapsed().as_secs_f64() * 1e3,
     }
@@ -194,15 +293,10 @@ pub fn table(cases: &[Case]) -> String {
     let width = cases.iter().map(|c| c.name.len()).max().unwrap_or(4).max(4);
     let mut out = String::new();
     for c in cases {
-        let status = match (&c.outcome, &c.error) {
-            (_, Some(_)) => "ERROR",
-            (Some(Outcome::Pass(_)), _) => "pass",
-            (Some(Outcome::Blessed(_)), _) => "blessed",
-            _ => "FAIL",
-        };
         out += &format!(
-            "{:<width$}  {status:<7}  {:>8.1} ms  {}\n",
+            "{:<width$}  {:<7}  {:>8.1} ms  {}\n",
             c.name,
+            c.status(),
             c.ms,
             c.line()
         );
@@ -210,4 +304,142 @@ pub fn table(cases: &[Case]) -> String {
     let passed = cases.iter().filter(|c| c.passed()).count();
     out += &format!("{passed} passed, {} failed\n", cases.len() - passed);
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::golden::{LayerOutcome, Measured, Verdict};
+
+    #[test]
+    fn layers_without_a_table_get_the_defaults_and_tables_win() {
+        let d = default_layer_thresholds(Layer::Depth, 96 * 72);
+        assert_eq!((d.max_rel, d.max_mismatch), (Some(1e-4), Some(70)));
+        let ids = default_layer_thresholds(Layer::ObjectId, 100);
+        assert_eq!((ids.max_rel, ids.max_mismatch), (None, Some(1)));
+        assert_eq!(
+            default_layer_thresholds(Layer::Normal, 101).max_mismatch,
+            Some(2)
+        );
+        let s = Scene::from_toml(
+            "[output]\nwidth = 10\nheight = 10\nlayers = [\"object_id\", \"color\", \"depth\"]\n[test.layers.depth]\nmax_abs = 0.01",
+            None,
+        )
+        .unwrap();
+        let t = layer_thresholds(&s);
+        assert_eq!(t.len(), 2, "colour is not a layer golden: {t:?}");
+        assert_eq!(
+            t[0],
+            (
+                Layer::ObjectId,
+                default_layer_thresholds(Layer::ObjectId, 100)
+            )
+        );
+        assert_eq!(
+            t[1],
+            (
+                Layer::Depth,
+                LayerThresholds {
+                    max_abs: Some(0.01),
+                    ..LayerThresholds::default()
+                }
+            )
+        );
+        let plain = Scene::from_toml("[output]\nwidth = 10\nheight = 10", None).unwrap();
+        assert!(layer_thresholds(&plain).is_empty());
+    }
+
+    #[test]
+    fn a_layer_golden_is_the_exr_unless_only_a_png_is_there() {
+        let dir = std::env::temp_dir().join(format!("sheen-layer-paths-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let scene = dir.join("case.toml");
+        let (exr, png) = (dir.join("case.depth.exr"), dir.join("case.depth.png"));
+        assert_eq!(layer_golden_path(&scene, Layer::Depth), exr);
+        std::fs::write(&png, b"").unwrap();
+        assert_eq!(layer_golden_path(&scene, Layer::Depth), png);
+        std::fs::write(&exr, b"").unwrap();
+        assert_eq!(layer_golden_path(&scene, Layer::Depth), exr);
+        assert_eq!(
+            layer_golden_path(&scene, Layer::ObjectId),
+            dir.join("case.object_id.exr")
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    fn case(layers: Vec<LayerCheck>) -> Case {
+        let v = Verdict {
+            pass: true,
+            failures: Vec::new(),
+            measured: Measured {
+                pixels: 12,
+                ..Measured::default()
+            },
+        };
+        Case {
+            name: "c".into(),
+            scene: "s/c.toml".into(),
+            golden: "s/c.png".into(),
+            outcome: Some(Outcome::Pass(v)),
+            layers,
+            error: None,
+            ms: 1.0,
+        }
+    }
+
+    #[test]
+    fn a_failing_layer_fails_the_case_and_is_named_in_its_line_and_junit() {
+        let plain = case(Vec::new());
+        assert!(plain.passed() && plain.status() == "pass");
+        assert_eq!(
+            plain.line(),
+            "pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px",
+            "a case without layers reads as before"
+        );
+        let c = case(vec![
+            LayerCheck {
+                layer: Layer::Depth,
+                golden: "s/c.depth.exr".into(),
+                outcome: LayerOutcome::Fail {
+                    failures: vec!["max_rel 2.000e-3 exceeds 0.0001 by 1.900e-3".into()],
+                    comparison: None,
+                    artifacts: vec!["a/c.depth-actual.exr".into()],
+                },
+            },
+            LayerCheck {
+                layer: Layer::ObjectId,
+                golden: "s/c.object_id.exr".into(),
+                outcome: LayerOutcome::Missing,
+            },
+        ]);
+        assert!(!c.passed() && c.status() == "FAIL");
+        let line = c.line();
+        assert_eq!(
+            line,
+            "color pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px \
+             | depth FAIL: max_rel 2.000e-3 exceeds 0.0001 by 1.900e-3 (artifacts: a/c.depth-actual.exr) \
+             | object_id FAIL: golden s/c.object_id.exr is missing (run with --bless to write it)"
+        );
+        let x = junit("s", &[plain, c.clone()]);
+        assert!(x.contains("tests=\"2\" failures=\"1\""), "{x}");
+        assert!(
+            x.contains("depth FAIL: max_rel 2.000e-3 exceeds 0.0001"),
+            "{x}"
+        );
+        let t = table(std::slice::from_ref(&c));
+        assert_eq!(t.split_whitespace().nth(1), Some("FAIL"), "{t}");
+        // The JSON a shard records round-trips, layers included.
+        let back: Case = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back.line(), line);
+        let blessed = case(vec![LayerCheck {
+            layer: Layer::Depth,
+            golden: "s/c.depth.exr".into(),
+            outcome: LayerOutcome::Blessed {
+                failures: None,
+                superseded: None,
+            },
+        }]);
+        assert!(blessed.passed() && blessed.status() == "blessed");
+    }
 }

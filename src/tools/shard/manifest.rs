@@ -9,7 +9,7 @@
 
 use super::Shard;
 use crate::image::write_atomic;
-use crate::scene::{fnv1a, FNV_OFFSET};
+use crate::scene::{fnv1a, Study, FNV_OFFSET};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
@@ -84,6 +84,23 @@ pub struct RunRecord {
     pub status: String,
 }
 
+/// What a study's manifest adds: what the merge needs to write the table and diagram.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct StudyInfo {
+    /// The scene's file name, for the diagram's title.
+    pub scene_name: String,
+    /// Image size.
+    pub width: u32,
+    /// Image size.
+    pub height: u32,
+    /// The sweep's settings.
+    pub study: Study,
+    /// The hash of the ground truth's pixels; `None` for a shard that had nothing to do.
+    pub ground_truth_hash: Option<String>,
+    /// Wall time of the ground truth, where this shard rendered it.
+    pub ground_truth_ms: Option<f64>,
+}
+
 /// The manifest of one shard.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Manifest {
@@ -107,7 +124,7 @@ pub struct Manifest {
     pub runs: Vec<RunRecord>,
     /// What a study's merge needs besides the rows.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub study: Option<super::study::StudyInfo>,
+    pub study: Option<StudyInfo>,
 }
 
 /// A hash as the manifests write it: 16 hex digits.

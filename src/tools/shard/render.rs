@@ -113,16 +113,24 @@ pub fn frames(
         let list: Vec<u32> = todo.iter().map(|&u| frames[u]).collect();
         let recorder = ledger.clone();
         let start = range.start;
-        render_frames(&renderer, scene, &list, pattern, progress, move |k, ms| {
-            let u = (k - start) as usize;
-            lock(&recorder).record(
-                u,
-                &unit_hash[u],
-                vec![outputs[u].clone()],
-                ms,
-                serde_json::Value::Null,
-            )
-        })
+        render_frames(
+            &renderer,
+            scene,
+            &list,
+            pattern,
+            &Default::default(),
+            progress,
+            move |k, ms| {
+                let u = (k - start) as usize;
+                lock(&recorder).record(
+                    u,
+                    &unit_hash[u],
+                    vec![outputs[u].clone()],
+                    ms,
+                    serde_json::Value::Null,
+                )
+            },
+        )
         .map(|_| ())
     })();
     let mut l = lock(&ledger);

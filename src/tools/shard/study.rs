@@ -8,6 +8,7 @@
 //! and the cost axis are derived from the rows alone.
 
 use super::assign::{assign, estimated_cost};
+pub use super::manifest::StudyInfo;
 use super::manifest::{collect, hash_parts, hex, Kind, Ledger, Plan};
 use super::{Shard, ShardRun};
 use crate::image::{write_atomic, Image, Pixels};
@@ -15,26 +16,8 @@ use crate::scene::{Metric, Scene, Study};
 use crate::study::table::Row;
 use crate::study::{self, sweep, Diagrams, Measurements, Outcome, Progress};
 use crate::{Error, RenderOptions, Result};
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-/// What a study's manifest adds: what the merge needs to write the table and diagram.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct StudyInfo {
-    /// The scene's file name, for the diagram's title.
-    pub scene_name: String,
-    /// Image size.
-    pub width: u32,
-    /// Image size.
-    pub height: u32,
-    /// The sweep's settings.
-    pub study: Study,
-    /// The hash of the ground truth's pixels; `None` for a shard that had nothing to do.
-    pub ground_truth_hash: Option<String>,
-    /// Wall time of the ground truth, where this shard rendered it.
-    pub ground_truth_ms: Option<f64>,
-}
 
 /// What shapes a study's rows: the axes and the frame counts. The metric, target and budget
 /// only shape the summary and the front, which the merge derives, so they are left out.

@@ -10,7 +10,7 @@ use super::assign::{assign, estimated_cost};
 use super::manifest::{collect, hash_parts, hex, Kind, Ledger, Plan};
 use super::render::options_key;
 use super::{Shard, ShardRun};
-use crate::suite::{case_name, golden_path, run_case, scenes, Case};
+use crate::suite::{case_name, golden_path, layer_golden_path, run_case, scenes, Case};
 use crate::{Error, RenderOptions, Renderer, Result, Scene};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -18,7 +18,8 @@ use std::time::{Duration, Instant};
 /// The hash of a case: its scene (as loaded, or its bytes where it does not load), its
 /// golden's bytes, the options and whether blessing is on.
 fn case_hash(scene: &Path, options: &RenderOptions, bless: bool) -> String {
-    let scene_part = match Scene::load(scene) {
+    let loaded = Scene::load(scene);
+    let scene_part = match &loaded {
         Ok(s) => hex(s.content_hash()),
         Err(_) => hex(crate::scene::fnv1a(
             &std::fs::read(scene).unwrap_or_default(),
@@ -26,13 +27,25 @@ fn case_hash(scene: &Path, options: &RenderOptions, bless: bool) -> String {
         )),
     };
     let golden = std::fs::read(golden_path(scene)).unwrap_or_default();
-    hash_parts(&[
+    // Each layer golden too, so that a rerun does not skip a case whose layer golden
+    // changed; a scene without layers hashes the parts it always did.
+    let layers: Vec<Vec<u8>> = loaded
+        .map(|s| s.output.layers.clone())
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|&l| l != crate::layers::Layer::Color)
+        .map(|l| std::fs::read(layer_golden_path(scene, l)).unwrap_or_default())
+        .collect();
+    let (key, bless) = (options_key(options), [u8::from(bless)]);
+    let mut parts: Vec<&[u8]> = vec![
         env!("CARGO_PKG_VERSION").as_bytes(),
         scene_part.as_bytes(),
         &golden,
-        options_key(options).as_bytes(),
-        &[u8::from(bless)],
-    ])
+        key.as_bytes(),
+        &bless,
+    ];
+    parts.extend(layers.iter().map(Vec::as_slice));
+    hash_parts(&parts)
 }
 
 /// Runs this shard's cases of the suite in `dir`; the manifest goes into `artifacts`.

@@ -1,0 +1,24 @@
+#version 450
+// flat.vert for a scene with output layers: the polygon's colour and normal as flat.vert
+// makes them, and the interpolated camera-relative position that depth and position read.
+#include "interface.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_centroid;
+layout(location = 2) in vec3 in_normal;
+
+layout(location = 0) flat out vec3 out_color;
+layout(location = 1) INTERP out vec3 out_position;
+layout(location = 2) flat out vec3 out_normal;
+
+void main() {
+    Object o = object_data();
+    vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
+    gl_Position = frame.view_proj * vec4(p, 1.0);
+    vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
+    vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+    out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));
+    out_position = p;
+    out_normal = n;
+}

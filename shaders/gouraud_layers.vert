@@ -1,0 +1,22 @@
+#version 450
+// gouraud.vert for a scene with output layers: the vertex colour as gouraud.vert makes it,
+// and the position and normal that the layers interpolate.
+#include "interface.glsl"
+#include "lighting.glsl"
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+
+layout(location = 0) INTERP out vec3 out_color;
+layout(location = 1) INTERP out vec3 out_position;
+layout(location = 2) INTERP out vec3 out_normal;
+
+void main() {
+    Object o = object_data();
+    vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
+    gl_Position = frame.view_proj * vec4(p, 1.0);
+    vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+    out_color = store(shade(p, n, view_dir(p), object_material(), frame.ambient.rgb));
+    out_position = p;
+    out_normal = n;
+}

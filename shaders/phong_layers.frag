@@ -1,0 +1,16 @@
+#version 450
+// phong.frag with output layers (layers.glsl): the normal the model ran with. Its vertex
+// shader is phong.vert, which already passes the position and normal on.
+#include "interface.glsl"
+#include "lighting.glsl"
+#include "layers.glsl"
+
+layout(location = 0) INTERP in vec3 in_position;
+layout(location = 1) INTERP in vec3 in_normal;
+layout(location = 0) out vec4 out_color;
+
+void main() {
+    vec3 n = normalize_or_zero(in_normal);
+    out_color = vec4(store(shade(in_position, n, view_dir(in_position), object_material(), frame.ambient.rgb)), 1.0);
+    write_layers(in_position, n);
+}

@@ -1,0 +1,151 @@
+//! An object's mesh, from its `mesh` key to the triangles both renderers draw: a built-in
+//! shape (`shapes`), an OBJ file (`obj`, with its MTL materials) or a PLY file (`ply`),
+//! chosen by the name's extension, then resolved (`Mesh::resolve_as`) with the normals and
+//! materials the object asks for.
+//!
+//! This is the one module that knows every mesh source: `mesh` knows none of them, and each
+//! reader builds its `Mesh` through `mesh`'s types alone.
+
+use super::mesh::{NormalSource, Point, RenderMesh};
+use super::{obj, ply, shapes, Materials, Normals, Object, Scene};
+use crate::{Error, Result};
+use glam::DVec3;
+
+/// A loaded object mesh and what loading it found.
+#[derive(Clone, Debug, Default)]
+pub struct LoadedMesh<P = DVec3> {
+    /// The resolved mesh.
+    pub mesh: RenderMesh<P>,
+    /// Things let through that the user should hear of: one line each.
+    pub warnings: Vec<String>,
+    /// What was changed or ignored (clamped values, MTL keys outside the model), for
+    /// `--explain` and the report.
+    pub notes: Vec<String>,
+}
+
+/// The mesh formats a path may name, by its extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Format {
+    Obj,
+    Ply,
+}
+
+fn format_of(mesh: &str) -> Option<Format> {
+    let lower = mesh.to_ascii_lowercase();
+    if lower.ends_with(".ply") {
+        Some(Format::Ply)
+    } else if lower.ends_with(".obj") {
+        Some(Format::Obj)
+    } else {
+        None
+    }
+}
+
+/// Loads or tessellates object `index` of `scene`, resolves its normals and its materials,
+/// storing positions and normals as `P`.
+pub fn load_object_mesh<P: Point>(
+    scene: &Scene,
+    index: usize,
+    object: &Object,
+) -> Result<LoadedMesh<P>> {
+    let key = |k: &str| format!("object[{index}].{k}");
+    let mut loaded = obj::Loaded::default();
+    let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
+        Some(m) => {
+            loaded.mesh = m;
+            true
+        }
+        None => {
+            let path = scene.base_dir.join(&object.mesh);
+            let format = match format_of(&object.mesh) {
+                Some(f) => f,
+                // An existing file of another name is read as OBJ, as before PLY support.
+                None if path.exists() => Format::Obj,
+                None => {
+                    return Err(Error::scene(
+                        scene.file.clone(),
+                        format!(
+                            "{}: {:?} is neither a built-in shape ({}) nor an .obj or .ply file",
+                            key("mesh"),
+                            object.mesh,
+                            shapes::NAMES.join(", ")
+                        ),
+                    ))
+                }
+            };
+            match format {
+                Format::Obj => {
+                    loaded = obj::load_with_materials(&path, object.materials)?;
+                }
+                Format::Ply => loaded.mesh = ply::load(&path)?,
+            }
+            false
+        }
+    };
+    if object.materials == Materials::File && (builtin || loaded.mesh.materials.is_empty()) {
+        let what = if builtin {
+            format!("the built-in \"{}\" has no materials", object.mesh)
+        } else {
+            format!("{} names no material its faces use", object.mesh)
+        };
+        return Err(Error::scene(
+            scene.file.clone(),
+            format!("{}: \"file\" but {what}", key("materials")),
+        ));
+    }
+    let label = |s: &String| format!("object[{index}] ({}): {s}", object.mesh);
+    let warnings = loaded.warnings.iter().map(label).collect();
+    let notes = loaded.notes.iter().map(label).collect();
+    let mesh = loaded.mesh;
+    let source = match object.normals {
+        Normals::Auto => {
+            if mesh.has_normals() {
+                NormalSource::Source
+            } else {
+                NormalSource::Average
+            }
+        }
+        Normals::File => {
+            if builtin {
+                return Err(Error::scene(
+                    scene.file.clone(),
+                    format!(
+                        "{}: \"file\" needs a mesh file, not the built-in \"{}\"",
+                        key("normals"),
+                        object.mesh
+                    ),
+                ));
+            }
+            if !mesh.has_normals() {
+                return Err(Error::scene(
+                    scene.file.clone(),
+                    format!(
+                        "{}: \"file\" but {} has no normals on every face (vn in OBJ, nx ny nz in PLY)",
+                        key("normals"),
+                        object.mesh
+                    ),
+                ));
+            }
+            NormalSource::Source
+        }
+        Normals::Analytic => {
+            if !builtin {
+                return Err(Error::scene(
+                    scene.file.clone(),
+                    format!(
+                        "{}: \"analytic\" needs a built-in shape, not {}",
+                        key("normals"),
+                        object.mesh
+                    ),
+                ));
+            }
+            NormalSource::Source
+        }
+        Normals::Average => NormalSource::Average,
+    };
+    Ok(LoadedMesh {
+        mesh: mesh.resolve_as(source),
+        warnings,
+        notes,
+    })
+}
