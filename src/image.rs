@@ -230,6 +230,23 @@ impl Image {
 }
 
 /// Writes `bytes` to a temporary file in `path`'s folder, syncs it and renames it over
+/// Fails early, before any rendering, if `path`'s folder does not exist: an error naming
+/// both.
+pub fn check_writable(path: &Path) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: the folder {} does not exist",
+            path.display(),
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
 /// `path`. On any failure the temporary file is removed and `path` is untouched.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let dir = match path.parent() {
@@ -310,5 +327,15 @@ mod tests {
             "no temporary file is left"
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn check_writable_names_a_missing_folder() {
+        assert!(check_writable(Path::new("here.json")).is_ok());
+        let e = check_writable(Path::new("no/such/r.json")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "no/such/r.json: the folder no/such does not exist"
+        );
     }
 }

@@ -74,7 +74,8 @@ fn name(m: &[String]) -> String {
     }
 }
 
-/// Every library source file under `src/` (not `main.rs`, the binary), by module path.
+/// Every library source file under `src/` (not `main.rs` and `cli/`, the binary), by module
+/// path.
 fn modules(src: &Path) -> BTreeMap<Module, PathBuf> {
     fn walk(dir: &Path, src: &Path, out: &mut BTreeMap<Module, PathBuf>) {
         let mut entries: Vec<_> = std::fs::read_dir(dir)
@@ -92,7 +93,8 @@ fn modules(src: &Path) -> BTreeMap<Module, PathBuf> {
                     .components()
                     .map(|c| c.as_os_str().to_string_lossy().into_owned())
                     .collect();
-                if parts == ["main"] {
+                // The binary: `main.rs` and its front end in `cli/`.
+                if parts == ["main"] || parts.first().is_some_and(|p| p == "cli") {
                     continue;
                 }
                 if matches!(parts.last().map(String::as_str), Some("mod" | "lib")) {

@@ -158,6 +158,11 @@ fn plane_depth_and_distance_match_the_closed_form_at_extreme_near_and_far() {
                     worst_position = f64::max(worst_position, dp);
                     depths.insert(d.to_bits());
                 }
+                eprintln!(
+                    "{case}: depth {worst_depth:.1e}, distance {worst_distance:.1e}, \
+                     position {worst_position:.1e}, {} distinct depths",
+                    depths.len()
+                );
                 assert!(
                     worst_depth <= 1e-5,
                     "{case}: depth relative error {worst_depth:e}"

@@ -200,34 +200,25 @@ impl LayerComparison {
         }
     }
 
-    /// Checks the limits of `t`; a value limit on an id layer is an error naming it.
-    pub fn check(&self, t: &LayerThresholds) -> Result<LayerVerdict> {
+    /// The limits of `t` this comparison misses, one message each: which, the measured
+    /// value, the limit and by how much; the mismatch limit named `mismatch_name` (the
+    /// flag, or the scene key). As everywhere, `max_mismatch` is 0 where another limit is
+    /// set. Value limits on an id layer are not looked at here ([`Self::check`] refuses
+    /// them).
+    pub fn failures(&self, t: &LayerThresholds, mismatch_name: &str) -> Vec<String> {
         let mut failures = Vec::new();
-        match &self.values {
-            None => {
-                for (flag, set) in [
-                    ("--max-abs", t.max_abs.is_some()),
-                    ("--max-rmse", t.max_rmse.is_some()),
-                    ("--max-rel", t.max_rel.is_some()),
-                ] {
-                    if set {
-                        return Err(Error::Usage(format!(
-                            "{flag}: the {} layer holds ids; use --max-mismatch N",
-                            self.layer.name()
-                        )));
-                    }
-                }
-            }
-            Some(v) => {
-                for (name, measured, limit) in [
-                    ("max_abs", v.max_abs, t.max_abs),
-                    ("rmse", v.rmse, t.max_rmse),
-                    ("max_rel", v.max_rel, t.max_rel),
-                ] {
-                    if let Some(limit) = limit {
-                        if measured.is_nan() || measured > limit {
-                            failures.push(format!("{name} {measured:.6} > {limit}"));
-                        }
+        if let Some(v) = &self.values {
+            for (name, measured, limit) in [
+                ("max_abs", v.max_abs, t.max_abs),
+                ("rmse", v.rmse, t.max_rmse),
+                ("max_rel", v.max_rel, t.max_rel),
+            ] {
+                if let Some(limit) = limit {
+                    if measured.is_nan() || measured > limit {
+                        failures.push(format!(
+                            "{name} {measured:.3e} exceeds {limit} by {:.3e}",
+                            measured - limit
+                        ));
                     }
                 }
             }
@@ -236,16 +227,37 @@ impl LayerComparison {
             let limit = t.max_mismatch.unwrap_or(0);
             if self.mismatch > limit {
                 let what = if self.values.is_some() {
-                    "background in one only"
+                    "background in one only at"
                 } else {
                     "ids differ at"
                 };
                 failures.push(format!(
-                    "{what} {} px > --max-mismatch {limit}",
-                    self.mismatch
+                    "{what} {} px exceeds {mismatch_name} {limit} by {}",
+                    self.mismatch,
+                    self.mismatch - limit
                 ));
             }
         }
+        failures
+    }
+
+    /// Checks the limits of `t`; a value limit on an id layer is an error naming it.
+    pub fn check(&self, t: &LayerThresholds) -> Result<LayerVerdict> {
+        if self.values.is_none() {
+            for (flag, set) in [
+                ("--max-abs", t.max_abs.is_some()),
+                ("--max-rmse", t.max_rmse.is_some()),
+                ("--max-rel", t.max_rel.is_some()),
+            ] {
+                if set {
+                    return Err(Error::Usage(format!(
+                        "{flag}: the {} layer holds ids; use --max-mismatch N",
+                        self.layer.name()
+                    )));
+                }
+            }
+        }
+        let failures = self.failures(t, "--max-mismatch");
         Ok(LayerVerdict {
             pass: failures.is_empty(),
             failures,
@@ -285,7 +297,7 @@ mod tests {
             .unwrap();
         assert!(!verdict.pass, "the mismatch fails at the default of 0");
         assert!(
-            verdict.line().contains("background in one only 2 px"),
+            verdict.line().contains("background in one only at 2 px"),
             "{}",
             verdict.line()
         );
@@ -296,7 +308,10 @@ mod tests {
                 ..Default::default()
             })
             .unwrap();
-        assert_eq!(verdict.failures, ["max_abs 0.500000 > 0.4"]);
+        assert_eq!(
+            verdict.failures,
+            ["max_abs 5.000e-1 exceeds 0.4 by 1.000e-1"]
+        );
     }
 
     #[test]

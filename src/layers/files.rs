@@ -53,6 +53,37 @@ impl Default for LayerFiles {
 }
 
 impl LayerFiles {
+    /// The layers to render and where they go, from `--layers LIST` (`layers`),
+    /// `--layer-out LAYER=PATH` (`layer_out`) and `--depth-scale`: the `layers` override of
+    /// the render options (`None`: the scene's own `output.layers`) and the files. A layer
+    /// given a file of its own is added to the ones asked for; every value is checked here,
+    /// before anything renders.
+    pub fn resolve(
+        scene: &crate::scene::Scene,
+        layers: Option<&str>,
+        layer_out: &[String],
+        depth_scale: f64,
+    ) -> Result<(Option<Vec<Layer>>, LayerFiles)> {
+        let asked = layers.map(Layer::parse_list).transpose()?;
+        let paths = layer_out
+            .iter()
+            .map(|s| LayerFiles::parse_path(s))
+            .collect::<Result<Vec<_>>>()?;
+        let override_ = if paths.is_empty() {
+            asked
+        } else {
+            let mut all = asked.unwrap_or_else(|| scene.output.layers.clone());
+            all.extend(paths.iter().map(|(l, _)| *l).filter(|l| *l != Layer::Color));
+            Some(all)
+        };
+        let files = LayerFiles {
+            paths,
+            depth_scale,
+            background_depth: super::LayerSpec::of(scene, override_.as_deref()).background_depth,
+        };
+        Ok((override_, files))
+    }
+
     /// Parses one `--layer-out LAYER=PATH`; the error names the value.
     pub fn parse_path(s: &str) -> Result<(Layer, PathBuf)> {
         let (name, path) = s.split_once('=').ok_or_else(|| {
@@ -882,5 +913,17 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("\"dpeth\""), "{e}");
+    }
+
+    #[test]
+    fn resolve_adds_the_layers_given_files_to_the_ones_asked_for() {
+        let scene = crate::scene::Scene::default_scene();
+        let (none, files) = LayerFiles::resolve(&scene, None, &[], 1000.0).unwrap();
+        assert!(none.is_none() && files.paths.is_empty());
+        let out = ["normal=n.png".to_string(), "color=c.png".to_string()];
+        let (layers, files) = LayerFiles::resolve(&scene, Some("depth"), &out, 10.0).unwrap();
+        assert_eq!(layers.unwrap(), [Layer::Depth, Layer::Normal]);
+        assert_eq!((files.paths.len(), files.depth_scale), (2, 10.0));
+        assert!(LayerFiles::resolve(&scene, None, &["depth".into()], 1.0).is_err());
     }
 }

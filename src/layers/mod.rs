@@ -273,16 +273,7 @@ impl IdTable {
     /// objects' parts first use them, an object's own material and each MTL material (by
     /// mesh file and name) counted once.
     pub fn of(scene: &Scene, prepared: &Prepared) -> IdTable {
-        let objects = scene
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(i, o)| ObjectName {
-                id: i as u32 + 1,
-                name: o.display_name(),
-                mesh: o.mesh.clone(),
-            })
-            .collect();
+        let objects = object_names(scene);
         let mut materials: Vec<MaterialName> = Vec::new();
         for (i, o) in prepared.objects.iter().enumerate() {
             for part in &o.parts {
@@ -302,16 +293,7 @@ impl IdTable {
     /// The ids of a scene of built-in shapes only (the analytic backend's): one material
     /// per object, as [`IdTable::of`] gives them.
     pub fn of_builtins(scene: &Scene) -> IdTable {
-        let objects: Vec<ObjectName> = scene
-            .objects
-            .iter()
-            .enumerate()
-            .map(|(i, o)| ObjectName {
-                id: i as u32 + 1,
-                name: o.display_name(),
-                mesh: o.mesh.clone(),
-            })
-            .collect();
+        let objects = object_names(scene);
         let materials = objects
             .iter()
             .map(|o| MaterialName {
@@ -322,6 +304,20 @@ impl IdTable {
             .collect();
         IdTable { objects, materials }
     }
+}
+
+/// Every object's id entry, in scene order.
+fn object_names(scene: &Scene) -> Vec<ObjectName> {
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| ObjectName {
+            id: i as u32 + 1,
+            name: o.display_name(),
+            mesh: o.mesh.clone(),
+        })
+        .collect()
 }
 
 #[cfg(test)]

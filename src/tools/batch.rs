@@ -18,6 +18,40 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+/// `--frames`: `A..B` (B excluded) or a single frame `A`.
+pub fn parse_range(s: &str) -> Result<Range<u32>> {
+    let bad = || Error::Usage(format!("--frames {s:?}: expected A..B (B excluded) or A"));
+    match s.split_once("..") {
+        Some((a, b)) => {
+            Ok(a.trim().parse().map_err(|_| bad())?..b.trim().parse().map_err(|_| bad())?)
+        }
+        None => {
+            let a: u32 = s.trim().parse().map_err(|_| bad())?;
+            Ok(a..a + 1)
+        }
+    }
+}
+
+/// The output folder of several scenes (`output`, default `.`, which must exist) and every
+/// scene loaded, so that one bad scene fails before anything renders.
+pub fn load_scenes(
+    output: Option<PathBuf>,
+    scenes: &[PathBuf],
+) -> Result<(PathBuf, Vec<(PathBuf, Scene)>)> {
+    let dir = output.unwrap_or_else(|| PathBuf::from("."));
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: with several scenes, -o names an existing folder",
+            dir.display()
+        )));
+    }
+    let loaded = scenes
+        .iter()
+        .map(|p| Ok((p.clone(), Scene::load(p)?)))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((dir, loaded))
+}
+
 /// The file of frame `k` for an output pattern: a run of `#` becomes the zero-padded frame
 /// number (`out/f-####.png` → `out/f-0007.png`); without `#`, `-NNNN` goes before the
 /// extension.
@@ -233,5 +267,19 @@ mod tests {
             frame_path(Path::new("a##b.png"), 123),
             PathBuf::from("a123b.png")
         );
+    }
+
+    #[test]
+    fn frame_ranges_parse_or_name_the_value() {
+        assert_eq!(parse_range("2..5").unwrap(), 2..5);
+        assert_eq!(parse_range(" 7 ").unwrap(), 7..8);
+        let e = parse_range("a..b").unwrap_err().to_string();
+        assert_eq!(e, "--frames \"a..b\": expected A..B (B excluded) or A");
+    }
+
+    #[test]
+    fn several_scenes_need_an_existing_folder() {
+        let e = load_scenes(Some("no/such/dir".into()), &[]).unwrap_err();
+        assert!(e.to_string().contains("-o names an existing folder"), "{e}");
     }
 }

@@ -210,9 +210,133 @@ pub fn write_artifacts(
     }
 }
 
-/// Whether blessing is on: `SHEEN_BLESS=1`.
+/// `--flip-percentile P:T`: fail if the P-th percentile of FLIP exceeds T; `[P, T]`, or an
+/// error naming the value (P is 0 to 100).
+pub fn parse_flip_percentile(s: &str) -> Result<[f64; 2]> {
+    let bad = || {
+        Error::Usage(format!(
+            "--flip-percentile {s:?}: expected P:T, e.g. 99:0.1"
+        ))
+    };
+    let (p, t) = s.split_once(':').ok_or_else(bad)?;
+    let (p, t): (f64, f64) = (
+        p.trim().parse().map_err(|_| bad())?,
+        t.trim().parse().map_err(|_| bad())?,
+    );
+    if !(0.0..=100.0).contains(&p) {
+        return Err(bad());
+    }
+    Ok([p, t])
+}
+
+/// Which goldens blessing writes (`sheen test --bless [MODE]`, `SHEEN_BLESS`).
+///
+/// | golden | `Off` | `Missing` | `Changed` | `MissingAndChanged` (bare `--bless`) | `All` |
+/// |---|---|---|---|---|---|
+/// | absent | missing | written | missing | written | written |
+/// | failing | fail | fail | rewritten | rewritten | rewritten |
+/// | passing | pass | pass | pass | pass | rewritten |
+///
+/// Layer goldens (`NAME.LAYER.exr`) follow the same mode; a rewritten layer golden is EXR.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum BlessMode {
+    /// Write nothing: a missing golden fails, a failing one writes artifacts.
+    #[default]
+    Off,
+    /// Write only goldens that are absent.
+    Missing,
+    /// Rewrite only goldens that exist and fail; never create one.
+    Changed,
+    /// Write absent goldens and rewrite failing ones: the bare `--bless` and `SHEEN_BLESS=1`.
+    MissingAndChanged,
+    /// Rewrite every golden, passing or not, and write the absent ones.
+    All,
+}
+
+impl BlessMode {
+    /// The mode a word names: `missing`, `changed`, `all`; `1`, `true` or `bless` for
+    /// [`BlessMode::MissingAndChanged`]; `0`, `false`, `off` or nothing for
+    /// [`BlessMode::Off`] (case-insensitive). `None` for any other word.
+    pub fn parse(word: &str) -> Option<Self> {
+        match word.trim().to_ascii_lowercase().as_str() {
+            "missing" => Some(Self::Missing),
+            "changed" => Some(Self::Changed),
+            "all" => Some(Self::All),
+            "1" | "true" | "bless" => Some(Self::MissingAndChanged),
+            "" | "0" | "false" | "off" => Some(Self::Off),
+            _ => None,
+        }
+    }
+
+    /// The mode `SHEEN_BLESS` names ([`BlessMode::parse`]); unset or any other word is
+    /// [`BlessMode::Off`], as it always was.
+    pub fn from_env() -> Self {
+        std::env::var("SHEEN_BLESS")
+            .ok()
+            .and_then(|v| Self::parse(&v))
+            .unwrap_or(Self::Off)
+    }
+
+    /// The stronger of two modes asked for (a flag and the environment): `Off` yields to
+    /// the other; two different non-`Off` modes give their union.
+    pub fn or(self, other: Self) -> Self {
+        use BlessMode::*;
+        match (self, other) {
+            (Off, m) | (m, Off) => m,
+            (All, _) | (_, All) => All,
+            (a, b) if a == b => a,
+            _ => MissingAndChanged,
+        }
+    }
+
+    /// Whether any golden may be written.
+    pub fn is_on(self) -> bool {
+        self != Self::Off
+    }
+
+    /// Whether an absent golden is written.
+    pub fn writes_missing(self) -> bool {
+        matches!(self, Self::Missing | Self::MissingAndChanged | Self::All)
+    }
+
+    /// Whether an existing golden that fails is rewritten.
+    pub fn rewrites_failing(self) -> bool {
+        matches!(self, Self::Changed | Self::MissingAndChanged | Self::All)
+    }
+
+    /// Whether an existing golden that passes is rewritten.
+    pub fn rewrites_passing(self) -> bool {
+        self == Self::All
+    }
+
+    /// A byte naming the mode in a shard's case hash: `0` off and `1` for the bare mode, as
+    /// the boolean was, so manifests written before modes existed still match.
+    pub fn hash_byte(self) -> u8 {
+        match self {
+            Self::Off => 0,
+            Self::MissingAndChanged => 1,
+            Self::Missing => 2,
+            Self::Changed => 3,
+            Self::All => 4,
+        }
+    }
+}
+
+impl From<bool> for BlessMode {
+    /// `true` is the bare `--bless` ([`BlessMode::MissingAndChanged`]), `false` is `Off`.
+    fn from(bless: bool) -> Self {
+        if bless {
+            Self::MissingAndChanged
+        } else {
+            Self::Off
+        }
+    }
+}
+
+/// Whether blessing is on: `SHEEN_BLESS` names a mode other than off (see
+/// [`BlessMode::from_env`]).
 pub fn bless_from_env() -> bool {
-    std::env::var("SHEEN_BLESS").is_ok_and(|v| v == "1" || v.eq_ignore_ascii_case("true"))
+    BlessMode::from_env().is_on()
 }
 
 /// What happened to one golden comparison.
@@ -222,25 +346,27 @@ pub enum Outcome {
     Pass(Verdict),
     /// Outside them; artifacts were written.
     Fail(Verdict, Vec<PathBuf>),
-    /// The golden was missing or changed and was (re)written.
+    /// The golden was (re)written: `None` for a new one, else the verdict against the old
+    /// one (failing, or passing under [`BlessMode::All`]).
     Blessed(Option<Verdict>),
     /// The golden is missing and blessing is off.
     Missing,
 }
 
-/// Compares `actual` with the golden at `golden` (PNG or EXR by extension). With `bless`,
-/// a missing or failing golden is (re)written instead; otherwise a failure writes the three
-/// artifacts into `artifacts`.
+/// Compares `actual` with the golden at `golden` (PNG or EXR by extension). Blessing
+/// (`bless`: a [`BlessMode`], or `true` for the bare mode) (re)writes the goldens its mode
+/// covers instead; a failure it does not cover writes the three artifacts into `artifacts`.
 pub fn check_golden(
     actual: &Image,
     golden: &Path,
     t: &Thresholds,
-    bless: bool,
+    bless: impl Into<BlessMode>,
     artifacts: &Path,
 ) -> Result<Outcome> {
+    let bless: BlessMode = bless.into();
     Format::of(golden)?;
     if !golden.exists() {
-        if bless {
+        if bless.writes_missing() {
             actual.save(golden)?;
             return Ok(Outcome::Blessed(None));
         }
@@ -248,10 +374,10 @@ pub fn check_golden(
     }
     let expected = Image::load(golden)?;
     let v = evaluate(actual, &expected, t)?;
-    if v.pass {
+    if v.pass && !bless.rewrites_passing() {
         return Ok(Outcome::Pass(v));
     }
-    if bless {
+    if bless.rewrites_failing() {
         actual.save(golden)?;
         return Ok(Outcome::Blessed(Some(v)));
     }
@@ -267,39 +393,7 @@ pub fn check_golden(
 /// by the `[test.layers.LAYER]` keys: which, the measured value, the limit and by how much.
 /// As [`LayerComparison::check`] has it, `max_mismatch` is 0 where another limit is set.
 pub fn layer_failures(c: &LayerComparison, t: &LayerThresholds) -> Vec<String> {
-    let mut failures = Vec::new();
-    if let Some(v) = &c.values {
-        for (name, measured, limit) in [
-            ("max_abs", v.max_abs, t.max_abs),
-            ("rmse", v.rmse, t.max_rmse),
-            ("max_rel", v.max_rel, t.max_rel),
-        ] {
-            if let Some(limit) = limit {
-                if measured.is_nan() || measured > limit {
-                    failures.push(format!(
-                        "{name} {measured:.3e} exceeds {limit} by {:.3e}",
-                        measured - limit
-                    ));
-                }
-            }
-        }
-    }
-    if t.any() {
-        let limit = t.max_mismatch.unwrap_or(0);
-        if c.mismatch > limit {
-            let what = if c.values.is_some() {
-                "background in one only at"
-            } else {
-                "ids differ at"
-            };
-            failures.push(format!(
-                "{what} {} px exceeds max_mismatch {limit} by {}",
-                c.mismatch,
-                c.mismatch - limit
-            ));
-        }
-    }
-    failures
+    c.failures(t, "max_mismatch")
 }
 
 /// Compares the layer `actual` with `expected` under `t`: the comparison (none when the
@@ -348,9 +442,10 @@ pub enum LayerOutcome {
         /// The artifacts written.
         artifacts: Vec<PathBuf>,
     },
-    /// The golden was missing or failed and was (re)written as EXR.
+    /// The golden was (re)written as EXR.
     Blessed {
-        /// The failures that made it rewrite; `None` for a new golden.
+        /// The failures that made it rewrite (empty where it passed and
+        /// [`BlessMode::All`] rewrote it anyway); `None` for a new golden.
         failures: Option<Vec<String>>,
         /// The PNG golden that failed, which the new EXR now takes precedence over.
         superseded: Option<PathBuf>,
@@ -408,7 +503,11 @@ impl LayerCheck {
                 let over = superseded.as_ref().map_or(String::new(), |p| {
                     format!(", which now takes precedence over {}", p.display())
                 });
-                format!("{name} blessed: rewrote {golden}{over} (FAIL: {})", f.join("; "))
+                if f.is_empty() {
+                    format!("{name} blessed: rewrote {golden}{over} (pass)")
+                } else {
+                    format!("{name} blessed: rewrote {golden}{over} (FAIL: {})", f.join("; "))
+                }
             }
             LayerOutcome::Missing => format!(
                 "{name} FAIL: golden {golden} is missing (run with --bless to write it)"
@@ -420,17 +519,19 @@ impl LayerCheck {
 /// Compares the layer `actual` with the golden at `golden`: an EXR of the layer's channels,
 /// or a layer PNG (read at [`DEFAULT_DEPTH_SCALE`]). Against a PNG the actual layer is
 /// compared as that PNG would hold it, as colour is rendered in its golden's format, so a
-/// render that has not changed matches it exactly. With `bless`, a missing or failing golden
-/// is written as EXR (lossless: `golden` with the extension `.exr`) instead; otherwise a failure writes `STEM-actual.exr`,
+/// render that has not changed matches it exactly. Blessing (`bless`, as in [`check_golden`])
+/// writes the goldens its mode covers as EXR (lossless: `golden` with the extension `.exr`)
+/// instead; a failure it does not cover writes `STEM-actual.exr`,
 /// `STEM-expected.exr` and, for depth and distance, `STEM-diff.png` into `artifacts`
 /// (`STEM` is the golden's file stem, `NAME.LAYER`).
 pub fn check_layer_golden(
     actual: &LayerImage,
     golden: &Path,
     t: &LayerThresholds,
-    bless: bool,
+    bless: impl Into<BlessMode>,
     artifacts: &Path,
 ) -> Result<LayerCheck> {
+    let bless: BlessMode = bless.into();
     let format = Format::of(golden)?;
     let layer = actual.layer;
     let done = |golden: &Path, outcome| {
@@ -442,7 +543,7 @@ pub fn check_layer_golden(
     };
     let exr = golden.with_extension("exr");
     if !golden.exists() {
-        if bless {
+        if bless.writes_missing() {
             write_atomic(&exr, &encode_layer_exr(actual)?)?;
             return done(
                 &exr,
@@ -472,12 +573,12 @@ pub fn check_layer_golden(
         }
     };
     let (comparison, failures) = evaluate_layer(compared, &expected, t)?;
-    if failures.is_empty() {
+    if failures.is_empty() && !bless.rewrites_passing() {
         let c = comparison
             .expect("invariant: only a size difference leaves no comparison, and it fails");
         return done(golden, LayerOutcome::Pass(c));
     }
-    if bless {
+    if bless.rewrites_failing() {
         write_atomic(&exr, &encode_layer_exr(actual)?)?;
         let superseded = (exr != golden).then(|| golden.to_path_buf());
         return done(
@@ -858,5 +959,122 @@ mod tests {
             data: LayerData::U32(vec![1]),
         };
         assert!(relative_error_heatmap(&ids, &ids).unwrap().is_none());
+    }
+
+    /// Every mode against an absent, a passing and a failing golden, for colour and for a
+    /// layer: which are written, and what each outcome says.
+    #[test]
+    fn each_bless_mode_writes_exactly_the_goldens_it_covers() {
+        use BlessMode::*;
+        let dir = std::env::temp_dir().join(format!("sheen-bless-modes-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let art = dir.join("art");
+        // As PNG holds them, so that what is written reads back the same.
+        let grey = |v: f32, name: &str| {
+            let p = dir.join(name);
+            img(4, 4, move |_, _| [v, v, v, 1.0]).save(&p).unwrap();
+            Image::load(&p).unwrap()
+        };
+        let (actual, other) = (grey(0.5, "actual.png"), grey(0.9, "other.png"));
+        let t = Thresholds {
+            max_abs: Some(0.01),
+            ..Default::default()
+        };
+        let lt = LayerThresholds {
+            max_rel: Some(1e-4),
+            ..Default::default()
+        };
+        let (la, lo) = (depth(2, 1, vec![2.0, 3.0]), depth(2, 1, vec![4.0, 5.0]));
+        // (mode, absent written, failing rewritten, passing rewritten)
+        let table = [
+            (Off, false, false, false),
+            (Missing, true, false, false),
+            (Changed, false, true, false),
+            (MissingAndChanged, true, true, false),
+            (All, true, true, true),
+        ];
+        for (mode, absent, failing, passing) in table {
+            for (state, golden_image, golden_layer, written) in [
+                ("absent", None, None, absent),
+                ("failing", Some(&other), Some(&lo), failing),
+                ("passing", Some(&actual), Some(&la), passing),
+            ] {
+                let what = format!("{mode:?} on a {state} golden");
+                let g = dir.join(format!("{mode:?}-{state}.png"));
+                let lg = dir.join(format!("{mode:?}-{state}.depth.exr"));
+                let _ = (std::fs::remove_file(&g), std::fs::remove_file(&lg));
+                if let (Some(i), Some(l)) = (golden_image, golden_layer) {
+                    i.save(&g).unwrap();
+                    write_atomic(&lg, &encode_layer_exr(l).unwrap()).unwrap();
+                }
+                let o = check_golden(&actual, &g, &t, mode, &art).unwrap();
+                assert_eq!(matches!(o, Outcome::Blessed(_)), written, "{what}: {o:?}");
+                let l = check_layer_golden(&la, &lg, &lt, mode, &art).unwrap();
+                assert_eq!(l.blessed(), written, "{what}: {l:?}");
+                // Whatever was written now holds the actual render; what was not is as it was.
+                let now = g.exists().then(|| Image::load(&g).unwrap());
+                let expected = if written { Some(&actual) } else { golden_image };
+                assert_eq!(
+                    now.as_ref().map(|i| &i.pixels),
+                    expected.map(|i| &i.pixels),
+                    "{what}"
+                );
+                let layer_now = lg
+                    .exists()
+                    .then(|| load_layer(&lg, Layer::Depth, 1.0).unwrap());
+                let expected = if written { Some(&la) } else { golden_layer };
+                assert_eq!(layer_now.as_ref(), expected, "{what}");
+                let expected_outcome = match (state, written) {
+                    ("absent", true) => "Blessed(None)",
+                    ("absent", false) => "Missing",
+                    (_, true) => "Blessed(Some",
+                    ("failing", false) => "Fail",
+                    _ => "Pass",
+                };
+                assert!(
+                    format!("{o:?}").starts_with(expected_outcome),
+                    "{what}: {o:?}"
+                );
+                assert_eq!(l.passed(), state == "passing" || written, "{what}: {l:?}");
+            }
+        }
+        // A passing layer rewritten under `All` says so without a failure.
+        let lg = dir.join("all-pass.depth.exr");
+        write_atomic(&lg, &encode_layer_exr(&la).unwrap()).unwrap();
+        let l = check_layer_golden(&la, &lg, &lt, All, &art).unwrap();
+        assert!(l.line().ends_with("(pass)"), "{}", l.line());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn bless_words_parse_and_combine() {
+        use BlessMode::*;
+        for (w, m) in [
+            ("missing", Some(Missing)),
+            ("Changed", Some(Changed)),
+            ("all", Some(All)),
+            ("1", Some(MissingAndChanged)),
+            ("true", Some(MissingAndChanged)),
+            ("0", Some(Off)),
+            ("", Some(Off)),
+            ("everything", None),
+        ] {
+            assert_eq!(BlessMode::parse(w), m, "{w:?}");
+        }
+        assert_eq!(BlessMode::from(true), MissingAndChanged);
+        assert_eq!(Off.or(Changed), Changed);
+        assert_eq!(Missing.or(Changed), MissingAndChanged);
+        assert_eq!(Changed.or(All), All);
+        assert_eq!((Off.hash_byte(), MissingAndChanged.hash_byte()), (0, 1));
+    }
+
+    #[test]
+    fn flip_percentiles_parse_or_name_the_value() {
+        assert_eq!(parse_flip_percentile("99:0.1").unwrap(), [99.0, 0.1]);
+        for bad in ["99", "101:0.1", "x:1"] {
+            let e = parse_flip_percentile(bad).unwrap_err().to_string();
+            assert!(e.contains("expected P:T"), "{e}");
+        }
     }
 }

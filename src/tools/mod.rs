@@ -8,10 +8,12 @@
 //! | `bench` | `sheen bench`: where a frame's time goes, the scaling table, threads |
 //! | `study` | `sheen study`: error against time over a sweep, the Pareto front, the diagram |
 //! | `golden`, `suite`, `testing` | thresholds and verdicts, `sheen test` and JUnit, `assert_matches` |
+//! | `html_report` | `sheen test --html`: the self-contained report page, the GitHub step summary |
 //! | `compare`, `flip`, `heatmap` | error metrics, FLIP, the `--diff` heatmap |
 //! | `target` | `render --target`: calibrate, fit error and time models, render at least cost |
 //! | `writer` | encoding and writing on an idle-priority thread |
 //! | `shard` | `--shard I/N`: units split over cluster tasks, manifests, resumption, merges |
+//! | `single` | one scene to one image: render or `--target`, reference, outputs, report |
 
 #![forbid(unsafe_code)]
 
@@ -21,7 +23,9 @@ pub mod compare;
 pub mod flip;
 pub mod golden;
 pub mod heatmap;
+pub mod html_report;
 pub mod shard;
+pub mod single;
 pub mod study;
 pub mod suite;
 pub mod target;

@@ -12,11 +12,14 @@
 
 #![forbid(unsafe_code)]
 
-use crate::golden::{check_golden, check_layer_golden, LayerCheck, Outcome, Thresholds};
-use crate::image::Format;
+use crate::golden::{
+    check_golden, check_layer_golden, BlessMode, LayerCheck, LayerOutcome, Outcome, Thresholds,
+};
+use crate::image::{write_atomic, Format};
 use crate::layers::compare::LayerThresholds;
+use crate::layers::files::encode_layer_exr;
 use crate::layers::{Layer, LayerSpec};
-use crate::{Error, Renderer, Result, Scene};
+use crate::{Error, Rendered, Renderer, Result, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -81,6 +84,11 @@ pub struct Case {
     pub error: Option<String>,
     /// Render and compare time.
     pub ms: f64,
+    /// The renders kept for the HTML report ([`run_keeping`]): colour's `NAME-actual.png`
+    /// and each layer's `NAME.LAYER-actual.exr` in the artifacts folder, passing cases too;
+    /// empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub renders: Vec<PathBuf>,
 }
 
 impl Case {
@@ -144,6 +152,63 @@ impl Case {
     }
 }
 
+impl Case {
+    /// The goldens this case (re)wrote: colour's first, then each layer's in order.
+    pub fn written(&self) -> Vec<&Path> {
+        let colour = matches!(self.outcome, Some(Outcome::Blessed(_))).then_some(&self.golden);
+        let layers = self
+            .layers
+            .iter()
+            .filter(|l| matches!(l.outcome, LayerOutcome::Blessed { .. }))
+            .map(|l| &l.golden);
+        colour
+            .into_iter()
+            .chain(layers)
+            .map(PathBuf::as_path)
+            .collect()
+    }
+}
+
+/// The closing verdict of a suite: `None` when every case passed, else the message naming
+/// the failed cases (`2 of 4 scenes failed: a, b`).
+pub fn failures(cases: &[Case]) -> Option<String> {
+    let failed: Vec<&str> = cases
+        .iter()
+        .filter(|c| !c.passed())
+        .map(|c| c.name.as_str())
+        .collect();
+    (!failed.is_empty()).then(|| {
+        format!(
+            "{} of {} scenes failed: {}",
+            failed.len(),
+            cases.len(),
+            failed.join(", ")
+        )
+    })
+}
+
+/// The suite's name in its JUnit report: the folder's name, or `sheen`.
+pub fn suite_name(dir: &Path) -> String {
+    dir.file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "sheen".into())
+}
+
+/// The closing line of a blessing run naming every golden written, in suite order; `None`
+/// when none was.
+pub fn written_line(cases: &[Case]) -> Option<String> {
+    let written: Vec<String> = cases
+        .iter()
+        .flat_map(Case::written)
+        .map(|p| p.display().to_string())
+        .collect();
+    match written.len() {
+        0 => None,
+        1 => Some(format!("sheen: wrote 1 golden: {}", written[0])),
+        n => Some(format!("sheen: wrote {n} goldens: {}", written.join(", "))),
+    }
+}
+
 /// The golden image of the scene at `scene`.
 pub fn golden_path(scene: &Path) -> PathBuf {
     let exr = scene.with_extension("exr");
@@ -192,17 +257,32 @@ pub fn case_name(scene: &Path) -> String {
         .unwrap_or_default()
 }
 
-/// Runs every `*.toml` in `dir` (sorted by name). Artifacts of failures go to `artifacts`.
+/// Runs every `*.toml` in `dir` (sorted by name). Artifacts of failures go to `artifacts`;
+/// `bless` (a [`BlessMode`], or `true` for the bare `--bless`) says which goldens are written.
 pub fn run(
     dir: &Path,
     renderer: &Renderer,
-    bless: bool,
+    bless: impl Into<BlessMode>,
     artifacts: &Path,
+    progress: impl FnMut(&Case),
+) -> Result<Vec<Case>> {
+    run_keeping(dir, renderer, bless, artifacts, false, progress)
+}
+
+/// [`run`], and with `keep` every case's render is also written into `artifacts` (see
+/// [`Case::renders`]), so that the HTML report can show passing cases too.
+pub fn run_keeping(
+    dir: &Path,
+    renderer: &Renderer,
+    bless: impl Into<BlessMode>,
+    artifacts: &Path,
+    keep: bool,
     mut progress: impl FnMut(&Case),
 ) -> Result<Vec<Case>> {
+    let bless = bless.into();
     let mut cases = Vec::new();
     for scene in scenes(dir)? {
-        let case = run_case(&scene, renderer, bless, artifacts);
+        let case = run_case_keeping(&scene, renderer, bless, artifacts, keep);
         progress(&case);
         cases.push(case);
     }
@@ -211,14 +291,36 @@ pub fn run(
 
 /// Renders the scene at `scene` and compares it with its golden: one case, whose failure to
 /// load or render is its `error`.
-pub fn run_case(scene: &Path, renderer: &Renderer, bless: bool, artifacts: &Path) -> Case {
+pub fn run_case(
+    scene: &Path,
+    renderer: &Renderer,
+    bless: impl Into<BlessMode>,
+    artifacts: &Path,
+) -> Case {
+    run_case_keeping(scene, renderer, bless, artifacts, false)
+}
+
+/// [`run_case`], and with `keep` its render is also written into `artifacts` (see
+/// [`Case::renders`]).
+pub fn run_case_keeping(
+    scene: &Path,
+    renderer: &Renderer,
+    bless: impl Into<BlessMode>,
+    artifacts: &Path,
+    keep: bool,
+) -> Case {
+    let bless = bless.into();
     let t = Instant::now();
     let golden = golden_path(scene);
+    let mut renders = Vec::new();
     let result = (|| -> Result<(Outcome, Vec<LayerCheck>)> {
         let s = Scene::load(scene)?;
         let thresholds = s.test.clone().unwrap_or_else(default_thresholds);
         let rendered = renderer.render(&s, Format::of(&golden)?)?;
         let outcome = check_golden(&rendered.image, &golden, &thresholds, bless, artifacts)?;
+        if keep {
+            renders = keep_renders(&case_name(scene), &rendered, artifacts)?;
+        }
         let mut layers = Vec::new();
         for (layer, limits) in layer_thresholds(&s) {
             let actual = rendered.layers.get(layer).ok_or_else(|| {
@@ -247,7 +349,28 @@ pub fn run_case(scene: &Path, renderer: &Renderer, bless: bool, artifacts: &Path
         layers,
         error,
         ms: t.elapsed().as_secs_f64() * 1e3,
+        renders,
     }
+}
+
+/// Writes `NAME-actual.png` and each layer's `NAME.LAYER-actual.exr` of `rendered` into
+/// `dir`, and returns their paths.
+fn keep_renders(name: &str, rendered: &Rendered, dir: &Path) -> Result<Vec<PathBuf>> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let colour = dir.join(format!("{name}-actual.png"));
+    rendered.image.save(&colour)?;
+    let mut files = vec![colour];
+    for layer in rendered
+        .layers
+        .images
+        .iter()
+        .filter(|l| l.layer != Layer::Color)
+    {
+        let path = dir.join(format!("{name}.{}-actual.exr", layer.layer.name()));
+        write_atomic(&path, &encode_layer_exr(layer)?)?;
+        files.push(path);
+    }
+    Ok(files)
 }
 
 fn xml_escape(s: &str) -> String {
@@ -385,6 +508,7 @@ mod tests {
             layers,
             error: None,
             ms: 1.0,
+            renders: Vec::new(),
         }
     }
 
@@ -441,5 +565,25 @@ mod tests {
             },
         }]);
         assert!(blessed.passed() && blessed.status() == "blessed");
+    }
+
+    #[test]
+    fn failures_name_the_failed_cases_and_written_lists_the_goldens() {
+        let mut pass = case(Vec::new());
+        pass.outcome = Some(Outcome::Blessed(None));
+        assert_eq!(failures(std::slice::from_ref(&pass)), None);
+        assert_eq!(
+            written_line(std::slice::from_ref(&pass)).unwrap(),
+            format!("sheen: wrote 1 golden: {}", pass.golden.display())
+        );
+        let mut fail = pass.clone();
+        fail.name = "b".into();
+        fail.outcome = Some(Outcome::Missing);
+        assert_eq!(
+            failures(&[pass.clone(), fail.clone()]).unwrap(),
+            "1 of 2 scenes failed: b"
+        );
+        assert_eq!(written_line(&[fail]), None);
+        assert_eq!(suite_name(Path::new("examples/suite")), "suite");
     }
 }

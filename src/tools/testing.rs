@@ -16,7 +16,7 @@
 #![forbid(unsafe_code)]
 
 pub use crate::golden::Thresholds;
-use crate::golden::{bless_from_env, check_golden, Outcome};
+use crate::golden::{check_golden, BlessMode, Outcome};
 use crate::image::Image;
 use std::path::{Path, PathBuf};
 
@@ -32,18 +32,13 @@ pub fn artifacts_dir() -> PathBuf {
 #[track_caller]
 pub fn assert_matches(image: &Image, golden: impl AsRef<Path>, thresholds: &Thresholds) {
     let golden = golden.as_ref();
+    let bless = BlessMode::from_env();
     if let Some(dir) = golden.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if bless_from_env() {
+        if bless.is_on() {
             let _ = std::fs::create_dir_all(dir);
         }
     }
-    match check_golden(
-        image,
-        golden,
-        thresholds,
-        bless_from_env(),
-        &artifacts_dir(),
-    ) {
+    match check_golden(image, golden, thresholds, bless, &artifacts_dir()) {
         Ok(Outcome::Pass(_)) | Ok(Outcome::Blessed(_)) => {}
         Ok(Outcome::Missing) => panic!(
             "{}: golden image is missing; run with SHEEN_BLESS=1 to write it",

@@ -10,6 +10,7 @@ use super::assign::{assign, estimated_cost};
 use super::manifest::{collect, hash_parts, hex, Kind, Ledger, Plan};
 use super::render::options_key;
 use super::{Shard, ShardRun};
+use crate::golden::BlessMode;
 use crate::suite::{case_name, golden_path, layer_golden_path, run_case, scenes, Case};
 use crate::{Error, RenderOptions, Renderer, Result, Scene};
 use std::path::{Path, PathBuf};
@@ -17,7 +18,7 @@ use std::time::{Duration, Instant};
 
 /// The hash of a case: its scene (as loaded, or its bytes where it does not load), its
 /// golden's bytes, the options and whether blessing is on.
-fn case_hash(scene: &Path, options: &RenderOptions, bless: bool) -> String {
+fn case_hash(scene: &Path, options: &RenderOptions, bless: BlessMode) -> String {
     let loaded = Scene::load(scene);
     let scene_part = match &loaded {
         Ok(s) => hex(s.content_hash()),
@@ -36,7 +37,7 @@ fn case_hash(scene: &Path, options: &RenderOptions, bless: bool) -> String {
         .filter(|&l| l != crate::layers::Layer::Color)
         .map(|l| std::fs::read(layer_golden_path(scene, l)).unwrap_or_default())
         .collect();
-    let (key, bless) = (options_key(options), [u8::from(bless)]);
+    let (key, bless) = (options_key(options), [bless.hash_byte()]);
     let mut parts: Vec<&[u8]> = vec![
         env!("CARGO_PKG_VERSION").as_bytes(),
         scene_part.as_bytes(),
@@ -48,17 +49,19 @@ fn case_hash(scene: &Path, options: &RenderOptions, bless: bool) -> String {
     hash_parts(&parts)
 }
 
-/// Runs this shard's cases of the suite in `dir`; the manifest goes into `artifacts`.
+/// Runs this shard's cases of the suite in `dir`; the manifest goes into `artifacts`;
+/// `bless` as in [`crate::suite::run`] (the mode is part of each case's hash).
 /// Returns the shard's cases in suite order (those an earlier run recorded, as recorded).
 pub fn run(
     dir: &Path,
     options: &RenderOptions,
-    bless: bool,
+    bless: impl Into<BlessMode>,
     artifacts: &Path,
     shard: Shard,
     force: bool,
     mut progress: impl FnMut(&Case),
 ) -> Result<(Vec<Case>, ShardRun)> {
+    let bless = bless.into();
     let files = scenes(dir)?;
     let hashes: Vec<String> = files.iter().map(|f| case_hash(f, options, bless)).collect();
     let costs: Vec<u128> = files

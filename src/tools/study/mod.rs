@@ -82,6 +82,26 @@ pub enum Diagrams {
     EveryMetric,
 }
 
+impl Diagrams {
+    /// `--metric`: `all` (every metric's diagram too, the study's own metric kept) or one
+    /// metric's name (that metric); nothing keeps the study's metric and draws one diagram.
+    pub fn from_metric(metric: Option<&str>) -> Result<(Option<Metric>, Diagrams)> {
+        match metric {
+            None => Ok((None, Diagrams::One)),
+            Some("all") => Ok((None, Diagrams::EveryMetric)),
+            Some(name) => Ok((
+                Some(Metric::parse(name).ok_or_else(|| {
+                    crate::Error::Usage(format!(
+                        "--metric {name:?}: expected all or one of {}",
+                        Metric::ALL.map(|m| m.name()).join(", ")
+                    ))
+                })?),
+                Diagrams::One,
+            )),
+        }
+    }
+}
+
 /// Runs the study of `scene` (its `[study]` table, or `study` where given) on `renderer`,
 /// writing into `out` (created if missing).
 pub fn run(
@@ -332,5 +352,24 @@ mod tests {
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(vec![4.0, 1.0, 2.0, 3.0]), 2.5);
         assert_eq!(median(vec![]), 0.0);
+    }
+
+    #[test]
+    fn the_metric_word_chooses_the_metric_and_the_diagrams() {
+        use super::{Diagrams, Metric};
+        assert_eq!(Diagrams::from_metric(None).unwrap(), (None, Diagrams::One));
+        assert_eq!(
+            Diagrams::from_metric(Some("all")).unwrap(),
+            (None, Diagrams::EveryMetric)
+        );
+        let (m, d) = Diagrams::from_metric(Some("rmse")).unwrap();
+        assert_eq!((m.map(Metric::name), d), (Some("rmse"), Diagrams::One));
+        let e = Diagrams::from_metric(Some("psnrr"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--metric \"psnrr\": expected all or one of rmse"),
+            "{e}"
+        );
     }
 }
