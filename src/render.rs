@@ -358,7 +358,9 @@ impl Renderer {
     }
 
     /// The dispatch over the backends: renders `scene` (once at its own camera, or once per
-    /// camera of `frames`) and hands each image to `sink`.
+    /// camera of `frames`) and hands each image to `sink`. Each backend's own steps are in
+    /// its `run_*`; this owns only what they share: the size overrides, the layers asked
+    /// for, the set-up time.
     fn run(
         &self,
         scene: &Scene,
@@ -366,135 +368,175 @@ impl Renderer {
         frames: Option<(&[Camera], &PixelPool)>,
         sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
     ) -> Result<Run> {
-        let mut scene = self.sized(scene);
-        let spec = self.layer_spec(&scene);
-        let layer_names: Vec<&'static str> = spec.layers.iter().map(|l| l.name()).collect();
-        let wants_ids = spec.layers.iter().any(|l| l.is_id());
-        let mut timings = Timings {
-            setup: self.setup_ms,
-            ..Timings::default()
+        let scene = self.sized(scene);
+        let job = Job {
+            spec: self.layer_spec(&scene),
+            scene,
+            format,
+            frames,
+            start: Instant::now(),
+            timings: Timings {
+                setup: self.setup_ms,
+                ..Timings::default()
+            },
         };
-        let t = Instant::now();
         match &self.engine {
-            Engine::Analytic => {
-                let ss = self.options.supersample.max(1);
-                match frames {
-                    None => {
-                        let (img, layers) = analytic::render_layers(&scene, ss, &spec)?;
-                        sink(0, img, layers)?
-                    }
-                    Some((cameras, _)) => {
-                        for (i, camera) in cameras.iter().enumerate() {
-                            scene.camera = camera.clone();
-                            let (img, layers) = analytic::render_layers(&scene, ss, &spec)?;
-                            sink(i, img, layers)?;
-                        }
-                    }
-                }
-                timings.draw = ms(t);
-                Ok(Run {
-                    timings,
-                    warnings: Vec::new(),
-                    notes: Vec::new(),
-                    pipelines: Vec::new(),
-                    explain: None,
-                    triangles: 0,
-                    width: scene.output.width,
-                    height: scene.output.height,
-                    ids: wants_ids.then(|| IdTable::of_builtins(&scene)),
-                    layers: layer_names,
-                })
+            Engine::Analytic => self.run_analytic(job, sink),
+            Engine::Cpu => self.run_cpu(job, sink),
+            Engine::Gpu(g) => self.run_gpu(g, job, sink),
+        }
+    }
+
+    /// The ray caster reads the scene itself, camera by camera.
+    fn run_analytic(
+        &self,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let ss = self.options.supersample.max(1);
+        let cameras = job.cameras();
+        for (i, camera) in cameras.iter().enumerate() {
+            if let Some(camera) = camera {
+                job.scene.camera = camera.clone();
             }
-            Engine::Cpu => {
-                let mut p = self.resolve(&scene)?;
-                timings.load = p.load_ms;
-                check_cpu_memory(&p)?;
-                let t = Instant::now();
-                match frames {
-                    None => {
-                        let (img, layers) = cpu::render_layers(&p, &spec);
-                        sink(0, img, layers)?
-                    }
-                    Some((cameras, _)) => {
-                        for (i, camera) in cameras.iter().enumerate() {
-                            p.set_camera(camera);
-                            let (img, layers) = cpu::render_layers(&p, &spec);
-                            sink(i, img, layers)?;
-                        }
-                    }
-                }
-                timings.draw = ms(t);
-                Ok(Run {
-                    timings,
-                    warnings: std::mem::take(&mut p.warnings),
-                    notes: std::mem::take(&mut p.notes),
-                    pipelines: Vec::new(),
-                    explain: None,
-                    triangles: p.triangle_count(),
-                    width: p.width,
-                    height: p.height,
-                    ids: wants_ids.then(|| IdTable::of(&scene, &p)),
-                    layers: layer_names,
-                })
+            let (img, layers) = analytic::render_layers(&job.scene, ss, &job.spec)?;
+            sink(i, img, layers)?;
+        }
+        job.timings.draw = ms(job.start);
+        let scene = &job.scene;
+        Ok(Run {
+            timings: job.timings,
+            warnings: Vec::new(),
+            notes: Vec::new(),
+            pipelines: Vec::new(),
+            explain: None,
+            triangles: 0,
+            width: scene.output.width,
+            height: scene.output.height,
+            ids: job.wants_ids().then(|| IdTable::of_builtins(scene)),
+            layers: job.layer_names(),
+        })
+    }
+
+    /// The f64 reference draws the resolved scene, camera by camera.
+    fn run_cpu(
+        &self,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let mut p = self.resolve(&job.scene)?;
+        job.timings.load = p.load_ms;
+        check_cpu_memory(&p)?;
+        let t = Instant::now();
+        for (i, camera) in job.cameras().iter().enumerate() {
+            if let Some(camera) = camera {
+                p.set_camera(camera);
             }
-            Engine::Gpu(g) => {
-                let mut p = self.resolve(&scene)?;
-                timings.load = p.load_ms;
-                let specialize = !self.options.no_specialize;
-                let slots = if frames.is_some() { 2 } else { 1 };
-                let mut gpu_scene = g.prepare_with(
-                    &p,
-                    &gpu::PrepareOptions {
-                        format,
-                        specialize,
-                        slots,
-                        cull: !self.options.no_cull,
-                        layers: spec.clone(),
+            let (img, layers) = cpu::render_layers(&p, &job.spec);
+            sink(i, img, layers)?;
+        }
+        job.timings.draw = ms(t);
+        Ok(job.finish(&mut p))
+    }
+
+    /// The GPU prepares the scene once (pipelines, geometry, frame slots) and renders one
+    /// frame, or every camera with two frames in flight.
+    fn run_gpu(
+        &self,
+        g: &gpu::GpuRenderer,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let mut p = self.resolve(&job.scene)?;
+        job.timings.load = p.load_ms;
+        let mut gpu_scene = g.prepare_with(
+            &p,
+            &gpu::PrepareOptions {
+                format: job.format,
+                specialize: !self.options.no_specialize,
+                slots: if job.frames.is_some() { 2 } else { 1 },
+                cull: !self.options.no_cull,
+                layers: job.spec.clone(),
+            },
+        )?;
+        // The GPU scene holds all it needs: the meshes would lie beneath every frame's
+        // storage.
+        p.release_meshes();
+        job.timings.pipelines = gpu_scene.timings.pipelines;
+        job.timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
+        match job.frames {
+            None => {
+                let frame = gpu_scene.render(&p)?;
+                job.timings.gpu = frame.timings.gpu;
+                job.timings.draw = frame.timings.frame - frame.timings.readback;
+                job.timings.readback = frame.timings.readback;
+                sink(0, frame.image, frame.layers)?;
+            }
+            Some((cameras, pool)) => {
+                gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
+                // A sequence reports no GPU time, and timestamps cost time on CPU devices.
+                gpu_scene.set_timing(false);
+                gpu_scene.render_frames(
+                    cameras.len(),
+                    &mut p,
+                    |i, p| {
+                        p.set_camera(&cameras[i]);
+                        Ok(())
                     },
+                    |i, f| sink(i, f.image, f.layers),
                 )?;
-                // The GPU scene holds all it needs: the meshes would lie beneath every
-                // frame's storage.
-                p.release_meshes();
-                timings.pipelines = gpu_scene.timings.pipelines;
-                timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
-                match frames {
-                    None => {
-                        let frame = gpu_scene.render(&p)?;
-                        timings.gpu = frame.timings.gpu;
-                        timings.draw = frame.timings.frame - frame.timings.readback;
-                        timings.readback = frame.timings.readback;
-                        sink(0, frame.image, frame.layers)?;
-                    }
-                    Some((cameras, pool)) => {
-                        gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
-                        // A sequence reports no GPU time, and timestamps cost time on CPU
-                        // devices.
-                        gpu_scene.set_timing(false);
-                        gpu_scene.render_frames(
-                            cameras.len(),
-                            &mut p,
-                            |i, p| {
-                                p.set_camera(&cameras[i]);
-                                Ok(())
-                            },
-                            |i, f| sink(i, f.image, f.layers),
-                        )?;
-                        timings.draw = ms(t);
-                    }
-                }
-                Ok(Run {
-                    timings,
-                    warnings: std::mem::take(&mut p.warnings),
-                    notes: std::mem::take(&mut p.notes),
-                    pipelines: gpu_scene.plan.pipelines.clone(),
-                    explain: Some(Explain::from(&gpu_scene.plan)),
-                    triangles: p.triangle_count(),
-                    width: p.width,
-                    height: p.height,
-                    ids: wants_ids.then(|| IdTable::of(&scene, &p)),
-                    layers: layer_names,
-                })
+                job.timings.draw = ms(job.start);
             }
+        }
+        let mut run = job.finish(&mut p);
+        run.pipelines = gpu_scene.plan.pipelines.clone();
+        run.explain = Some(Explain::from(&gpu_scene.plan));
+        Ok(run)
+    }
+}
+
+/// One run of the dispatch: the scene with its overrides applied, what it asks for, and
+/// the timings so far.
+struct Job<'a> {
+    scene: Scene,
+    spec: LayerSpec,
+    format: Format,
+    frames: Option<(&'a [Camera], &'a PixelPool)>,
+    /// When the run began (a sequence's `draw` is timed from here).
+    start: Instant,
+    timings: Timings,
+}
+
+impl Job<'_> {
+    /// The cameras to render: the scene's own (`None`), or each of the sequence's.
+    fn cameras(&self) -> Vec<Option<Camera>> {
+        match self.frames {
+            None => vec![None],
+            Some((cameras, _)) => cameras.iter().cloned().map(Some).collect(),
+        }
+    }
+
+    fn wants_ids(&self) -> bool {
+        self.spec.layers.iter().any(|l| l.is_id())
+    }
+
+    fn layer_names(&self) -> Vec<&'static str> {
+        self.spec.layers.iter().map(|l| l.name()).collect()
+    }
+
+    /// The run of a resolved scene, its messages taken from `p`.
+    fn finish(self, p: &mut Prepared) -> Run {
+        Run {
+            ids: self.wants_ids().then(|| IdTable::of(&self.scene, p)),
+            layers: self.layer_names(),
+            timings: self.timings,
+            warnings: std::mem::take(&mut p.warnings),
+            notes: std::mem::take(&mut p.notes),
+            pipelines: Vec::new(),
+            explain: None,
+            triangles: p.triangle_count(),
+            width: p.width,
+            height: p.height,
         }
     }
 }
