@@ -3,9 +3,9 @@
 
 use super::Failed;
 use anyhow::{anyhow, Result};
-use sheen::image::{check_writable, write_atomic, Image};
+use sheen::image::{check_writable, write_atomic};
 use sheen::layers::Layer;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
@@ -114,36 +114,23 @@ pub fn exec(args: CompareArgs) -> Result<()> {
         }
     }
     let (a, b) = (&args.a, &args.b);
-    let (ia, ib) = (Image::load(a)?, Image::load(b)?);
-    let limits = args.thresholds.thresholds()?;
-    let c = sheen::compare::compare(&ia, &ib)?;
-    println!("{}", c.line(&b.display().to_string()));
-    let verdict = if args.thresholds.any() {
-        Some(sheen::golden::evaluate(&ia, &ib, &limits)?)
-    } else {
-        None
-    };
-    if let Some(d) = &args.diff {
-        let heat = sheen::heatmap::heatmap_with_legend(&ia, &ib)?;
-        heat.save(d)?;
-    }
     if let Some(r) = &args.report {
-        let json = serde_json::to_string_pretty(&sheen::compare::comparison_json(
-            a,
-            b,
-            &c,
-            verdict.as_ref(),
-        ))?;
-        write_atomic(r, json.as_bytes())?;
+        check_writable(r)?;
     }
-    match verdict {
+    let limits = args.thresholds.thresholds()?;
+    let limits = args.thresholds.any().then_some(&limits);
+    let check = sheen::golden::check_files(a, b, limits, args.diff.as_deref(), &args.artifacts)?;
+    println!("{}", check.comparison.line(&b.display().to_string()));
+    if let Some(r) = &args.report {
+        write_atomic(r, serde_json::to_string_pretty(&check.json)?.as_bytes())?;
+    }
+    match &check.verdict {
         Some(v) if !v.pass => {
-            let name = a
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "image".into());
-            let files = sheen::golden::write_artifacts(&args.artifacts, &name, &ia, &ib)?;
-            let names: Vec<String> = files.iter().map(|f| f.display().to_string()).collect();
+            let names: Vec<String> = check
+                .artifacts
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect();
             Err(Failed(format!(
                 "{} vs {}: {} (artifacts: {})",
                 a.display(),
@@ -163,7 +150,7 @@ pub fn exec(args: CompareArgs) -> Result<()> {
 
 /// `compare A B --layer LAYER` for a layer other than colour.
 fn compare_layer(args: &CompareArgs, layer: Layer) -> Result<()> {
-    use sheen::layers::compare::{compare_layers, LayerThresholds};
+    use sheen::layers::compare::{check_layer_files, LayerThresholds};
     let (a, b, t) = (&args.a, &args.b, &args.thresholds);
     let colour_only = [
         ("--diff", args.diff.is_some()),
@@ -182,25 +169,18 @@ fn compare_layer(args: &CompareArgs, layer: Layer) -> Result<()> {
     if let Some(r) = &args.report {
         check_writable(r)?;
     }
-    let load = |p: &Path| sheen::layers::files::load_layer(p, layer, args.layer.depth_scale);
-    let (la, lb) = (load(a)?, load(b)?);
-    let c = compare_layers(&la, &lb)?;
-    println!("{}", c.line(&b.display().to_string()));
     let limits = LayerThresholds {
         max_abs: t.max_abs,
         max_rmse: t.max_rmse,
         max_rel: args.layer.max_rel,
         max_mismatch: args.layer.max_mismatch,
     };
-    let verdict = if limits.any() {
-        Some(c.check(&limits)?)
-    } else {
-        None
-    };
+    let check = check_layer_files(a, b, layer, args.layer.depth_scale, &limits)?;
+    println!("{}", check.comparison.line(&b.display().to_string()));
     if let Some(r) = &args.report {
-        let json = serde_json::json!({ "a": a, "b": b, "layer": c, "verdict": verdict });
-        write_atomic(r, serde_json::to_string_pretty(&json)?.as_bytes())?;
+        write_atomic(r, serde_json::to_string_pretty(&check.json)?.as_bytes())?;
     }
+    let verdict = check.verdict;
     match verdict {
         Some(v) if !v.pass => Err(Failed(format!(
             "{} vs {}: {}: {}",

@@ -265,6 +265,43 @@ impl LayerComparison {
     }
 }
 
+/// What `sheen compare A B --layer LAYER` finds: the comparison and the verdict where
+/// limits were given.
+#[derive(Clone, Debug)]
+pub struct LayerFileCheck {
+    /// The comparison, `b` the reference.
+    pub comparison: LayerComparison,
+    /// Under the limits, where any was set.
+    pub verdict: Option<LayerVerdict>,
+    /// The JSON `--report` writes.
+    pub json: serde_json::Value,
+}
+
+/// Compares `layer` of the files `a` and `b` (EXR channels or layer PNGs, `depth_scale` PNG
+/// counts per unit) under `limits`, as `sheen compare --layer` does.
+pub fn check_layer_files(
+    a: &std::path::Path,
+    b: &std::path::Path,
+    layer: Layer,
+    depth_scale: f64,
+    limits: &LayerThresholds,
+) -> Result<LayerFileCheck> {
+    let load = |p: &std::path::Path| super::files::load_layer(p, layer, depth_scale);
+    let (la, lb) = (load(a)?, load(b)?);
+    let comparison = compare_layers(&la, &lb)?;
+    let verdict = if limits.any() {
+        Some(comparison.check(limits)?)
+    } else {
+        None
+    };
+    let json = serde_json::json!({ "a": a, "b": b, "layer": comparison, "verdict": verdict });
+    Ok(LayerFileCheck {
+        comparison,
+        verdict,
+        json,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -312,6 +349,34 @@ mod tests {
             verdict.failures,
             ["max_abs 5.000e-1 exceeds 0.4 by 1.000e-1"]
         );
+    }
+
+    #[test]
+    fn layer_files_are_read_compared_and_judged() {
+        let dir = std::env::temp_dir().join(format!("sheen-layer-files-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (a, b) = (dir.join("a.exr"), dir.join("b.exr"));
+        let write = |p: &std::path::Path, v: Vec<f32>| {
+            let bytes = super::super::files::encode_layer_exr(&depth(v)).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        };
+        write(&a, vec![1.0, 2.0, 3.0, f32::INFINITY]);
+        write(&b, vec![1.0, 2.0, 3.3, f32::INFINITY]);
+        let none = LayerThresholds::default();
+        let c = check_layer_files(&a, &b, Layer::Depth, 1000.0, &none).unwrap();
+        assert!(c.verdict.is_none());
+        assert!((c.comparison.values.as_ref().unwrap().max_rel - 0.3 / 3.3).abs() < 1e-6);
+        let strict = LayerThresholds {
+            max_rel: Some(0.05),
+            ..LayerThresholds::default()
+        };
+        let c = check_layer_files(&a, &b, Layer::Depth, 1000.0, &strict).unwrap();
+        assert!(!c.verdict.as_ref().unwrap().pass);
+        assert_eq!(c.json["layer"]["layer"], "depth");
+        // A layer the files do not hold is an error, not a pass.
+        assert!(check_layer_files(&a, &b, Layer::Normal, 1000.0, &none).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -186,6 +186,60 @@ pub fn evaluate(actual: &Image, expected: &Image, t: &Thresholds) -> Result<Verd
     })
 }
 
+/// What `sheen compare A B` finds for colour: the metrics, the verdict where limits were
+/// given, and the artifacts written for a failing verdict.
+#[derive(Clone, Debug)]
+pub struct FileCheck {
+    /// The metrics, `b` the reference.
+    pub comparison: crate::compare::Comparison,
+    /// Under the limits, where there were any.
+    pub verdict: Option<Verdict>,
+    /// `NAME-actual.png`, `-expected.png` and `-diff.png` of a failure.
+    pub artifacts: Vec<PathBuf>,
+    /// The JSON `--report` writes.
+    pub json: serde_json::Value,
+}
+
+impl FileCheck {
+    /// Whether the verdict, if any, failed.
+    pub fn failed(&self) -> bool {
+        self.verdict.as_ref().is_some_and(|v| !v.pass)
+    }
+}
+
+/// Compares the images at `a` and `b` (`b` the reference) as `sheen compare` does: the
+/// metrics; the verdict under `limits` where given; a heatmap of the difference at `diff`
+/// where asked; and, for a failing verdict, the three artifacts in `artifacts`.
+pub fn check_files(
+    a: &Path,
+    b: &Path,
+    limits: Option<&Thresholds>,
+    diff: Option<&Path>,
+    artifacts: &Path,
+) -> Result<FileCheck> {
+    let (ia, ib) = (Image::load(a)?, Image::load(b)?);
+    let comparison = crate::compare::compare(&ia, &ib)?;
+    let verdict = limits.map(|t| evaluate(&ia, &ib, t)).transpose()?;
+    if let Some(d) = diff {
+        crate::heatmap::heatmap_with_legend(&ia, &ib)?.save(d)?;
+    }
+    let json = crate::compare::comparison_json(a, b, &comparison, verdict.as_ref());
+    let mut check = FileCheck {
+        comparison,
+        verdict,
+        artifacts: Vec::new(),
+        json,
+    };
+    if check.failed() {
+        let name = a
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "image".into());
+        check.artifacts = write_artifacts(artifacts, &name, &ia, &ib)?;
+    }
+    Ok(check)
+}
+
 /// Writes `NAME-actual.png`, `NAME-expected.png` and `NAME-diff.png` (a heatmap with a
 /// legend) into `dir`, and returns their paths.
 pub fn write_artifacts(
@@ -689,6 +743,49 @@ mod tests {
             }
         }
         Image::from_f32(w, h, px, Encoding::Linear)
+    }
+
+    #[test]
+    fn files_are_compared_judged_and_a_failure_leaves_its_artifacts() {
+        let dir = std::env::temp_dir().join(format!("sheen-check-files-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let (a, b) = (dir.join("a.png"), dir.join("b.png"));
+        img(4, 4, |x, _| [0.5 + 0.1 * f32::from(x == 0), 0.5, 0.5, 1.0])
+            .save(&a)
+            .unwrap();
+        img(4, 4, |_, _| [0.5, 0.5, 0.5, 1.0]).save(&b).unwrap();
+        let arts = dir.join("arts");
+        // No limits: metrics only, nothing written.
+        let c = check_files(&a, &b, None, None, &arts).unwrap();
+        assert!(c.verdict.is_none() && c.artifacts.is_empty() && !c.failed());
+        // Read back from 8-bit PNGs: the step between the two codes the values round to.
+        let step = f64::from(crate::image::quantize(0.6) - crate::image::quantize(0.5)) / 255.0;
+        assert!(
+            (c.comparison.all.max_abs - step).abs() < 1e-6,
+            "{:?}",
+            c.comparison.all
+        );
+        assert_eq!(c.json["verdict"], serde_json::Value::Null);
+        // A limit the 0.1 step breaks: a failed verdict, its three artifacts, and the diff.
+        let t = Thresholds {
+            max_abs: Some(0.05),
+            ..Thresholds::default()
+        };
+        let diff = dir.join("diff.png");
+        let c = check_files(&a, &b, Some(&t), Some(&diff), &arts).unwrap();
+        assert!(c.failed(), "{:?}", c.verdict);
+        assert_eq!(c.artifacts.len(), 3);
+        assert!(c.artifacts.iter().all(|p| p.exists()) && diff.exists());
+        // One that holds passes and writes no artifact.
+        let t = Thresholds {
+            max_abs: Some(0.2),
+            ..Thresholds::default()
+        };
+        std::fs::remove_dir_all(&arts).unwrap();
+        let c = check_files(&a, &b, Some(&t), None, &arts).unwrap();
+        assert!(!c.failed() && c.artifacts.is_empty() && !arts.exists());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
