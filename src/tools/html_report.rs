@@ -499,20 +499,18 @@ fn colour_section(
     let mut metrics = Vec::new();
     if let Some(v) = verdict {
         let m = &v.measured;
-        let lim = |x: Option<f64>| x.map_or("—".to_string(), |l| format!("≤ {l}"));
-        let ok = |v: f64, l: Option<f64>| l.map_or("—", |l| if v <= l { "ok" } else { "FAIL" });
         let t = t.cloned().unwrap_or_default();
-        metrics.push(row(
+        metrics.push(at_most(
             "max_abs",
             format!("{:.6}", m.max_abs),
-            lim(t.max_abs),
-            ok(m.max_abs, t.max_abs),
+            m.max_abs,
+            t.max_abs,
         ));
-        metrics.push(row(
+        metrics.push(at_most(
             "rmse",
             format!("{:.6}", m.rmse),
-            lim(t.max_rmse),
-            ok(m.rmse, t.max_rmse),
+            m.rmse,
+            t.max_rmse,
         ));
         let psnr = m.psnr_db.unwrap_or(f64::INFINITY);
         metrics.push(row(
@@ -523,19 +521,14 @@ fn colour_section(
                 .map_or("—", |l| if psnr >= l { "ok" } else { "FAIL" }),
         ));
         if let Some(f) = m.flip_mean {
-            metrics.push(row(
-                "flip_mean",
-                format!("{f:.6}"),
-                lim(t.flip_mean),
-                ok(f, t.flip_mean),
-            ));
+            metrics.push(at_most("flip_mean", format!("{f:.6}"), f, t.flip_mean));
         }
         if let (Some(f), Some([p, l])) = (m.flip_percentile, t.flip_percentile) {
-            metrics.push(row(
+            metrics.push(at_most(
                 &format!("flip p{p}"),
                 format!("{f:.6}"),
-                lim(Some(l)),
-                ok(f, Some(l)),
+                f,
+                Some(l),
             ));
         }
         let how = format!(
@@ -565,6 +558,13 @@ fn colour_section(
 
 fn row(name: &str, measured: String, limit: String, result: &str) -> [String; 4] {
     [name.to_string(), measured, limit, result.to_string()]
+}
+
+/// A measure that must stay at or under `limit` (when there is one): its row, judged.
+fn at_most(name: &str, measured: String, value: f64, limit: Option<f64>) -> [String; 4] {
+    let judged = limit.map_or("—", |l| if value <= l { "ok" } else { "FAIL" });
+    let limit = limit.map_or("—".to_string(), |l| format!("≤ {l}"));
+    row(name, measured, limit, judged)
 }
 
 fn layer_section(
@@ -659,27 +659,25 @@ fn layer_section(
 
 fn layer_metrics(c: &LayerComparison, t: Option<&LayerThresholds>) -> Vec<[String; 4]> {
     let t = t.cloned().unwrap_or_default();
-    let lim = |x: Option<f64>| x.map_or("—".to_string(), |l| format!("≤ {l}"));
-    let ok = |v: f64, l: Option<f64>| l.map_or("—", |l| if v <= l { "ok" } else { "FAIL" });
     let mut rows = Vec::new();
     if let Some(v) = &c.values {
-        rows.push(row(
+        rows.push(at_most(
             "max_abs",
             format!("{:.3e}", v.max_abs),
-            lim(t.max_abs),
-            ok(v.max_abs, t.max_abs),
+            v.max_abs,
+            t.max_abs,
         ));
-        rows.push(row(
+        rows.push(at_most(
             "rmse",
             format!("{:.3e}", v.rmse),
-            lim(t.max_rmse),
-            ok(v.rmse, t.max_rmse),
+            v.rmse,
+            t.max_rmse,
         ));
-        rows.push(row(
+        rows.push(at_most(
             "max_rel",
             format!("{:.3e}", v.max_rel),
-            lim(t.max_rel),
-            ok(v.max_rel, t.max_rel),
+            v.max_rel,
+            t.max_rel,
         ));
     }
     let what = if c.values.is_some() {
