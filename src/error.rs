@@ -81,6 +81,10 @@ pub enum Error {
     /// A request that makes no sense for the chosen backend or inputs.
     #[error("{0}")]
     Usage(String),
+    /// A value handed to the library in memory (an array, a matrix) that cannot be used;
+    /// the message names the argument and the first bad index.
+    #[error("{0}")]
+    Value(String),
 }
 
 /// A `VkResult` code, kept opaque so that no ash type appears in the library's API (and the

@@ -69,16 +69,7 @@ pub fn exec(args: BenchArgs, process_start: Instant) -> Result<()> {
     print!("{}", result.table());
     let mut json = serde_json::to_value(&result)?;
     if args.scaling {
-        let tris: Vec<f64> = [1e3, 1e4, 1e5, 1e6, 1e7]
-            .into_iter()
-            .filter(|t| *t <= args.max_triangles)
-            .collect();
-        let o = sheen::bench::BenchOptions {
-            frames: args.frames.clamp(1, 10),
-            warmup: 1,
-            ..options.clone()
-        };
-        let s = sheen::bench::scaling(&o, &tris, &[256, 512, 1024, 2048, 4096], |line| {
+        let s = sheen::bench::scaling_table(&options, args.max_triangles, |line| {
             eprintln!("sheen: {line}")
         })?;
         print!("{}", s.table());

@@ -3,7 +3,7 @@
 use super::{MemoryArg, ShadingArg, ShardArgs};
 use anyhow::{anyhow, Result};
 use clap::Subcommand;
-use sheen::study::Diagrams;
+use sheen::study::{Diagrams, StudyOverrides};
 use sheen::{Backend, RenderOptions, Renderer, Scene};
 use std::path::{Path, PathBuf};
 
@@ -79,19 +79,19 @@ pub fn exec(args: StudyArgs) -> Result<()> {
         .zip(args.out)
         .ok_or_else(|| anyhow!("sheen study: SCENE and --out DIR are both needed"))?;
     let scene_data = Scene::load(&scene)?;
-    let mut study = scene_data.study.clone().unwrap_or_default();
-    if let Some(v) = args.shading {
-        study.shading = v.into_iter().map(ShadingArg::shading).collect();
-    }
-    study.subdivisions = args.subdivisions.unwrap_or(study.subdivisions);
-    study.samples = args.samples.unwrap_or(study.samples);
-    study.msaa = args.msaa.unwrap_or(study.msaa);
-    study.frames = args.frames.unwrap_or(study.frames);
-    study.ss = args.ss.unwrap_or(study.ss);
     let (metric, diagrams) = Diagrams::from_metric(args.metric.as_deref())?;
-    if let Some(m) = metric {
-        study.metric = m;
-    }
+    let overrides = StudyOverrides {
+        shading: args
+            .shading
+            .map(|v| v.into_iter().map(ShadingArg::shading).collect()),
+        subdivisions: args.subdivisions,
+        samples: args.samples,
+        msaa: args.msaa,
+        frames: args.frames,
+        ss: args.ss,
+        metric,
+    };
+    let study = overrides.apply(&scene_data.study.clone().unwrap_or_default());
     let options = RenderOptions {
         backend: Backend::Gpu,
         validate: args.validate,

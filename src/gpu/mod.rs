@@ -48,6 +48,7 @@ mod frame;
 mod geometry;
 pub mod host;
 mod image;
+mod kept_pipelines;
 mod layer_targets;
 mod layout;
 mod pass;
@@ -61,6 +62,7 @@ pub(crate) use cache::cache_dir;
 pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
 pub use culling::ObjectCulling;
 pub use features::ResourceInfo;
+pub use kept_pipelines::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
 pub use pixel_pool::PixelPool;
 pub use renderer::{
     FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,

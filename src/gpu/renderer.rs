@@ -8,6 +8,7 @@ use super::culling::{Culling, ObjectCulling};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Draw, Geometry, Uploaded};
+use super::kept_pipelines::{KeptPipelines, KEPT_PIPELINES, KEPT_PIPELINE_USES};
 use super::layer_targets::LayerOutputs;
 use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, LayerPass, Pass, Readback};
@@ -101,6 +102,11 @@ pub struct PrepareOptions {
     /// The layers rendered besides colour; each adds its own attachment and readback, and
     /// none (the default) adds nothing.
     pub layers: LayerSpec,
+    /// Take pipelines this renderer built for earlier scenes, and keep those built now for
+    /// later ones (at most [`KEPT_PIPELINES`], least recently used let go first).
+    /// [`crate::Renderer`] does; `false` builds every pipeline afresh, as `sheen bench`
+    /// needs to time the builds.
+    pub reuse_pipelines: bool,
 }
 
 /// A Vulkan device ready to render scenes.
@@ -111,6 +117,8 @@ pub struct PrepareOptions {
 /// pipeline cache internally synchronized by the driver). Threads that render at once each
 /// make their own [`GpuScene`]s.
 pub struct GpuRenderer {
+    /// First, so that kept pipelines go before the layout they were built with.
+    kept: KeptPipelines,
     cache: PipelineCache,
     one_shots: OneShots,
     layout: Layout,
@@ -129,6 +137,7 @@ impl GpuRenderer {
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let device = Device::new(options)?;
         let renderer = GpuRenderer {
+            kept: KeptPipelines::new(KEPT_PIPELINES, KEPT_PIPELINE_USES),
             cache: PipelineCache::new(&device, options.pipeline_cache)?,
             one_shots: OneShots::new(&device),
             layout: Layout::new(&device)?,
@@ -142,6 +151,11 @@ impl GpuRenderer {
     /// The device in use.
     pub fn device_info(&self) -> &DeviceInfo {
         &self.device.info
+    }
+
+    /// How many pipelines are kept for later scenes now (at most [`KEPT_PIPELINES`]).
+    pub fn kept_pipelines(&self) -> usize {
+        self.kept.len()
     }
 
     /// Supported sample counts for colour and depth together.
@@ -214,6 +228,7 @@ impl GpuRenderer {
                 slots,
                 cull: true,
                 layers: LayerSpec::default(),
+                reuse_pipelines: false,
             },
         )
     }
@@ -232,7 +247,8 @@ impl GpuRenderer {
         p: &Prepared,
         features: &Features,
         target: &TargetDesc,
-    ) -> Result<(Vec<Pipeline>, f64, Uploaded, f64)> {
+        reuse: bool,
+    ) -> Result<(Vec<Arc<Pipeline>>, f64, Uploaded, f64)> {
         let device = &self.device;
         let t = Instant::now();
         let descs: Vec<PipelineDesc> = features
@@ -248,9 +264,16 @@ impl GpuRenderer {
                 layers: target.layers,
             })
             .collect();
-        let pipelines = self.build_pipelines(descs)?;
+        let (pipelines, built) = if reuse {
+            self.kept
+                .get_or_build(&descs, |missing| self.build_pipelines(missing))?
+        } else {
+            let n = descs.len();
+            let fresh = self.build_pipelines(descs)?;
+            (fresh.into_iter().map(Arc::new).collect(), n)
+        };
         let pipelines_ms = ms(t);
-        if !pipelines.is_empty() {
+        if built > 0 {
             // A cache that cannot be saved only costs the next run its warm start, so it is
             // reported only where the user chose the folder (SHEEN_CACHE_DIR).
             if let Err(e) = self.cache.save() {
@@ -275,6 +298,7 @@ impl GpuRenderer {
             slots,
             cull,
             ref layers,
+            reuse_pipelines,
         } = *o;
         let device = &self.device;
         let supported = self.supported_msaa();
@@ -337,7 +361,7 @@ impl GpuRenderer {
         let mapped = super::host::map_large_blocks();
         let (culling, built) = std::thread::scope(|sc| {
             let culling = sc.spawn(|| Culling::new(p, cull));
-            let built = self.build_and_upload(p, &features, &target);
+            let built = self.build_and_upload(p, &features, &target, reuse_pipelines);
             (culling.join(), built)
         });
         let culling = culling.unwrap_or_else(|panic| std::panic::resume_unwind(panic));
@@ -486,7 +510,7 @@ pub struct GpuScene<'r> {
     slots: Vec<FrameSlot>,
     /// Which objects' hidden back faces can be left out, and where their indices go.
     culling: Culling,
-    pipelines: Vec<Pipeline>,
+    pipelines: Vec<Arc<Pipeline>>,
     uploaded: Uploaded,
     features: Features,
     target: TargetDesc,

@@ -62,6 +62,7 @@ pub fn build() -> Scene {
         test: None,
         animation: None,
         study: None,
+        meshes: Default::default(),
         base_dir: PathBuf::new(),
         file: None,
     }

@@ -45,6 +45,22 @@ pub fn parse(text: &str, file: Option<&Path>) -> Result<Scene> {
     Ok(scene)
 }
 
+/// Deserializes and validates a scene from a TOML table held in memory.
+pub fn from_value(value: toml::Value, base_dir: &Path) -> Result<Scene> {
+    if !value.is_table() {
+        return Err(Error::scene(
+            None,
+            format!("a scene is a table of keys (got {})", value.type_str()),
+        ));
+    }
+    let mut scene: Scene = value
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::scene(None, one_line(e.message())))?;
+    scene.base_dir = base_dir.to_path_buf();
+    scene.validate()?;
+    Ok(scene)
+}
+
 /// 1-based line and column (in characters) of a byte offset.
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
@@ -101,6 +117,23 @@ mod tests {
         assert_eq!(s.output.width, 640);
         assert_eq!(s.output.height, 480);
         assert!(s.lights.is_empty() && s.objects.is_empty());
+    }
+
+    #[test]
+    fn a_table_in_memory_is_read_as_its_text_would_be() {
+        let text = "[output]\nwidth = 12\nheight = 8\n[[object]]\nmesh = \"cube\"\n";
+        let value: toml::Value = toml::from_str(text).unwrap();
+        let scene = from_value(value, Path::new("meshes")).unwrap();
+        let mut from_text = parse(text, None).unwrap();
+        from_text.base_dir = "meshes".into();
+        assert_eq!(scene, from_text);
+        let bad: toml::Value = toml::from_str("[output]\nwidht = 3\n").unwrap();
+        let e = from_value(bad, Path::new("")).unwrap_err().to_string();
+        assert!(e.contains("widht"), "{e}");
+        let e = from_value(toml::Value::Integer(3), Path::new(""))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("(got integer)"), "{e}");
     }
 
     #[test]

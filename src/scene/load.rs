@@ -1,6 +1,6 @@
-//! An object's mesh, from its `mesh` key to the triangles both renderers draw: a built-in
-//! shape (`shapes`), an OBJ file (`obj`, with its MTL materials) or a PLY file (`ply`),
-//! chosen by the name's extension, then resolved (`Mesh::resolve_as`) with the normals and
+//! An object's mesh, from its `mesh` key to the triangles both renderers draw: a mesh the
+//! scene holds in memory ([`Scene::meshes`]), a built-in shape (`shapes`), an OBJ file
+//! (`obj`, with its MTL materials) or a PLY file (`ply`), chosen by the name's extension, then resolved (`Mesh::resolve_as`) with the normals and
 //! materials the object asks for.
 //!
 //! This is the one module that knows every mesh source: `mesh` knows none of them, and each
@@ -50,7 +50,12 @@ pub fn load_object_mesh<P: Point>(
 ) -> Result<LoadedMesh<P>> {
     let key = |k: &str| format!("object[{index}].{k}");
     let mut loaded = obj::Loaded::default();
+    let in_memory = scene.meshes.get(&object.mesh);
     let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
+        _ if in_memory.is_some() => {
+            loaded.mesh = in_memory.map(|m| (**m).clone()).unwrap_or_default();
+            false
+        }
         Some(m) => {
             loaded.mesh = m;
             true

@@ -21,7 +21,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 pub const NO_NORMAL: u32 = u32::MAX;
 
 /// Polygons with positions and (optional) source normals, indexed separately.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
     /// Vertex positions, object space.
     pub positions: Vec<DVec3>,

@@ -5,6 +5,7 @@
 //! reported by key instead of surfacing later as NaN pixels or a Vulkan error.
 
 mod animation;
+mod arrays;
 mod camera;
 mod default_scene;
 mod file;
@@ -26,7 +27,7 @@ pub mod topology;
 mod validate;
 
 pub use animation::{Animation, CameraKey};
-pub use camera::{CameraFrame, Projection};
+pub use camera::{CameraFrame, PoseConvention, Projection};
 pub use file_material::{FileMaterial, Illum};
 pub use layer::{Layer, NormalSpace};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
@@ -39,7 +40,9 @@ pub use study::{Metric, Study};
 pub use test_table::{LayerThresholds, Thresholds};
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// A whole scene: output settings, camera, lights and objects.
 #[derive(Clone, Debug, Default, Deserialize, Serialize, PartialEq)]
@@ -69,6 +72,11 @@ pub struct Scene {
     /// What `sheen study` sweeps (`[study]`, an extension); `None` for the defaults.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub study: Option<Study>,
+    /// Meshes held in memory (an extension for scenes built in code: from arrays, an
+    /// engine's buffers, the Python package's `Mesh`), by name. An object whose `mesh` is
+    /// one of these names draws it; the names of built-in shapes are refused.
+    #[serde(skip)]
+    pub meshes: BTreeMap<String, Arc<Mesh>>,
     /// Where relative OBJ paths are resolved from (the scene file's folder).
     #[serde(skip)]
     pub base_dir: PathBuf,
@@ -154,6 +162,12 @@ pub struct Camera {
     pub near: f64,
     /// Far plane distance (> near).
     pub far: f64,
+    /// Perspective only: pinhole intrinsics `[fx, fy, cx, cy]` in pixels (an extension),
+    /// in OpenCV's convention (x right, y down, the centre of the top-left pixel at (0, 0),
+    /// so a centred camera has `cx = (width - 1) / 2`). Given, they replace
+    /// `fov_y_degrees`; the principal point may lie off centre and `fx` differ from `fy`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub intrinsics: Option<[f64; 4]>,
 }
 
 impl Default for Camera {
@@ -167,6 +181,7 @@ impl Default for Camera {
             view_height: 2.0,
             near: 0.1,
             far: 100.0,
+            intrinsics: None,
         }
     }
 }
@@ -511,11 +526,37 @@ impl Scene {
             FNV_OFFSET,
         );
         for o in &self.objects {
-            if let Ok(bytes) = std::fs::read(self.base_dir.join(&o.mesh)) {
+            if let Some(m) = self.meshes.get(&o.mesh) {
+                h = m.content_hash(h);
+            } else if let Ok(bytes) = std::fs::read(self.base_dir.join(&o.mesh)) {
                 h = fnv1a(&bytes, h);
             }
         }
         h
+    }
+
+    /// Holds `mesh` in memory under `name`, for objects to draw with `mesh = name`
+    /// ([`Scene::meshes`]); replaces a mesh of that name. A built-in shape's name is refused.
+    pub fn add_mesh(
+        &mut self,
+        name: impl Into<String>,
+        mesh: impl Into<Arc<Mesh>>,
+    ) -> crate::Result<()> {
+        let name = name.into();
+        if shapes::NAMES.contains(&name.as_str()) {
+            return Err(crate::Error::Value(format!(
+                "mesh name {name:?} is a built-in shape's: choose another"
+            )));
+        }
+        self.meshes.insert(name, mesh.into());
+        Ok(())
+    }
+
+    /// Parses and validates a scene from a TOML value (a table with the scene file's
+    /// keys), as a front end that holds the keys in its own types builds it (the Python
+    /// package's `Scene.from_dict`); relative mesh paths are resolved from `base_dir`.
+    pub fn from_value(value: toml::Value, base_dir: &Path) -> crate::Result<Scene> {
+        file::from_value(value, base_dir)
     }
 
     /// Loads (or tessellates) every object's mesh, in scene order, with what loading each
@@ -533,6 +574,12 @@ impl Scene {
             .map(|(i, o)| load::load_object_mesh(self, i, o))
             .collect()
     }
+}
+
+/// The built-in shape `name` (sphere, plane, cube, torus) tessellated at `subdivisions`, as
+/// an object of that mesh draws it; `None` for any other name.
+pub fn builtin_mesh(name: &str, subdivisions: u32) -> Option<Mesh> {
+    shapes::builtin(name, subdivisions)
 }
 
 /// The FNV-1a offset basis: the hash of no bytes.

@@ -43,6 +43,16 @@ pub fn scene(s: &Scene) -> Result<()> {
             return fail(format!("object[{i}].{k}"), m);
         }
     }
+    if let Some(name) = s
+        .meshes
+        .keys()
+        .find(|n| super::shapes::NAMES.contains(&n.as_str()))
+    {
+        return fail(
+            "meshes".into(),
+            format!("{name:?} is a built-in shape's name: hold the mesh under another"),
+        );
+    }
     if let Some(t) = &s.test {
         if let Err((k, m)) = test_layers(t, &s.output.layers) {
             return fail(k, m);
@@ -184,6 +194,27 @@ fn camera(c: &Camera) -> Check {
         ));
     }
     match c.projection {
+        Projection::Perspective if c.intrinsics.is_some() => {
+            let [fx, fy, cx, cy] = c.intrinsics.unwrap_or_default();
+            if !(fx.is_finite() && fy.is_finite() && fx > 0.0 && fy > 0.0) {
+                return Err((
+                    "camera.intrinsics".into(),
+                    format!("fx = {fx} and fy = {fy} must both be finite and > 0"),
+                ));
+            }
+            if !(cx.is_finite() && cy.is_finite()) {
+                return Err((
+                    "camera.intrinsics".into(),
+                    format!("cx = {cx} and cy = {cy} must both be finite"),
+                ));
+            }
+        }
+        Projection::Orthographic if c.intrinsics.is_some() => {
+            return Err((
+                "camera.intrinsics".into(),
+                "pinhole intrinsics need projection = \"perspective\"".into(),
+            ));
+        }
         Projection::Perspective => {
             if !(c.fov_y_degrees > 0.0 && c.fov_y_degrees < 180.0) {
                 return Err((

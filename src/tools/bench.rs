@@ -397,6 +397,7 @@ pub fn run(scene: &Scene, o: &BenchOptions, process_start: Instant) -> Result<Be
             slots: 1,
             cull: false,
             layers: crate::layers::LayerSpec::default(),
+            reuse_pipelines: false,
         },
     )?;
     let unculled = measure(&mut every, &p, o, cold, cached)?;
@@ -715,6 +716,32 @@ pub fn loglog_slope(points: &[(f64, f64)]) -> f64 {
     sxy / sxx
 }
 
+/// The triangle counts of the scaling table's triangle axis.
+pub const SCALING_TRIANGLES: [f64; 5] = [1e3, 1e4, 1e5, 1e6, 1e7];
+
+/// The image sides (square images) of the scaling table's resolution axis.
+pub const SCALING_SIDES: [u32; 5] = [256, 512, 1024, 2048, 4096];
+
+/// The scaling table as `sheen bench --scaling --max-triangles MAX` measures it: the
+/// triangle axis up to `max_triangles`, at most 10 frames per point after one warm-up
+/// frame (each point is one configuration of many; the table fits slopes, not medians).
+pub fn scaling_table(
+    o: &BenchOptions,
+    max_triangles: f64,
+    progress: impl FnMut(&str),
+) -> Result<Scaling> {
+    let triangles: Vec<f64> = SCALING_TRIANGLES
+        .into_iter()
+        .filter(|t| *t <= max_triangles)
+        .collect();
+    let o = BenchOptions {
+        frames: o.frames.clamp(1, 10),
+        warmup: 1,
+        ..o.clone()
+    };
+    scaling(&o, &triangles, &SCALING_SIDES, progress)
+}
+
 /// Times a Phong sphere with one point and one directional light while the triangle count
 /// (at 512x512) and then the resolution (at about 1e4 triangles) grow.
 pub fn scaling(
@@ -861,6 +888,7 @@ pub fn layer_costs(
                 slots: 1,
                 cull: true,
                 layers: spec.clone(),
+                reuse_pipelines: false,
             },
         )?;
         g.set_timing(false);

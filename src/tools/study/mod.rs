@@ -21,13 +21,52 @@ pub mod table;
 
 use crate::compare::compare;
 use crate::image::{write_atomic, Format, Image};
-use crate::scene::{Metric, Scene, Study};
+use crate::scene::{Metric, Scene, Shading, Study};
 use crate::{analytic, Backend, Error, RenderOptions, Renderer, Result};
 use serde::Serialize;
 use std::path::Path;
 use std::time::Instant;
 use sweep::Config;
 use table::{Row, Summary};
+
+/// Values that replace those of a `[study]` table, as `sheen study`'s flags give them:
+/// each one set replaces the table's whole list (or value).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StudyOverrides {
+    /// Replaces `shading`.
+    pub shading: Option<Vec<Shading>>,
+    /// Replaces `subdivisions`.
+    pub subdivisions: Option<Vec<u32>>,
+    /// Replaces `samples`.
+    pub samples: Option<Vec<u32>>,
+    /// Replaces `msaa`.
+    pub msaa: Option<Vec<u32>>,
+    /// Replaces `frames`.
+    pub frames: Option<u32>,
+    /// Replaces `ss`.
+    pub ss: Option<u32>,
+    /// Replaces `metric`.
+    pub metric: Option<Metric>,
+}
+
+impl StudyOverrides {
+    /// `study` with these values in place of its own. Nothing is checked here: the study's
+    /// own [`check`] judges the result as it judges a table from a file.
+    pub fn apply(&self, study: &Study) -> Study {
+        let mut s = study.clone();
+        let or = |v: &Option<Vec<u32>>, old: &Vec<u32>| v.clone().unwrap_or_else(|| old.clone());
+        if let Some(v) = &self.shading {
+            s.shading = v.clone();
+        }
+        s.subdivisions = or(&self.subdivisions, &study.subdivisions);
+        s.samples = or(&self.samples, &study.samples);
+        s.msaa = or(&self.msaa, &study.msaa);
+        s.frames = self.frames.unwrap_or(study.frames);
+        s.ss = self.ss.unwrap_or(study.ss);
+        s.metric = self.metric.unwrap_or(study.metric);
+        s
+    }
+}
 
 /// Where a running study is, for a progress bar.
 pub struct Progress<'a> {
@@ -370,6 +409,31 @@ mod tests {
         assert!(
             e.starts_with("--metric \"psnrr\": expected all or one of rmse"),
             "{e}"
+        );
+    }
+
+    #[test]
+    fn overrides_replace_only_what_they_set() {
+        use super::{Metric, Shading, Study, StudyOverrides};
+        let base = Study::default();
+        assert_eq!(StudyOverrides::default().apply(&base), base);
+        let o = StudyOverrides {
+            shading: Some(vec![Shading::Flat]),
+            msaa: Some(vec![4]),
+            ss: Some(3),
+            metric: Some(Metric::Psnr),
+            ..StudyOverrides::default()
+        };
+        let s = o.apply(&base);
+        assert_eq!(s.shading, vec![Shading::Flat]);
+        assert_eq!(
+            (s.msaa.as_slice(), s.ss, s.metric),
+            (&[4][..], 3, Metric::Psnr)
+        );
+        // Untouched keys keep the table's values.
+        assert_eq!(
+            (&s.subdivisions, &s.samples, s.frames),
+            (&base.subdivisions, &base.samples, base.frames)
         );
     }
 }

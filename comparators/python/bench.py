@@ -1,0 +1,317 @@
+"""sheen from Python against the renderers Python users pick instead, on one scene, in one run.
+
+    PYOPENGL_PLATFORM=egl python comparators/python/bench.py [--scene examples/bench/sphere_2k.toml]
+        [--frames 50] [--poses 100] [--json out.json]
+
+Each peer runs in a process of its own, so that "first image" is timed from the process's
+first line (the import included) and peak memory is the peer's alone:
+- sheen: `sheen.Renderer("gpu")` on the Vulkan device (lavapipe here), `render` per call and
+  `render_poses` for the poses;
+- sheen-cpu: the same on the f64 CPU reference (no Vulkan);
+- pyrender: `OffscreenRenderer` on EGL (Mesa's llvmpipe here), colour and depth read back as
+  pyrender always does;
+- moderngl: a standalone EGL context, a Phong program written here, colour read back.
+
+The peers draw the same triangles (sheen's own tessellation of the scene's sphere, handed
+over as arrays) at the same size with a point and a directional light; their shading models
+differ (pyrender's is metallic-roughness), which changes nothing measured here. Figures are
+medians; the table's ratios are the peer's figure over sheen's, from this run only.
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+T0 = time.perf_counter()
+
+
+def orbit(np, k, radius=5.0):
+    poses = []
+    for a in np.linspace(0, 2 * np.pi, k, endpoint=False):
+        eye = np.array([radius * np.sin(a), 1.0, radius * np.cos(a)])
+        z = eye / np.linalg.norm(eye)
+        x = np.cross([0.0, 1.0, 0.0], z)
+        x /= np.linalg.norm(x)
+        y = np.cross(z, x)
+        m = np.eye(4)
+        m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, y, z, eye
+        poses.append(m)
+    return np.stack(poses)
+
+
+def median(xs):
+    xs = sorted(xs)
+    n = len(xs)
+    return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+
+def peak_mib():
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def timed(f, frames):
+    for _ in range(3):
+        f()
+    out = []
+    for _ in range(frames):
+        t = time.perf_counter()
+        f()
+        out.append((time.perf_counter() - t) * 1e3)
+    return median(out)
+
+
+def geometry(scene_path):
+    """The scene's first object as sheen tessellates it, with its size and camera."""
+    import tomllib
+
+    with open(scene_path, "rb") as f:
+        table = tomllib.load(f)
+    out = table.get("output", {})
+    w, h = out.get("width", 640), out.get("height", 480)
+    obj = table["object"][0]
+    return w, h, obj
+
+
+def run_sheen(args, backend):
+    import numpy as np
+
+    import sheen
+
+    r = sheen.Renderer(backend)
+    scene = sheen.Scene.load(args.scene)
+    img = r.render(scene)
+    first = (time.perf_counter() - T0) * 1e3
+    per_call = timed(lambda: r.render(scene), args.frames)
+    poses = orbit(np, args.poses)
+    r.render_poses(scene, poses[:4])
+    t = time.perf_counter()
+    batch = r.render_poses(scene, poses)
+    poses_ms = (time.perf_counter() - t) * 1e3
+    assert batch.shape[0] == args.poses and img[:, :, 3].any()
+    _, report = r.render(scene, report=True)
+    return {
+        "device": r.device,
+        "first_image_ms": first,
+        "frame_ms": per_call,
+        "poses_per_s": args.poses / poses_ms * 1e3,
+        "pose_ms": poses_ms / args.poses,
+        "triangles": report["triangles"],
+    }
+
+
+def sphere_arrays(args):
+    """The scene's sphere as sheen tessellates it (its OBJ export would do as well): the
+    peers get these triangles, so the work per frame is the same."""
+    import numpy as np
+
+    import sheen  # only for the mesh; the timing of sheen itself is in its own process
+
+    w, h, obj = geometry(args.scene)
+    v, f = sheen.Mesh.builtin(obj["mesh"], obj.get("subdivisions", 32)).triangles()
+    return w, h, np.asarray(v, np.float32), np.asarray(f, np.uint32)
+
+
+def run_pyrender(args, v, f, w, h):
+    import numpy as np
+    import pyrender
+    import trimesh
+
+    tm = trimesh.Trimesh(v, f, process=False)
+    mesh = pyrender.Mesh.from_trimesh(tm, smooth=True)
+    scene = pyrender.Scene(ambient_light=[0.1, 0.1, 0.1], bg_color=[0, 0, 0, 0])
+    scene.add(mesh)
+    poses = orbit(np, args.poses)
+    cam = scene.add(pyrender.PerspectiveCamera(yfov=np.radians(45), aspectRatio=w / h), pose=orbit(np, 1)[0])
+    light = np.eye(4)
+    light[:3, 3] = [2, 3, 4]
+    scene.add(pyrender.PointLight(color=[1, 1, 1], intensity=20), pose=light)
+    scene.add(pyrender.DirectionalLight(color=[1, 1, 1], intensity=1))
+    r = pyrender.OffscreenRenderer(w, h)
+    color, depth = r.render(scene, flags=pyrender.RenderFlags.RGBA)
+    first = (time.perf_counter() - T0) * 1e3
+    per = timed(lambda: r.render(scene, flags=pyrender.RenderFlags.RGBA), args.frames)
+    t = time.perf_counter()
+    for p in poses:
+        scene.set_pose(cam, p)
+        r.render(scene, flags=pyrender.RenderFlags.RGBA)
+    poses_ms = (time.perf_counter() - t) * 1e3
+    assert color[:, :, 3].any()
+    return {"device": "OpenGL (EGL)", "first_image_ms": first, "frame_ms": per, "poses_per_s": args.poses / poses_ms * 1e3, "pose_ms": poses_ms / args.poses}
+
+
+VERT = """
+#version 330
+uniform mat4 mvp;
+in vec3 in_pos;
+in vec3 in_normal;
+out vec3 p;
+out vec3 n;
+void main() { p = in_pos; n = in_normal; gl_Position = mvp * vec4(in_pos, 1.0); }
+"""
+FRAG = """
+#version 330
+uniform vec3 eye;
+in vec3 p;
+in vec3 n;
+out vec4 color;
+void main() {
+    vec3 N = normalize(n), V = normalize(eye - p);
+    vec3 kd = vec3(0.8, 0.2, 0.2), ks = vec3(0.5);
+    vec3 c = 0.1 * vec3(1.0);
+    vec3 Lp = vec3(2.0, 3.0, 4.0) - p;
+    float d = length(Lp);
+    vec3 L[2] = vec3[2](Lp / d, normalize(vec3(1.0)));
+    float att[2] = float[2](1.0 / (1.0 + 0.02 * d * d), 1.0);
+    for (int i = 0; i < 2; i++) {
+        float nl = max(dot(N, L[i]), 0.0);
+        vec3 R = reflect(-L[i], N);
+        c += att[i] * (kd * nl + ks * pow(max(dot(R, V), 0.0), 32.0) * step(0.0, nl));
+    }
+    color = vec4(clamp(c, 0.0, 1.0), 1.0);
+}
+"""
+
+
+def run_moderngl(args, v, f, w, h):
+    import moderngl
+    import numpy as np
+
+    ctx = moderngl.create_context(standalone=True, backend="egl")
+    prog = ctx.program(vertex_shader=VERT, fragment_shader=FRAG)
+    normals = v / np.linalg.norm(v, axis=1, keepdims=True)  # a sphere's exact normals
+    vbo = ctx.buffer(np.hstack([v, normals]).astype("f4").tobytes())
+    ibo = ctx.buffer(f.astype("u4").tobytes())
+    vao = ctx.vertex_array(prog, [(vbo, "3f 3f", "in_pos", "in_normal")], ibo)
+    fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer((w, h), 4)], depth_attachment=ctx.depth_renderbuffer((w, h)))
+    fbo.use()
+    ctx.enable(moderngl.DEPTH_TEST)
+    fov, near, far = np.radians(45), 0.1, 100.0
+    proj = np.zeros((4, 4))
+    proj[0, 0] = 1 / np.tan(fov / 2) / (w / h)
+    proj[1, 1] = 1 / np.tan(fov / 2)
+    proj[2, 2] = (far + near) / (near - far)
+    proj[2, 3] = 2 * far * near / (near - far)
+    proj[3, 2] = -1
+
+    def frame(pose):
+        fbo.clear(0, 0, 0, 0)
+        prog["mvp"].write((proj @ np.linalg.inv(pose)).T.astype("f4").tobytes())
+        prog["eye"].value = tuple(pose[:3, 3])
+        vao.render()
+        return np.frombuffer(fbo.read(components=4), np.uint8).reshape(h, w, 4)[::-1]
+
+    poses = orbit(np, args.poses)
+    img = frame(poses[0])
+    first = (time.perf_counter() - T0) * 1e3
+    per = timed(lambda: frame(poses[0]), args.frames)
+    t = time.perf_counter()
+    for p in poses:
+        frame(p)
+    poses_ms = (time.perf_counter() - t) * 1e3
+    assert img[:, :, 3].any()
+    return {"device": ctx.info["GL_RENDERER"], "first_image_ms": first, "frame_ms": per, "poses_per_s": args.poses / poses_ms * 1e3, "pose_ms": poses_ms / args.poses}
+
+
+def python_overhead(args, env):
+    """Rounds of (Python render() per call, Rust Renderer::render per call) on the scene,
+    alternated so that the host's minute is the same for both; [] without the example."""
+    rust = os.path.join(REPO, "target", "release", "examples", "render_calls")
+    if not os.path.exists(rust):
+        print(f"no {rust}: build it with `cargo build --release --example render_calls` for the overhead figure", file=sys.stderr)
+        return []
+    out = []
+    for _ in range(args.rounds):
+        r = subprocess.run([rust, args.scene, str(args.frames)], capture_output=True, text=True, env=env, check=True)
+        rs = json.loads(r.stdout.strip().splitlines()[-1])["median_ms"]
+        cmd = [sys.executable, __file__, "--peer", "sheen", "--scene", args.scene, "--frames", str(args.frames), "--poses", "4"]
+        p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+        py = json.loads(p.stdout.strip().splitlines()[-1])["frame_ms"]
+        out.append((py, rs))
+    return out
+
+
+def child(args):
+    if args.peer in ("sheen", "sheen-cpu"):
+        result = run_sheen(args, "gpu" if args.peer == "sheen" else "cpu")
+    else:
+        # The mesh comes from a file the parent wrote, so that this process imports only
+        # its own renderer.
+        import numpy as np
+
+        data = np.load(args.mesh_file)
+        v, f, w, h = data["v"], data["f"], int(data["w"]), int(data["h"])
+        result = (run_pyrender if args.peer == "pyrender" else run_moderngl)(args, v, f, w, h)
+    result["peak_mib"] = peak_mib()
+    print(json.dumps(result))
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scene", default=os.path.join(REPO, "examples", "bench", "sphere_2k.toml"))
+    ap.add_argument("--frames", type=int, default=50)
+    ap.add_argument("--poses", type=int, default=100)
+    ap.add_argument("--peers", default="sheen,sheen-cpu,pyrender,moderngl")
+    ap.add_argument("--json", help="write the results here too")
+    ap.add_argument("--rounds", type=int, default=3, help="rounds of the Python-layer overhead measurement")
+    ap.add_argument("--peer", help=argparse.SUPPRESS)
+    ap.add_argument("--mesh-file", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.peer:
+        return child(args)
+
+    import tempfile
+
+    import numpy as np
+
+    w, h, v, f = sphere_arrays(args)
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        mesh_file = os.path.join(tmp, "mesh.npz")
+        np.savez(mesh_file, v=v, f=f, w=w, h=h)
+        env = dict(os.environ, PYOPENGL_PLATFORM=os.environ.get("PYOPENGL_PLATFORM", "egl"))
+        for peer in args.peers.split(","):
+            cmd = [sys.executable, __file__, "--peer", peer, "--mesh-file", mesh_file, "--scene", args.scene, "--frames", str(args.frames), "--poses", str(args.poses)]
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            if p.returncode != 0:
+                last = (p.stderr.strip().splitlines() or ["no output"])[-1]
+                results[peer] = {"error": last}
+                print(f"{peer}: failed: {last}", file=sys.stderr)
+                continue
+            results[peer] = json.loads(p.stdout.strip().splitlines()[-1])
+        overhead = python_overhead(args, env)
+    base = results.get("sheen", {})
+    print(f"{len(f)} triangles at {w}x{h}; {args.frames} frames, {args.poses} poses; medians, this run only\n")
+    print("| renderer | device | first image from import | per frame | per pose (100 poses) | peak memory |")
+    print("|---|---|---:|---:|---:|---:|")
+    for peer, r in results.items():
+        if "error" in r:
+            print(f"| {peer} | failed: {r['error']} | | | | |")
+            continue
+
+        def ratio(key):
+            if peer == "sheen" or key not in base:
+                return ""
+            return f" ({r[key] / base[key]:.1f}x)"
+
+        print(
+            f"| {peer} | {r['device']} | {r['first_image_ms']:.0f} ms{ratio('first_image_ms')} | {r['frame_ms']:.2f} ms{ratio('frame_ms')} "
+            f"| {r['pose_ms']:.2f} ms{ratio('pose_ms')} | {r['peak_mib']:.0f} MiB |"
+        )
+    if overhead:
+        rounds = ", ".join(f"{py:.3f} / {rs:.3f} ms" for py, rs in overhead)
+        ratios = sorted(py / rs - 1 for py, rs in overhead)
+        print(f"\nPython layer against the Rust library, render() per call, Python / Rust by round: {rounds}; median overhead {100 * ratios[len(ratios) // 2]:+.1f}%")
+    if args.json:
+        with open(args.json, "w") as fjs:
+            json.dump({"triangles": len(f), "width": w, "height": h, "results": results, "overhead_rounds": overhead}, fjs, indent=2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,230 @@
+//! One render on the backend chosen: the shared steps (size overrides, layers, set-up time)
+//! and each backend's own (`run_gpu`, `run_cpu`, `run_analytic`).
+
+use super::{ms, Engine, Renderer, CPU_MEMORY_LIMIT};
+use crate::gpu::{self, PixelPool};
+use crate::image::{Format, Image};
+use crate::layers::{IdTable, LayerSpec, Layers};
+use crate::report::{Explain, Timings};
+use crate::scene::{Camera, Scene};
+use crate::shading::Prepared;
+use crate::{analytic, cpu, Error, Result};
+use std::time::Instant;
+
+/// What one run of the dispatch made, besides its images.
+pub(super) struct Run {
+    pub(super) timings: Timings,
+    pub(super) warnings: Vec<String>,
+    pub(super) notes: Vec<String>,
+    pub(super) pipelines: Vec<gpu::PipelineInfo>,
+    pub(super) explain: Option<Explain>,
+    pub(super) triangles: usize,
+    pub(super) width: u32,
+    pub(super) height: u32,
+    /// With an id layer, what the ids name.
+    pub(super) ids: Option<IdTable>,
+    pub(super) layers: Vec<&'static str>,
+}
+
+impl Renderer {
+    /// The dispatch over the backends: renders `scene` (once at its own camera, or once per
+    /// camera of `frames`) and hands each image to `sink`. Each backend's own steps are in
+    /// its `run_*`; this owns only what they share: the size overrides, the layers asked
+    /// for, the set-up time.
+    pub(super) fn run(
+        &self,
+        scene: &Scene,
+        format: Format,
+        frames: Option<(&[Camera], &PixelPool)>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let scene = self.sized(scene);
+        let job = Job {
+            spec: self.layer_spec(&scene),
+            scene,
+            format,
+            frames,
+            start: Instant::now(),
+            timings: Timings {
+                setup: self.setup_ms,
+                ..Timings::default()
+            },
+        };
+        match &self.engine {
+            Engine::Analytic => self.run_analytic(job, sink),
+            Engine::Cpu => self.run_cpu(job, sink),
+            Engine::Gpu(g) => self.run_gpu(g, job, sink),
+        }
+    }
+
+    /// The ray caster reads the scene itself, camera by camera.
+    fn run_analytic(
+        &self,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let ss = self.options.supersample.max(1);
+        let cameras = job.cameras();
+        for (i, camera) in cameras.iter().enumerate() {
+            if let Some(camera) = camera {
+                job.scene.camera = camera.clone();
+            }
+            let (img, layers) = analytic::render_layers(&job.scene, ss, &job.spec)?;
+            sink(i, img, layers)?;
+        }
+        job.timings.draw = ms(job.start);
+        let scene = &job.scene;
+        Ok(Run {
+            timings: job.timings,
+            warnings: Vec::new(),
+            notes: Vec::new(),
+            pipelines: Vec::new(),
+            explain: None,
+            triangles: 0,
+            width: scene.output.width,
+            height: scene.output.height,
+            ids: job.wants_ids().then(|| IdTable::of_builtins(scene)),
+            layers: job.layer_names(),
+        })
+    }
+
+    /// The f64 reference draws the resolved scene, camera by camera.
+    fn run_cpu(
+        &self,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let mut p = self.resolve(&job.scene)?;
+        job.timings.load = p.load_ms;
+        check_cpu_memory(&p)?;
+        let t = Instant::now();
+        for (i, camera) in job.cameras().iter().enumerate() {
+            if let Some(camera) = camera {
+                p.set_camera(camera);
+            }
+            let (img, layers) = cpu::render_layers(&p, &job.spec);
+            sink(i, img, layers)?;
+        }
+        job.timings.draw = ms(t);
+        Ok(job.finish(&mut p))
+    }
+
+    /// The GPU prepares the scene once (pipelines, geometry, frame slots) and renders one
+    /// frame, or every camera with two frames in flight.
+    fn run_gpu(
+        &self,
+        g: &gpu::GpuRenderer,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let mut p = self.resolve(&job.scene)?;
+        job.timings.load = p.load_ms;
+        let mut gpu_scene = g.prepare_with(
+            &p,
+            &gpu::PrepareOptions {
+                format: job.format,
+                specialize: !self.options.no_specialize,
+                slots: if job.frames.is_some() { 2 } else { 1 },
+                cull: !self.options.no_cull,
+                layers: job.spec.clone(),
+                reuse_pipelines: job.frames.is_none(),
+            },
+        )?;
+        // The GPU scene holds all it needs: the meshes would lie beneath every frame's
+        // storage.
+        p.release_meshes();
+        job.timings.pipelines = gpu_scene.timings.pipelines;
+        job.timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
+        match job.frames {
+            None => {
+                let frame = gpu_scene.render(&p)?;
+                job.timings.gpu = frame.timings.gpu;
+                job.timings.draw = frame.timings.frame - frame.timings.readback;
+                job.timings.readback = frame.timings.readback;
+                sink(0, frame.image, frame.layers)?;
+            }
+            Some((cameras, pool)) => {
+                gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
+                // A sequence reports no GPU time, and timestamps cost time on CPU devices.
+                gpu_scene.set_timing(false);
+                gpu_scene.render_frames(
+                    cameras.len(),
+                    &mut p,
+                    |i, p| {
+                        p.set_camera(&cameras[i]);
+                        Ok(())
+                    },
+                    |i, f| sink(i, f.image, f.layers),
+                )?;
+                job.timings.draw = ms(job.start);
+            }
+        }
+        let mut run = job.finish(&mut p);
+        run.pipelines = gpu_scene.plan.pipelines.clone();
+        run.explain = Some(Explain::from(&gpu_scene.plan));
+        Ok(run)
+    }
+}
+
+/// One run of the dispatch: the scene with its overrides applied, what it asks for, and
+/// the timings so far.
+struct Job<'a> {
+    scene: Scene,
+    spec: LayerSpec,
+    format: Format,
+    frames: Option<(&'a [Camera], &'a PixelPool)>,
+    /// When the run began (a sequence's `draw` is timed from here).
+    start: Instant,
+    timings: Timings,
+}
+
+impl Job<'_> {
+    /// The cameras to render: the scene's own (`None`), or each of the sequence's.
+    fn cameras(&self) -> Vec<Option<Camera>> {
+        match self.frames {
+            None => vec![None],
+            Some((cameras, _)) => cameras.iter().cloned().map(Some).collect(),
+        }
+    }
+
+    fn wants_ids(&self) -> bool {
+        self.spec.layers.iter().any(|l| l.is_id())
+    }
+
+    fn layer_names(&self) -> Vec<&'static str> {
+        self.spec.layers.iter().map(|l| l.name()).collect()
+    }
+
+    /// The run of a resolved scene, its messages taken from `p`.
+    fn finish(self, p: &mut Prepared) -> Run {
+        Run {
+            ids: self.wants_ids().then(|| IdTable::of(&self.scene, p)),
+            layers: self.layer_names(),
+            timings: self.timings,
+            warnings: std::mem::take(&mut p.warnings),
+            notes: std::mem::take(&mut p.notes),
+            pipelines: Vec::new(),
+            explain: None,
+            triangles: p.triangle_count(),
+            width: p.width,
+            height: p.height,
+        }
+    }
+}
+
+/// The reference keeps f64 colour and depth per sample: refuse what cannot fit rather than
+/// abort on allocation.
+fn check_cpu_memory(p: &Prepared) -> Result<()> {
+    let bytes = u64::from(p.width) * u64::from(p.height) * (u64::from(p.msaa) * 40 + 16);
+    if bytes > CPU_MEMORY_LIMIT {
+        return Err(Error::Usage(format!(
+            "{}x{} with msaa {} needs {} GiB in the CPU reference (limit {} GiB): lower the resolution or msaa",
+            p.width,
+            p.height,
+            p.msaa,
+            bytes >> 30,
+            CPU_MEMORY_LIMIT >> 30
+        )));
+    }
+    Ok(())
+}

@@ -1,0 +1,117 @@
+//! How to render: the backend and the overrides a render applies to a scene.
+
+use crate::gpu::{self, MemoryPath};
+use crate::layers::Layer;
+use crate::scene::{Scene, Shading};
+use crate::{Error, Result};
+
+/// The most memory the CPU reference may use for one image (8 GiB).
+pub const CPU_MEMORY_LIMIT: u64 = 8 << 30;
+
+/// Which renderer draws the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// The Vulkan engine.
+    #[default]
+    Gpu,
+    /// The f64 reference rasterizer.
+    Cpu,
+    /// Ray casting of the exact shapes (ground truth).
+    Analytic,
+}
+
+impl Backend {
+    /// Every backend, in the order the command line lists them.
+    pub const ALL: [Backend; 3] = [Backend::Gpu, Backend::Cpu, Backend::Analytic];
+
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Gpu => "gpu",
+            Backend::Cpu => "cpu",
+            Backend::Analytic => "analytic",
+        }
+    }
+
+    /// The backend of a name (`gpu`, `cpu`, `analytic`).
+    pub fn parse(s: &str) -> Option<Self> {
+        Backend::ALL.into_iter().find(|b| b.name() == s)
+    }
+}
+
+/// How to render.
+#[derive(Clone, Debug, Default)]
+pub struct RenderOptions {
+    /// The renderer.
+    pub backend: Backend,
+    /// Overrides every object's shading technique.
+    pub shading: Option<Shading>,
+    /// Overrides `output.width`.
+    pub width: Option<u32>,
+    /// Overrides `output.height`.
+    pub height: Option<u32>,
+    /// Vulkan validation on (also with `SHEEN_VALIDATE=1`).
+    pub validate: bool,
+    /// Device name filter (also `SHEEN_DEVICE`).
+    pub device: Option<String>,
+    /// Build the generic, everything-on pipelines instead of scene-specialized ones
+    /// (`--no-specialize`), to measure what specialization gains; images are identical.
+    pub no_specialize: bool,
+    /// Do not read or write the on-disk pipeline cache (`--no-cache`).
+    pub no_cache: bool,
+    /// GPU backend: draw every triangle (`--no-cull`), the back faces that cannot be seen
+    /// included, to check or measure what leaving them out does; images are identical.
+    pub no_cull: bool,
+    /// Analytic backend: `n x n` stratified samples per pixel (`--ss`); 0 and 1 both mean
+    /// one sample at the pixel centre. Lets silhouette error be measured apart from shading.
+    pub supersample: u32,
+    /// GPU backend: which memory path runs (`--memory`); `None` reads `SHEEN_MEMORY`, and
+    /// without it chooses by device type.
+    pub memory: Option<MemoryPath>,
+    /// Overrides `output.layers` (`--layers`): the layers rendered besides colour.
+    pub layers: Option<Vec<Layer>>,
+}
+
+impl RenderOptions {
+    /// Whether validation is asked for here or by `SHEEN_VALIDATE=1`.
+    pub fn validation_enabled(&self) -> bool {
+        self.validate
+            || std::env::var("SHEEN_VALIDATE")
+                .is_ok_and(|v| v == "1" || v.eq_ignore_ascii_case("true"))
+    }
+
+    /// The memory path: `memory` if set, else `SHEEN_MEMORY`, else `auto`.
+    pub fn memory_path(&self) -> Result<MemoryPath> {
+        if let Some(m) = self.memory {
+            return Ok(m);
+        }
+        match std::env::var("SHEEN_MEMORY") {
+            Ok(v) if !v.is_empty() => MemoryPath::parse(&v).ok_or_else(|| {
+                Error::Usage(format!("SHEEN_MEMORY={v:?}: expected auto, staged or host"))
+            }),
+            _ => Ok(MemoryPath::Auto),
+        }
+    }
+
+    /// The Vulkan set-up these options ask for.
+    pub fn context_options(&self) -> Result<gpu::ContextOptions> {
+        Ok(gpu::ContextOptions {
+            validate: self.validation_enabled(),
+            device: self.device.clone(),
+            pipeline_cache: !self.no_cache,
+            memory: self.memory_path()?,
+        })
+    }
+
+    /// `scene` with the size overrides applied.
+    pub(super) fn sized(&self, scene: &Scene) -> Scene {
+        let mut scene = scene.clone();
+        if let Some(w) = self.width {
+            scene.output.width = w;
+        }
+        if let Some(h) = self.height {
+            scene.output.height = h;
+        }
+        scene
+    }
+}

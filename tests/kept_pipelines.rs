@@ -1,0 +1,102 @@
+//! A `Renderer` keeps the pipelines it built for later renders of the same kinds of scene,
+//! within the stated bounds, and the images do not change for it.
+
+mod common;
+
+use common::{gpu_renderer, scene};
+use sheen::gpu::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
+use sheen::image::Format;
+use sheen::Renderer;
+
+const SCENE: &str = r#"
+[output]
+width = 24
+height = 16
+[[light]]
+type = "point"
+[[object]]
+mesh = "sphere"
+subdivisions = 8
+shading = "flat"
+[[object]]
+mesh = "torus"
+subdivisions = 8
+shading = "phong"
+"#;
+
+fn kept(r: &Renderer) -> usize {
+    r.gpu().expect("the GPU backend").kept_pipelines()
+}
+
+#[test]
+fn a_second_render_builds_nothing_and_draws_the_same_bytes() {
+    let r = gpu_renderer();
+    let s = scene(SCENE);
+    let first = r.render(&s, Format::Png).unwrap();
+    assert_eq!(first.report.pipelines.len(), 2, "flat and phong");
+    assert_eq!(kept(&r), 2);
+    let again = r.render(&s, Format::Png).unwrap();
+    assert_eq!(again.image, first.image);
+    assert_eq!(kept(&r), 2, "the same two were taken, none added");
+    // Another format is another pipeline (8-bit and float targets differ).
+    let float = r.render(&s, Format::Exr).unwrap();
+    assert_eq!(kept(&r), 4);
+    assert_eq!(float.image.rgba8(), first.image.rgba8());
+}
+
+#[test]
+fn a_pipeline_used_up_is_built_afresh_and_draws_the_same() {
+    let r = gpu_renderer();
+    let s = scene(SCENE);
+    let first = r.render(&s, Format::Png).unwrap().image;
+    for i in 0..KEPT_PIPELINE_USES + 2 {
+        let img = r.render(&s, Format::Png).unwrap().image;
+        assert_eq!(img, first, "render {i}");
+        assert_eq!(
+            kept(&r),
+            2,
+            "render {i}: a rebuilt pipeline replaces the used-up one"
+        );
+    }
+}
+
+#[test]
+fn no_more_than_the_bound_are_kept() {
+    let r = gpu_renderer();
+    // Each light count and technique is its own specialization: more than the bound.
+    let mut distinct = 0;
+    'outer: for lights in 1..=12 {
+        for shading in ["flat", "gouraud", "phong"] {
+            for msaa in [1, 4] {
+                let mut text = format!(
+                    "[output]\nwidth = 8\nheight = 8\nmsaa = {msaa}\n[[object]]\nmesh = \"cube\"\nsubdivisions = 3\nshading = \"{shading}\"\n"
+                );
+                for i in 0..lights {
+                    text += &format!("[[light]]\ntype = \"point\"\nposition = [{i}.0, 3.0, 4.0]\n");
+                }
+                r.render(&scene(&text), Format::Png).unwrap();
+                distinct += 1;
+                assert_eq!(kept(&r), distinct.min(KEPT_PIPELINES));
+                if distinct > KEPT_PIPELINES + 2 {
+                    break 'outer;
+                }
+            }
+        }
+    }
+    assert!(distinct > KEPT_PIPELINES);
+}
+
+#[test]
+fn sequences_build_their_own_and_keep_none() {
+    let r = gpu_renderer();
+    let s = scene(SCENE);
+    let cameras = vec![s.camera.clone(); 3];
+    let pool = sheen::gpu::PixelPool::default();
+    let mut n = 0;
+    r.render_cameras(&s, &cameras, Format::Png, &pool, |_, _| {
+        n += 1;
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!((n, kept(&r)), (3, 0));
+}
