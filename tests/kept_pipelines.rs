@@ -100,3 +100,56 @@ fn sequences_build_their_own_and_keep_none() {
     .unwrap();
     assert_eq!((n, kept(&r)), (3, 0));
 }
+
+#[test]
+fn nothing_accumulates_on_the_device_over_many_renders_from_several_threads() {
+    let r = std::sync::Arc::new(gpu_renderer());
+    let s = scene(SCENE);
+    let g = || r.gpu().expect("the GPU backend").live_objects();
+    let probe = r.render(&s, Format::Png).unwrap().image;
+    let steady = g();
+    // Between renders only the kept pipelines (and the renderer's own objects) are alive.
+    assert_eq!(steady.pipelines, 2);
+    assert_eq!(
+        (
+            steady.shader_modules,
+            steady.descriptor_pools,
+            steady.query_pools
+        ),
+        (0, 0, 0)
+    );
+    std::thread::scope(|sc| {
+        for _ in 0..4 {
+            sc.spawn(|| {
+                for _ in 0..25 {
+                    assert_eq!(r.render(&s, Format::Png).unwrap().image, probe);
+                }
+            });
+        }
+    });
+    let cameras = vec![s.camera.clone(); 4];
+    let pool = sheen::gpu::PixelPool::default();
+    r.render_cameras(&s, &cameras, Format::Exr, &pool, |_, _| Ok(()))
+        .unwrap();
+    // A prepared scene holds its own: the counters see it, and see it go.
+    let p = r.prepare_scene(&s).unwrap();
+    let held = r.gpu().unwrap().prepare(&p, Format::Png, true, 2).unwrap();
+    let during = g();
+    assert!(
+        during.buffers > steady.buffers && during.images > steady.images,
+        "{during:?}"
+    );
+    // Two frame slots: a fence and a descriptor pool each.
+    assert_eq!(
+        (during.fences - steady.fences, during.descriptor_pools),
+        (2, 2),
+        "{during:?}"
+    );
+    assert!(during.allocated_bytes > steady.allocated_bytes);
+    drop(held);
+    let after = g();
+    assert_eq!(
+        after, steady,
+        "every object and byte made for a render was freed"
+    );
+}

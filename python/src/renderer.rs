@@ -165,6 +165,15 @@ impl Renderer {
         Ok((images, dict))
     }
 
+    /// The GPU backend's live Vulkan objects by kind and its allocator's bytes, as JSON
+    /// (`None` for the other backends).
+    fn live_objects(&self) -> PyResult<Option<String>> {
+        self.inner
+            .gpu()
+            .map(|g| arrays::serde_json_string(&g.live_objects()))
+            .transpose()
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "sheen.Renderer(backend={:?}, device={:?})",

@@ -29,3 +29,23 @@ def test_ten_thousand_renders_keep_resident_memory_flat(cpu):
             assert np.array_equal(img, first)
     grown = rss_kib() - start
     assert grown < 1024, f"resident memory grew by {grown} KiB over 9,000 renders"
+
+
+def test_gpu_renders_leave_nothing_alive_on_the_device(gpu):
+    # The GPU backend's own objects and allocator bytes return to the same values after
+    # every render: 1,000 renders later, nothing of sheen's has accumulated. (Resident
+    # memory is not asserted here: lavapipe keeps a few KiB a render of its own; see
+    # docs/performance.md#kept-pipelines.)
+    s = small_scene(32, 24)
+    probe = gpu.render(s)
+    for _ in range(100):
+        gpu.render(s)
+    steady = gpu.live_objects()
+    assert steady["pipelines"] == 3 and steady["descriptor_pools"] == 0
+    for i in range(1000):
+        img = gpu.render(s)
+        if i % 250 == 0:
+            assert np.array_equal(img, probe)
+            assert gpu.live_objects() == steady
+    assert gpu.live_objects() == steady
+    assert sheen.Renderer("cpu").live_objects() is None

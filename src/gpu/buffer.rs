@@ -2,6 +2,7 @@
 
 use super::context::Device;
 use super::error::{allocation, VkResultExt};
+use super::live::Kind;
 use crate::Result;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -34,6 +35,7 @@ impl Buffer {
         device.fault("vkCreateBuffer")?;
         // SAFETY: valid create info; the handle is wrapped at once so any later `?` frees it.
         let raw = unsafe { device.raw.create_buffer(&info, None) }.ctx("vkCreateBuffer")?;
+        device.live.made(Kind::Buffer);
         let mut buffer = Buffer {
             raw,
             allocation: None,
@@ -115,6 +117,7 @@ impl Drop for Buffer {
     fn drop(&mut self) {
         // SAFETY: the buffer is not in use: every submission that used it was waited for.
         unsafe { self.device.raw.destroy_buffer(self.raw, None) };
+        self.device.live.freed(Kind::Buffer);
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);
         }

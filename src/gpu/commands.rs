@@ -14,6 +14,7 @@
 
 use super::context::Device;
 use super::error::VkResultExt;
+use super::live::Kind;
 use crate::Result;
 use ash::vk;
 use std::sync::{Arc, Mutex};
@@ -36,6 +37,7 @@ impl CommandPool {
         // SAFETY: valid create info; wrapped at once.
         let raw =
             unsafe { device.raw.create_command_pool(&info, None) }.ctx("vkCreateCommandPool")?;
+        device.live.made(Kind::CommandPool);
         Ok(CommandPool {
             raw,
             device: device.clone(),
@@ -47,6 +49,7 @@ impl Drop for CommandPool {
     fn drop(&mut self) {
         // SAFETY: the one command buffer from this pool is not pending (Commands waits).
         unsafe { self.device.raw.destroy_command_pool(self.raw, None) };
+        self.device.live.freed(Kind::CommandPool);
     }
 }
 
@@ -232,6 +235,7 @@ impl Fence {
                 .create_fence(&vk::FenceCreateInfo::default(), None)
         }
         .ctx("vkCreateFence")?;
+        device.live.made(Kind::Fence);
         Ok(Fence {
             raw,
             device: device.clone(),
@@ -254,6 +258,7 @@ impl Drop for Fence {
     fn drop(&mut self) {
         // SAFETY: no pending submission signals this fence (every one was waited for).
         unsafe { self.device.raw.destroy_fence(self.raw, None) };
+        self.device.live.freed(Kind::Fence);
     }
 }
 
@@ -271,6 +276,7 @@ impl Timestamps {
             .query_count(2);
         // SAFETY: valid create info; wrapped at once.
         let raw = unsafe { device.raw.create_query_pool(&info, None) }.ctx("vkCreateQueryPool")?;
+        device.live.made(Kind::QueryPool);
         Ok(Timestamps {
             raw,
             device: device.clone(),
@@ -314,5 +320,6 @@ impl Drop for Timestamps {
     fn drop(&mut self) {
         // SAFETY: no pending submission uses the pool.
         unsafe { self.device.raw.destroy_query_pool(self.raw, None) };
+        self.device.live.freed(Kind::QueryPool);
     }
 }

@@ -268,6 +268,8 @@ pub(crate) struct Device {
     pub host_memory: bool,
     /// Failure points armed by tests (empty outside them).
     pub faults: super::fault::Faults,
+    /// The handles alive, by kind ([`super::LiveObjects`]).
+    pub live: super::live::LiveCounters,
     /// Whether the queue supports timestamp queries.
     pub timestamps: bool,
     physical: vk::PhysicalDevice,
@@ -373,6 +375,7 @@ impl Device {
             queue_family,
             host_memory,
             faults: Default::default(),
+            live: Default::default(),
             timestamps,
             physical,
             instance,

@@ -246,6 +246,7 @@ impl ShaderPipeline {
                 cache: vk::PipelineCache::null(),
             },
         )?;
+        device.live.made(super::live::Kind::Pipeline);
         Ok(pipeline)
     }
 }
@@ -255,6 +256,7 @@ impl Drop for ShaderPipeline {
         if self.raw != vk::Pipeline::null() {
             // SAFETY: no submission using it is pending (Context::draw waits).
             unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
+            self.device.live.freed(super::live::Kind::Pipeline);
         }
         // SAFETY: as above, for the layout.
         unsafe { self.device.raw.destroy_pipeline_layout(self.layout, None) };

@@ -2,6 +2,7 @@
 
 use super::context::Device;
 use super::error::{allocation, VkResultExt};
+use super::live::Kind;
 use crate::Result;
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
@@ -70,6 +71,7 @@ impl Image {
                     result: result.into(),
                 },
             })?;
+        device.live.made(Kind::Image);
         let mut image = Image {
             view: vk::ImageView::null(),
             raw,
@@ -124,6 +126,7 @@ impl Image {
         // SAFETY: the image is bound to memory; the view is destroyed before it in Drop.
         image.view =
             unsafe { device.raw.create_image_view(&view_info, None) }.ctx("vkCreateImageView")?;
+        device.live.made(Kind::ImageView);
         Ok(image)
     }
 
@@ -163,9 +166,11 @@ impl Drop for Image {
         if self.view != vk::ImageView::null() {
             // SAFETY: no submission using the view is pending; destroyed once.
             unsafe { self.device.raw.destroy_image_view(self.view, None) };
+            self.device.live.freed(Kind::ImageView);
         }
         // SAFETY: as above, for the image.
         unsafe { self.device.raw.destroy_image(self.raw, None) };
+        self.device.live.freed(Kind::Image);
         if let Some(a) = self.allocation.take() {
             let _ = self.device.allocator().free(a);
         }

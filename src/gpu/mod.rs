@@ -51,6 +51,7 @@ mod image;
 mod kept_pipelines;
 mod layer_targets;
 mod layout;
+mod live;
 mod pass;
 mod pipeline;
 mod pixel_pool;
@@ -63,6 +64,7 @@ pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
 pub use culling::ObjectCulling;
 pub use features::ResourceInfo;
 pub use kept_pipelines::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
+pub use live::LiveObjects;
 pub use pixel_pool::PixelPool;
 pub use renderer::{
     FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,

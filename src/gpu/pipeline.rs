@@ -15,6 +15,7 @@ use super::layout::{
     DrawConstants, FlatVertex, SmoothVertex, Specialization, LIGHT_UNIFORM_BYTES,
     OBJECT_UNIFORM_BYTES,
 };
+use super::live::Kind;
 use super::shaders;
 use crate::scene::{Interpolation, Shading};
 use crate::Result;
@@ -136,6 +137,7 @@ impl ShaderModule {
         device.fault("vkCreateShaderModule")?;
         let raw =
             unsafe { device.raw.create_shader_module(&info, None) }.ctx("vkCreateShaderModule")?;
+        device.live.made(Kind::ShaderModule);
         Ok(ShaderModule {
             raw,
             device: device.clone(),
@@ -147,6 +149,7 @@ impl Drop for ShaderModule {
     fn drop(&mut self) {
         // SAFETY: modules may be destroyed once pipelines using them are created.
         unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
+        self.device.live.freed(Kind::ShaderModule);
     }
 }
 
@@ -436,6 +439,7 @@ impl Pipeline {
                 cache,
             },
         )?;
+        device.live.made(Kind::Pipeline);
         Ok(Pipeline {
             raw,
             desc,
@@ -452,6 +456,7 @@ impl Drop for Pipeline {
     fn drop(&mut self) {
         // SAFETY: no pending submission uses the pipeline.
         unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
+        self.device.live.freed(Kind::Pipeline);
     }
 }
 
@@ -486,6 +491,7 @@ impl Descriptors {
         // SAFETY: valid create info; wrapped at once.
         let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
             .ctx("vkCreateDescriptorPool")?;
+        device.live.made(Kind::DescriptorPool);
         let mut d = Descriptors {
             pool,
             set: vk::DescriptorSet::null(),
@@ -538,6 +544,7 @@ impl Drop for Descriptors {
     fn drop(&mut self) {
         // SAFETY: no pending submission uses the set; destroying the pool frees it.
         unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
+        self.device.live.freed(Kind::DescriptorPool);
     }
 }
 

@@ -153,6 +153,15 @@ impl GpuRenderer {
         &self.device.info
     }
 
+    /// The Vulkan objects this device has alive now, by kind, and the device memory its
+    /// allocator holds: a long run reads these to show that nothing accumulates.
+    pub fn live_objects(&self) -> super::LiveObjects {
+        let report = self.device.allocator().generate_report();
+        self.device
+            .live
+            .snapshot(report.total_allocated_bytes, report.total_capacity_bytes)
+    }
+
     /// How many pipelines are kept for later scenes now (at most [`KEPT_PIPELINES`]).
     pub fn kept_pipelines(&self) -> usize {
         self.kept.len()
