@@ -39,6 +39,6 @@ pub use layers::{Layer, LayerSpec, Layers};
 pub use render::{Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT};
 pub use scene::Scene;
 pub use tools::{
-    batch, bench, compare, flip, golden, heatmap, shard, single, study, suite, target, testing,
-    writer,
+    batch, bench, compare, flip, golden, heatmap, shard, single, soak, study, suite, target,
+    testing, writer,
 };

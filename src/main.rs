@@ -33,6 +33,9 @@ enum Command {
     Study(cli::study::StudyArgs),
     /// List the Vulkan devices the loader sees.
     Devices(cli::devices::DevicesArgs),
+    /// Render many varied scenes with one renderer from several threads and report, block by
+    /// block, memory, live device objects, kept pipelines, time and a probe's bytes.
+    Soak(cli::soak::SoakArgs),
 }
 
 fn main() {
@@ -49,6 +52,7 @@ fn main() {
         Command::Test(a) => cli::test::exec(a),
         Command::Study(a) => cli::study::exec(a),
         Command::Devices(a) => cli::devices::exec(a, start),
+        Command::Soak(a) => cli::soak::exec(a),
     };
     if let Err(e) = result {
         let msg = format!("{e:#}").replace('\n', " ");

@@ -7,6 +7,7 @@ pub mod bench;
 pub mod compare;
 pub mod devices;
 pub mod render;
+pub mod soak;
 pub mod study;
 pub mod test;
 

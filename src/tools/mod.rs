@@ -14,6 +14,7 @@
 //! | `writer` | encoding and writing on an idle-priority thread |
 //! | `shard` | `--shard I/N`: units split over cluster tasks, manifests, resumption, merges |
 //! | `single` | one scene to one image: render or `--target`, reference, outputs, report |
+//! | `soak` | `sheen soak`: one renderer, many varied renders, what must stay flat, block by block |
 
 #![forbid(unsafe_code)]
 
@@ -26,6 +27,7 @@ pub mod heatmap;
 pub mod html_report;
 pub mod shard;
 pub mod single;
+pub mod soak;
 pub mod study;
 pub mod suite;
 pub mod target;
