@@ -95,8 +95,18 @@ def run_sheen(args, backend):
     batch = r.render_poses(scene, poses)
     poses_ms = (time.perf_counter() - t) * 1e3
     assert batch.shape[0] == args.poses and img[:, :, 3].any()
-    _, report = r.render(scene, report=True)
+    # The Python layer's own cost, in this process: the wall time of a render (with its
+    # report, parsed) less the time the library reports for it.
+    layer = []
+    for _ in range(args.frames):
+        t = time.perf_counter()
+        _, report = r.render(scene, report=True)
+        wall = (time.perf_counter() - t) * 1e3
+        layer.append(wall - (report["timings_ms"]["total"] - report["timings_ms"]["setup"]))
+    library = report["timings_ms"]["total"] - report["timings_ms"]["setup"]
     return {
+        "python_layer_us": median(layer) * 1e3,
+        "python_layer_pct": 100 * median(layer) / library,
         "device": r.device,
         "first_image_ms": first,
         "frame_ms": per_call,
@@ -304,6 +314,8 @@ def main():
             f"| {peer} | {r['device']} | {r['first_image_ms']:.0f} ms{ratio('first_image_ms')} | {r['frame_ms']:.2f} ms{ratio('frame_ms')} "
             f"| {r['pose_ms']:.2f} ms{ratio('pose_ms')} | {r['peak_mib']:.0f} MiB |"
         )
+    if "python_layer_us" in base:
+        print(f"\nPython layer, in sheen's process: {base['python_layer_us']:.0f} us a render() call beyond the library's own time ({base['python_layer_pct']:.1f}% of it)")
     if overhead:
         rounds = ", ".join(f"{py:.3f} / {rs:.3f} ms" for py, rs in overhead)
         ratios = sorted(py / rs - 1 for py, rs in overhead)
