@@ -270,6 +270,9 @@ pub(crate) struct Device {
     pub faults: super::fault::Faults,
     /// The handles alive, by kind ([`super::LiveObjects`]).
     pub live: super::live::LiveCounters,
+    /// The largest device-local memory heap, bytes (the host's memory for a CPU device):
+    /// what one scene's targets must fit in.
+    pub memory_bytes: u64,
     /// Whether the queue supports timestamp queries.
     pub timestamps: bool,
     physical: vk::PhysicalDevice,
@@ -361,6 +364,21 @@ impl Device {
                 return Err(super::error::allocation("the allocator", e));
             }
         };
+        // SAFETY: a query of the physical device the device was made from.
+        let memory = unsafe { instance.raw.get_physical_device_memory_properties(physical) };
+        let heap = memory.memory_heaps[..memory.memory_heap_count as usize]
+            .iter()
+            .filter(|h| h.flags.contains(vk::MemoryHeapFlags::DEVICE_LOCAL))
+            .map(|h| h.size)
+            .max()
+            .unwrap_or(0);
+        // A CPU device's memory is the host's: lavapipe reports a 2 GiB heap whatever the
+        // machine has, and allocates beyond it from the process's heap.
+        let memory_bytes = if properties.device_type == vk::PhysicalDeviceType::CPU {
+            heap.max(super::host::physical_memory_bytes().unwrap_or(0))
+        } else {
+            heap
+        };
         let host_memory = match options.memory {
             MemoryPath::Auto => properties.device_type == vk::PhysicalDeviceType::CPU,
             MemoryPath::Staged => false,
@@ -376,6 +394,7 @@ impl Device {
             host_memory,
             faults: Default::default(),
             live: Default::default(),
+            memory_bytes,
             timestamps,
             physical,
             instance,

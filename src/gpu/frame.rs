@@ -31,6 +31,34 @@ pub(crate) struct TargetDesc {
     pub layers: LayerOutputs,
 }
 
+impl TargetDesc {
+    /// The device memory one frame slot's targets and readback take, bytes: the
+    /// multisampled colour, depth and layer images, their single-sampled resolves, and the
+    /// readback of colour and layers (an upper bound: the host path reads some in place).
+    pub fn slot_bytes(&self) -> u64 {
+        let pixels = u64::from(self.width) * u64::from(self.height);
+        let samples = u64::from(self.samples.as_raw());
+        let layer_bytes: u64 = self.layers.formats().iter().map(|f| texel_bytes(*f)).sum();
+        let per_sample =
+            self.texel_bytes + layer_bytes + if self.depth_format.is_some() { 4 } else { 0 };
+        let resolved = if samples > 1 {
+            self.texel_bytes + layer_bytes
+        } else {
+            0
+        };
+        let readback = self.texel_bytes + layer_bytes;
+        pixels * (samples * per_sample + resolved + readback)
+    }
+}
+
+/// Bytes per texel of the layer formats.
+fn texel_bytes(f: vk::Format) -> u64 {
+    match f {
+        vk::Format::R32_UINT | vk::Format::R32_SFLOAT => 4,
+        _ => 16,
+    }
+}
+
 /// Targets, uniforms, readback buffer, command buffer and fence of one frame in flight.
 /// Fields drop top to bottom: the command buffer first (its drop waits for a pending
 /// submission), then the descriptor set before the buffers it points at.

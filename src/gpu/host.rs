@@ -129,3 +129,12 @@ pub fn yield_to_rendering() {
         }
     }
 }
+
+/// The machine's physical memory (`MemTotal` of `/proc/meminfo`), bytes; `None` where
+/// there is no such file.
+pub fn physical_memory_bytes() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}

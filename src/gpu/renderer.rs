@@ -162,6 +162,12 @@ impl GpuRenderer {
             .snapshot(report.total_allocated_bytes, report.total_capacity_bytes)
     }
 
+    /// The device's largest device-local memory heap, bytes (the host's memory for a CPU
+    /// device): a scene whose targets need more is refused before anything is allocated.
+    pub fn device_memory_bytes(&self) -> u64 {
+        self.device.memory_bytes
+    }
+
     /// How many pipelines are kept for later scenes now (at most [`KEPT_PIPELINES`]).
     pub fn kept_pipelines(&self) -> usize {
         self.kept.len()
@@ -363,6 +369,7 @@ impl GpuRenderer {
         if target.layers.count == 0 {
             left_out.push("layer attachments and their readback: only colour is asked for".into());
         }
+        fits(&target, slots.max(1), self.device.memory_bytes)?;
 
         // The back faces to leave out are chosen on a thread of their own while the
         // pipelines build and the geometry uploads: it reads only the scene.
@@ -510,6 +517,25 @@ enum Splitting {
     First(u32),
     /// Every frame in this many ([`GpuScene::set_passes`]).
     Every(u32),
+}
+
+/// Refuses, before anything is allocated, targets that cannot fit the device's largest
+/// device-local heap, with what they need and what it has.
+fn fits(target: &TargetDesc, slots: usize, heap: u64) -> Result<()> {
+    let needs = target.slot_bytes() * slots as u64;
+    if heap > 0 && needs > heap {
+        let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
+        return Err(Error::Usage(format!(
+            "{}x{} with msaa {} and {} layer(s) needs {:.1} GiB of device memory for its targets ({slots} frame slot(s)); the device has {:.1} GiB: lower the resolution, msaa or layers",
+            target.width,
+            target.height,
+            target.samples.as_raw(),
+            target.layers.count,
+            gib(needs),
+            gib(heap)
+        )));
+    }
+    Ok(())
 }
 
 /// A scene on the GPU: its pipelines, geometry and frame slots. Render it as often as you
