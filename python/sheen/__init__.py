@@ -401,9 +401,6 @@ class Renderer:
             raise ValueError(f"poses: shape {p.shape}; expected (K, 4, 4) (wrap one pose as poses[None])")
         if p.ndim != 3 or p.shape[1:] != (4, 4):
             raise ValueError(f"poses: shape {p.shape}; expected (K, 4, 4)")
-        if not np.all(np.isfinite(p)):
-            k, r, c = np.argwhere(~np.isfinite(p))[0]
-            raise ValueError(f"poses[{k}]: [{r}][{c}] = {p[k, r, c]} is not finite")
         images, extra = self._native.render_poses(
             scene._native, np.ascontiguousarray(p), _opencv(convention), _dtype(dtype), _layers(layers)
         )

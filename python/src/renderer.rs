@@ -1,6 +1,6 @@
 //! `sheen.Renderer`'s compiled half: one library `Renderer`, shared by every Python thread.
 
-use crate::arrays::{self, Pixels8Or32};
+use crate::arrays;
 use crate::errors::{guarded, value};
 use crate::scene::{convention, Scene};
 use numpy::{PyReadonlyArray3, PyUntypedArrayMethods};
@@ -138,10 +138,8 @@ impl Renderer {
                             Pixels::Rgba8(p) if !float => frames.put_u8(i, p),
                             Pixels::Rgba32F(p) if float => frames.put_f32(i, p),
                             // The other kind: converted as the writer converts it.
-                            _ => match arrays::pixels(img.clone(), float) {
-                                Pixels8Or32::U8(p) => frames.put_u8(i, &p),
-                                Pixels8Or32::F32(p) => frames.put_f32(i, &p),
-                            },
+                            _ if float => frames.put_f32(i, &img.linear()),
+                            _ => frames.put_u8(i, &img.rgba8()),
                         }
                         self.pool.recycle(img);
                         Ok(())

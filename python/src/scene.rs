@@ -58,16 +58,14 @@ impl Scene {
     ) -> PyResult<Self> {
         let value = to_toml(table.as_any(), "")?;
         let base = base_dir.unwrap_or_default();
-        let mut scene = guarded(|| {
-            // Meshes first: validation checks their names, and objects may name them.
-            let mut s = sheen::Scene::from_value(value.clone(), &base)?;
+        let scene = guarded(|| {
+            let mut s = sheen::Scene::from_value(value, &base)?;
+            // `add_mesh` checks the one thing a held mesh can get wrong, its name.
             for (name, m) in &meshes {
                 s.add_mesh(name.clone(), m.mesh.clone())?;
             }
-            s.validate()?;
             Ok(s)
         })?;
-        scene.base_dir = base;
         Ok(Scene { scene })
     }
 

@@ -133,8 +133,18 @@ pub fn yield_to_rendering() {
 /// The machine's physical memory (`MemTotal` of `/proc/meminfo`), bytes; `None` where
 /// there is no such file.
 pub fn physical_memory_bytes() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+    proc_kib("/proc/meminfo", "MemTotal:").map(|k| k * 1024)
+}
+
+/// The process's resident memory (`VmRSS` of `/proc/self/status`), KiB; `None` where
+/// there is no such file.
+pub fn resident_kib() -> Option<u64> {
+    proc_kib("/proc/self/status", "VmRSS:")
+}
+
+/// The KiB figure of the line of `file` that starts with `key` (`/proc`'s `KEY: N kB`).
+fn proc_kib(file: &str, key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }

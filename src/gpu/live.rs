@@ -47,10 +47,9 @@ pub struct LiveObjects {
     pub fences: i64,
     /// `VkQueryPool`s (timestamps).
     pub query_pools: i64,
-    /// Bytes the allocator has handed out, and the bytes of device memory it holds (its
-    /// blocks, free space included).
+    /// Bytes the allocator has handed out.
     pub allocated_bytes: u64,
-    /// See `allocated_bytes`.
+    /// Bytes of device memory the allocator holds: its blocks, free space included.
     pub device_memory_bytes: u64,
 }
 

@@ -12,6 +12,8 @@
 
 #![forbid(unsafe_code)]
 
+use crate::bench::median;
+use crate::gpu::host::resident_kib;
 use crate::gpu::LiveObjects;
 use crate::image::{Format, Image};
 use crate::{Error, Renderer, Result, Scene};
@@ -133,13 +135,6 @@ pub fn variant(i: u64) -> (Scene, Format) {
     (scene, format)
 }
 
-/// The process's resident memory in KiB, from `/proc/self/status`.
-pub fn resident_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
 /// Runs the soak on `renderer`, handing each block's figures to `on_block` as they are
 /// taken.
 pub fn run(
@@ -207,19 +202,6 @@ pub fn run(
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
-}
-
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return 0.0;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 #[cfg(test)]
