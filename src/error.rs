@@ -62,6 +62,30 @@ pub enum Error {
         /// Its result code.
         result: VkCode,
     },
+    /// A wait on the GPU did not end within the renderer's GPU timeout: the device is
+    /// taken for hung and the renderer's next render opens it again. Its objects are freed
+    /// once the work is found finished, and left alone if it never is (work that may still
+    /// run reads them).
+    #[error("{call} did not finish within {seconds} s: the GPU is taken for hung and opened again for the next render (raise the limit with --gpu-timeout or SHEEN_GPU_TIMEOUT)")]
+    GpuTimeout {
+        /// The wait that timed out.
+        call: &'static str,
+        /// The timeout, seconds.
+        seconds: f64,
+    },
+    /// A long job stopped between units because a stop was asked for (SIGINT, SIGTERM:
+    /// [`crate::stop`]); what is done is on disk, whole.
+    #[error("interrupted by {}: {done} of {total} {units} done, each written whole", signal_name(*.signal))]
+    Interrupted {
+        /// The signal that asked for the stop.
+        signal: i32,
+        /// Units finished and written.
+        done: usize,
+        /// Units the job had.
+        total: usize,
+        /// What the units are ("frames", "scenes", "cases").
+        units: &'static str,
+    },
     /// The Vulkan loader itself could not be loaded.
     #[error("cannot load the Vulkan loader ({0}); install it with `apt-get install libvulkan1 mesa-vulkan-drivers`")]
     Loader(String),
@@ -85,6 +109,27 @@ pub enum Error {
     /// the message names the argument and the first bad index.
     #[error("{0}")]
     Value(String),
+}
+
+/// The name of a signal number, for messages.
+pub(crate) fn signal_name(signal: i32) -> String {
+    match signal {
+        2 => "SIGINT".into(),
+        15 => "SIGTERM".into(),
+        s => format!("signal {s}"),
+    }
+}
+
+impl Error {
+    /// Whether the device that returned this is gone for good: lost (`VK_ERROR_DEVICE_LOST`)
+    /// or hung past the GPU timeout. A renderer opens its device again after one.
+    pub fn loses_device(&self) -> bool {
+        match self {
+            Error::Vulkan { result, .. } => result.0 == -4,
+            Error::GpuTimeout { .. } => true,
+            _ => false,
+        }
+    }
 }
 
 /// A `VkResult` code, kept opaque so that no ash type appears in the library's API (and the

@@ -36,9 +36,11 @@ pub mod tools;
 pub use error::{Error, Result, VkCode};
 pub use gpu::MemoryPath;
 pub use layers::{Layer, LayerSpec, Layers};
-pub use render::{Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT};
+pub use render::{
+    Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT, KEPT_SCENES, KEPT_SCENE_BYTES,
+};
 pub use scene::Scene;
 pub use tools::{
-    batch, bench, compare, flip, golden, heatmap, shard, single, soak, study, suite, target,
+    batch, bench, compare, flip, golden, heatmap, shard, single, soak, stop, study, suite, target,
     testing, writer,
 };

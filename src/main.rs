@@ -38,11 +38,26 @@ enum Command {
     Soak(cli::soak::SoakArgs),
 }
 
+/// SIGINT and SIGTERM ask long jobs to stop after the unit being written
+/// ([`sheen::stop`]); a second one ends the process at once, as the shell's default would.
+fn stop_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let again = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        // Registration fails only for a signal that cannot be caught; these two can.
+        let _ =
+            signal_hook::flag::register_conditional_shutdown(signal, 128 + signal, again.clone());
+        let _ = signal_hook::flag::register(signal, again.clone());
+        let _ = signal_hook::flag::register_usize(signal, sheen::stop::flag(), signal as usize);
+    }
+}
+
 fn main() {
     let start = Instant::now();
     // Before any thread or driver allocates: lavapipe's per-frame storage comes from our heap.
     sheen::gpu::host::adopt_heap_policy();
     let cli = Cli::parse();
+    stop_on_signals();
     // `compare` and `test` are checks: a usage or I/O error exits with 2, a failed check 1.
     let checks = matches!(cli.command, Command::Compare(_) | Command::Test(_));
     let result = match cli.command {
@@ -57,6 +72,10 @@ fn main() {
     if let Err(e) = result {
         let msg = format!("{e:#}").replace('\n', " ");
         eprintln!("sheen: {msg}");
+        if let Some(sheen::Error::Interrupted { signal, .. }) = e.downcast_ref::<sheen::Error>() {
+            // The shell's convention: 128 + the signal (130 for SIGINT, 143 for SIGTERM).
+            std::process::exit(128 + signal);
+        }
         let code = if e.downcast_ref::<cli::Failed>().is_some() || !checks {
             1
         } else {

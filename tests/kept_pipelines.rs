@@ -103,7 +103,14 @@ fn sequences_build_their_own_and_keep_none() {
 
 #[test]
 fn nothing_accumulates_on_the_device_over_many_renders_from_several_threads() {
-    let r = std::sync::Arc::new(gpu_renderer());
+    // Pipelines alone: no prepared scene is kept between renders (tests/kept_scenes.rs).
+    let r = std::sync::Arc::new(
+        Renderer::new(&sheen::RenderOptions {
+            keep_scenes: Some(0),
+            ..common::gpu_options()
+        })
+        .unwrap(),
+    );
     let s = scene(SCENE);
     let g = || r.gpu().expect("the GPU backend").live_objects();
     let probe = r.render(&s, Format::Png).unwrap().image;
@@ -133,7 +140,8 @@ fn nothing_accumulates_on_the_device_over_many_renders_from_several_threads() {
         .unwrap();
     // A prepared scene holds its own: the counters see it, and see it go.
     let p = r.prepare_scene(&s).unwrap();
-    let held = r.gpu().unwrap().prepare(&p, Format::Png, true, 2).unwrap();
+    let gpu = r.gpu().unwrap();
+    let held = gpu.prepare(&p, Format::Png, true, 2).unwrap();
     let during = g();
     assert!(
         during.buffers > steady.buffers && during.images > steady.images,

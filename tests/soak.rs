@@ -1,17 +1,50 @@
 //! The soak run's short form: one renderer, varied scenes (more kinds of pipeline than are
-//! kept) from several threads; every probe identical and the device's live objects and
-//! allocator bytes the same after every block. Resident memory is printed by `sheen soak`,
-//! not asserted here: lavapipe keeps a few KiB a render of its own
-//! (docs/performance.md#kept-pipelines).
+//! kept) from several threads. With scenes kept (the default), 10,000 renders: every probe
+//! identical, the device's live objects, allocator bytes and kept scenes the same after
+//! every block, and resident memory over the second half of the run grown by less than
+//! 1 MiB. Without them, every render prepares its scene afresh and frees it: nothing is
+//! left on the device after a block but the kept pipelines. (lavapipe keeps a few KiB a
+//! prepared scene of its own, so resident memory is judged only where scenes are kept:
+//! docs/reliability.md.)
 
 mod common;
 
-use sheen::soak::{run, SoakOptions};
+use sheen::soak::{run, SoakOptions, CYCLE};
+use sheen::{RenderOptions, Renderer};
 use std::process::Command;
 
 #[test]
-fn blocks_of_varied_renders_from_three_threads_leave_nothing_behind() {
+fn ten_thousand_renders_from_four_threads_keep_memory_and_objects_flat() {
     let r = common::gpu_renderer();
+    let o = SoakOptions {
+        renders: 10_000,
+        threads: 4,
+        block: 1_000,
+    };
+    let report = run(&r, &o, |_| {}).unwrap();
+    assert_eq!(report.blocks.len(), 10);
+    report.check().unwrap();
+    let (half, last) = (&report.blocks[4], report.blocks.last().unwrap());
+    // Every kind of the cycle is kept (the probe is one of them), within the bounds.
+    let (scenes, bytes) = last.kept_scenes.unwrap();
+    assert_eq!(scenes as u64, CYCLE);
+    assert!(scenes <= sheen::KEPT_SCENES && bytes <= sheen::KEPT_SCENE_BYTES);
+    let grown = last.resident_kib.unwrap() as i64 - half.resident_kib.unwrap() as i64;
+    assert!(
+        grown < 1024,
+        "resident memory grew by {grown} KiB from {} to {} renders",
+        half.renders,
+        last.renders
+    );
+}
+
+#[test]
+fn without_kept_scenes_every_render_frees_what_it_made() {
+    let r = Renderer::new(&RenderOptions {
+        keep_scenes: Some(0),
+        ..common::gpu_options()
+    })
+    .unwrap();
     let o = SoakOptions {
         renders: 240,
         threads: 3,
@@ -32,6 +65,7 @@ fn blocks_of_varied_renders_from_three_threads_leave_nothing_behind() {
         ),
         (0, 0, 0, 0)
     );
+    assert_eq!(last.kept_scenes, Some((0, 0)));
     // The cycle needs more pipelines than are kept: the bound holds, and is reached.
     assert_eq!(last.kept_pipelines, Some(sheen::gpu::KEPT_PIPELINES));
     assert!(last.median_ms > 0.0 && last.resident_kib.is_some());
@@ -52,6 +86,7 @@ fn the_command_prints_every_block_and_writes_its_report() {
     let dir = std::env::temp_dir().join(format!("sheen-soak-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let report = dir.join("soak.json");
+    let plot = dir.join("soak.png");
     let out = soak(&[
         "--renders",
         "30",
@@ -61,6 +96,8 @@ fn the_command_prints_every_block_and_writes_its_report() {
         "2",
         "--report",
         report.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
@@ -72,6 +109,10 @@ fn the_command_prints_every_block_and_writes_its_report() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(json["blocks"].as_array().unwrap().len(), 3);
     assert_eq!(json["blocks"][2]["renders"], 30);
+    let png = image::open(&plot).expect("the plot is a PNG").to_rgb8();
+    assert_eq!(png.dimensions(), (900, 640));
+    // Drawn on: not one colour.
+    assert!(png.pixels().any(|p| p != png.get_pixel(0, 0)));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -83,6 +83,7 @@ fn threads_sharing(options: &RenderOptions) {
 fn gpu_scenes_of_different_scenes_render_concurrently() {
     let renderer = Renderer::new(&options()).expect("a Vulkan device with validation");
     let gpu = renderer.gpu().expect("the GPU backend");
+    let gpu = &*gpu;
     let prepared: Vec<Prepared> = scenes()
         .iter()
         .map(|s| Prepared::new(s, None).expect("a valid scene"))

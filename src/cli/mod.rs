@@ -107,6 +107,11 @@ impl std::fmt::Display for Failed {
 impl std::error::Error for Failed {}
 
 /// A progress bar in `template`, or the default one where the template does not parse.
+/// `--gpu-timeout`'s value: seconds, at least 0.
+pub fn seconds(s: &str) -> std::result::Result<std::time::Duration, String> {
+    sheen::render::parse_seconds(s).ok_or_else(|| format!("{s:?}: expected seconds, at least 0"))
+}
+
 pub fn progress_bar(len: u64, template: &str) -> indicatif::ProgressBar {
     let bar = indicatif::ProgressBar::new(len);
     bar.set_style(

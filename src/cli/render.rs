@@ -72,6 +72,10 @@ pub struct RenderArgs {
     /// GPU memory path [default: SHEEN_MEMORY, else auto].
     #[arg(long, value_enum)]
     memory: Option<MemoryArg>,
+    /// Fail a frame whose GPU wait takes longer than SECONDS, and open the device again
+    /// (0: wait for ever) [default: SHEEN_GPU_TIMEOUT, else 120].
+    #[arg(long, value_name = "SECONDS", value_parser = super::seconds)]
+    gpu_timeout: Option<std::time::Duration>,
     /// Choose technique, subdivisions, light samples and MSAA to meet METRIC=VALUE (e.g.
     /// interior_psnr=40 or rmse=0.003) at the least predicted cost, and render with them.
     #[arg(long, value_name = "METRIC=VALUE")]
@@ -129,6 +133,8 @@ impl RenderArgs {
             supersample: self.ss,
             memory: self.memory.map(MemoryArg::path),
             layers: None,
+            gpu_timeout: self.gpu_timeout,
+            ..RenderOptions::default()
         }
     }
 }
@@ -314,8 +320,27 @@ fn frames(
         total as u64,
         "{bar:40} {pos}/{len} frames {per_sec} eta {eta}",
     );
-    let stats = sheen::batch::render_animation(renderer, scene, range, out, files, |_| bar.inc(1))?;
+    let stats =
+        sheen::batch::render_animation(renderer, scene, range.clone(), out, files, |_| bar.inc(1));
     bar.finish_and_clear();
+    let stats = match stats {
+        Err(sheen::Error::Interrupted {
+            signal,
+            done,
+            total,
+            units,
+        }) => {
+            // Frames are written in order: the rest is one range.
+            let from = range.start + done as u32;
+            eprintln!(
+                "sheen: interrupted by {}: {done} of {total} {units} done, each written whole; --frames {from}..{} renders the rest",
+                sheen::stop::signal_name(signal),
+                range.end
+            );
+            std::process::exit(128 + signal);
+        }
+        other => other?,
+    };
     println!(
         "sheen: wrote {} frames to {} ({:.1} fps, {:.1} ms)",
         stats.frames,
@@ -345,13 +370,14 @@ fn shard(options: &RenderOptions, args: RenderArgs, shard: sheen::shard::Shard) 
                 |_| bar.inc(1),
             );
             bar.finish_and_clear();
-            run?.line("frames")
+            run.map_err(resumable)?.line("frames")
         }
         (None, scenes @ [_, _, ..]) => {
             let (dir, loaded) = load_scenes(args.output, scenes)?;
             sheen::shard::render::scenes(options, &loaded, &dir, shard, force, |out| {
                 println!("sheen: wrote {}", out.display())
-            })?
+            })
+            .map_err(resumable)?
             .line("scenes")
         }
         _ => {
@@ -362,4 +388,15 @@ fn shard(options: &RenderOptions, args: RenderArgs, shard: sheen::shard::Shard) 
     };
     println!("{run}");
     Ok(())
+}
+
+/// A sharded job's error, with what a rerun does after an interruption: the manifest has
+/// every unit written, and the same command renders the rest.
+fn resumable(e: sheen::Error) -> anyhow::Error {
+    match e {
+        sheen::Error::Interrupted { .. } => anyhow::Error::from(e).context(
+            "the same command renders the rest (the shard's manifest records what is done)",
+        ),
+        e => e.into(),
+    }
 }

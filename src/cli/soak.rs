@@ -22,6 +22,9 @@ pub struct SoakArgs {
     /// Write every block's figures here as JSON.
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
+    /// Draw memory and time against renders here (SVG for .svg, else PNG).
+    #[arg(long, value_name = "FILE")]
+    plot: Option<PathBuf>,
     /// The renderer (the CPU backends have no device objects to count).
     #[arg(long, default_value = "gpu", value_parser = ["gpu", "cpu"])]
     backend: String,
@@ -31,16 +34,21 @@ pub struct SoakArgs {
     /// GPU memory path [default: SHEEN_MEMORY, else auto].
     #[arg(long, value_enum)]
     memory: Option<MemoryArg>,
+    /// Keep no prepared scene between renders: every render prepares its scene afresh, so
+    /// the run exercises creating and freeing device objects on every render.
+    #[arg(long)]
+    no_keep: bool,
 }
 
 pub fn exec(args: SoakArgs) -> Result<()> {
-    if let Some(r) = &args.report {
-        check_writable(r)?;
+    for f in args.report.iter().chain(&args.plot) {
+        check_writable(f)?;
     }
     let renderer = Renderer::new(&RenderOptions {
         backend: Backend::parse(&args.backend).unwrap_or_default(),
         device: args.device.clone(),
         memory: args.memory.map(MemoryArg::path),
+        keep_scenes: args.no_keep.then_some(0),
         ..RenderOptions::default()
     })?;
     let options = SoakOptions {
@@ -59,6 +67,9 @@ pub fn exec(args: SoakArgs) -> Result<()> {
     if let Some(r) = &args.report {
         write_atomic(r, serde_json::to_string_pretty(&report)?.as_bytes())?;
     }
+    if let Some(p) = &args.plot {
+        sheen::tools::soak_plot::write(&report, p)?;
+    }
     if let Some(g) = report.resident_growth_kib() {
         println!(
             "resident memory after the last block against the first: {:+.1} MiB",
@@ -76,7 +87,8 @@ fn line(b: &SoakBlock) -> String {
         .map_or("-".into(), |k| format!("{:.1} MiB", k as f64 / 1024.0));
     let device = match b.live {
         Some(l) => format!(
-            "{} buffers, {} images, {} pipelines ({} kept), {} fences, {:.1} MiB allocated of {:.1}",
+            "{} scenes kept, {} buffers, {} images, {} pipelines ({} kept), {} fences, {:.1} MiB allocated of {:.1}",
+            b.kept_scenes.map_or(0, |k| k.0),
             l.buffers,
             l.images,
             l.pipelines,

@@ -41,6 +41,10 @@ pub struct TestArgs {
     /// GPU memory path [default: SHEEN_MEMORY, else auto].
     #[arg(long, value_enum)]
     memory: Option<MemoryArg>,
+    /// Fail a case whose GPU wait takes longer than SECONDS, and open the device again
+    /// (0: wait for ever) [default: SHEEN_GPU_TIMEOUT, else 120].
+    #[arg(long, value_name = "SECONDS", value_parser = super::seconds)]
+    gpu_timeout: Option<std::time::Duration>,
     #[command(flatten)]
     shard: ShardArgs,
 }
@@ -108,6 +112,7 @@ pub fn exec(args: TestArgs) -> Result<()> {
         backend: if args.cpu { Backend::Cpu } else { Backend::Gpu },
         device: args.device.clone(),
         memory: args.memory.map(MemoryArg::path),
+        gpu_timeout: args.gpu_timeout,
         ..RenderOptions::default()
     };
     let bless = args.bless();

@@ -115,6 +115,10 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: the buffer is not in use: every submission that used it was waited for.
         unsafe { self.device.raw.destroy_buffer(self.raw, None) };
         self.device.live.freed(Kind::Buffer);

@@ -130,6 +130,10 @@ fn header_matches(data: &[u8], props: &vk::PhysicalDeviceProperties) -> bool {
 
 impl Drop for PipelineCache {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: no pipeline creation uses the cache any more.
         unsafe { self.device.raw.destroy_pipeline_cache(self.raw, None) };
     }

@@ -47,6 +47,10 @@ impl CommandPool {
 
 impl Drop for CommandPool {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: the one command buffer from this pool is not pending (Commands waits).
         unsafe { self.device.raw.destroy_command_pool(self.raw, None) };
         self.device.live.freed(Kind::CommandPool);
@@ -115,9 +119,18 @@ impl Commands {
 
 impl Drop for Commands {
     fn drop(&mut self) {
+        if self.pool.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         if self.pending {
-            // A lost device returns at once; either way the buffer is no longer executing.
-            let _ = self.fence.wait();
+            // One more wait, as long as the first: a lost device returns at once and a
+            // slow frame finishes; a frame still running after it is on a hung device,
+            // which is then left whole (`Device::abandon`), this buffer and pool included.
+            if self.fence.wait_for(self.pool.device.wait_ns) == Err(vk::Result::TIMEOUT) {
+                self.pool.device.abandon();
+                return;
+            }
         }
         let cbs = [self.cb];
         // SAFETY: cb came from this pool and is not pending (waited for above).
@@ -242,20 +255,51 @@ impl Fence {
         })
     }
 
-    /// Waits for the fence, then resets it for the next submission.
+    /// Waits for the fence, at most the device's GPU timeout, then resets it for the next
+    /// submission. A wait that times out or finds the device lost marks it lost: the
+    /// renderer opens another, and the frame's objects go when their owner lets them go
+    /// ([`Commands`]' `Drop` decides whether they can).
     pub fn wait(&self) -> Result<()> {
-        self.device.fault("vkWaitForFences")?;
+        let d = &self.device;
+        let waited = d
+            .fault("vkWaitForFences")
+            .map_err(|e| match e {
+                crate::Error::GpuTimeout { call, .. } => crate::Error::GpuTimeout {
+                    call,
+                    seconds: d.wait_seconds(),
+                },
+                e => e,
+            })
+            .and_then(|()| match self.wait_for(d.wait_ns) {
+                Err(vk::Result::TIMEOUT) => Err(crate::Error::GpuTimeout {
+                    call: "vkWaitForFences",
+                    seconds: d.wait_seconds(),
+                }),
+                other => other.ctx("vkWaitForFences"),
+            });
+        if waited.as_ref().is_err_and(crate::Error::loses_device) {
+            d.mark_lost();
+        }
+        waited?;
+        let fences = [self.raw];
+        // SAFETY: the fence is signalled and no longer used by any pending submission.
+        unsafe { d.raw.reset_fences(&fences) }.ctx("vkResetFences")
+    }
+
+    /// `vkWaitForFences` for at most `ns`, with no failure point.
+    fn wait_for(&self, ns: u64) -> std::result::Result<(), vk::Result> {
         let fences = [self.raw];
         // SAFETY: the fence belongs to this device.
-        unsafe { self.device.raw.wait_for_fences(&fences, true, u64::MAX) }
-            .ctx("vkWaitForFences")?;
-        // SAFETY: the fence is signalled and no longer used by any pending submission.
-        unsafe { self.device.raw.reset_fences(&fences) }.ctx("vkResetFences")
+        unsafe { self.device.raw.wait_for_fences(&fences, true, ns) }
     }
 }
 
 impl Drop for Fence {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: no pending submission signals this fence (every one was waited for).
         unsafe { self.device.raw.destroy_fence(self.raw, None) };
         self.device.live.freed(Kind::Fence);
@@ -318,6 +362,10 @@ impl Timestamps {
 
 impl Drop for Timestamps {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: no pending submission uses the pool.
         unsafe { self.device.raw.destroy_query_pool(self.raw, None) };
         self.device.live.freed(Kind::QueryPool);

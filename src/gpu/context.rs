@@ -12,7 +12,9 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_void, CStr};
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 
@@ -63,7 +65,15 @@ pub struct ContextOptions {
     pub pipeline_cache: bool,
     /// Which memory path runs (`Auto`: by device type).
     pub memory: MemoryPath,
+    /// How long a wait on the GPU may take before it fails ([`Error::GpuTimeout`]);
+    /// `None` for [`DEFAULT_GPU_TIMEOUT`], zero to wait for ever.
+    pub gpu_timeout: Option<Duration>,
 }
+
+/// The GPU timeout unless one is chosen: far beyond any frame sheen can draw on lavapipe
+/// (a 16384² frame with MSAA 8 takes seconds), short enough that a hung device ends a job
+/// instead of stalling it.
+pub const DEFAULT_GPU_TIMEOUT: Duration = Duration::from_secs(120);
 
 /// What the loader sees of one physical device.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -266,8 +276,17 @@ pub(crate) struct Device {
     /// Whether vertices are written in place and single-sampled targets read in place
     /// (the resolved [`MemoryPath`]), rather than staged and copied.
     pub host_memory: bool,
-    /// Failure points armed by tests (empty outside them).
+    /// Failure points, armed by tests or `SHEEN_FAULT` ([`super::fault`]).
     pub faults: super::fault::Faults,
+    /// Set when a call returned `VK_ERROR_DEVICE_LOST`: nothing more can run here, and a
+    /// renderer opens a new device.
+    lost: AtomicBool,
+    /// Set when a frame that timed out was still running after a second wait, as its
+    /// command buffer was let go: work may still run, so no object of this device is ever
+    /// destroyed from then on (each `Drop` leaves its handle), nor the device itself.
+    abandoned: AtomicBool,
+    /// How long a fence wait may take, nanoseconds (`u64::MAX`: for ever).
+    pub wait_ns: u64,
     /// The handles alive, by kind ([`super::LiveObjects`]).
     pub live: super::live::LiveCounters,
     /// The largest device-local memory heap, bytes (the host's memory for a CPU device):
@@ -282,6 +301,7 @@ pub(crate) struct Device {
 
 impl Device {
     pub fn new(options: &ContextOptions) -> Result<Arc<Self>> {
+        let faults = super::fault::Faults::from_env()?;
         let instance = Arc::new(Instance::new(options.validate)?);
         let devices = instance.devices()?;
         let wanted = options
@@ -392,7 +412,13 @@ impl Device {
             queue: Mutex::new(queue),
             queue_family,
             host_memory,
-            faults: Default::default(),
+            faults,
+            lost: AtomicBool::new(false),
+            abandoned: AtomicBool::new(false),
+            wait_ns: match options.gpu_timeout.unwrap_or(DEFAULT_GPU_TIMEOUT) {
+                t if t.is_zero() => u64::MAX,
+                t => u64::try_from(t.as_nanos()).unwrap_or(u64::MAX),
+            },
             live: Default::default(),
             memory_bytes,
             timestamps,
@@ -412,10 +438,36 @@ impl Device {
         unsafe { self.raw.queue_submit(*queue, &submit, fence) }.ctx("vkQueueSubmit")
     }
 
-    /// A test-armed failure point (see `fault`): `Ok` outside tests.
+    /// A failure point ([`super::fault`]): `Ok` unless armed.
     #[inline(always)]
     pub fn fault(&self, step: &'static str) -> Result<()> {
         self.faults.check(step)
+    }
+
+    /// Marks the device lost: a renderer using it opens another.
+    pub fn mark_lost(&self) {
+        self.lost.store(true, Ordering::SeqCst);
+    }
+
+    /// Marks the device hung: lost, and none of its objects are destroyed from now on.
+    pub fn abandon(&self) {
+        self.abandoned.store(true, Ordering::SeqCst);
+        self.mark_lost();
+    }
+
+    /// Whether the device was lost or hung.
+    pub fn is_lost(&self) -> bool {
+        self.lost.load(Ordering::SeqCst)
+    }
+
+    /// Whether the device hung: every `Drop` of its objects leaves the handle alone.
+    pub fn abandoned(&self) -> bool {
+        self.abandoned.load(Ordering::Relaxed)
+    }
+
+    /// The timeout of a wait, seconds, for its error.
+    pub fn wait_seconds(&self) -> f64 {
+        self.wait_ns as f64 / 1e9
     }
 
     /// Whether single-sampled colour targets of `format` should be rendered straight into
@@ -467,6 +519,11 @@ impl Device {
 
 impl Drop for Device {
     fn drop(&mut self) {
+        if self.abandoned() {
+            // Work may still run on it: leave the device, its memory and its instance.
+            std::mem::forget(self.instance.clone());
+            return;
+        }
         // SAFETY: waiting for idle on a live device; an error (device lost) changes nothing
         // about what must be freed next.
         let _ = unsafe { self.raw.device_wait_idle() };

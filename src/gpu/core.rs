@@ -253,6 +253,10 @@ impl ShaderPipeline {
 
 impl Drop for ShaderPipeline {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         if self.raw != vk::Pipeline::null() {
             // SAFETY: no submission using it is pending (Context::draw waits).
             unsafe { self.device.raw.destroy_pipeline(self.raw, None) };

@@ -163,6 +163,10 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         if self.view != vk::ImageView::null() {
             // SAFETY: no submission using the view is pending; destroyed once.
             unsafe { self.device.raw.destroy_image_view(self.view, None) };

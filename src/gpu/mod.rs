@@ -60,8 +60,9 @@ mod shaders;
 
 pub(crate) use buffer::Buffer;
 pub(crate) use cache::cache_dir;
-pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath};
+pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath, DEFAULT_GPU_TIMEOUT};
 pub use culling::ObjectCulling;
+pub use fault::FaultKind;
 pub use features::ResourceInfo;
 pub use kept_pipelines::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
 pub use live::LiveObjects;

@@ -91,6 +91,10 @@ impl Layout {
 
 impl Drop for Layout {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         if self.pipeline_layout != vk::PipelineLayout::null() {
             // SAFETY: every pipeline using it is gone (pipelines are declared before layouts).
             unsafe {
@@ -147,6 +151,10 @@ impl ShaderModule {
 
 impl Drop for ShaderModule {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: modules may be destroyed once pipelines using them are created.
         unsafe { self.device.raw.destroy_shader_module(self.raw, None) };
         self.device.live.freed(Kind::ShaderModule);
@@ -454,6 +462,10 @@ impl Pipeline {
 
 impl Drop for Pipeline {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: no pending submission uses the pipeline.
         unsafe { self.device.raw.destroy_pipeline(self.raw, None) };
         self.device.live.freed(Kind::Pipeline);
@@ -542,6 +554,10 @@ impl Descriptors {
 
 impl Drop for Descriptors {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            // A hung device's work may still read this: leave it (`Device::abandon`).
+            return;
+        }
         // SAFETY: no pending submission uses the set; destroying the pool frees it.
         unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
         self.device.live.freed(Kind::DescriptorPool);

@@ -21,6 +21,7 @@ use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
 use serde::Serialize;
+use std::marker::PhantomData;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -121,7 +122,9 @@ pub struct GpuRenderer {
     kept: KeptPipelines,
     cache: PipelineCache,
     one_shots: OneShots,
-    layout: Layout,
+    /// Shared with every scene prepared here, which may outlive a borrow of the renderer
+    /// ([`GpuScene::detach`]).
+    layout: Arc<Layout>,
     validate: bool,
     device: Arc<Device>,
 }
@@ -140,7 +143,7 @@ impl GpuRenderer {
             kept: KeptPipelines::new(KEPT_PIPELINES, KEPT_PIPELINE_USES),
             cache: PipelineCache::new(&device, options.pipeline_cache)?,
             one_shots: OneShots::new(&device),
-            layout: Layout::new(&device)?,
+            layout: Arc::new(Layout::new(&device)?),
             validate: options.validate,
             device,
         };
@@ -168,6 +171,34 @@ impl GpuRenderer {
         self.device.memory_bytes
     }
 
+    /// Whether the device was lost (`VK_ERROR_DEVICE_LOST`) or hung past the GPU timeout:
+    /// nothing more renders here, and [`crate::Renderer`] opens a new device.
+    pub fn is_lost(&self) -> bool {
+        self.device.is_lost()
+    }
+
+    /// Marks the device lost, as a render that met `VK_ERROR_DEVICE_LOST` does.
+    pub fn mark_lost(&self) {
+        self.device.mark_lost();
+    }
+
+    /// Arms a failure point, for trying error handling without a failing device: the
+    /// `n`-th step from now (0: the next) named `step` (any step where `None`) fails with
+    /// `kind`, once. The steps are the Vulkan calls' names (`vkQueueSubmit`,
+    /// `vkWaitForFences`, `vkCreateImage`, ...) and `allocate buffer memory` /
+    /// `allocate image memory`; docs/reliability.md lists them. `SHEEN_FAULT` arms a
+    /// process's first device the same way.
+    pub fn arm_fault(&self, kind: super::FaultKind, step: Option<&str>, n: u32) {
+        self.device
+            .faults
+            .arm_at(kind, step.map(str::to_string), i64::from(n));
+    }
+
+    /// The step an armed fault failed, once it has.
+    pub fn fault_hit(&self) -> Option<&'static str> {
+        self.device.faults.hit()
+    }
+
     /// How many pipelines are kept for later scenes now (at most [`KEPT_PIPELINES`]).
     pub fn kept_pipelines(&self) -> usize {
         self.kept.len()
@@ -184,11 +215,7 @@ impl GpuRenderer {
 
     /// Fails with the validation layer's messages, if it is on and said anything.
     pub fn check_validation(&self) -> Result<()> {
-        let messages = self.device.take_messages();
-        if self.validate && !messages.is_empty() {
-            return Err(Error::Validation(messages));
-        }
-        Ok(())
+        check_validation(&self.device, self.validate)
     }
 
     /// Renders `p` once (set-up included) into an image for `format`.
@@ -472,7 +499,10 @@ impl GpuRenderer {
                 })
                 .collect(),
             pool: PixelPool::default(),
-            renderer: self,
+            device: self.device.clone(),
+            layout: self.layout.clone(),
+            validate: self.validate,
+            renderer: PhantomData,
         })
     }
 }
@@ -563,7 +593,62 @@ pub struct GpuScene<'r> {
     timing: bool,
     /// How the next frames' draws are split over render passes.
     splitting: Splitting,
-    renderer: &'r GpuRenderer,
+    // Last: what the slots, pipelines and buffers above were made on.
+    layout: Arc<Layout>,
+    device: Arc<Device>,
+    validate: bool,
+    /// Prepared by this renderer; [`GpuScene::detach`] lets it outlive the borrow.
+    renderer: PhantomData<&'r GpuRenderer>,
+}
+
+impl<'r> GpuScene<'r> {
+    /// The same scene, free of the borrow of its renderer: it holds the device and layout it
+    /// was made with, so a cache beside the renderer ([`crate::Renderer`]'s kept scenes) can
+    /// hold it across renders. Drop it before the renderer only if you like: the device
+    /// lives until the last scene made on it is gone.
+    pub fn detach(self) -> GpuScene<'static> {
+        GpuScene {
+            slots: self.slots,
+            culling: self.culling,
+            pipelines: self.pipelines,
+            uploaded: self.uploaded,
+            features: self.features,
+            target: self.target,
+            format: self.format,
+            timings: self.timings,
+            plan: self.plan,
+            next: self.next,
+            draw_constants: self.draw_constants,
+            pool: self.pool,
+            timing: self.timing,
+            splitting: self.splitting,
+            layout: self.layout,
+            device: self.device,
+            validate: self.validate,
+            renderer: PhantomData,
+        }
+    }
+
+    /// Whether `renderer` made this scene (its device is the renderer's).
+    pub fn made_by(&self, renderer: &GpuRenderer) -> bool {
+        Arc::ptr_eq(&self.device, &renderer.device)
+    }
+
+    /// Device memory the scene holds, bytes: its frame slots' targets and buffers, and its
+    /// geometry. What a cache of scenes bounds.
+    pub fn device_bytes(&self) -> u64 {
+        let geometry: u64 = [
+            &self.uploaded.smooth_vertices,
+            &self.uploaded.smooth_indices,
+            &self.uploaded.flat_vertices,
+            &self.uploaded.flat_indices,
+        ]
+        .into_iter()
+        .flatten()
+        .map(|b| b.len())
+        .sum();
+        self.target.slot_bytes() * self.slots.len() as u64 + geometry
+    }
 }
 
 impl GpuScene<'_> {
@@ -604,7 +689,13 @@ impl GpuScene<'_> {
             .harvest(slot)
             .and_then(|_| self.submit(slot, 0, p))
             .and_then(|_| self.harvest(slot));
-        self.renderer.check_validation()?;
+        check_validation(&self.device, self.validate)?;
+        // The plan's culling is this frame's: a scene rendered again from another camera
+        // (a kept scene) leaves out other triangles.
+        self.plan.culling = match &self.slots[slot].culled {
+            Some(c) => c.report.clone(),
+            None => self.culling.report(p),
+        };
         result?
             .map(|(_, f)| f)
             .ok_or_else(|| Error::Usage("no frame was rendered".into()))
@@ -650,14 +741,14 @@ impl GpuScene<'_> {
                 }
             }
         }
-        self.renderer.check_validation()?;
+        check_validation(&self.device, self.validate)?;
         result
     }
 
     fn submit(&mut self, slot: usize, k: usize, p: &Prepared) -> Result<()> {
         let start = Instant::now();
-        let r = self.renderer;
-        let device = &r.device;
+        let device = &*self.device;
+        let layout = &*self.layout;
         let raw = &device.raw;
         let s = &mut self.slots[slot];
         s.write_uniforms(p)?;
@@ -747,7 +838,7 @@ impl GpuScene<'_> {
                 raw.cmd_bind_descriptor_sets(
                     cb,
                     vk::PipelineBindPoint::GRAPHICS,
-                    r.layout.raw(),
+                    layout.raw(),
                     0,
                     &[set],
                     &[],
@@ -777,7 +868,7 @@ impl GpuScene<'_> {
                     unsafe {
                         raw.cmd_push_constants(
                             cb,
-                            r.layout.raw(),
+                            layout.raw(),
                             vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT,
                             0,
                             bytemuck::bytes_of(constants),
@@ -880,6 +971,15 @@ impl GpuScene<'_> {
 
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
+}
+
+/// Fails with the validation layer's messages, if it is on and said anything.
+fn check_validation(device: &Device, validate: bool) -> Result<()> {
+    let messages = device.take_messages();
+    if validate && !messages.is_empty() {
+        return Err(Error::Validation(messages));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

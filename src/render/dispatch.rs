@@ -1,6 +1,7 @@
 //! One render on the backend chosen: the shared steps (size overrides, layers, set-up time)
 //! and each backend's own (`run_gpu`, `run_cpu`, `run_analytic`).
 
+use super::kept_scenes::{Kept, SceneKey};
 use super::{ms, Engine, Renderer, CPU_MEMORY_LIMIT};
 use crate::gpu::{self, PixelPool};
 use crate::image::{Format, Image};
@@ -53,7 +54,15 @@ impl Renderer {
         match &self.engine {
             Engine::Analytic => self.run_analytic(job, sink),
             Engine::Cpu => self.run_cpu(job, sink),
-            Engine::Gpu(g) => self.run_gpu(g, job, sink),
+            Engine::Gpu(slot) => {
+                let g = self.device(slot)?;
+                let result = self.run_gpu(&g, job, sink);
+                if result.as_ref().is_err_and(Error::loses_device) {
+                    // The next render opens a new device; this one's error says why.
+                    g.mark_lost();
+                }
+                result
+            }
         }
     }
 
@@ -106,25 +115,88 @@ impl Renderer {
             sink(i, img, layers)?;
         }
         job.timings.draw = ms(t);
-        Ok(job.finish(&mut p))
+        Ok(job.finish_cpu(&p))
     }
 
     /// The GPU prepares the scene once (pipelines, geometry, frame slots) and renders one
-    /// frame, or every camera with two frames in flight.
+    /// frame, or every camera with two frames in flight. A single frame of a scene that can
+    /// be kept ([`super::kept_scenes`]) renders on the scene kept from its last render, or
+    /// prepares it and keeps it.
     fn run_gpu(
         &self,
         g: &gpu::GpuRenderer,
         mut job: Job<'_>,
         sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
     ) -> Result<Run> {
+        let Some((cameras, pool)) = job.frames else {
+            return self.run_gpu_once(g, job, sink);
+        };
+        let (mut p, gpu_scene) = self.prepare_gpu(g, &mut job, 2)?;
+        let mut gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
+        // A sequence reports no GPU time, and timestamps cost time on CPU devices.
+        gpu_scene.set_timing(false);
+        gpu_scene.render_frames(
+            cameras.len(),
+            &mut p,
+            |i, p| {
+                p.set_camera(&cameras[i]);
+                Ok(())
+            },
+            |i, f| sink(i, f.image, f.layers),
+        )?;
+        job.timings.draw = ms(job.start);
+        Ok(job.finish(&p, &gpu_scene))
+    }
+
+    /// One frame at the scene's own camera, on a kept scene where there is one.
+    fn run_gpu_once(
+        &self,
+        g: &gpu::GpuRenderer,
+        mut job: Job<'_>,
+        sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
+    ) -> Result<Run> {
+        let key = SceneKey::of(&job.scene, job.format, &job.spec);
+        let kept = key.as_ref().and_then(|k| self.kept.take(k));
+        let (p, mut gpu_scene) = match kept.filter(|k| k.scene.made_by(g)) {
+            Some(k) => {
+                let mut p = k.prepared;
+                p.set_camera(&job.scene.camera);
+                (p, k.scene)
+            }
+            None => {
+                let (p, scene) = self.prepare_gpu(g, &mut job, 1)?;
+                (p, scene.detach())
+            }
+        };
+        // A scene whose frame failed is let go, not kept: what failed may be in it.
+        let frame = gpu_scene.render(&p)?;
+        job.timings.gpu = frame.timings.gpu;
+        job.timings.draw = frame.timings.frame - frame.timings.readback;
+        job.timings.readback = frame.timings.readback;
+        let run = job.finish(&p, &gpu_scene);
+        if let Some(key) = key {
+            self.kept.keep(Kept::new(key, p, gpu_scene));
+        }
+        sink(0, frame.image, frame.layers)?;
+        Ok(run)
+    }
+
+    /// Resolves the job's scene and prepares it on `g` with `slots` frame slots; the
+    /// set-up's times go in the job's.
+    fn prepare_gpu<'g>(
+        &self,
+        g: &'g gpu::GpuRenderer,
+        job: &mut Job<'_>,
+        slots: usize,
+    ) -> Result<(Prepared, gpu::GpuScene<'g>)> {
         let mut p = self.resolve(&job.scene)?;
         job.timings.load = p.load_ms;
-        let mut gpu_scene = g.prepare_with(
+        let gpu_scene = g.prepare_with(
             &p,
             &gpu::PrepareOptions {
                 format: job.format,
                 specialize: !self.options.no_specialize,
-                slots: if job.frames.is_some() { 2 } else { 1 },
+                slots,
                 cull: !self.options.no_cull,
                 layers: job.spec.clone(),
                 reuse_pipelines: job.frames.is_none(),
@@ -135,34 +207,7 @@ impl Renderer {
         p.release_meshes();
         job.timings.pipelines = gpu_scene.timings.pipelines;
         job.timings.upload = gpu_scene.timings.upload + gpu_scene.timings.targets;
-        match job.frames {
-            None => {
-                let frame = gpu_scene.render(&p)?;
-                job.timings.gpu = frame.timings.gpu;
-                job.timings.draw = frame.timings.frame - frame.timings.readback;
-                job.timings.readback = frame.timings.readback;
-                sink(0, frame.image, frame.layers)?;
-            }
-            Some((cameras, pool)) => {
-                gpu_scene = gpu_scene.with_pixel_pool(pool.clone());
-                // A sequence reports no GPU time, and timestamps cost time on CPU devices.
-                gpu_scene.set_timing(false);
-                gpu_scene.render_frames(
-                    cameras.len(),
-                    &mut p,
-                    |i, p| {
-                        p.set_camera(&cameras[i]);
-                        Ok(())
-                    },
-                    |i, f| sink(i, f.image, f.layers),
-                )?;
-                job.timings.draw = ms(job.start);
-            }
-        }
-        let mut run = job.finish(&mut p);
-        run.pipelines = gpu_scene.plan.pipelines.clone();
-        run.explain = Some(Explain::from(&gpu_scene.plan));
-        Ok(run)
+        Ok((p, gpu_scene))
     }
 }
 
@@ -195,19 +240,29 @@ impl Job<'_> {
         self.spec.layers.iter().map(|l| l.name()).collect()
     }
 
-    /// The run of a resolved scene, its messages taken from `p`.
-    fn finish(self, p: &mut Prepared) -> Run {
+    /// The run of a resolved scene, with `p`'s messages (a kept scene's, on every render of
+    /// it).
+    fn finish_cpu(self, p: &Prepared) -> Run {
         Run {
             ids: self.wants_ids().then(|| IdTable::of(&self.scene, p)),
             layers: self.layer_names(),
             timings: self.timings,
-            warnings: std::mem::take(&mut p.warnings),
-            notes: std::mem::take(&mut p.notes),
+            warnings: p.warnings.clone(),
+            notes: p.notes.clone(),
             pipelines: Vec::new(),
             explain: None,
             triangles: p.triangle_count(),
             width: p.width,
             height: p.height,
+        }
+    }
+
+    /// [`Job::finish_cpu`] with what the GPU scene built.
+    fn finish(self, p: &Prepared, gpu_scene: &gpu::GpuScene<'_>) -> Run {
+        Run {
+            pipelines: gpu_scene.plan.pipelines.clone(),
+            explain: Some(Explain::from(&gpu_scene.plan)),
+            ..self.finish_cpu(p)
         }
     }
 }

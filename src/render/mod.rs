@@ -16,10 +16,12 @@
 #![forbid(unsafe_code)]
 
 mod dispatch;
+mod kept_scenes;
 mod options;
 mod preload;
 
-pub use options::{Backend, RenderOptions, CPU_MEMORY_LIMIT};
+pub use kept_scenes::{KEPT_SCENES, KEPT_SCENE_BYTES};
+pub use options::{parse_seconds, Backend, RenderOptions, CPU_MEMORY_LIMIT};
 pub(crate) use preload::{load_beside, Reader};
 
 use crate::gpu::{self, PixelPool};
@@ -29,7 +31,9 @@ use crate::report::Report;
 use crate::scene::{Camera, Scene};
 use crate::shading::Prepared;
 use crate::{Error, Result};
+use kept_scenes::KeptScenes;
 use preload::{load, Preloaded};
+use std::sync::{Arc, RwLock};
 use std::time::Instant;
 
 /// A rendered image and its report.
@@ -44,8 +48,9 @@ pub struct Rendered {
 
 /// The backend's own state: the Vulkan device for the GPU; nothing for the others.
 enum Engine {
-    /// Boxed: the device and its kept pipelines are far bigger than the other variants.
-    Gpu(Box<gpu::GpuRenderer>),
+    /// The device in use, replaced by a new one after it is lost ([`Renderer::device`]);
+    /// renders in flight hold the one they started on.
+    Gpu(RwLock<Arc<gpu::GpuRenderer>>),
     Cpu,
     Analytic,
 }
@@ -58,6 +63,8 @@ enum Engine {
 /// buffers; the queue and allocator are locked inside). Renders from several threads give
 /// the same images as one after another.
 pub struct Renderer {
+    /// First: kept scenes go before the device they were prepared on.
+    kept: KeptScenes,
     engine: Engine,
     options: RenderOptions,
     /// Setting up the backend, in milliseconds.
@@ -79,6 +86,7 @@ impl Renderer {
     pub fn new(options: &RenderOptions) -> Result<Self> {
         let (engine, setup_ms) = open_engine(options)?;
         Ok(Renderer {
+            kept: kept_scenes_for(options),
             engine,
             options: options.clone(),
             setup_ms,
@@ -112,6 +120,7 @@ impl Renderer {
         let prepared = prepared?;
         let (engine, setup_ms) = engine?;
         Ok(Renderer {
+            kept: kept_scenes_for(options),
             engine,
             options: options.clone(),
             setup_ms,
@@ -129,22 +138,65 @@ impl Renderer {
         }
     }
 
-    /// The GPU renderer, for tools that measure the GPU itself (`None` for the other
-    /// backends).
-    pub fn gpu(&self) -> Option<&gpu::GpuRenderer> {
+    /// The GPU renderer in use, for tools that measure the GPU itself (`None` for the
+    /// other backends). After a device is lost, the next render replaces it.
+    pub fn gpu(&self) -> Option<Arc<gpu::GpuRenderer>> {
         match &self.engine {
-            Engine::Gpu(g) => Some(g.as_ref()),
+            Engine::Gpu(g) => Some(read(g).clone()),
             _ => None,
         }
+    }
+
+    /// The GPU renderer to render on: the one in use, or, where it was lost, a new one on
+    /// the same options (the kept scenes, made on the old one, are let go). A device that
+    /// cannot be opened again is an error saying so; the next render tries again.
+    fn device(&self, slot: &RwLock<Arc<gpu::GpuRenderer>>) -> Result<Arc<gpu::GpuRenderer>> {
+        let current = read(slot).clone();
+        if !current.is_lost() {
+            return Ok(current);
+        }
+        let mut slot = slot.write().unwrap_or_else(|p| p.into_inner());
+        if slot.is_lost() {
+            let fresh = self
+                .options
+                .context_options()
+                .and_then(|o| gpu::GpuRenderer::new(&o))
+                .map_err(|e| {
+                    Error::Usage(format!(
+                        "the GPU device was lost, and opening it again failed: {e}"
+                    ))
+                })?;
+            *slot = Arc::new(fresh);
+            self.kept.clear();
+        }
+        Ok(slot.clone())
     }
 
     /// The name of the device that renders.
     pub fn device_name(&self) -> String {
         match &self.engine {
-            Engine::Gpu(g) => g.device_info().name.clone(),
+            Engine::Gpu(g) => read(g).device_info().name.clone(),
             Engine::Analytic => "analytic ray caster (f64)".to_string(),
             Engine::Cpu => "cpu reference (f64)".to_string(),
         }
+    }
+
+    /// How many scenes are kept prepared on the device for their next render, and the
+    /// bytes of device memory (and in-memory meshes) they hold: at most [`KEPT_SCENES`]
+    /// and [`KEPT_SCENE_BYTES`].
+    pub fn kept_scenes(&self) -> (usize, u64) {
+        self.kept.usage()
+    }
+
+    /// The bounds on kept scenes: how many, and their bytes.
+    pub fn kept_scene_bounds(&self) -> (usize, u64) {
+        self.kept.bounds()
+    }
+
+    /// Lets every kept scene go, freeing what they hold on the device; later renders
+    /// prepare their scenes again (and keep them).
+    pub fn forget_kept_scenes(&self) {
+        self.kept.clear();
     }
 
     /// The options this renderer was made with.
@@ -251,17 +303,28 @@ impl Renderer {
     }
 }
 
+/// The kept scenes' bounds.
+fn kept_scenes_for(options: &RenderOptions) -> KeptScenes {
+    KeptScenes::new(options.keep_scenes.unwrap_or(KEPT_SCENES), KEPT_SCENE_BYTES)
+}
+
 /// Sets up `options.backend`; the milliseconds it took.
 fn open_engine(options: &RenderOptions) -> Result<(Engine, f64)> {
     let t = Instant::now();
     let engine = match options.backend {
-        Backend::Gpu => Engine::Gpu(Box::new(gpu::GpuRenderer::new(
+        Backend::Gpu => Engine::Gpu(RwLock::new(Arc::new(gpu::GpuRenderer::new(
             &options.context_options()?,
-        )?)),
+        )?))),
         Backend::Cpu => Engine::Cpu,
         Backend::Analytic => Engine::Analytic,
     };
     Ok((engine, ms(t)))
+}
+
+/// The device in use; a panic elsewhere while it was being replaced leaves the old or the
+/// new one, both whole.
+fn read<T>(lock: &RwLock<T>) -> std::sync::RwLockReadGuard<'_, T> {
+    lock.read().unwrap_or_else(|p| p.into_inner())
 }
 
 fn ms(t: Instant) -> f64 {

@@ -70,6 +70,14 @@ pub struct RenderOptions {
     pub memory: Option<MemoryPath>,
     /// Overrides `output.layers` (`--layers`): the layers rendered besides colour.
     pub layers: Option<Vec<Layer>>,
+    /// GPU backend: how many prepared scenes are kept for the next render of the same
+    /// scene ([`crate::Renderer::kept_scenes`]); `None` for [`super::KEPT_SCENES`], `Some(0)`
+    /// to prepare every scene afresh.
+    pub keep_scenes: Option<usize>,
+    /// GPU backend: how long a wait on the GPU may take before the render fails and the
+    /// device is opened again (`--gpu-timeout`); `None` reads `SHEEN_GPU_TIMEOUT` (seconds),
+    /// and without it [`gpu::DEFAULT_GPU_TIMEOUT`]; zero waits for ever.
+    pub gpu_timeout: Option<std::time::Duration>,
 }
 
 impl RenderOptions {
@@ -100,7 +108,23 @@ impl RenderOptions {
             device: self.device.clone(),
             pipeline_cache: !self.no_cache,
             memory: self.memory_path()?,
+            gpu_timeout: self.gpu_timeout_or_env()?,
         })
+    }
+
+    /// `gpu_timeout` if set, else `SHEEN_GPU_TIMEOUT`'s seconds.
+    fn gpu_timeout_or_env(&self) -> Result<Option<std::time::Duration>> {
+        if self.gpu_timeout.is_some() {
+            return Ok(self.gpu_timeout);
+        }
+        match std::env::var("SHEEN_GPU_TIMEOUT") {
+            Ok(v) if !v.is_empty() => parse_seconds(&v).map(Some).ok_or_else(|| {
+                Error::Usage(format!(
+                    "SHEEN_GPU_TIMEOUT={v:?}: expected seconds, at least 0 (0: wait for ever)"
+                ))
+            }),
+            _ => Ok(None),
+        }
     }
 
     /// `scene` with the size overrides applied.
@@ -114,4 +138,10 @@ impl RenderOptions {
         }
         scene
     }
+}
+
+/// Seconds, at least 0 and finite, as a duration.
+pub fn parse_seconds(s: &str) -> Option<std::time::Duration> {
+    let v: f64 = s.trim().parse().ok()?;
+    (v.is_finite() && v >= 0.0).then(|| std::time::Duration::from_secs_f64(v))
 }

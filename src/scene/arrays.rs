@@ -94,6 +94,17 @@ impl Mesh {
         out
     }
 
+    /// The bytes its vertex and polygon arrays hold: what a cache that keeps a mesh alive
+    /// counts against its bound.
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of_val;
+        size_of_val(self.positions.as_slice())
+            + size_of_val(self.normals.as_slice())
+            + size_of_val(self.corners.as_slice())
+            + size_of_val(self.arities.as_slice())
+            + size_of_val(self.groups.as_slice())
+    }
+
     /// Continues FNV-1a hash `h` over the mesh's positions, normals and polygons, for
     /// [`super::Scene::content_hash`].
     pub fn content_hash(&self, mut h: u64) -> u64 {

@@ -582,6 +582,12 @@ pub fn builtin_mesh(name: &str, subdivisions: u32) -> Option<Mesh> {
     shapes::builtin(name, subdivisions)
 }
 
+/// Whether an object's `mesh = name` is a built-in shape (tessellated, never read from a
+/// file).
+pub fn is_builtin(name: &str) -> bool {
+    shapes::NAMES.contains(&name)
+}
+
 /// The FNV-1a offset basis: the hash of no bytes.
 pub const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 

@@ -191,11 +191,15 @@ pub fn render_frames(
         });
     let start = Instant::now();
     let mut last = start;
+    let total = frames.len();
     let mut sink = |i: usize, img: Image, layers: Layers| {
         progress(frames[i]);
         let ms = last.elapsed().as_secs_f64() * 1e3;
         last = Instant::now();
-        writer.write((frames[i], img, layers, ms))
+        writer.write((frames[i], img, layers, ms))?;
+        // A stop asked for ends the batch here: this frame and those before it are
+        // handed to the writer, which finishes them.
+        crate::stop::check(i + 1, total, "frames")
     };
     let rendered = if layers.is_empty() {
         renderer.render_cameras(scene, &cameras, format, &pool, |i, img| {
@@ -238,7 +242,11 @@ pub fn render_scenes(
             Ok(())
         },
     );
-    for (path, scene) in scenes {
+    for (done, (path, scene)) in scenes.iter().enumerate() {
+        if let Err(stop) = crate::stop::check(done, scenes.len(), "scenes") {
+            writer.finish()?;
+            return Err(stop);
+        }
         let start = Instant::now();
         let out =
             dir.join(PathBuf::from(path.file_stem().unwrap_or_default()).with_extension("png"));

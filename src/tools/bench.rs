@@ -58,6 +58,7 @@ impl BenchOptions {
             device: self.device.clone(),
             pipeline_cache: false,
             memory: self.memory,
+            gpu_timeout: None,
         }
     }
 }

@@ -15,6 +15,8 @@
 //! | `shard` | `--shard I/N`: units split over cluster tasks, manifests, resumption, merges |
 //! | `single` | one scene to one image: render or `--target`, reference, outputs, report |
 //! | `soak` | `sheen soak`: one renderer, many varied renders, what must stay flat, block by block |
+//! | `soak_plot` | `sheen soak --plot`: memory and time against renders, as a picture |
+//! | `stop` | stopping a long job between units on SIGINT or SIGTERM |
 
 #![forbid(unsafe_code)]
 
@@ -28,6 +30,8 @@ pub mod html_report;
 pub mod shard;
 pub mod single;
 pub mod soak;
+pub mod soak_plot;
+pub mod stop;
 pub mod study;
 pub mod suite;
 pub mod target;

@@ -4,11 +4,15 @@
 //! bytes of one probe scene rendered again at every block.
 //!
 //! The scenes vary in size, technique, lights, MSAA, output format and layers, in a fixed
-//! cycle ([`variant`]) that needs more distinct pipelines than the renderer keeps, so the
-//! kept pipelines' bound is exercised too. [`SoakReport::check`] judges a run: every probe
-//! identical, and after every block the same live objects as after the first, the
-//! pipelines alive being exactly the kept ones. Resident memory is reported, not judged:
-//! the driver's own allocations are in it (see docs/performance.md#kept-pipelines).
+//! cycle of 108 kinds ([`variant`]) that needs more distinct pipelines than the renderer
+//! keeps, so the kept pipelines' bound is exercised too. The renderer keeps every kind
+//! prepared ([`crate::Renderer::kept_scenes`]), so after the first cycle a render creates
+//! nothing on the device; a renderer made with `keep_scenes: Some(0)` prepares every
+//! render afresh instead, which exercises creation and destruction on every render.
+//! [`SoakReport::check`] judges a run: every probe identical, and after every block the
+//! same live objects and kept scenes as after the first (without kept scenes, the pipelines
+//! alive being exactly the kept ones). Resident memory is reported, and judged by the
+//! caller: the driver's own allocations are in it (see docs/reliability.md).
 
 #![forbid(unsafe_code)]
 
@@ -44,6 +48,8 @@ pub struct SoakBlock {
     pub live: Option<LiveObjects>,
     /// Pipelines kept for later renders.
     pub kept_pipelines: Option<usize>,
+    /// Scenes kept prepared for their next render, and the bytes they hold.
+    pub kept_scenes: Option<(usize, u64)>,
     /// The median time of one render in this block, ms.
     pub median_ms: f64,
     /// Whether the probe scene's bytes equal those of the first probe.
@@ -59,13 +65,40 @@ pub struct SoakReport {
     pub threads: usize,
     /// One entry per block.
     pub blocks: Vec<SoakBlock>,
+    /// The renderer's bounds on kept scenes: how many, and their bytes.
+    pub kept_scene_bounds: (usize, u64),
+    /// The device's live objects at the end, once the kept scenes were let go (`None`
+    /// for the CPU backends).
+    pub released: Option<LiveObjects>,
 }
 
 impl SoakReport {
-    /// Every probe identical, and every block's live objects those of the first block,
-    /// the live pipelines being the kept ones; the first failure otherwise.
+    /// Judges the run; the first failure otherwise:
+    /// - every probe identical;
+    /// - the kept scenes within their bounds after every block;
+    /// - from the first block by which every kind of the cycle was rendered (the steady
+    ///   state; the last block if the run is shorter), the same kept scenes and the same
+    ///   live objects other than pipelines, allocator bytes included, after every block;
+    ///   where no scene is kept, the live pipelines exactly the kept ones;
+    /// - once the kept scenes are let go at the end, nothing alive on the device but the
+    ///   kept pipelines: nothing outside the two bounded caches outlived its render.
+    ///
+    /// Pipelines alive beside the kept ones, held by kept scenes, are not compared block to
+    /// block: which pipeline a scene holds depends on which kept pipeline it found, and so
+    /// on the threads' order.
     pub fn check(&self) -> std::result::Result<(), String> {
-        let first = self.blocks.first().ok_or("no block was rendered")?;
+        let last = self.blocks.last().ok_or("no block was rendered")?;
+        let steady = self
+            .blocks
+            .iter()
+            .find(|b| b.renders >= CYCLE)
+            .unwrap_or(last);
+        let (max_scenes, max_bytes) = self.kept_scene_bounds;
+        let bare = |l: LiveObjects| LiveObjects {
+            pipelines: 0,
+            device_memory_bytes: 0,
+            ..l
+        };
         for b in &self.blocks {
             if !b.probe_identical {
                 return Err(format!(
@@ -73,24 +106,51 @@ impl SoakReport {
                     b.renders
                 ));
             }
-            if let (Some(live), Some(kept)) = (b.live, b.kept_pipelines) {
+            if let Some((n, bytes)) = b.kept_scenes {
+                if n > max_scenes || bytes > max_bytes {
+                    return Err(format!(
+                        "after {} renders {n} scenes of {bytes} bytes are kept, beyond the bounds of {max_scenes} and {max_bytes}",
+                        b.renders
+                    ));
+                }
+            }
+            if b.renders < steady.renders {
+                continue;
+            }
+            if b.kept_scenes != steady.kept_scenes {
+                return Err(format!(
+                    "after {} renders {:?} scenes (and bytes) are kept, after {} there were {:?}",
+                    b.renders, b.kept_scenes, steady.renders, steady.kept_scenes
+                ));
+            }
+            let Some(live) = b.live else { continue };
+            let none_kept = b.kept_scenes.is_none_or(|(n, _)| n == 0);
+            if let (Some(kept), true) = (b.kept_pipelines, none_kept) {
                 if live.pipelines != kept as i64 {
                     return Err(format!(
                         "after {} renders {} pipelines are alive but {kept} are kept",
                         b.renders, live.pipelines
                     ));
                 }
-                let steady = first.live.map(|l| LiveObjects { pipelines: 0, ..l });
-                if Some(LiveObjects {
-                    pipelines: 0,
-                    ..live
-                }) != steady
-                {
-                    return Err(format!(
-                        "after {} renders the live objects are {live:?}, after {} they were {:?}",
-                        b.renders, first.renders, first.live
-                    ));
-                }
+            }
+            if Some(bare(live)) != steady.live.map(bare) {
+                return Err(format!(
+                    "after {} renders the live objects are {live:?}, after {} they were {:?}",
+                    b.renders, steady.renders, steady.live
+                ));
+            }
+        }
+        if let (Some(live), Some(kept)) = (self.released, last.kept_pipelines) {
+            if bare(live)
+                != (LiveObjects {
+                    device_memory_bytes: 0,
+                    ..LiveObjects::default()
+                })
+                || live.pipelines != kept as i64
+            {
+                return Err(format!(
+                    "with the kept scenes let go, {live:?} are alive; only the {kept} kept pipelines should be"
+                ));
             }
         }
         Ok(())
@@ -104,19 +164,24 @@ impl SoakReport {
     }
 }
 
+/// Kinds of scene in the soak's cycle: [`variant`] `i` and `i + CYCLE` are the same scene.
+pub const CYCLE: u64 = 108;
+
 /// Scene `i` of the cycle, with the format to render it for: three sizes, the three
 /// techniques, one to three lights (point, directional, rect), MSAA 1 or 4, PNG or EXR,
-/// and the depth and object-id layers on every fifth.
+/// the depth and object-id layers on every fifth of the cycle and the normal layer on
+/// another fifth.
 pub fn variant(i: u64) -> (Scene, Format) {
+    let i = i % CYCLE;
     let (w, h) = [(32, 24), (64, 40), (48, 48)][(i % 3) as usize];
     let shading = ["flat", "gouraud", "phong"][(i / 3 % 3) as usize];
     let msaa = [1, 4][(i / 9 % 2) as usize];
     let format = [Format::Png, Format::Exr][(i / 18 % 2) as usize];
     let lights = 1 + (i / 36 % 3);
-    let layers = if i % 5 == 0 {
-        r#"["depth", "object_id"]"#
-    } else {
-        "[]"
+    let layers = match i % 5 {
+        0 => r#"["depth", "object_id"]"#,
+        2 => r#"["normal"]"#,
+        _ => "[]",
     };
     let mut text = format!(
         "[output]\nwidth = {w}\nheight = {h}\nmsaa = {msaa}\nlayers = {layers}\n\
@@ -187,16 +252,20 @@ pub fn run(
             resident_kib: resident_kib(),
             live: renderer.gpu().map(|g| g.live_objects()),
             kept_pipelines: renderer.gpu().map(|g| g.kept_pipelines()),
+            kept_scenes: renderer.gpu().map(|_| renderer.kept_scenes()),
             median_ms: median(std::mem::take(&mut *lock(&times))),
             probe_identical: again == probe,
         };
         on_block(&block);
         blocks.push(block);
     }
+    renderer.forget_kept_scenes();
     Ok(SoakReport {
         device: renderer.device_name(),
         threads: o.threads,
         blocks,
+        kept_scene_bounds: renderer.kept_scene_bounds(),
+        released: renderer.gpu().map(|g| g.live_objects()),
     })
 }
 
@@ -227,10 +296,11 @@ mod tests {
     }
 
     #[test]
-    fn a_run_is_judged_by_its_probes_and_its_live_objects() {
+    fn a_run_is_judged_by_its_probes_its_live_objects_and_what_is_left() {
         let live = LiveObjects {
             buffers: 3,
             pipelines: 2,
+            allocated_bytes: 4096,
             ..LiveObjects::default()
         };
         let block = |renders, live: LiveObjects, kept, probe_identical| SoakBlock {
@@ -238,44 +308,87 @@ mod tests {
             resident_kib: Some(1000 + renders),
             live: Some(live),
             kept_pipelines: Some(kept),
+            kept_scenes: Some((0, 0)),
             median_ms: 1.0,
             probe_identical,
+        };
+        let released = LiveObjects {
+            pipelines: 2,
+            ..LiveObjects::default()
         };
         let report = |blocks| SoakReport {
             device: "d".into(),
             threads: 1,
             blocks,
+            kept_scene_bounds: (100, 1 << 20),
+            released: Some(released),
         };
-        assert!(report(vec![
-            block(10, live, 2, true),
-            block(
-                20,
-                LiveObjects {
-                    pipelines: 5,
-                    ..live
-                },
-                5,
-                true
-            )
-        ])
-        .check()
-        .is_ok());
-        assert_eq!(
-            report(vec![block(10, live, 2, true), block(20, live, 2, true)]).resident_growth_kib(),
-            Some(10)
+        let (c1, c2) = (CYCLE, 2 * CYCLE);
+        assert!(
+            report(vec![block(c1, live, 2, true), block(c2, live, 2, true)])
+                .check()
+                .is_ok()
         );
-        let e = report(vec![block(10, live, 2, true), block(20, live, 2, false)])
+        assert_eq!(
+            report(vec![block(c1, live, 2, true), block(c2, live, 2, true)]).resident_growth_kib(),
+            Some(CYCLE as i64)
+        );
+        let e = report(vec![block(c1, live, 2, true), block(c2, live, 2, false)])
             .check()
             .unwrap_err();
-        assert!(e.contains("after 20 renders the probe"), "{e}");
+        assert!(e.contains(&format!("after {c2} renders the probe")), "{e}");
         let e = report(vec![
-            block(10, live, 2, true),
-            block(20, LiveObjects { buffers: 4, ..live }, 2, true),
+            block(c1, live, 2, true),
+            block(c2, LiveObjects { buffers: 4, ..live }, 2, true),
         ])
         .check()
         .unwrap_err();
         assert!(e.contains("live objects"), "{e}");
-        let e = report(vec![block(10, live, 1, true)]).check().unwrap_err();
+        // Before every kind was rendered, the counts may still climb.
+        assert!(report(vec![
+            block(10, LiveObjects { buffers: 1, ..live }, 2, true),
+            block(c1, live, 2, true)
+        ])
+        .check()
+        .is_ok());
+        let e = report(vec![block(c1, live, 1, true)]).check().unwrap_err();
         assert!(e.contains("2 pipelines are alive but 1 are kept"), "{e}");
+        // What is left once the kept scenes go: only the kept pipelines.
+        let mut leaky = report(vec![block(c1, live, 2, true)]);
+        leaky.released = Some(LiveObjects {
+            images: 1,
+            ..released
+        });
+        let e = leaky.check().unwrap_err();
+        assert!(e.contains("with the kept scenes let go"), "{e}");
+        // With scenes kept, their pipelines are alive beside the kept ones and may differ
+        // from block to block; every other count must hold steady, and so must the kept
+        // scenes, within their bounds.
+        let kept = |renders, live, scenes: usize| SoakBlock {
+            kept_scenes: Some((scenes, 4096 * scenes as u64)),
+            ..block(renders, live, 1, true)
+        };
+        let more_pipelines = LiveObjects {
+            pipelines: 3,
+            ..live
+        };
+        assert!(
+            report(vec![kept(c1, live, 72), kept(c2, more_pipelines, 72)])
+                .check()
+                .is_err(),
+            "the released pipelines (2) are not the kept ones (1)"
+        );
+        let mut ok = report(vec![kept(c1, live, 72), kept(c2, more_pipelines, 72)]);
+        ok.released = Some(LiveObjects {
+            pipelines: 1,
+            ..LiveObjects::default()
+        });
+        assert!(ok.check().is_ok());
+        let e = report(vec![kept(c1, live, 72), kept(c2, live, 73)])
+            .check()
+            .unwrap_err();
+        assert!(e.contains("scenes (and bytes) are kept"), "{e}");
+        let e = report(vec![kept(c1, live, 101)]).check().unwrap_err();
+        assert!(e.contains("beyond the bounds"), "{e}");
     }
 }

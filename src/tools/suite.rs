@@ -281,8 +281,10 @@ pub fn run_keeping(
 ) -> Result<Vec<Case>> {
     let bless = bless.into();
     let mut cases = Vec::new();
-    for scene in scenes(dir)? {
-        let case = run_case_keeping(&scene, renderer, bless, artifacts, keep);
+    let all = scenes(dir)?;
+    for scene in &all {
+        crate::stop::check(cases.len(), all.len(), "cases")?;
+        let case = run_case_keeping(scene, renderer, bless, artifacts, keep);
         progress(&case);
         cases.push(case);
     }

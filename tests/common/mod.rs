@@ -37,14 +37,20 @@ pub fn gpu(scene: &Scene, format: Format) -> Image {
 
 /// A GPU renderer with validation on and no pipeline cache on disk, for tests that prepare
 /// and render scenes themselves.
-pub fn gpu_renderer() -> Renderer {
-    Renderer::new(&RenderOptions {
+/// The options of [`gpu_renderer`]: the GPU with validation, no pipeline cache on disk.
+#[allow(dead_code)]
+pub fn gpu_options() -> RenderOptions {
+    RenderOptions {
         backend: Backend::Gpu,
         validate: true,
         no_cache: true,
         ..RenderOptions::default()
-    })
-    .expect("a Vulkan device (install mesa-vulkan-drivers and vulkan-validationlayers)")
+    }
+}
+
+pub fn gpu_renderer() -> Renderer {
+    Renderer::new(&gpu_options())
+        .expect("a Vulkan device (install mesa-vulkan-drivers and vulkan-validationlayers)")
 }
 
 pub fn cpu(scene: &Scene, format: Format) -> Image {

@@ -100,6 +100,7 @@ pub fn run(
                 cases.push(case);
                 continue;
             }
+            crate::stop::check(cases.len(), mine.len(), "cases")?;
             if renderer.is_none() {
                 let t = Instant::now();
                 renderer = Some(Renderer::new(options)?);

@@ -250,6 +250,8 @@ pub fn measure(
     let mut triangles = 0;
     let mut setup_ms = 0.0;
     for frame in 0..study.warmup + study.frames {
+        // Every frame pays its set-up, which the study reports: none is kept from the last.
+        renderer.forget_kept_scenes();
         let r = renderer.render(&s, Format::Exr)?;
         setup_ms = r.report.timings_ms.setup;
         triangles = r.report.triangles;

@@ -1,0 +1,175 @@
+//! Kept scenes: a scene rendered again by one `Renderer` renders on what its last render
+//! prepared, and gives the bytes a renderer that keeps nothing gives. What the key leaves
+//! out (the camera) follows the new scene; what it holds (tables, in-memory meshes by
+//! identity) makes another scene; mesh files are never kept; the bound holds.
+//!
+//! A render that found its scene kept reports no load, pipeline or upload time: that is
+//! how these tests tell a kept scene from a prepared one.
+
+mod common;
+
+use sheen::image::{Format, Image};
+use sheen::scene::Mesh;
+use sheen::{RenderOptions, Rendered, Renderer, Scene};
+use std::sync::Arc;
+
+fn keeping(n: Option<usize>) -> Renderer {
+    Renderer::new(&RenderOptions {
+        keep_scenes: n,
+        ..common::gpu_options()
+    })
+    .unwrap()
+}
+
+/// What a renderer that keeps nothing renders.
+fn fresh(scene: &Scene) -> Image {
+    keeping(Some(0)).render(scene, Format::Png).unwrap().image
+}
+
+fn was_kept(r: &Rendered) -> bool {
+    let t = &r.report.timings_ms;
+    t.load == 0.0 && t.pipelines == 0.0 && t.upload == 0.0
+}
+
+fn small(mut s: Scene) -> Scene {
+    s.output.width = 96;
+    s.output.height = 64;
+    s
+}
+
+#[test]
+fn a_scene_rendered_again_gives_the_same_bytes_and_creates_nothing() {
+    let r = keeping(None);
+    let scene = small(Scene::default_scene());
+    let expected = fresh(&scene);
+    let first = r.render(&scene, Format::Png).unwrap();
+    assert!(!was_kept(&first), "the first render prepares its scene");
+    assert_eq!(r.kept_scenes().0, 1);
+    let live = r.gpu().unwrap().live_objects();
+    for _ in 0..3 {
+        let again = r.render(&scene, Format::Png).unwrap();
+        assert!(was_kept(&again), "{:?}", again.report.timings_ms);
+        assert!(again.image == expected, "a kept scene's frame differs");
+        assert_eq!(again.report.pipelines, first.report.pipelines);
+        assert_eq!(r.gpu().unwrap().live_objects(), live);
+    }
+    assert!(first.image == expected);
+    // EXR is another preparation (float targets), kept beside the PNG one.
+    let exr = r.render(&scene, Format::Exr).unwrap();
+    assert!(!was_kept(&exr));
+    assert_eq!(r.kept_scenes().0, 2);
+    r.forget_kept_scenes();
+    assert_eq!(r.kept_scenes(), (0, 0));
+    let left = r.gpu().unwrap().live_objects();
+    assert_eq!((left.buffers, left.images, left.fences), (0, 0, 0));
+}
+
+#[test]
+fn a_kept_scene_follows_the_camera_and_a_changed_table_is_another_scene() {
+    let r = keeping(None);
+    let a = small(Scene::default_scene());
+    let mut b = a.clone();
+    b.camera.position[0] += 1.5;
+    let at_a = r.render(&a, Format::Png).unwrap().image;
+    let at_b = r.render(&b, Format::Png).unwrap();
+    assert!(was_kept(&at_b), "the camera is not part of the key");
+    assert!(
+        at_b.image == fresh(&b),
+        "the kept scene drew the old camera"
+    );
+    assert!(at_b.image != at_a, "the two cameras see different images");
+    let mut c = a.clone();
+    c.objects[0].material.kd = [0.9, 0.1, 0.1];
+    let red = r.render(&c, Format::Png).unwrap();
+    assert!(!was_kept(&red), "a changed material is another scene");
+    assert!(red.image == fresh(&c));
+    let mut d = a.clone();
+    d.lights.pop();
+    let fewer = r.render(&d, Format::Png).unwrap();
+    assert!(!was_kept(&fewer) && fewer.image == fresh(&d));
+    assert_eq!(r.kept_scenes().0, 3);
+}
+
+fn quad(z: f64) -> Mesh {
+    let v = [
+        [-1.0, -1.0, z],
+        [1.0, -1.0, z],
+        [1.0, 1.0, z],
+        [-1.0, 1.0, z],
+    ];
+    Mesh::from_arrays(&v, &[0, 1, 2, 3], 4, None).unwrap()
+}
+
+fn with_mesh(mesh: Arc<Mesh>) -> Scene {
+    let mut s = small(Scene::default_scene());
+    s.objects.truncate(1);
+    s.objects[0].mesh = "quad".into();
+    s.add_mesh("quad", mesh).unwrap();
+    s
+}
+
+#[test]
+fn in_memory_meshes_are_kept_by_identity_and_mesh_files_never() {
+    let r = keeping(None);
+    let mesh = Arc::new(quad(0.0));
+    let s = with_mesh(mesh.clone());
+    r.render(&s, Format::Png).unwrap();
+    let again = r.render(&with_mesh(mesh), Format::Png).unwrap();
+    assert!(was_kept(&again), "the same Arc is the same mesh");
+    // Another mesh under the same name, even an equal one, is prepared anew.
+    let moved = with_mesh(Arc::new(quad(-0.5)));
+    let other = r.render(&moved, Format::Png).unwrap();
+    assert!(!was_kept(&other));
+    assert!(other.image == fresh(&moved) && other.image != again.image);
+
+    let mut file = small(Scene::default_scene());
+    file.objects.truncate(1);
+    file.objects[0].mesh = "box.obj".into();
+    file.base_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+    let before = r.kept_scenes().0;
+    for _ in 0..2 {
+        let from_file = r.render(&file, Format::Png).unwrap();
+        assert!(!was_kept(&from_file), "a mesh file is read on every render");
+    }
+    assert_eq!(r.kept_scenes().0, before);
+}
+
+#[test]
+fn the_least_recently_used_scene_goes_beyond_the_bound() {
+    let r = keeping(Some(2));
+    let scenes: Vec<Scene> = [0.3, 0.6, 0.9]
+        .into_iter()
+        .map(|kd| {
+            let mut s = small(Scene::default_scene());
+            s.objects[0].material.kd = [kd, kd, kd];
+            s
+        })
+        .collect();
+    for s in &scenes {
+        r.render(s, Format::Png).unwrap();
+    }
+    assert_eq!(r.kept_scenes().0, 2);
+    assert!(was_kept(&r.render(&scenes[2], Format::Png).unwrap()));
+    assert!(!was_kept(&r.render(&scenes[0], Format::Png).unwrap()));
+    // The first came back in place of the least recently used: the second.
+    assert!(!was_kept(&r.render(&scenes[1], Format::Png).unwrap()));
+    assert_eq!(r.kept_scenes().0, 2);
+}
+
+#[test]
+fn threads_rendering_one_scene_at_once_each_get_its_bytes_and_one_copy_is_kept() {
+    let r = keeping(None);
+    let scene = small(Scene::default_scene());
+    let expected = fresh(&scene);
+    std::thread::scope(|s| {
+        for _ in 0..4 {
+            s.spawn(|| {
+                for _ in 0..10 {
+                    let img = r.render(&scene, Format::Png).unwrap().image;
+                    assert!(img == expected);
+                }
+            });
+        }
+    });
+    assert_eq!(r.kept_scenes().0, 1);
+}
