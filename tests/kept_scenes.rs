@@ -173,3 +173,35 @@ fn threads_rendering_one_scene_at_once_each_get_its_bytes_and_one_copy_is_kept()
     });
     assert_eq!(r.kept_scenes().0, 1);
 }
+
+/// A flat sphere, a Gouraud torus and a Phong cube: three pipelines, the first-bound one
+/// renewed every `PIPELINE_LIFE` frames (lavapipe's heap per frame of such a scene goes
+/// with it).
+const THREE: &str = "[output]\nwidth = 40\nheight = 30\n\
+    [[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\n\
+    [[object]]\nmesh = \"sphere\"\nshading = \"flat\"\nsubdivisions = 12\ntranslate = [-1.6, 0.0, 0.0]\n\
+    [[object]]\nmesh = \"torus\"\nshading = \"gouraud\"\nsubdivisions = 12\nrotate_degrees = [60.0, 0.0, 0.0]\n\
+    [[object]]\nmesh = \"cube\"\nshading = \"phong\"\ntranslate = [1.6, 0.0, 0.0]\nscale = [0.6, 0.6, 0.6]\n";
+
+#[test]
+fn renewed_pipelines_draw_the_same_bytes_in_renders_and_in_sequences() {
+    let scene = Scene::from_toml(THREE, None).unwrap();
+    let r = keeping(None);
+    let first = r.render(&scene, Format::Png).unwrap().image;
+    let frames = 3 * sheen::gpu::PIPELINE_LIFE as usize;
+    for i in 0..frames {
+        let again = r.render(&scene, Format::Png).unwrap();
+        assert!(again.image == first, "render {i} differs");
+    }
+    assert_eq!(r.kept_scenes().0, 1);
+    let cameras = vec![scene.camera.clone(); frames];
+    let pool = sheen::gpu::PixelPool::default();
+    let mut n = 0;
+    r.render_cameras(&scene, &cameras, Format::Png, &pool, |i, img| {
+        assert!(img == first, "frame {i} of the sequence differs");
+        n += 1;
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(n, frames);
+}

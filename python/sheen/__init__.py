@@ -325,16 +325,28 @@ class Renderer:
     f64 reference rasterizer; no Vulkan needed) or ``"analytic"`` (ray casting of the exact
     built-in shapes). ``device``: the first Vulkan device whose name contains it (default:
     the best one). ``memory``: ``"auto"``, ``"staged"`` or ``"host"``. ``validate``: the
-    Vulkan validation layer on (slow; for debugging).
+    Vulkan validation layer on (slow; for debugging). ``gpu_timeout``: seconds a wait on
+    the GPU may take before the render raises ``RenderError`` (default ``SHEEN_GPU_TIMEOUT``,
+    else 120; 0 waits for ever); after it, or after a lost device, the next render opens the
+    device again.
 
-    Without a Vulkan driver, ``Renderer()`` raises ``DeviceError`` saying what to install.
-    Every render releases the GIL.
+    A scene rendered again (the same scene, or the same from another camera) renders on
+    what its last render prepared: nothing is built or uploaded again
+    (:meth:`kept_scenes`). Without a Vulkan driver, ``Renderer()`` raises ``DeviceError``
+    saying what to install. Every render releases the GIL.
     """
 
     __slots__ = ("_native",)
 
-    def __init__(self, backend: str = "gpu", device: Optional[str] = None, memory: str = "auto", validate: bool = False):
-        self._native = _sheen.Renderer(backend, device, memory, validate)
+    def __init__(
+        self,
+        backend: str = "gpu",
+        device: Optional[str] = None,
+        memory: str = "auto",
+        validate: bool = False,
+        gpu_timeout: Optional[float] = None,
+    ):
+        self._native = _sheen.Renderer(backend, device, memory, validate, gpu_timeout)
 
     @property
     def backend(self) -> str:
@@ -354,6 +366,16 @@ class Renderer:
         alive, however many renders came before: what a long run checks."""
         text = self._native.live_objects()
         return None if text is None else json.loads(text)
+
+    def kept_scenes(self) -> Tuple[int, int]:
+        """How many prepared scenes the renderer keeps for their next render, and the bytes
+        of device memory (and meshes) they hold: at most 128 scenes and 64 MiB, the least
+        recently used let go first. A scene whose meshes are files is never kept."""
+        return self._native.kept_scenes()
+
+    def forget_kept_scenes(self) -> None:
+        """Lets every kept scene go, freeing what they hold on the device."""
+        self._native.forget_kept_scenes()
 
     def render(
         self,

@@ -24,14 +24,22 @@ pub struct Renderer {
 impl Renderer {
     /// Opens the backend (for "gpu", the Vulkan instance and device).
     #[new]
-    #[pyo3(signature = (backend="gpu", device=None, memory="auto", validate=false))]
+    #[pyo3(signature = (backend="gpu", device=None, memory="auto", validate=false, gpu_timeout=None))]
     fn new(
         py: Python<'_>,
         backend: &str,
         device: Option<String>,
         memory: &str,
         validate: bool,
+        gpu_timeout: Option<f64>,
     ) -> PyResult<Self> {
+        let gpu_timeout = gpu_timeout
+            .map(|t| {
+                sheen::render::parse_seconds(&t.to_string()).ok_or_else(|| {
+                    value("gpu_timeout", format!("{t}; expected seconds, at least 0"))
+                })
+            })
+            .transpose()?;
         let backend = Backend::parse(backend).ok_or_else(|| {
             value(
                 "backend",
@@ -49,6 +57,7 @@ impl Renderer {
             device,
             memory: Some(memory),
             validate,
+            gpu_timeout,
             ..RenderOptions::default()
         };
         let inner = py.detach(|| guarded(|| sheen::Renderer::new(&options)))?;
@@ -170,6 +179,16 @@ impl Renderer {
             .gpu()
             .map(|g| arrays::serde_json_string(&g.live_objects()))
             .transpose()
+    }
+
+    /// How many prepared scenes are kept for their next render, and the bytes they hold.
+    fn kept_scenes(&self) -> (usize, u64) {
+        self.inner.kept_scenes()
+    }
+
+    /// Lets every kept scene go.
+    fn forget_kept_scenes(&self) {
+        self.inner.forget_kept_scenes()
     }
 
     fn __repr__(&self) -> String {

@@ -31,6 +31,7 @@ F = np.array([[0, 1, 2]])
         (lambda: small_scene().set_pose(np.eye(4), convention="vulkan"), "convention: 'vulkan'"),
         (lambda: sheen.Renderer("metal"), 'backend: "metal"; expected gpu, cpu or analytic'),
         (lambda: sheen.Renderer("cpu", memory="vram"), 'memory: "vram"'),
+        (lambda: sheen.Renderer("cpu", gpu_timeout=-1.0), "gpu_timeout: -1; expected seconds"),
         (lambda: sheen.compare(np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4, 4), np.uint8)), "a: shape (4, 4, 3)"),
         (lambda: sheen.compare(np.zeros((4, 4, 4), np.uint8), np.zeros((4, 4, 4), np.int64)), "b: dtype int64"),
         (lambda: sheen.Scene.from_dict({"output": {"width": None}}), "output.width: None"),

@@ -214,3 +214,23 @@ def test_every_backend_gives_the_dtype_asked_for_and_the_cli_bytes(backend, shee
     assert batch.dtype == np.uint8
     for k in range(3):
         assert np.array_equal(batch[k], r.render(s.set_pose(poses[k]))), k
+
+
+def test_a_scene_rendered_again_renders_on_what_was_kept_and_follows_the_pose():
+    r = sheen.Renderer("gpu")
+    s = small_scene()
+    first = r.render(s)
+    assert r.kept_scenes()[0] == 1
+    again, report = r.render(s, report=True)
+    assert np.array_equal(first, again)
+    # Kept: nothing was loaded, built or uploaded for the second render.
+    t = report["timings_ms"]
+    assert (t["load"], t["pipelines"], t["upload"]) == (0.0, 0.0, 0.0), t
+    # A new pose is the same kept scene, drawn from there: as a fresh renderer draws it.
+    s.set_pose(look_at_pose([3.0, 1.0, 5.0], [0.0, 0.0, 0.0]))
+    moved = r.render(s)
+    assert r.kept_scenes()[0] == 1
+    assert np.array_equal(moved, sheen.Renderer("gpu").render(s))
+    assert not np.array_equal(moved, first)
+    r.forget_kept_scenes()
+    assert r.kept_scenes() == (0, 0)

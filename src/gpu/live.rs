@@ -1,6 +1,6 @@
 //! Counts of the Vulkan objects a device has alive, by kind, and of the device memory its
 //! allocator holds: what a long run reads to show that nothing accumulates in sheen (a
-//! driver's own memory is another matter; see docs/performance.md#kept-pipelines).
+//! driver's own memory is another matter; see docs/reliability.md).
 //!
 //! Every wrapper that creates a handle counts it when the creation succeeds and uncounts
 //! it in its `Drop`, beside the destroy call, so the counts are the handles alive.

@@ -68,5 +68,6 @@ pub use kept_pipelines::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
 pub use live::LiveObjects;
 pub use pixel_pool::PixelPool;
 pub use renderer::{
-    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,
+    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions,
+    SceneTimings, PIPELINE_LIFE,
 };

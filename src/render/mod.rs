@@ -162,7 +162,7 @@ impl Renderer {
                 .context_options()
                 .and_then(|o| gpu::GpuRenderer::new(&o))
                 .map_err(|e| {
-                    Error::Usage(format!(
+                    Error::NoDevice(format!(
                         "the GPU device was lost, and opening it again failed: {e}"
                     ))
                 })?;

@@ -26,6 +26,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
+/// How much the allocator's bytes may grow from the steady state: a scene prepared again
+/// (two threads rendering the same kind at once, the copy that was kept let go) lands at
+/// other offsets, so its padding differs by a few bytes; growth is what must not happen.
+const ALLOCATOR_GROWTH: u64 = 1 << 20;
+
 /// How long and how wide a soak run is.
 #[derive(Clone, Debug)]
 pub struct SoakOptions {
@@ -78,8 +83,9 @@ impl SoakReport {
     /// - the kept scenes within their bounds after every block;
     /// - from the first block by which every kind of the cycle was rendered (the steady
     ///   state; the last block if the run is shorter), the same kept scenes and the same
-    ///   live objects other than pipelines, allocator bytes included, after every block;
-    ///   where no scene is kept, the live pipelines exactly the kept ones;
+    ///   live objects other than pipelines after every block, and the allocator's bytes
+    ///   grown by less than 1 MiB; where no scene is kept, the live pipelines exactly the
+    ///   kept ones;
     /// - once the kept scenes are let go at the end, nothing alive on the device but the
     ///   kept pipelines: nothing outside the two bounded caches outlived its render.
     ///
@@ -96,6 +102,7 @@ impl SoakReport {
         let (max_scenes, max_bytes) = self.kept_scene_bounds;
         let bare = |l: LiveObjects| LiveObjects {
             pipelines: 0,
+            allocated_bytes: 0,
             device_memory_bytes: 0,
             ..l
         };
@@ -138,6 +145,22 @@ impl SoakReport {
                     "after {} renders the live objects are {live:?}, after {} they were {:?}",
                     b.renders, steady.renders, steady.live
                 ));
+            }
+            if let Some(s) = steady.live {
+                let grown = |now: u64, then: u64| now.saturating_sub(then) >= ALLOCATOR_GROWTH;
+                if grown(live.allocated_bytes, s.allocated_bytes)
+                    || grown(live.device_memory_bytes, s.device_memory_bytes)
+                {
+                    return Err(format!(
+                        "after {} renders the allocator holds {} bytes and has handed out {}, after {} it held {} and had handed out {}: 1 MiB or more of growth",
+                        b.renders,
+                        live.device_memory_bytes,
+                        live.allocated_bytes,
+                        steady.renders,
+                        s.device_memory_bytes,
+                        s.allocated_bytes
+                    ));
+                }
             }
         }
         if let (Some(live), Some(kept)) = (self.released, last.kept_pipelines) {
@@ -390,5 +413,24 @@ mod tests {
         assert!(e.contains("scenes (and bytes) are kept"), "{e}");
         let e = report(vec![kept(c1, live, 101)]).check().unwrap_err();
         assert!(e.contains("beyond the bounds"), "{e}");
+        // A scene prepared again lands at other offsets: a few bytes more are no growth,
+        // a mebibyte is.
+        let padded = LiveObjects {
+            allocated_bytes: 4096 + 16,
+            ..live
+        };
+        assert!(
+            report(vec![block(c1, live, 2, true), block(c2, padded, 2, true)])
+                .check()
+                .is_ok()
+        );
+        let grown = LiveObjects {
+            allocated_bytes: 4096 + (1 << 20),
+            ..live
+        };
+        let e = report(vec![block(c1, live, 2, true), block(c2, grown, 2, true)])
+            .check()
+            .unwrap_err();
+        assert!(e.contains("1 MiB or more of growth"), "{e}");
     }
 }
