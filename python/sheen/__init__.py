@@ -362,8 +362,9 @@ class Renderer:
         """The Vulkan objects the GPU backend has alive now, by kind (``buffers``,
         ``images``, ``pipelines``, ``fences``, ...), and the bytes its allocator has handed
         out and holds (``allocated_bytes``, ``device_memory_bytes``); ``None`` for the other
-        backends. Between renders only the renderer's own objects and its kept pipelines are
-        alive, however many renders came before: what a long run checks."""
+        backends. Between renders only the renderer's own objects, its kept pipelines and its
+        kept scenes' objects are alive, however many renders came before: what a long run
+        checks."""
         text = self._native.live_objects()
         return None if text is None else json.loads(text)
 
