@@ -35,7 +35,7 @@ impl Renderer {
     ) -> PyResult<Self> {
         let gpu_timeout = gpu_timeout
             .map(|t| {
-                sheen::render::parse_seconds(&t.to_string()).ok_or_else(|| {
+                sheen::render::seconds(t).ok_or_else(|| {
                     value("gpu_timeout", format!("{t}; expected seconds, at least 0"))
                 })
             })

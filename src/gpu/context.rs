@@ -441,7 +441,14 @@ impl Device {
     /// A failure point ([`super::fault`]): `Ok` unless armed.
     #[inline(always)]
     pub fn fault(&self, step: &'static str) -> Result<()> {
-        self.faults.check(step)
+        // An injected timeout says this device's timeout, as a real one does.
+        self.faults.check(step).map_err(|e| match e {
+            Error::GpuTimeout { call, .. } => Error::GpuTimeout {
+                call,
+                seconds: self.wait_seconds(),
+            },
+            e => e,
+        })
     }
 
     /// Marks the device lost: a renderer using it opens another.

@@ -155,7 +155,11 @@ impl Renderer {
         mut job: Job<'_>,
         sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
     ) -> Result<Run> {
-        let key = SceneKey::of(&job.scene, job.format, &job.spec);
+        let key = self
+            .kept
+            .enabled()
+            .then(|| SceneKey::of(&job.scene, job.format, &job.spec))
+            .flatten();
         let kept = key.as_ref().and_then(|k| self.kept.take(k));
         let (p, mut gpu_scene) = match kept.filter(|k| k.scene.made_by(g)) {
             Some(k) => {

@@ -157,6 +157,11 @@ impl KeptScenes {
         drop(all);
     }
 
+    /// Whether any scene may be kept: where none may, a render computes no key.
+    pub(super) fn enabled(&self) -> bool {
+        self.max > 0 && self.max_bytes > 0
+    }
+
     /// How many scenes may be kept, and their bytes.
     pub(super) fn bounds(&self) -> (usize, u64) {
         (self.max, self.max_bytes)

@@ -21,7 +21,7 @@ mod options;
 mod preload;
 
 pub use kept_scenes::{KEPT_SCENES, KEPT_SCENE_BYTES};
-pub use options::{parse_seconds, Backend, RenderOptions, CPU_MEMORY_LIMIT};
+pub use options::{parse_seconds, seconds, Backend, RenderOptions, CPU_MEMORY_LIMIT};
 pub(crate) use preload::{load_beside, Reader};
 
 use crate::gpu::{self, PixelPool};

@@ -140,8 +140,12 @@ impl RenderOptions {
     }
 }
 
-/// Seconds, at least 0 and finite, as a duration.
+/// Seconds written out, at least 0 and finite, as a duration.
 pub fn parse_seconds(s: &str) -> Option<std::time::Duration> {
-    let v: f64 = s.trim().parse().ok()?;
+    seconds(s.trim().parse().ok()?)
+}
+
+/// Seconds, at least 0 and finite, as a duration (`gpu_timeout` from a front end).
+pub fn seconds(v: f64) -> Option<std::time::Duration> {
     (v.is_finite() && v >= 0.0).then(|| std::time::Duration::from_secs_f64(v))
 }
