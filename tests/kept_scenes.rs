@@ -61,7 +61,11 @@ fn a_scene_rendered_again_gives_the_same_bytes_and_creates_nothing() {
     r.forget_kept_scenes();
     assert_eq!(r.kept_scenes(), (0, 0));
     let left = r.gpu().unwrap().live_objects();
-    assert_eq!((left.buffers, left.images, left.fences), (0, 0, 0));
+    // Only the idle one-off command buffers of staged uploads keep a fence.
+    assert_eq!(
+        (left.buffers, left.images, left.fences - left.idle_commands),
+        (0, 0, 0)
+    );
 }
 
 #[test]

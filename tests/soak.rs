@@ -60,7 +60,7 @@ fn without_kept_scenes_every_render_frees_what_it_made() {
         (
             live.buffers,
             live.images,
-            live.fences,
+            live.fences - live.idle_commands,
             live.descriptor_pools
         ),
         (0, 0, 0, 0)

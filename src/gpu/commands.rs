@@ -208,6 +208,11 @@ impl OneShots {
         self.free.lock().unwrap_or_else(|p| p.into_inner())
     }
 
+    /// How many command buffers are idle in the list now.
+    pub fn idle(&self) -> usize {
+        self.free().len()
+    }
+
     /// Records with `record`, submits, and waits.
     pub fn run(&self, record: impl FnOnce(vk::CommandBuffer) -> Result<()>) -> Result<()> {
         let taken = self.free().pop();
@@ -263,13 +268,6 @@ impl Fence {
         let d = &self.device;
         let waited = d
             .fault("vkWaitForFences")
-            .map_err(|e| match e {
-                crate::Error::GpuTimeout { call, .. } => crate::Error::GpuTimeout {
-                    call,
-                    seconds: d.wait_seconds(),
-                },
-                e => e,
-            })
             .and_then(|()| match self.wait_for(d.wait_ns) {
                 Err(vk::Result::TIMEOUT) => Err(crate::Error::GpuTimeout {
                     call: "vkWaitForFences",

@@ -47,6 +47,10 @@ pub struct LiveObjects {
     pub fences: i64,
     /// `VkQueryPool`s (timestamps).
     pub query_pools: i64,
+    /// Of the command pools and fences, those of one-off command buffers (uploads on the
+    /// staged memory path) kept idle for reuse: at most 4, each one pool and one fence. How
+    /// many depends on how many threads uploaded at once, not on how many renders ran.
+    pub idle_commands: i64,
     /// Bytes the allocator has handed out.
     pub allocated_bytes: u64,
     /// Bytes of device memory the allocator holds: its blocks, free space included.
@@ -66,7 +70,7 @@ impl LiveCounters {
         self.0[k as usize].fetch_sub(1, Ordering::Relaxed);
     }
 
-    /// The counts now, with the allocator's two figures.
+    /// The counts now, with the allocator's two figures (`idle_commands` is the caller's).
     pub fn snapshot(&self, allocated_bytes: u64, device_memory_bytes: u64) -> LiveObjects {
         let n = |k: Kind| self.0[k as usize].load(Ordering::Relaxed);
         LiveObjects {
@@ -79,6 +83,7 @@ impl LiveCounters {
             command_pools: n(Kind::CommandPool),
             fences: n(Kind::Fence),
             query_pools: n(Kind::QueryPool),
+            idle_commands: 0,
             allocated_bytes,
             device_memory_bytes,
         }

@@ -160,9 +160,13 @@ impl GpuRenderer {
     /// allocator holds: a long run reads these to show that nothing accumulates.
     pub fn live_objects(&self) -> super::LiveObjects {
         let report = self.device.allocator().generate_report();
-        self.device
-            .live
-            .snapshot(report.total_allocated_bytes, report.total_capacity_bytes)
+        super::LiveObjects {
+            idle_commands: self.one_shots.idle() as i64,
+            ..self
+                .device
+                .live
+                .snapshot(report.total_allocated_bytes, report.total_capacity_bytes)
+        }
     }
 
     /// The device's largest device-local memory heap, bytes (the host's memory for a CPU

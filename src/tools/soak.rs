@@ -100,10 +100,16 @@ impl SoakReport {
             .find(|b| b.renders >= CYCLE)
             .unwrap_or(last);
         let (max_scenes, max_bytes) = self.kept_scene_bounds;
+        // What must hold steady: the counts without the pipelines (compared apart), the
+        // allocator's bytes (compared within a bound) and the idle one-off command buffers
+        // (as many as threads uploaded at once, at most 4).
         let bare = |l: LiveObjects| LiveObjects {
             pipelines: 0,
             allocated_bytes: 0,
             device_memory_bytes: 0,
+            command_pools: l.command_pools - l.idle_commands,
+            fences: l.fences - l.idle_commands,
+            idle_commands: 0,
             ..l
         };
         for b in &self.blocks {
@@ -413,6 +419,18 @@ mod tests {
         assert!(e.contains("scenes (and bytes) are kept"), "{e}");
         let e = report(vec![kept(c1, live, 101)]).check().unwrap_err();
         assert!(e.contains("beyond the bounds"), "{e}");
+        // Idle one-off command buffers (staged uploads) come and go with the threads.
+        let idle = LiveObjects {
+            command_pools: live.command_pools + 3,
+            fences: live.fences + 3,
+            idle_commands: 3,
+            ..live
+        };
+        assert!(
+            report(vec![block(c1, live, 2, true), block(c2, idle, 2, true)])
+                .check()
+                .is_ok()
+        );
         // A scene prepared again lands at other offsets: a few bytes more are no growth,
         // a mebibyte is.
         let padded = LiveObjects {
