@@ -75,6 +75,8 @@ impl Mesh {
             arities: vec![arity as u32; faces.len() / arity],
             materials: Vec::new(),
             groups: Vec::new(),
+            uvs: Vec::new(),
+            corner_uvs: Vec::new(),
         })
     }
 

@@ -13,12 +13,15 @@
 //! `tiling` read them.
 
 use super::file_material::FileMaterial;
-use glam::{DVec3, Vec3};
+use glam::{DVec2, DVec3, Vec3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
 /// Marks a corner without a source normal.
 pub const NO_NORMAL: u32 = u32::MAX;
+
+/// Marks a corner without texture coordinates.
+pub const NO_UV: u32 = u32::MAX;
 
 /// Polygons with positions and (optional) source normals, indexed separately.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -36,6 +39,12 @@ pub struct Mesh {
     /// Runs of polygons by material, in polygon order, the first at polygon 0; empty when
     /// every face takes the object's `material`.
     pub groups: Vec<FaceGroup>,
+    /// Texture coordinates `(u, v)` as OBJ's `vt` has them: `v` runs up the image, from its
+    /// bottom row at 0 to its top at 1 (docs/textures.md). Empty for a mesh without.
+    pub uvs: Vec<DVec2>,
+    /// Per corner, beside [`Mesh::corners`]: an index into [`Mesh::uvs`], or [`NO_UV`].
+    /// Empty when the mesh has no texture coordinates; otherwise as long as `corners`.
+    pub corner_uvs: Vec<u32>,
 }
 
 /// The polygons from `first_polygon` up to the next group's first (or the end) share one

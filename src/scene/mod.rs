@@ -32,7 +32,7 @@ pub use file_material::{FileMaterial, Illum};
 pub use layer::{Layer, NormalSpace};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
 pub use load::LoadedMesh;
-pub use mesh::{FaceGroup, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh};
+pub use mesh::{FaceGroup, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh, NO_UV};
 pub use mtl::parse as parse_mtl;
 pub use obj::parse as parse_obj;
 pub use ply::parse as parse_ply;
