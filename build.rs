@@ -8,7 +8,9 @@
 //! if it lights (calls `shade`) `_SPECIALIZED_AREA` with `AREA_LIGHTS` defined too, so that
 //! each module holds only the code its pipelines run. A shader that includes `layers.glsl`
 //! is compiled again for each count of output layers, `_L1` ..= `_L6` with `LAYER_OUTPUTS`
-//! defined, and listed in `LAYER_MODULES` by name. A GLSL error fails the build with
+//! defined, and listed in `LAYER_MODULES` by name. A shader with a textured path (`#ifdef
+//! TEXTURED`) is compiled again for each of these with `TEXTURED` defined, `_TEXTURED` last
+//! in its name, and listed in `TEXTURED_MODULES` by name. A GLSL error fails the build with
 //! glslang's `file:line: error` message.
 
 use std::fmt::Write as _;
@@ -72,6 +74,7 @@ fn compile_dir(
         dir.strip_prefix(root).unwrap_or(dir).display()
     );
     let mut layer_modules: Vec<String> = Vec::new();
+    let mut textured_modules: Vec<String> = Vec::new();
     for path in &sources {
         println!("cargo:rerun-if-changed={}", path.display());
         let text = std::fs::read_to_string(path)
@@ -110,20 +113,31 @@ fn compile_dir(
             vec![None]
         };
         let layer_counts = &layer_counts;
+        // A shader with a textured path (`#ifdef TEXTURED`) is compiled again with it, as
+        // `_TEXTURED`, for the pipelines of textured materials alone.
+        let textured: &[bool] = if text.contains("#ifdef TEXTURED") {
+            &[false, true]
+        } else {
+            &[false]
+        };
         let variants = interps.iter().flat_map(|&(interp_suffix, interp)| {
             builds.iter().flat_map(move |&(build_suffix, macros)| {
-                layer_counts.iter().map(move |&n| {
-                    let layers = n.map_or(String::new(), |n| format!("_L{n}"));
-                    (
-                        format!("{interp_suffix}{build_suffix}{layers}"),
-                        interp,
-                        macros,
-                        n,
-                    )
+                layer_counts.iter().flat_map(move |&n| {
+                    textured.iter().map(move |&t| {
+                        let layers = n.map_or(String::new(), |n| format!("_L{n}"));
+                        let tex = if t { "_TEXTURED" } else { "" };
+                        (
+                            format!("{interp_suffix}{build_suffix}{layers}{tex}"),
+                            interp,
+                            macros,
+                            n,
+                            t,
+                        )
+                    })
                 })
             })
         });
-        for (suffix, interp, macros, layer_count) in variants {
+        for (suffix, interp, macros, layer_count, textured) in variants {
             let mut options =
                 shaderc::CompileOptions::new().unwrap_or_else(|e| fail(&format!("shaderc: {e}")));
             options.set_target_env(
@@ -143,6 +157,9 @@ fn compile_dir(
             }
             if let Some(n) = layer_count {
                 options.add_macro_definition("LAYER_OUTPUTS", Some(&n.to_string()));
+            }
+            if textured {
+                options.add_macro_definition("TEXTURED", None);
             }
             let inc = include_dir.to_path_buf();
             options.set_include_callback(move |name, _ty, _from, _depth| {
@@ -167,8 +184,11 @@ fn compile_dir(
                 "pub const {stem}{suffix}: &[u32] = &{:?};",
                 artifact.as_binary()
             );
-            if stem.contains("_LAYERS_") {
+            if stem.contains("_LAYERS_") && !textured {
                 layer_modules.push(format!("{stem}{suffix}"));
+            }
+            if textured {
+                textured_modules.push(format!("{stem}{suffix}"));
             }
         }
     }
@@ -179,6 +199,18 @@ fn compile_dir(
             generated,
             "pub const LAYER_MODULES: &[(&str, &[u32])] = &[{}];",
             layer_modules
+                .iter()
+                .map(|n| format!("(\"{n}\", {n})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    // Likewise the textured builds, which the pipeline finds by name too.
+    if !textured_modules.is_empty() {
+        let _ = writeln!(
+            generated,
+            "pub const TEXTURED_MODULES: &[(&str, &[u32])] = &[{}];",
+            textured_modules
                 .iter()
                 .map(|n| format!("(\"{n}\", {n})"))
                 .collect::<Vec<_>>()

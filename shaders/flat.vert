@@ -1,7 +1,9 @@
 #version 450
 // Flat shading: the model once per polygon, at its centroid with its geometric normal.
 // Every corner of a polygon carries the polygon's centroid and normal, so whichever vertex
-// provokes a triangle of the polygon, the polygon gets the one colour.
+// provokes a triangle of the polygon, the polygon gets the one colour. Textured, the
+// polygon's two parts of the model (lighting.glsl's shade_parts) go to the fragment, which
+// multiplies the diffuse one by the map at its own coordinates.
 #include "interface.glsl"
 #include "lighting.glsl"
 
@@ -10,11 +12,21 @@ layout(location = 1) in vec3 in_centroid;
 layout(location = 2) in vec3 in_normal;
 
 layout(location = 0) flat out vec3 out_color;
+#ifdef TEXTURED
+layout(location = 3) in vec2 in_uv;
+layout(location = 3) flat out vec3 out_rest;
+layout(location = 4) smooth out vec2 out_uv;
+#endif
 
 void main() {
     Object o = object_data();
     gl_Position = frame.view_proj * (o.model * vec4(in_position, 1.0));
     vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+#ifdef TEXTURED
+    shade_parts(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_color, out_rest);
+    out_uv = in_uv;
+#else
     out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));
+#endif
 }

@@ -2,6 +2,12 @@
 // flat.frag with output layers (layers.glsl): the polygon's normal, as flat shading uses it.
 #include "interface.glsl"
 #include "layers.glsl"
+#ifdef TEXTURED
+#include "lighting.glsl"
+#include "texture.glsl"
+layout(location = 3) flat in vec3 in_rest;
+layout(location = 4) smooth in vec2 in_uv;
+#endif
 
 layout(location = 0) flat in vec3 in_color;
 layout(location = 1) INTERP in vec3 in_position;
@@ -9,6 +15,10 @@ layout(location = 2) flat in vec3 in_normal;
 layout(location = 0) out vec4 out_color;
 
 void main() {
+#ifdef TEXTURED
+    out_color = vec4(store(in_rest + kd_texel(in_uv) * in_color), 1.0);
+#else
     out_color = vec4(in_color, 1.0);
+#endif
     write_layers(in_position, in_normal);
 }

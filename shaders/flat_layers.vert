@@ -11,6 +11,11 @@ layout(location = 2) in vec3 in_normal;
 layout(location = 0) flat out vec3 out_color;
 layout(location = 1) INTERP out vec3 out_position;
 layout(location = 2) flat out vec3 out_normal;
+#ifdef TEXTURED
+layout(location = 3) in vec2 in_uv;
+layout(location = 3) flat out vec3 out_rest;
+layout(location = 4) smooth out vec2 out_uv;
+#endif
 
 void main() {
     Object o = object_data();
@@ -18,7 +23,12 @@ void main() {
     gl_Position = frame.view_proj * vec4(p, 1.0);
     vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+#ifdef TEXTURED
+    shade_parts(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_color, out_rest);
+    out_uv = in_uv;
+#else
     out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));
+#endif
     out_position = p;
     out_normal = n;
 }

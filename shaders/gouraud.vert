@@ -1,6 +1,8 @@
 #version 450
 // Gouraud shading: the model once per vertex with the vertex normal; the clamped vertex
 // intensities are interpolated (INTERP: smooth or noperspective, chosen at build time).
+// Textured, the two parts of the model (lighting.glsl's shade_parts) are interpolated
+// unclamped instead, and the fragment multiplies the diffuse one by the map.
 #include "interface.glsl"
 #include "lighting.glsl"
 
@@ -8,11 +10,21 @@ layout(location = 0) in vec3 in_position;
 layout(location = 1) in vec3 in_normal;
 
 layout(location = 0) INTERP out vec3 out_color;
+#ifdef TEXTURED
+layout(location = 3) in vec2 in_uv;
+layout(location = 3) INTERP out vec3 out_rest;
+layout(location = 4) INTERP out vec2 out_uv;
+#endif
 
 void main() {
     Object o = object_data();
     vec3 p = (o.model * vec4(in_position, 1.0)).xyz;
     gl_Position = frame.view_proj * vec4(p, 1.0);
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+#ifdef TEXTURED
+    shade_parts(p, n, view_dir(p), object_material(), frame.ambient.rgb, out_color, out_rest);
+    out_uv = in_uv;
+#else
     out_color = store(shade(p, n, view_dir(p), object_material(), frame.ambient.rgb));
+#endif
 }

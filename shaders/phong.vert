@@ -8,6 +8,11 @@ layout(location = 1) in vec3 in_normal;
 
 layout(location = 0) INTERP out vec3 out_position;
 layout(location = 1) INTERP out vec3 out_normal;
+#ifdef TEXTURED
+// A textured material's coordinates (the second vertex binding), for the fragment to sample.
+layout(location = 3) in vec2 in_uv;
+layout(location = 4) INTERP out vec2 out_uv;
+#endif
 
 void main() {
     Object o = object_data();
@@ -15,4 +20,7 @@ void main() {
     gl_Position = frame.view_proj * vec4(p, 1.0);
     out_position = p;
     out_normal = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
+#ifdef TEXTURED
+    out_uv = in_uv;
+#endif
 }

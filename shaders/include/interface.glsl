@@ -57,7 +57,11 @@ layout(push_constant, std430) uniform Push {
     vec4 ks;
     vec4 params;        // x: shininess n; y: SPECULAR_PHONG or SPECULAR_BLINN; z: 1 for a
                         // constant colour (MTL illum 0)
+#ifdef TEXTURED
+    vec4 uv_transform;  // xy: the map's scale, zw: its offset (MTL -s, -o; texture.glsl)
+#endif
 } push;
+#define SHEEN_INTERFACE 1
 
 // Scene-driven specialization (src/gpu/features.rs decides the values). With SPECIALIZED
 // false the pipeline is the generic one: counts and light kinds are read at run time and

@@ -16,8 +16,8 @@ pub use raster::{sample_positions, SUBPIXEL_BITS};
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
 use crate::scene::{Interpolation, Shading};
-use crate::shading::{lighting, Prepared, PreparedObject};
-use glam::{DVec3, DVec4};
+use crate::shading::{lighting, Part, Prepared, PreparedObject};
+use glam::{DVec2, DVec3, DVec4};
 use raster::{ClipVertex, Fragment, Target, Varyings};
 
 /// Renders `prepared` and the layers of `spec`. The colour is [`render`]'s bit for bit: the
@@ -95,32 +95,35 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
     };
     for part in &o.parts {
         let polygons = part.polygons.start as usize..part.polygons.end as usize;
-        // (stored colour, world normal) of each polygon.
-        let lit: Vec<(DVec3, DVec3)> = mesh.polygons[polygons.clone()]
+        let textured = part.texture.is_some();
+        // (stored colour or, textured, the diffuse part; the rest; world normal) of each
+        // polygon.
+        let lit: Vec<(DVec3, DVec3, DVec3)> = mesh.polygons[polygons.clone()]
             .iter()
             .map(|poly| {
                 let c = o.model.transform_point3(mesh.centroid(poly));
                 let n = world_normal(o, poly.normal);
                 let v = p.camera.view_dir(c);
-                let color = lighting::store(lighting::shade(
-                    c,
-                    n,
-                    v,
-                    &part.material,
-                    p.ambient,
-                    &p.lights,
-                ));
-                (color, n)
+                let m = &part.material;
+                if textured {
+                    let (d, r) = lighting::shade_parts(c, n, v, m, p.ambient, &p.lights);
+                    (d, r, n)
+                } else {
+                    let color =
+                        lighting::store(lighting::shade(c, n, v, m, p.ambient, &p.lights));
+                    (color, DVec3::ZERO, n)
+                }
             })
             .collect();
         for t in part.triangles.start as usize..part.triangles.end as usize {
-            let (color, normal) = lit[mesh.triangle_polygon[t] as usize - polygons.start];
+            let (color, rest, normal) = lit[mesh.triangle_polygon[t] as usize - polygons.start];
             let verts = mesh.triangles[t].map(|i| ClipVertex {
                 clip: clips[i as usize],
                 varyings: match relative.get(i as usize) {
                     Some(&r) => Varyings::from3(r, DVec3::ZERO, DVec3::ZERO),
                     None => Varyings::default(),
-                },
+                }
+                .with_texture(DVec3::ZERO, mesh.uvs.get(i as usize).copied().unwrap_or_default()),
             });
             let surface = |var: &Varyings| Surface {
                 position: var.first(),
@@ -128,8 +131,17 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
                 object_id,
                 material_id: part.material_id,
             };
+            let shaded = |var: &Varyings, d: &[Varyings; 2]| {
+                if textured {
+                    let t = texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
+                    lighting::store(rest + t * color)
+                } else {
+                    color
+                }
+            };
             let frag = Fragment {
-                color: &|_| color,
+                color: &shaded,
+                derivatives: textured,
                 surface: &surface,
             };
             raster::draw_triangle(target, verts, o.interpolation, &frag);
@@ -144,28 +156,37 @@ fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut T
     for part in &o.parts {
         // A vertex shared by two parts is lit once with each material, as the GPU's
         // vertex shader runs once per draw.
+        let textured = part.texture.is_some();
         let mut lit: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
         let mut vertex = |i: u32| -> ClipVertex {
             *lit[i as usize].get_or_insert_with(|| {
                 let pos = mesh.positions[i as usize];
                 let w = o.model.transform_point3(pos);
                 let n = world_normal(o, mesh.normals[i as usize]);
-                let c = lighting::store(lighting::shade(
-                    w,
-                    n,
-                    p.camera.view_dir(w),
-                    &part.material,
-                    p.ambient,
-                    &p.lights,
-                ));
+                let (v, m) = (p.camera.view_dir(w), &part.material);
+                // Textured: the two parts of the model, unclamped (gouraud.vert).
+                let (c, rest) = if textured {
+                    lighting::shade_parts(w, n, v, m, p.ambient, &p.lights)
+                } else {
+                    let c = lighting::store(lighting::shade(w, n, v, m, p.ambient, &p.lights));
+                    (c, DVec3::ZERO)
+                };
+                let uv = mesh.uvs.get(i as usize).copied().unwrap_or_default();
                 ClipVertex {
                     clip: clip(p, o, pos),
-                    varyings: Varyings::from3(c, w, n),
+                    varyings: Varyings::from3(c, w, n).with_texture(rest, uv),
                 }
             })
         };
         // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
-        let color = |var: &Varyings| var.first().clamp(DVec3::ZERO, DVec3::ONE);
+        let color = |var: &Varyings, d: &[Varyings; 2]| {
+            if textured {
+                let t = texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
+                lighting::store(var.fourth() + t * var.first())
+            } else {
+                var.first().clamp(DVec3::ZERO, DVec3::ONE)
+            }
+        };
         let surface = |var: &Varyings| Surface {
             position: var.second(),
             normal: var.third().normalize_or_zero(),
@@ -174,6 +195,7 @@ fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut T
         };
         let frag = Fragment {
             color: &color,
+            derivatives: textured,
             surface: &surface,
         };
         for t in part.triangles.start as usize..part.triangles.end as usize {
@@ -191,24 +213,32 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
         .positions
         .iter()
         .zip(&mesh.normals)
-        .map(|(&pos, &nrm)| ClipVertex {
+        .enumerate()
+        .map(|(i, (&pos, &nrm))| ClipVertex {
             clip: clip(p, o, pos),
             varyings: Varyings::from3(
                 o.model.transform_point3(pos),
                 world_normal(o, nrm),
                 DVec3::ZERO,
-            ),
+            )
+            .with_texture(DVec3::ZERO, mesh.uvs.get(i).copied().unwrap_or_default()),
         })
         .collect();
     for part in &o.parts {
-        let color = |var: &Varyings| {
+        let textured = part.texture.is_some();
+        let color = |var: &Varyings, d: &[Varyings; 2]| {
             let pos = var.first();
             let n = var.second().normalize_or_zero();
+            // The map multiplies K_d where the model runs (phong.frag).
+            let mut m = part.material;
+            if textured {
+                m.kd *= texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
+            }
             lighting::store(lighting::shade(
                 pos,
                 n,
                 p.camera.view_dir(pos),
-                &part.material,
+                &m,
                 p.ambient,
                 &p.lights,
             ))
@@ -221,12 +251,29 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
         };
         let frag = Fragment {
             color: &color,
+            derivatives: textured,
             surface: &surface,
         };
         for t in part.triangles.start as usize..part.triangles.end as usize {
             let v = mesh.triangles[t].map(|i| verts[i as usize]);
             raster::draw_triangle(target, v, o.interpolation, &frag);
         }
+    }
+}
+
+/// The linear RGB of `part`'s map at the mesh's coordinates `uv`, whose differences across
+/// the fragment's quad are `d` (along x and y), sampled as the GPU's sampler does; white
+/// for a part without a map.
+fn texel(p: &Prepared, part: &Part, uv: DVec2, d: [DVec2; 2]) -> DVec3 {
+    match &part.texture {
+        Some(t) => {
+            let texture = &p.textures[t.texture];
+            let st = t.st(uv);
+            t.sampler
+                .sample(texture, st, t.st_delta(d[0]), t.st_delta(d[1]))
+                .truncate()
+        }
+        None => DVec3::ONE,
     }
 }
 

@@ -34,14 +34,32 @@ pub fn sample_positions(samples: u32) -> &'static [(f64, f64)] {
     }
 }
 
-/// Up to nine interpolated values (three vec3s). Each component is interpolated on its own,
-/// so the ones the layers add never change those colour is computed from.
+/// Up to fourteen interpolated values (four vec3s and texture coordinates). Each component
+/// is interpolated on its own, so the ones the layers add never change those colour is
+/// computed from.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Varyings([f64; 9]);
+pub struct Varyings([f64; 14]);
 
 impl Varyings {
     pub fn from3(a: DVec3, b: DVec3, c: DVec3) -> Self {
-        Varyings([a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z])
+        let mut v = [0.0; 14];
+        v[..9].copy_from_slice(&[a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z]);
+        Varyings(v)
+    }
+    /// These with a fourth vec3 and texture coordinates.
+    pub fn with_texture(mut self, d: DVec3, uv: glam::DVec2) -> Self {
+        self.0[9..].copy_from_slice(&[d.x, d.y, d.z, uv.x, uv.y]);
+        self
+    }
+    pub fn fourth(&self) -> DVec3 {
+        DVec3::new(self.0[9], self.0[10], self.0[11])
+    }
+    pub fn uv(&self) -> glam::DVec2 {
+        glam::DVec2::new(self.0[12], self.0[13])
+    }
+    /// `self - other`, component by component.
+    pub fn minus(&self, other: &Varyings) -> Varyings {
+        Varyings(std::array::from_fn(|i| self.0[i] - other.0[i]))
     }
     pub fn first(&self) -> DVec3 {
         DVec3::new(self.0[0], self.0[1], self.0[2])
@@ -68,8 +86,12 @@ pub struct ClipVertex {
 
 /// What a fragment is: its colour, and the surface the output layers describe.
 pub struct Fragment<'a> {
-    /// The stored colour of the fragment with these (pixel-centre) varyings.
-    pub color: &'a dyn Fn(&Varyings) -> DVec3,
+    /// The stored colour of the fragment with these (pixel-centre) varyings and, where
+    /// `derivatives` asks for them, their differences across its 2x2 quad along x and y
+    /// (zero otherwise).
+    pub color: &'a dyn Fn(&Varyings, &[Varyings; 2]) -> DVec3,
+    /// Whether `color` reads the derivatives (a texture's level of detail does).
+    pub derivatives: bool,
     /// Its surface; called only where the target keeps surfaces.
     pub surface: &'a dyn Fn(&Varyings) -> Surface,
 }
@@ -311,8 +333,23 @@ fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, fr
                 // Attributes are evaluated at the pixel centre, once per pixel, as a
                 // fragment shader without sample shading does.
                 let (var, c) = *shaded.get_or_insert_with(|| {
-                    let var = interpolate(bary((px as f64 + 0.5, py as f64 + 0.5)));
-                    (var, (frag.color)(&var))
+                    let at = |x: usize, y: usize| {
+                        interpolate(bary((x as f64 + 0.5, y as f64 + 0.5)))
+                    };
+                    let var = at(px, py);
+                    // A texture's level of detail comes from the differences across the
+                    // pixel's 2x2 quad: one per quad, from its top-left pixel to the next
+                    // along x and along y (coarse derivatives, as lavapipe takes them for
+                    // every pixel of the quad), its neighbours shaded as helpers, off the
+                    // triangle if need be.
+                    let d = if frag.derivatives {
+                        let (qx, qy) = (px & !1, py & !1);
+                        let origin = at(qx, qy);
+                        [at(qx + 1, qy).minus(&origin), at(qx, qy + 1).minus(&origin)]
+                    } else {
+                        [Varyings::default(); 2]
+                    };
+                    (var, (frag.color)(&var, &d))
                 });
                 target.depth[base + k] = z;
                 target.color[base + k] = [c.x, c.y, c.z, 1.0];
@@ -337,7 +374,7 @@ mod tests {
         }
     }
 
-    fn white(_: &Varyings) -> DVec3 {
+    fn white(_: &Varyings, _: &[Varyings; 2]) -> DVec3 {
         DVec3::ONE
     }
 
@@ -352,6 +389,7 @@ mod tests {
 
     const WHITE: Fragment = Fragment {
         color: &white,
+        derivatives: false,
         surface: &untagged,
     };
 
@@ -426,6 +464,7 @@ mod tests {
         };
         let frag = Fragment {
             color: &white,
+            derivatives: false,
             surface: &surface,
         };
         draw_triangle(t, tri, Interpolation::Screen, &frag);

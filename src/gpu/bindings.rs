@@ -89,6 +89,17 @@ pub const SPECULAR_BLINN: u32 = 1;
 /// `SPEC_SPECULAR_MODEL` when the pipeline's materials mix both models.
 pub const SPECULAR_PER_OBJECT: u32 = 2;
 
+/// Binding of a textured material's colour map (a combined image sampler) in set 1, which
+/// only textured pipelines declare (shaders/include/texture.glsl).
+pub const BINDING_KD_MAP: u32 = 0;
+/// Byte offset of `uv_transform` in the push constants (`DrawConstants` in layout.rs),
+/// after the 80 bytes of the object and its material.
+pub const PUSH_UV_TRANSFORM_OFFSET: u32 = 80;
+/// Vertex binding of the texture coordinates, beside binding 0's positions and normals.
+pub const BINDING_UVS: u32 = 1;
+/// Vertex attribute location of the texture coordinates.
+pub const LOCATION_UV: u32 = 3;
+
 /// Every constant above, by the macro name the shaders use (read by `build.rs`).
 #[allow(dead_code)]
 pub const SHADER_DEFINES: &[(&str, u32)] = &[
@@ -130,4 +141,6 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPECULAR_PHONG", SPECULAR_PHONG),
     ("SPECULAR_BLINN", SPECULAR_BLINN),
     ("SPECULAR_PER_OBJECT", SPECULAR_PER_OBJECT),
+    ("BINDING_KD_MAP", BINDING_KD_MAP),
+    ("PUSH_UV_TRANSFORM_OFFSET", PUSH_UV_TRANSFORM_OFFSET),
 ];

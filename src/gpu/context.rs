@@ -503,6 +503,17 @@ impl Device {
         supported.is_ok_and(|p| p.sample_counts.contains(vk::SampleCountFlags::TYPE_1))
     }
 
+    /// What optimally tiled images of `format` support on this device.
+    pub fn optimal_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
+        // SAFETY: physical is this device's physical device; the query has no side effects.
+        let p = unsafe {
+            self.instance
+                .raw
+                .get_physical_device_format_properties(self.physical, format)
+        };
+        p.optimal_tiling_features
+    }
+
     /// The allocator, even if a panic poisoned its lock (its state stays consistent: every
     /// call into it completes or fails as a whole).
     pub fn allocator(&self) -> std::sync::MutexGuard<'_, Allocator> {

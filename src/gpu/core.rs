@@ -131,6 +131,7 @@ impl Target {
             }
         };
         let desc = ImageDesc {
+            mip_levels: 1,
             width,
             height,
             format,

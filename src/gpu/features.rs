@@ -23,6 +23,8 @@ pub(crate) struct PipelineKey {
     pub shading: Shading,
     /// Perspective for flat (nothing is interpolated).
     pub interpolation: Interpolation,
+    /// For the parts whose material samples a map.
+    pub textured: bool,
     pub specialization: Specialization,
 }
 
@@ -127,14 +129,15 @@ fn tiles(p: &Prepared, o: &PreparedObject) -> bool {
 
 /// Derives the features of `p`. With `specialize` false every pipeline is the generic one.
 pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
-    let mut keys: Vec<(Shading, Interpolation)> = p
+    // One pipeline per technique and interpolation, and again for its textured parts.
+    let mut keys: Vec<(Shading, Interpolation, bool)> = p
         .objects
         .iter()
-        .map(|o| {
-            (
-                o.shading,
-                pipeline_interpolation(o.shading, o.interpolation),
-            )
+        .flat_map(|o| {
+            let interpolation = pipeline_interpolation(o.shading, o.interpolation);
+            o.parts
+                .iter()
+                .map(move |part| (o.shading, interpolation, part.texture.is_some()))
         })
         .collect();
     keys.sort();
@@ -150,9 +153,15 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
             left_out.push(format!("{} pipeline: no object uses it", s.name()));
         }
     }
+    if !keys.iter().any(|k| k.2) {
+        left_out.push(
+            "textured pipelines, texture coordinates, images and samplers: no material has a map"
+                .into(),
+        );
+    }
     let pipelines = keys
         .iter()
-        .map(|&(shading, interpolation)| {
+        .map(|&(shading, interpolation, textured)| {
             let materials: Vec<_> = p
                 .objects
                 .iter()
@@ -160,7 +169,12 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     o.shading == shading
                         && pipeline_interpolation(o.shading, o.interpolation) == interpolation
                 })
-                .flat_map(|o| o.parts.iter().map(|part| part.material))
+                .flat_map(|o| {
+                    o.parts
+                        .iter()
+                        .filter(|part| part.texture.is_some() == textured)
+                        .map(|part| part.material)
+                })
                 .collect();
             let constant = materials.iter().any(|m| m.constant);
             let specular = materials
@@ -174,17 +188,20 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
             } else {
                 SPECULAR_PER_OBJECT
             };
+            let label = if textured {
+                format!("{} textured", shading.name())
+            } else {
+                shading.name().to_string()
+            };
             let specialization = if specialize {
                 if !specular {
                     left_out.push(format!(
-                        "{} specular term: no material it draws has ks > 0",
-                        shading.name()
+                        "{label} specular term: no material it draws has ks > 0"
                     ));
                 }
                 if baked_material.is_some() {
                     left_out.push(format!(
-                        "{} material loads: its objects share one material, baked in",
-                        shading.name()
+                        "{label} material loads: its objects share one material, baked in"
                     ));
                 }
                 Specialization {
@@ -228,6 +245,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
             PipelineKey {
                 shading,
                 interpolation,
+                textured,
                 specialization,
             }
         })

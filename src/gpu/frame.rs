@@ -159,6 +159,7 @@ impl FrameSlot {
             device,
             "colour target",
             ImageDesc {
+                mip_levels: 1,
                 width: t.width,
                 height: t.height,
                 format: t.color_format,
@@ -180,6 +181,7 @@ impl FrameSlot {
                 device,
                 "multisampled colour",
                 ImageDesc {
+                    mip_levels: 1,
                     width: t.width,
                     height: t.height,
                     format: t.color_format,
@@ -199,6 +201,7 @@ impl FrameSlot {
                     device,
                     "depth",
                     ImageDesc {
+                        mip_levels: 1,
                         width: t.width,
                         height: t.height,
                         format,

@@ -22,6 +22,9 @@ pub(crate) struct Draw {
     pub first_index: u32,
     pub index_count: u32,
     pub vertex_offset: i32,
+    /// Whether the part's material samples a map: drawn by a textured pipeline, with the
+    /// layout's texture coordinates bound beside its vertices.
+    pub textured: bool,
 }
 
 /// Vertex and index data for the whole scene, in one buffer pair per vertex layout: the
@@ -35,6 +38,10 @@ pub(crate) struct Geometry<'p> {
     smooth_indices: usize,
     flat: usize,
     flat_indices: usize,
+    /// Whether any draw of each layout is textured: only then has it a buffer of texture
+    /// coordinates (one per vertex of the layout, zero for untextured objects').
+    smooth_uvs: bool,
+    flat_uvs: bool,
     pub draws: Vec<Draw>,
 }
 
@@ -46,6 +53,8 @@ pub(crate) struct Uploaded {
     pub smooth_indices: Option<Buffer>,
     pub flat_vertices: Option<Buffer>,
     pub flat_indices: Option<Buffer>,
+    pub smooth_uvs: Option<Buffer>,
+    pub flat_uvs: Option<Buffer>,
 }
 
 impl Uploaded {
@@ -59,6 +68,8 @@ impl Uploaded {
                 &self.flat_vertices,
             ),
             ("flat indices", &self.flat_indices),
+            ("smooth texture coordinates", &self.smooth_uvs),
+            ("flat texture coordinates", &self.flat_uvs),
         ]
         .into_iter()
         .filter_map(|(name, b)| {
@@ -75,26 +86,35 @@ impl Uploaded {
 /// The byte size, usage and name of one buffer to upload.
 type Part = (usize, vk::BufferUsageFlags, &'static str);
 
-/// The four layouts' data, in mapped memory, for [`Geometry::fill`].
+/// The six buffers' data, in mapped memory, for [`Geometry::fill`].
 struct Out<'a> {
     smooth: &'a mut [SmoothVertex],
     smooth_indices: &'a mut [u32],
     flat: &'a mut [FlatVertex],
     flat_indices: &'a mut [u32],
+    smooth_uvs: &'a mut [[f32; 2]],
+    flat_uvs: &'a mut [[f32; 2]],
 }
 
+/// The buffers of a scene's geometry, in [`Out`]'s order.
+const PARTS: usize = 6;
+
 impl<'a> Out<'a> {
-    /// Splits the four parts' bytes, laid out one after another from `bytes[0]`.
-    fn split(bytes: &'a mut [u8], parts: &[Part; 4]) -> Self {
+    /// Splits the parts' bytes, laid out one after another from `bytes[0]`.
+    fn split(bytes: &'a mut [u8], parts: &[Part; PARTS]) -> Self {
         let (smooth, rest) = bytes.split_at_mut(parts[0].0);
         let (smooth_indices, rest) = rest.split_at_mut(parts[1].0);
         let (flat, rest) = rest.split_at_mut(parts[2].0);
-        let flat_indices = &mut rest[..parts[3].0];
+        let (flat_indices, rest) = rest.split_at_mut(parts[3].0);
+        let (smooth_uvs, rest) = rest.split_at_mut(parts[4].0);
+        let flat_uvs = &mut rest[..parts[5].0];
         Out {
             smooth: cast(smooth),
             smooth_indices: cast(smooth_indices),
             flat: cast(flat),
             flat_indices: cast(flat_indices),
+            smooth_uvs: cast(smooth_uvs),
+            flat_uvs: cast(flat_uvs),
         }
     }
 }
@@ -133,8 +153,16 @@ fn counts<P: Point>(m: &RenderMesh<P>) -> (usize, usize, usize) {
     )
 }
 
+/// The texture coordinates of vertex `v` as the GPU reads them; (0, 0) for a mesh without.
+fn uv_of<P: Point>(m: &RenderMesh<P>, v: u32) -> [f32; 2] {
+    m.uvs
+        .get(v as usize)
+        .map_or([0.0; 2], |t| t.as_vec2().to_array())
+}
+
 /// Writes `m`'s vertices and indices for `shading` into `out` at `at` (smooth vertices and
-/// indices, flat vertices and indices), and moves `at` past them.
+/// indices, flat vertices and indices), with their texture coordinates where the layout has
+/// them, and moves `at` past them.
 fn fill_object<P: Point>(
     m: &RenderMesh<P>,
     shading: Shading,
@@ -145,6 +173,19 @@ fn fill_object<P: Point>(
         return;
     }
     let [sv, si, fv, fi] = at;
+    if !out.flat_uvs.is_empty() && shading == Shading::Flat {
+        let corners = m.polygons.iter().flat_map(|poly| {
+            m.polygon_vertices[poly.first as usize..(poly.first + poly.len) as usize].iter()
+        });
+        for (&v, dst) in corners.zip(&mut out.flat_uvs[*fv..]) {
+            *dst = uv_of(m, v);
+        }
+    }
+    if !out.smooth_uvs.is_empty() && shading != Shading::Flat {
+        for (v, dst) in (0..m.positions.len() as u32).zip(&mut out.smooth_uvs[*sv..]) {
+            *dst = uv_of(m, v);
+        }
+    }
     match shading {
         Shading::Flat => {
             // Each polygon gets its own corners, all carrying its centroid and normal.
@@ -195,6 +236,8 @@ impl<'p> Geometry<'p> {
             smooth_indices: 0,
             flat: 0,
             flat_indices: 0,
+            smooth_uvs: false,
+            flat_uvs: false,
             draws: Vec::new(),
         };
         for (i, o) in p.objects.iter().enumerate() {
@@ -205,6 +248,7 @@ impl<'p> Geometry<'p> {
             if triangles == 0 {
                 continue;
             }
+            let textured = o.parts.iter().any(|part| part.texture.is_some());
             // Three indices per triangle in both layouts: each polygon fans into as many
             // triangles as the mesh has for it.
             match o.shading {
@@ -212,12 +256,14 @@ impl<'p> Geometry<'p> {
                     let (base, first) = (g.flat as i32, g.flat_indices as u32);
                     g.flat += corners;
                     g.flat_indices += 3 * triangles;
+                    g.flat_uvs |= textured;
                     g.push_parts(i, o, Interpolation::Perspective, first, base);
                 }
                 Shading::Gouraud | Shading::Phong => {
                     let (base, first) = (g.smooth as i32, g.smooth_indices as u32);
                     g.smooth += positions;
                     g.smooth_indices += 3 * triangles;
+                    g.smooth_uvs |= textured;
                     g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
@@ -268,6 +314,7 @@ impl<'p> Geometry<'p> {
                 first_index: first + 3 * part.triangles.start,
                 index_count: 3 * (part.triangles.end - part.triangles.start),
                 vertex_offset: base,
+                textured: part.texture.is_some(),
             });
         }
     }
@@ -278,7 +325,8 @@ impl<'p> Geometry<'p> {
     /// (about half of a 500k-triangle upload).
     pub fn upload(self, device: &Arc<Device>, one_shots: &OneShots) -> Result<Uploaded> {
         let size = |n: usize, t: usize| n * t;
-        let parts: [Part; 4] = [
+        let uvs = |n: usize, any: bool| if any { n * 8 } else { 0 };
+        let parts: [Part; PARTS] = [
             (
                 size(self.smooth, std::mem::size_of::<SmoothVertex>()),
                 vk::BufferUsageFlags::VERTEX_BUFFER,
@@ -299,6 +347,16 @@ impl<'p> Geometry<'p> {
                 vk::BufferUsageFlags::INDEX_BUFFER,
                 "flat indices",
             ),
+            (
+                uvs(self.smooth, self.smooth_uvs),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "smooth texture coordinates",
+            ),
+            (
+                uvs(self.flat, self.flat_uvs),
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "flat texture coordinates",
+            ),
         ];
         let total: usize = parts.iter().map(|p| p.0).sum();
         let out = if total == 0 {
@@ -316,13 +374,17 @@ impl<'p> Geometry<'p> {
                 make(parts[1])?,
                 make(parts[2])?,
                 make(parts[3])?,
+                make(parts[4])?,
+                make(parts[5])?,
             ];
-            let [a, b, c, d] = &mut buffers;
+            let [a, b, c, d, e, f] = &mut buffers;
             self.fill(Out {
                 smooth: cast(mapped(a, parts[0].0)),
                 smooth_indices: cast(mapped(b, parts[1].0)),
                 flat: cast(mapped(c, parts[2].0)),
                 flat_indices: cast(mapped(d, parts[3].0)),
+                smooth_uvs: cast(mapped(e, parts[4].0)),
+                flat_uvs: cast(mapped(f, parts[5].0)),
             });
             Vec::from(buffers)
         } else {
@@ -338,6 +400,8 @@ impl<'p> Geometry<'p> {
             smooth_indices: next(),
             flat_vertices: next(),
             flat_indices: next(),
+            smooth_uvs: next(),
+            flat_uvs: next(),
         })
     }
 }
@@ -347,7 +411,7 @@ impl<'p> Geometry<'p> {
 fn staged(
     device: &Arc<Device>,
     one_shots: &OneShots,
-    parts: &[Part; 4],
+    parts: &[Part; PARTS],
     total: usize,
     fill: impl FnOnce(&mut [u8]),
 ) -> Result<Vec<Option<Buffer>>> {

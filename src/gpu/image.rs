@@ -18,6 +18,8 @@ pub(crate) struct ImageDesc {
     pub samples: vk::SampleCountFlags,
     pub usage: vk::ImageUsageFlags,
     pub aspect: vk::ImageAspectFlags,
+    /// Mip levels (1 for every target; a texture's chain).
+    pub mip_levels: u32,
     /// Linear tiling in mapped host-visible memory, so the host reads the texels in place
     /// (see [`Device::renders_into_host_memory`]).
     pub host_readable: bool,
@@ -45,7 +47,7 @@ impl Image {
                 height: desc.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(desc.mip_levels.max(1))
             .array_layers(1)
             .samples(desc.samples)
             .tiling(if desc.host_readable {
@@ -121,7 +123,10 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
-            .subresource_range(Self::range(desc.aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: desc.mip_levels.max(1),
+                ..Self::range(desc.aspect)
+            });
         device.fault("vkCreateImageView")?;
         // SAFETY: the image is bound to memory; the view is destroyed before it in Drop.
         image.view =

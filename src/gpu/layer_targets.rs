@@ -159,6 +159,7 @@ impl LayerTarget {
                 device,
                 name,
                 ImageDesc {
+                    mip_levels: 1,
                     width,
                     height,
                     format,

@@ -6,7 +6,7 @@ use super::bindings::{
     LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
 };
 use crate::scene::{LightSample, SampleKind, SpecularModel};
-use crate::shading::{Prepared, PreparedObject, SurfaceMaterial};
+use crate::shading::{Prepared, PreparedObject, SurfaceMaterial, TextureBinding};
 use bytemuck::{Pod, Zeroable};
 use glam::{DMat4, DVec3};
 
@@ -136,9 +136,16 @@ pub(crate) struct DrawConstants {
     pub kd: [f32; 4],
     pub ks: [f32; 4],
     pub params: [f32; 4],
+    /// Read only by textured pipelines (`uv_transform` in interface.glsl): the map's `-s`
+    /// scale in xy and `-o` offset in zw.
+    pub uv_transform: [f32; 4],
 }
-// 80 bytes: inside the 128 every device guarantees for push constants.
-const _: () = assert!(std::mem::size_of::<DrawConstants>() == 80);
+// 96 bytes: inside the 128 every device guarantees for push constants.
+const _: () = assert!(std::mem::size_of::<DrawConstants>() == 96);
+const _: () = assert!(
+    std::mem::offset_of!(DrawConstants, uv_transform)
+        == super::bindings::PUSH_UV_TRANSFORM_OFFSET as usize
+);
 
 impl DrawConstants {
     /// The push constants of the draw of object `object_index`, made of `m`, whose id is
@@ -160,7 +167,21 @@ impl DrawConstants {
                 if m.constant { 1.0 } else { 0.0 },
                 0.0,
             ],
+            uv_transform: [1.0, 1.0, 0.0, 0.0],
         }
+    }
+
+    /// With the transform of `texture`'s coordinates, where the part has a map.
+    pub fn with_texture(mut self, texture: Option<&TextureBinding>) -> Self {
+        if let Some(t) = texture {
+            self.uv_transform = [
+                t.scale.x as f32,
+                t.scale.y as f32,
+                t.offset.x as f32,
+                t.offset.y as f32,
+            ];
+        }
+        self
     }
 }
 

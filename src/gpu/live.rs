@@ -22,9 +22,10 @@ pub(crate) enum Kind {
     CommandPool,
     Fence,
     QueryPool,
+    Sampler,
 }
 
-const KINDS: usize = 9;
+const KINDS: usize = 10;
 
 /// The live objects of each kind, and the allocator's device memory, at one moment.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -47,6 +48,8 @@ pub struct LiveObjects {
     pub fences: i64,
     /// `VkQueryPool`s (timestamps).
     pub query_pools: i64,
+    /// `VkSampler`s (a textured scene's, one per distinct way its maps are sampled).
+    pub samplers: i64,
     /// Of the command pools and fences, those of one-off command buffers (uploads on the
     /// staged memory path) kept idle for reuse: at most 4, each one pool and one fence. How
     /// many depends on how many threads uploaded at once, not on how many renders ran.
@@ -83,6 +86,7 @@ impl LiveCounters {
             command_pools: n(Kind::CommandPool),
             fences: n(Kind::Fence),
             query_pools: n(Kind::QueryPool),
+            samplers: n(Kind::Sampler),
             idle_commands: 0,
             allocated_bytes,
             device_memory_bytes,

@@ -57,6 +57,7 @@ mod pipeline;
 mod pixel_pool;
 mod renderer;
 mod shaders;
+mod textures;
 
 pub(crate) use buffer::Buffer;
 pub(crate) use cache::cache_dir;

@@ -1,7 +1,7 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
+    BINDING_FRAME, BINDING_KD_MAP, BINDING_LIGHTS, BINDING_UVS, LOCATION_UV, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
     BINDING_OBJECTS_UNIFORM, MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL,
     SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT,
     SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT, SPEC_LIGHTS_UNIFORM,
@@ -42,6 +42,10 @@ fn binding_count(ty: vk::DescriptorType) -> u32 {
 pub(crate) struct Layout {
     pipeline_layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
+    /// Set 1: a textured material's map (`BINDING_KD_MAP`). In the one pipeline layout of
+    /// every pipeline, so that set 0 binds once per frame whatever is drawn; an untextured
+    /// pipeline declares no set 1 and none is bound for it.
+    material_layout: vk::DescriptorSetLayout,
     device: Arc<Device>,
 }
 
@@ -63,13 +67,24 @@ impl Layout {
         let mut layout = Layout {
             pipeline_layout: vk::PipelineLayout::null(),
             set_layout,
+            material_layout: vk::DescriptorSetLayout::null(),
             device: device.clone(),
         };
+        let map = [vk::DescriptorSetLayoutBinding::default()
+            .binding(BINDING_KD_MAP)
+            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&map);
+        device.fault("vkCreateDescriptorSetLayout")?;
+        // SAFETY: valid create info; owned by `layout` from here on.
+        layout.material_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+            .ctx("vkCreateDescriptorSetLayout")?;
         let push = [vk::PushConstantRange::default()
             .stage_flags(stages)
             .offset(0)
             .size(size_of::<DrawConstants>() as u32)];
-        let sets = [set_layout];
+        let sets = [set_layout, layout.material_layout];
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&sets)
             .push_constant_ranges(&push);
@@ -82,6 +97,11 @@ impl Layout {
 
     pub fn set_layout(&self) -> vk::DescriptorSetLayout {
         self.set_layout
+    }
+
+    /// Set 1's layout: one textured material's map.
+    pub fn material_layout(&self) -> vk::DescriptorSetLayout {
+        self.material_layout
     }
 
     pub fn raw(&self) -> vk::PipelineLayout {
@@ -109,6 +129,14 @@ impl Drop for Layout {
                 .raw
                 .destroy_descriptor_set_layout(self.set_layout, None)
         };
+        if self.material_layout != vk::DescriptorSetLayout::null() {
+            // SAFETY: as above.
+            unsafe {
+                self.device
+                    .raw
+                    .destroy_descriptor_set_layout(self.material_layout, None)
+            };
+        }
     }
 }
 
@@ -125,6 +153,9 @@ pub(crate) struct PipelineDesc {
     /// The output layers at colour locations 1 and on (none: colour alone, and the shaders
     /// that write no layer).
     pub layers: LayerOutputs,
+    /// The `_TEXTURED` build, for materials with a map: texture coordinates in vertex
+    /// binding 1 and the map in set 1.
+    pub textured: bool,
 }
 
 /// A shader module, kept only while pipelines are built from it.
@@ -276,6 +307,57 @@ fn layer_spirv(
     Ok((vs, fs))
 }
 
+/// The `_TEXTURED` build of a technique's shaders (with `layers.count` output layers),
+/// found by name in the table build.rs writes: each name is the most specific one that
+/// exists, since a shader that does not interpolate, or does not light, has fewer builds.
+fn textured_spirv(
+    shading: Shading,
+    interp: Interpolation,
+    build: Build,
+    layers: &LayerOutputs,
+) -> Result<(&'static [u32], &'static [u32])> {
+    let interp_suffix = match interp {
+        Interpolation::Perspective => "_PERSPECTIVE",
+        Interpolation::Screen => "_SCREEN",
+    };
+    let build_suffix = match build {
+        Build::Generic => "_GENERIC",
+        Build::Specialized => "_SPECIALIZED",
+        Build::SpecializedArea => "_SPECIALIZED_AREA",
+    };
+    let find = |base: String, layer_suffix: &str| {
+        let builds = [build_suffix, build_suffix.trim_end_matches("_AREA"), ""];
+        let base = base.as_str();
+        [interp_suffix, ""]
+            .iter()
+            .flat_map(|i| {
+                builds
+                    .iter()
+                    .map(move |b| format!("{base}{i}{b}{layer_suffix}_TEXTURED"))
+            })
+            .find_map(|name| {
+                shaders::TEXTURED_MODULES
+                    .iter()
+                    .find(|(n, _)| *n == name)
+                    .map(|(_, code)| *code)
+            })
+            .ok_or_else(|| crate::Error::Usage(format!("no textured build of {base} was made")))
+    };
+    let tech = shading.name().to_uppercase();
+    let n = layers.count;
+    let (vs, fs) = if n > 0 {
+        let vs = match shading {
+            Shading::Phong => format!("{tech}_VERT"),
+            _ => format!("{tech}_LAYERS_VERT"),
+        };
+        (vs, format!("{tech}_LAYERS_FRAG"))
+    } else {
+        (format!("{tech}_VERT"), format!("{tech}_FRAG"))
+    };
+    let layer_suffix = if n > 0 { format!("_L{n}") } else { String::new() };
+    Ok((find(vs, "")?, find(fs, &layer_suffix)?))
+}
+
 /// A graphics pipeline for one technique.
 pub(crate) struct Pipeline {
     raw: vk::Pipeline,
@@ -291,7 +373,9 @@ impl Pipeline {
         cache: vk::PipelineCache,
     ) -> Result<Self> {
         let build = Build::of(&desc.specialization);
-        let (vs, fs) = if desc.layers.count > 0 {
+        let (vs, fs) = if desc.textured {
+            textured_spirv(desc.shading, desc.interpolation, build, &desc.layers)?
+        } else if desc.layers.count > 0 {
             layer_spirv(desc.shading, desc.interpolation, build, &desc.layers)?
         } else {
             spirv(desc.shading, desc.interpolation, build)
@@ -426,11 +510,27 @@ impl Pipeline {
                     ],
                 ),
             };
-        let bindings = [vk::VertexInputBindingDescription {
+        let mut attributes = attributes;
+        let mut bindings = vec![vk::VertexInputBindingDescription {
             binding: 0,
             stride: stride as u32,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
+        if desc.textured {
+            // Texture coordinates in a buffer of their own, beside the vertices in the same
+            // order: an untextured pipeline's vertices stay as they were.
+            bindings.push(vk::VertexInputBindingDescription {
+                binding: BINDING_UVS,
+                stride: size_of::<[f32; 2]>() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            });
+            attributes.push(vk::VertexInputAttributeDescription {
+                location: LOCATION_UV,
+                binding: BINDING_UVS,
+                format: vk::Format::R32G32_SFLOAT,
+                offset: 0,
+            });
+        }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)
             .vertex_attribute_descriptions(&attributes);

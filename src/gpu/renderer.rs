@@ -14,6 +14,8 @@ use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, LayerPass, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
+use super::bindings::BINDING_UVS;
+use super::textures::SceneTextures;
 use crate::image::{Format, Image as OutImage};
 use crate::layers::{LayerSpec, Layers};
 use crate::scene::{Encoding, Shading};
@@ -34,6 +36,9 @@ pub struct PipelineInfo {
     pub interpolation: &'static str,
     /// The specialization constants it was built with.
     pub specialization: serde_json::Value,
+    /// Whether it is the textured build (for materials with a map); absent when not.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub textured: bool,
 }
 
 /// What a scene made on the GPU and what it left out, for `--explain` and the report.
@@ -294,7 +299,7 @@ impl GpuRenderer {
         features: &Features,
         target: &TargetDesc,
         reuse: bool,
-    ) -> Result<(Vec<Arc<Pipeline>>, f64, Uploaded, f64)> {
+    ) -> Result<(Vec<Arc<Pipeline>>, f64, (Uploaded, SceneTextures), f64)> {
         let device = &self.device;
         let t = Instant::now();
         let descs: Vec<PipelineDesc> = features
@@ -308,6 +313,7 @@ impl GpuRenderer {
                 samples: target.samples,
                 specialization: k.specialization,
                 layers: target.layers,
+                textured: k.textured,
             })
             .collect();
         let (pipelines, built) = if reuse {
@@ -333,8 +339,9 @@ impl GpuRenderer {
 
         let t = Instant::now();
         let uploaded = Geometry::build(p).upload(device, &self.one_shots)?;
+        let textures = SceneTextures::new(device, &self.layout, &self.one_shots, p)?;
         let upload_ms = ms(t);
-        Ok((pipelines, pipelines_ms, uploaded, upload_ms))
+        Ok((pipelines, pipelines_ms, (uploaded, textures), upload_ms))
     }
 
     fn prepare_inner(&self, p: &Prepared, o: &PrepareOptions) -> Result<GpuScene<'_>> {
@@ -412,8 +419,9 @@ impl GpuRenderer {
             (culling.join(), built)
         });
         let culling = culling.unwrap_or_else(|panic| std::panic::resume_unwind(panic));
-        let (pipelines, pipelines_ms, uploaded, upload_ms) = built?;
+        let (pipelines, pipelines_ms, (uploaded, textures), upload_ms) = built?;
         let mut resources = uploaded.describe();
+        resources.extend(textures.describe());
         if device.host_memory {
             left_out.push(
                 "staging buffer and copy for vertices and indices: the host memory path \
@@ -463,6 +471,7 @@ impl GpuRenderer {
                     shading: pl.desc.shading.name(),
                     interpolation: pl.desc.interpolation.name(),
                     specialization: specialization_json(&pl.desc.specialization),
+                    textured: pl.desc.textured,
                 })
                 .collect(),
             resources,
@@ -479,6 +488,7 @@ impl GpuRenderer {
             culling,
             pipelines,
             uploaded,
+            textures,
             features,
             target,
             format,
@@ -500,7 +510,10 @@ impl GpuRenderer {
                 .map(|(o, i)| {
                     o.parts
                         .iter()
-                        .map(|part| DrawConstants::new(i, &part.material, part.material_id))
+                        .map(|part| {
+                            DrawConstants::new(i, &part.material, part.material_id)
+                                .with_texture(part.texture.as_ref())
+                        })
                         .collect()
                 })
                 .collect(),
@@ -553,6 +566,8 @@ struct Bound<'a> {
     /// Into the scene's pipelines.
     pipeline: usize,
     vertices: vk::Buffer,
+    /// A textured draw's coordinates (vertex binding 1) and its map's set (set 1).
+    texture: Option<(vk::Buffer, vk::DescriptorSet)>,
     indices: vk::Buffer,
     first_index: u32,
     index_count: u32,
@@ -595,6 +610,8 @@ pub struct GpuScene<'r> {
     culling: Culling,
     pipelines: Vec<Arc<Pipeline>>,
     uploaded: Uploaded,
+    /// The textured parts' maps, samplers and sets (none for an untextured scene).
+    textures: SceneTextures,
     features: Features,
     target: TargetDesc,
     format: Format,
@@ -634,6 +651,7 @@ impl<'r> GpuScene<'r> {
             culling: self.culling,
             pipelines: self.pipelines,
             uploaded: self.uploaded,
+            textures: self.textures,
             features: self.features,
             target: self.target,
             format: self.format,
@@ -666,12 +684,14 @@ impl<'r> GpuScene<'r> {
             &self.uploaded.smooth_indices,
             &self.uploaded.flat_vertices,
             &self.uploaded.flat_indices,
+            &self.uploaded.smooth_uvs,
+            &self.uploaded.flat_uvs,
         ]
         .into_iter()
         .flatten()
         .map(|b| b.len())
         .sum();
-        self.target.slot_bytes() * self.slots.len() as u64 + geometry
+        self.target.slot_bytes() * self.slots.len() as u64 + geometry + self.textures.bytes
     }
 }
 
@@ -819,23 +839,33 @@ impl GpuScene<'_> {
         let timed = timestamps.is_some();
         let bg = p.background;
         let (pipelines, features, uploaded) = (&self.pipelines, &self.features, &self.uploaded);
+        let textures = &self.textures;
         let draw_constants = &self.draw_constants;
         let chosen: Vec<Bound> = uploaded
             .draws
             .iter()
             .filter_map(|draw| {
                 let index = features.pipelines.iter().position(|k| {
-                    k.shading == draw.shading && k.interpolation == draw.interpolation
+                    k.shading == draw.shading
+                        && k.interpolation == draw.interpolation
+                        && k.textured == draw.textured
                 })?;
-                let (vb, ib) = match draw.shading {
+                let (vb, ib, uvs) = match draw.shading {
                     Shading::Flat => (
                         uploaded.flat_vertices.as_ref(),
                         uploaded.flat_indices.as_ref(),
+                        uploaded.flat_uvs.as_ref(),
                     ),
                     _ => (
                         uploaded.smooth_vertices.as_ref(),
                         uploaded.smooth_indices.as_ref(),
+                        uploaded.smooth_uvs.as_ref(),
                     ),
+                };
+                let texture = if draw.textured {
+                    Some((uvs?.raw(), textures.set(draw.object, draw.part)?))
+                } else {
+                    None
                 };
                 let (vb, ib) = (vb?, ib?);
                 let (ib, first_index, index_count) =
@@ -847,6 +877,7 @@ impl GpuScene<'_> {
                     draw,
                     pipeline: index,
                     vertices: vb.raw(),
+                    texture,
                     indices: ib,
                     first_index,
                     index_count,
@@ -939,6 +970,24 @@ impl GpuScene<'_> {
                     // the upload, or (culled indices) written through coherent host memory
                     // before this submission.
                     unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[c.vertices], &[0]) };
+                    if let Some((uvs, material)) = c.texture {
+                        // SAFETY: as above; the coordinates follow the vertices' order.
+                        unsafe {
+                            raw.cmd_bind_vertex_buffers(cb, BINDING_UVS, &[uvs], &[0])
+                        };
+                        // SAFETY: the set matches set 1 of the shared layout; its view and
+                        // sampler live as long as the scene.
+                        unsafe {
+                            raw.cmd_bind_descriptor_sets(
+                                cb,
+                                vk::PipelineBindPoint::GRAPHICS,
+                                layout.raw(),
+                                1,
+                                &[material],
+                                &[],
+                            )
+                        };
+                    }
                     // SAFETY: as above.
                     unsafe { raw.cmd_bind_index_buffer(cb, c.indices, 0, vk::IndexType::UINT32) };
                 }

@@ -12,7 +12,7 @@
 //! A scene is kept under a key of everything it is prepared from except its camera: the
 //! scene's serialized tables with the camera left out, the output format, the layers, and
 //! the identity of each in-memory mesh it draws (the entry holds that mesh, so its address
-//! names it until the entry goes). A scene that reads a mesh file is never kept: the file
+//! names it until the entry goes). A scene that reads a mesh or texture file is never kept: the file
 //! may change between renders, and reading it to find out is most of preparing it.
 //!
 //! The bound is [`KEPT_SCENES`] scenes and [`KEPT_SCENE_BYTES`] of their device memory,
@@ -47,11 +47,14 @@ pub(super) struct SceneKey {
 
 impl SceneKey {
     /// The key of `scene` rendered for `format` with `spec`, or `None` where the scene
-    /// reads a mesh file.
+    /// reads a mesh or an image file (either may change between renders).
     pub(super) fn of(scene: &Scene, format: Format, spec: &LayerSpec) -> Option<SceneKey> {
         let mut pins = Vec::new();
         let mut meshes = String::new();
         for o in &scene.objects {
+            if o.material.kd_texture.is_some() {
+                return None;
+            }
             if crate::scene::is_builtin(&o.mesh) {
                 continue;
             }

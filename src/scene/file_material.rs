@@ -18,10 +18,25 @@ pub struct FileMaterial {
     pub shininess: Option<f64>,
     /// `illum`.
     pub illum: Option<u8>,
+    /// `map_Kd`: the colour map that multiplies `Kd`.
+    pub kd_map: Option<TextureMap>,
     /// What sheen did to the values as written: clamping, `illum` above 2.
     pub notes: Vec<String>,
     /// Keys present that the classic model has no use for (sorted, each once).
     pub ignored: Vec<String>,
+}
+
+/// A map an MTL material names, with the options of it that sheen reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureMap {
+    /// The image file, resolved against the MTL file's folder.
+    pub path: std::path::PathBuf,
+    /// `-s u v`: the texture coordinates' scale, `(1, 1)` unless given.
+    pub scale: [f64; 2],
+    /// `-o u v`: their offset, `(0, 0)` unless given; `(u, v) * scale + offset` is sampled.
+    pub offset: [f64; 2],
+    /// `-clamp on`: clamped to the edge outside [0, 1] instead of repeated.
+    pub clamp: bool,
 }
 
 /// How a material's `illum` maps onto the model.

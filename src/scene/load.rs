@@ -100,8 +100,21 @@ pub fn load_object_mesh<P: Point>(
     }
     let label = |s: &String| format!("object[{index}] ({}): {s}", object.mesh);
     let warnings = loaded.warnings.iter().map(label).collect();
-    let notes = loaded.notes.iter().map(label).collect();
-    let mesh = loaded.mesh;
+    let mut notes: Vec<String> = loaded.notes.iter().map(label).collect();
+    let mut mesh = loaded.mesh;
+    // Texture coordinates only where a material samples a map: elsewhere they would split
+    // vertices along their seams for nothing.
+    let textured = object.material.kd_texture.is_some()
+        || mesh.materials.iter().any(|m| m.kd_map.is_some());
+    if !textured {
+        mesh.drop_uvs();
+    } else if mesh.corners_without_uvs() > 0 {
+        notes.push(label(&format!(
+            "{} of {} corners have no texture coordinates; they sample the map at (0, 0)",
+            mesh.corners_without_uvs(),
+            mesh.corners.len()
+        )));
+    }
     let source = match object.normals {
         Normals::Auto => {
             if mesh.has_normals() {

@@ -136,6 +136,10 @@ pub struct RenderMesh<P = DVec3> {
     pub positions: Vec<P>,
     /// Unit vertex normals, object space.
     pub normals: Vec<P>,
+    /// Texture coordinates per vertex, as [`Mesh::uvs`] has them (`v` up); empty for a mesh
+    /// without. Kept in f64 whatever `P` is, and rounded where they are uploaded: they are
+    /// small and only textured objects have them.
+    pub uvs: Vec<DVec2>,
     /// Triangles as vertex indices, fanned from each polygon's first corner.
     pub triangles: Vec<[u32; 3]>,
     /// The polygon each triangle belongs to.
@@ -406,6 +410,7 @@ impl Mesh {
         let mut out = RenderMesh::<P> {
             positions: Vec::with_capacity(self.positions.len()),
             normals: Vec::with_capacity(self.positions.len()),
+            uvs: Vec::with_capacity(if self.corner_uvs.is_empty() { 0 } else { self.positions.len() }),
             triangles: Vec::with_capacity(triangles),
             triangle_polygon: Vec::with_capacity(triangles),
             polygon_vertices: Vec::with_capacity(self.corners.len()),
@@ -493,6 +498,11 @@ impl Mesh {
         mut source: Option<&mut Vec<u32>>,
     ) {
         let mut vertex_of = VertexTable::new(self.positions.len());
+        // With texture coordinates a vertex is a position with its normal *and* its
+        // coordinates: each distinct pair of the two gets a number of its own, which
+        // takes the normal's place in the key.
+        let textured = !self.corner_uvs.is_empty();
+        let mut pairs: HashMap<u64, u32, BuildHasherDefault<IndexHasher>> = HashMap::default();
         let mut groups = self.groups.iter().peekable();
         let mut at = 0usize;
         for (p, &n) in self.arities.iter().enumerate() {
@@ -506,11 +516,21 @@ impl Mesh {
             }
             let first = out.polygon_vertices.len();
             let corners = &self.corners[at..at + n as usize];
-            for corner in corners {
-                let key = match normals {
+            for (k, corner) in corners.iter().enumerate() {
+                let mut key = match normals {
                     NormalSource::Average => [corner[0], NO_NORMAL],
                     NormalSource::Source => *corner,
                 };
+                let uv = if textured {
+                    self.corner_uvs[at + k]
+                } else {
+                    NO_UV
+                };
+                if textured {
+                    let pair = u64::from(key[1]) << 32 | u64::from(uv);
+                    let next = pairs.len() as u32;
+                    key[1] = *pairs.entry(pair).or_insert(next);
+                }
                 let v = vertex_of.get_or_insert(key, || {
                     let pos = self.positions[corner[0] as usize];
                     let nrm = match averaged {
@@ -521,6 +541,11 @@ impl Mesh {
                     };
                     out.positions.push(P::from_f64(pos));
                     out.normals.push(P::from_f64(nrm));
+                    if textured {
+                        // A corner without coordinates (a mesh that has them elsewhere)
+                        // takes (0, 0); loading notes such a mesh.
+                        out.uvs.push(self.uvs.get(uv as usize).copied().unwrap_or_default());
+                    }
                     if let Some(s) = source.as_deref_mut() {
                         s.push(corner[0]);
                     }
@@ -536,6 +561,23 @@ impl Mesh {
             }
         }
         out.close_run(self.arities.len() as u32);
+    }
+
+    /// Whether the mesh has texture coordinates (on some corner at least).
+    pub fn has_uvs(&self) -> bool {
+        !self.corner_uvs.is_empty()
+    }
+
+    /// Corners without texture coordinates in a mesh that has them elsewhere.
+    pub fn corners_without_uvs(&self) -> usize {
+        self.corner_uvs.iter().filter(|&&t| t == NO_UV).count()
+    }
+
+    /// Lets the texture coordinates go: an object whose materials sample no texture draws
+    /// the same without them, and its vertices are not split along their seams.
+    pub fn drop_uvs(&mut self) {
+        self.uvs = Vec::new();
+        self.corner_uvs = Vec::new();
     }
 
     /// Whether every corner has a source normal.

@@ -28,7 +28,7 @@ mod validate;
 
 pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, PoseConvention, Projection};
-pub use file_material::{FileMaterial, Illum};
+pub use file_material::{FileMaterial, Illum, TextureMap};
 pub use layer::{Layer, NormalSpace};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
 pub use load::LoadedMesh;
@@ -438,6 +438,15 @@ pub struct Material {
     pub shininess: f64,
     /// Phong or Blinn.
     pub specular: SpecularModel,
+    /// A colour map that multiplies `K_d` (an extension, docs/textures.md): a PNG or JPEG
+    /// file relative to the scene, sampled at the mesh's texture coordinates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kd_texture: Option<String>,
+    /// How this object's maps (`kd_texture`, and its MTL materials' `map_Kd` without
+    /// `-clamp`) are addressed outside [0, 1]: "repeat" or "clamp".
+    pub texture_wrap: Wrap,
+    /// How this object's maps are filtered: "nearest", "bilinear" or "trilinear".
+    pub texture_filter: Filter,
 }
 
 impl Default for Material {
@@ -448,6 +457,9 @@ impl Default for Material {
             ks: [0.5; 3],
             shininess: 32.0,
             specular: SpecularModel::Phong,
+            kd_texture: None,
+            texture_wrap: Wrap::default(),
+            texture_filter: Filter::default(),
         }
     }
 }

@@ -6,7 +6,7 @@
 //! model: it is kept by name so `--explain` can list it as ignored, and does not change
 //! the image.
 
-use super::file_material::FileMaterial;
+use super::file_material::{FileMaterial, TextureMap};
 use super::lines::{Counted, Line};
 use crate::{Error, Result};
 use std::io::BufRead;
@@ -135,13 +135,24 @@ fn convert(m: tobj::Material, path: &Path, line: Option<usize>) -> Result<FileMa
             ));
         }
     }
+    if let Some(rest) = &m.diffuse_texture {
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let (map, skipped) =
+            parse_map(rest, dir).map_err(|message| fail(format!("map_Kd {rest:?}: {message}")))?;
+        if !skipped.is_empty() {
+            out.notes.push(format!(
+                "material {name:?}: map_Kd options ignored: {}",
+                skipped.join(" ")
+            ));
+        }
+        out.kd_map = Some(map);
+    }
     let mut ignored: Vec<String> = Vec::new();
     for (key, present) in [
         ("Ke", m.emissive.is_some()),
         ("d", m.dissolve.is_some()),
         ("Ni", m.optical_density.is_some()),
         ("map_Ka", m.ambient_texture.is_some()),
-        ("map_Kd", m.diffuse_texture.is_some()),
         ("map_Ks", m.specular_texture.is_some()),
         ("map_Bump", m.normal_texture.is_some()),
         ("map_Ns", m.shininess_texture.is_some()),
@@ -156,6 +167,91 @@ fn convert(m: tobj::Material, path: &Path, line: Option<usize>) -> Result<FileMa
     ignored.dedup();
     out.ignored = ignored;
     Ok(out)
+}
+
+/// Options of a texture map statement and how many values each takes (`None`: one to
+/// three numbers, as `-o`, `-s` and `-t` take).
+const MAP_OPTIONS: [(&str, Option<usize>); 13] = [
+    ("-blendu", Some(1)),
+    ("-blendv", Some(1)),
+    ("-bm", Some(1)),
+    ("-boost", Some(1)),
+    ("-cc", Some(1)),
+    ("-clamp", Some(1)),
+    ("-imfchan", Some(1)),
+    ("-mm", Some(2)),
+    ("-o", None),
+    ("-s", None),
+    ("-t", None),
+    ("-texres", Some(1)),
+    ("-type", Some(1)),
+];
+
+/// The map of a `map_Kd` statement's `rest` (options, then the file name, which may hold
+/// spaces), its file resolved against `dir`; and the options given that sheen does not
+/// read, for the notes.
+fn parse_map(rest: &str, dir: &Path) -> std::result::Result<(TextureMap, Vec<String>), String> {
+    let words: Vec<&str> = rest.split_whitespace().collect();
+    let mut map = TextureMap {
+        path: Default::default(),
+        scale: [1.0, 1.0],
+        offset: [0.0, 0.0],
+        clamp: false,
+    };
+    let mut skipped = Vec::new();
+    let mut i = 0;
+    while let Some(&(option, count)) = words.get(i).and_then(|w| MAP_OPTIONS.iter().find(|o| o.0 == *w)) {
+        i += 1;
+        let values: Vec<&str> = match count {
+            Some(n) => {
+                let v = words.get(i..i + n).ok_or_else(|| format!("{option} needs {n} value(s)"))?;
+                v.to_vec()
+            }
+            None => words[i..]
+                .iter()
+                .take(3)
+                .take_while(|w| w.parse::<f64>().is_ok())
+                .copied()
+                .collect(),
+        };
+        if values.is_empty() {
+            return Err(format!("{option} needs a number"));
+        }
+        i += values.len();
+        let numbers = || -> std::result::Result<Vec<f64>, String> {
+            values
+                .iter()
+                .map(|v| match v.parse::<f64>() {
+                    Ok(x) if x.is_finite() => Ok(x),
+                    _ => Err(format!("{option} {v:?} is not a finite number")),
+                })
+                .collect()
+        };
+        match option {
+            "-s" => {
+                let v = numbers()?;
+                map.scale = [v[0], v.get(1).copied().unwrap_or(1.0)];
+            }
+            "-o" => {
+                let v = numbers()?;
+                map.offset = [v[0], v.get(1).copied().unwrap_or(0.0)];
+            }
+            "-clamp" => {
+                map.clamp = match values[0] {
+                    "on" => true,
+                    "off" => false,
+                    v => return Err(format!("-clamp {v:?}: expected on or off")),
+                }
+            }
+            _ => skipped.push(format!("{option} {}", values.join(" "))),
+        }
+    }
+    let file = words[i.min(words.len())..].join(" ");
+    if file.is_empty() {
+        return Err("names no image file".into());
+    }
+    map.path = dir.join(file);
+    Ok((map, skipped))
 }
 
 #[cfg(test)]
@@ -193,11 +289,38 @@ mod tests {
         assert_eq!(m[0].ks, Some([0.7, 0.8, 0.9]));
         assert_eq!(m[0].shininess, Some(12.0));
         assert_eq!(m[0].illum_model(), Illum::Specular);
-        assert_eq!(m[0].ignored, ["Ke", "Pr", "Tr", "d", "map_Kd"]);
+        assert_eq!(m[0].ignored, ["Ke", "Pr", "Tr", "d"]);
+        let map = m[0].kd_map.as_ref().expect("map_Kd is read");
+        assert_eq!(map.path, Path::new("a.png"));
         // One value is the spec's shorthand for three.
         assert_eq!(m[1].kd, Some([0.25; 3]));
         assert_eq!(m[1].ka, None);
         assert_eq!(m[1].illum_model(), Illum::Constant);
+    }
+
+    #[test]
+    fn map_options_scale_offset_and_clamp_are_read_and_the_name_may_hold_spaces() {
+        let m = parse_str(
+            "newmtl a\nmap_Kd -s 2 3 1 -o 0.5 -clamp on -bm 0.2 my texture.png\n\
+             newmtl b\nmap_Kd -s 4 b.jpg\nmap_Bump n.png\n",
+        )
+        .unwrap();
+        let a = m[0].kd_map.as_ref().unwrap();
+        assert_eq!((a.scale, a.offset, a.clamp), ([2.0, 3.0], [0.5, 0.0], true));
+        assert_eq!(a.path, Path::new("my texture.png"));
+        assert!(m[0].notes.iter().any(|n| n.contains("-bm 0.2")), "{:?}", m[0].notes);
+        let b = m[1].kd_map.as_ref().unwrap();
+        assert_eq!((b.scale, b.offset, b.clamp), ([4.0, 1.0], [0.0, 0.0], false));
+        assert_eq!(m[1].ignored, ["map_Bump"]);
+        for (bad, says) in [
+            ("map_Kd -clamp maybe a.png", "-clamp \"maybe\""),
+            ("map_Kd -s", "-s needs a number"),
+            ("map_Kd -o 1 2", "names no image file"),
+            ("map_Kd -mm 1", "-mm needs 2 value(s)"),
+        ] {
+            let e = parse_str(&format!("newmtl a\n{bad}\n")).unwrap_err().to_string();
+            assert!(e.contains("material \"a\": map_Kd") && e.contains(says), "{bad}: {e}");
+        }
     }
 
     #[test]

@@ -176,6 +176,78 @@ pub fn shade(
     i
 }
 
+/// Each light's diffuse term in [`shade_parts`] is capped here, 2^64, instead of at 1.
+///
+/// A texture multiplies the diffuse part after it is summed, so a term saturated at 1
+/// would store `T` where the whole term stores 1. A filtered texel is 0 or at least 2^-40
+/// (UNORM16 texels, 8 bits of bilinear and of mipmap weight), so a term capped at 2^64 still
+/// stores 1 times any such `T`, and the sum stays finite. `DIFFUSE_CAP` in lighting.glsl.
+pub const DIFFUSE_CAP: f64 = 18_446_744_073_709_551_616.0;
+
+/// One light's contribution in the two parts [`shade_parts`] sums: `(diffuse, rest)`.
+pub fn light_parts(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    light: &LightSample,
+    m: &SurfaceMaterial,
+) -> (DVec3, DVec3) {
+    let (l, denominator, emit) = match light.kind {
+        SampleKind::Directional => (light.position, 1.0, 1.0),
+        SampleKind::Point => {
+            let to_light = light.position - p;
+            let d = to_light.length();
+            let l = if d > 0.0 { to_light / d } else { n };
+            let emit = match light.panel_normal {
+                Some(pn) => pn.dot(-l).max(0.0),
+                None => 1.0,
+            };
+            (l, attenuation_denominator(light.attenuation, d), emit)
+        }
+    };
+    let ndotl = n.dot(l);
+    if ndotl <= 0.0 || emit <= 0.0 {
+        return (DVec3::ZERO, DVec3::ZERO);
+    }
+    let s = specular_term(n, l, v, ndotl, m);
+    let cap = DVec3::splat(MAX);
+    let diffuse = (light.intensity * emit * (m.kd * ndotl)).min(cap);
+    let specular = (light.intensity * emit * (m.ks * s)).min(cap);
+    let part = |un: DVec3, saturate: f64| {
+        DVec3::select(
+            un.cmpeq(DVec3::ZERO),
+            DVec3::ZERO,
+            (un / denominator).min(DVec3::splat(saturate)),
+        )
+    };
+    (part(diffuse, DIFFUSE_CAP), part(specular, 1.0))
+}
+
+/// The equation in two parts for a texture that multiplies `K_d` after lighting (flat and
+/// Gouraud shading, whose fragments sample it): the diffuse sum `D`, with `K_d` in it, and
+/// the rest `R` (ambient and specular), so that a fragment stores `store(R + T D)`. A
+/// constant colour is all `D`. Mirror: `shade_parts` in lighting.glsl.
+pub fn shade_parts(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    ambient: DVec3,
+    lights: &[LightSample],
+) -> (DVec3, DVec3) {
+    if m.constant {
+        return (m.kd, DVec3::ZERO);
+    }
+    let mut diffuse = DVec3::ZERO;
+    let mut rest = m.ka * ambient;
+    for light in lights {
+        let (d, r) = light_parts(p, n, v, light, m);
+        diffuse += d;
+        rest += r;
+    }
+    (diffuse, rest)
+}
+
 /// The stored value: `clamp(I, 0, 1)` per channel; +inf stores 1.
 pub fn store(i: DVec3) -> DVec3 {
     DVec3::new(store1(i.x), store1(i.y), store1(i.z))
@@ -212,6 +284,37 @@ mod tests {
             attenuation: att,
             panel_normal: None,
         }
+    }
+
+    #[test]
+    fn the_two_parts_sum_to_the_equation_and_scale_only_the_diffuse_term() {
+        let m = mat(SpecularModel::Phong);
+        let lights = [
+            point(DVec3::new(0.0, 3.0, 4.0), DVec3::new(1.0, 0.1, 0.01)),
+            point(DVec3::new(2.0, -1.0, 3.0), DVec3::new(1.0, 0.0, 0.0)),
+        ];
+        let (p, n, v) = (DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.6, 0.8));
+        let ambient = DVec3::splat(0.1);
+        let whole = shade(p, n, v, &m, ambient, &lights);
+        let (d, r) = shade_parts(p, n, v, &m, ambient, &lights);
+        assert!((d + r - whole).abs().max_element() < 1e-15, "{d} {r} {whole}");
+        // T scales K_d: the parts with T are the equation with K_d T.
+        let t = DVec3::new(0.5, 0.25, 1.0);
+        let textured = SurfaceMaterial { kd: m.kd * t, ..m };
+        let scaled = shade(p, n, v, &textured, ambient, &lights);
+        assert!((r + t * d - scaled).abs().max_element() < 1e-15);
+        // A term far past 1 still stores 1 once scaled by a small T; saturated at 1 it
+        // would store T.
+        let bright = LightSample {
+            intensity: DVec3::splat(1e12),
+            ..lights[0]
+        };
+        let (d, _) = light_parts(p, n, v, &bright, &m);
+        assert!(d.min_element() > 1e9);
+        assert_eq!(store(d * 2f64.powi(-30)), DVec3::ONE);
+        // An illum 0 material is all diffuse: T multiplies the constant colour.
+        let constant = SurfaceMaterial { constant: true, ..m };
+        assert_eq!(shade_parts(p, n, v, &constant, ambient, &lights), (m.kd, DVec3::ZERO));
     }
 
     #[test]

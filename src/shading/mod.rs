@@ -9,15 +9,19 @@
 #![forbid(unsafe_code)]
 
 pub mod lighting;
+pub mod sampler;
 
 pub use lighting::SurfaceMaterial;
+pub use sampler::Sampler;
 
 use crate::scene::{
     expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, LoadedMesh,
-    Point, RenderMesh, Scene, Shading,
+    Materials, Point, RenderMesh, Scene, Shading, Texture, TextureKind, Wrap,
 };
-use crate::Result;
-use glam::{DMat3, DMat4, DQuat, DVec3, EulerRot, Vec3};
+use crate::{Error, Result};
+use glam::{DMat3, DMat4, DQuat, DVec2, DVec3, EulerRot, Vec3};
+use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Consecutive triangles (and the polygons they fan) of one object under one material:
@@ -34,6 +38,38 @@ pub struct Part {
     pub material_id: u32,
     /// The material's name: the MTL name, or `"NAME.material"` for the object's own.
     pub material_name: String,
+    /// The colour map that multiplies its `K_d`, if it has one.
+    pub texture: Option<TextureBinding>,
+}
+
+/// A part's colour map: which of the scene's textures, how it is sampled, and the transform
+/// of the mesh's texture coordinates that the MTL options give.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureBinding {
+    /// An index into [`Prepared::textures`].
+    pub texture: usize,
+    /// How it is sampled.
+    pub sampler: Sampler,
+    /// `-s`: the coordinates' scale.
+    pub scale: DVec2,
+    /// `-o`: their offset.
+    pub offset: DVec2,
+}
+
+impl TextureBinding {
+    /// The normalized coordinates `(s, t)` the map is sampled at for the mesh's `uv`: scaled
+    /// and offset, then turned so that `t = 0` is the image's top row, as Vulkan samples
+    /// it (OBJ's `v` runs up). Mirror: `kd_texel` in texture.glsl.
+    pub fn st(&self, uv: DVec2) -> DVec2 {
+        let m = uv * self.scale + self.offset;
+        DVec2::new(m.x, 1.0 - m.y)
+    }
+
+    /// The derivative of [`TextureBinding::st`] along `d_uv`.
+    pub fn st_delta(&self, d_uv: DVec2) -> DVec2 {
+        let m = d_uv * self.scale;
+        DVec2::new(m.x, -m.y)
+    }
 }
 
 /// One object ready to draw.
@@ -108,6 +144,8 @@ pub struct Prepared {
     pub lights: Vec<LightSample>,
     /// Objects in scene order.
     pub objects: Vec<PreparedObject>,
+    /// The colour maps the parts sample, each image once however many parts share it.
+    pub textures: Vec<Arc<Texture>>,
     /// The scene's lights, kept to re-expand them when the camera moves.
     pub scene_lights: Vec<Light>,
     /// What loading the meshes let through (a missing MTL library, an unknown material):
@@ -149,6 +187,7 @@ impl Prepared {
         // MTL material once per mesh file and name (`crate::layers::IdTable`).
         let mut material_ids: std::collections::HashMap<(Option<usize>, String, String), u32> =
             std::collections::HashMap::new();
+        let mut textures = Textures::default();
         let objects = scene
             .objects
             .iter()
@@ -165,7 +204,7 @@ impl Prepared {
                     .material_runs()
                     .into_iter()
                     .filter(|r| !r.triangles.is_empty() || mesh.runs.is_empty())
-                    .map(|r| {
+                    .map(|r| -> Result<Part> {
                         let (key, name) = match r.material {
                             Some(i) => {
                                 let name = mesh.materials[i as usize].name.clone();
@@ -178,7 +217,15 @@ impl Prepared {
                         };
                         let next = material_ids.len() as u32 + 1;
                         let material_id = *material_ids.entry(key).or_insert(next);
-                        Part {
+                        let texture = textures.bind(
+                            scene,
+                            index,
+                            o,
+                            r.material.map(|i| &mesh.materials[i as usize]),
+                            !mesh.uvs.is_empty(),
+                            &mut warnings,
+                        )?;
+                        Ok(Part {
                             triangles: r.triangles,
                             polygons: r.polygons,
                             material: match r.material {
@@ -190,9 +237,10 @@ impl Prepared {
                             },
                             material_id,
                             material_name: name,
-                        }
+                            texture,
+                        })
                     })
-                    .collect();
+                    .collect::<Result<Vec<_>>>()?;
                 let mut object = PreparedObject {
                     triangles: mesh.triangle_count(),
                     mesh: Arc::default(),
@@ -207,9 +255,9 @@ impl Prepared {
                     interpolation: o.interpolation,
                 };
                 place(&mut object, mesh);
-                object
+                Ok(object)
             })
-            .collect();
+            .collect::<Result<Vec<_>>>()?;
         Ok(Prepared {
             width: scene.output.width,
             height: scene.output.height,
@@ -220,6 +268,7 @@ impl Prepared {
             ambient: scene.ambient.intensity.into(),
             camera,
             objects,
+            textures: textures.loaded,
             scene_lights: scene.lights.clone(),
             warnings,
             notes,
@@ -255,6 +304,95 @@ impl Prepared {
             o.drawn = Arc::default();
         }
         crate::gpu::host::release_freed_heap();
+    }
+}
+
+/// The scene's textures as its parts bind them: each file read once.
+#[derive(Default)]
+struct Textures {
+    loaded: Vec<Arc<Texture>>,
+    /// Each file's index in `loaded`, or why it could not be read.
+    by_path: HashMap<PathBuf, std::result::Result<usize, String>>,
+}
+
+impl Textures {
+    /// The map of a part of object `index` (`o`) under `file` (an MTL material) or, for
+    /// `None`, the object's own material. A map that cannot be used — an unreadable image,
+    /// or a mesh without texture coordinates — is an error for the scene's `kd_texture`
+    /// and for an MTL material under `materials = "file"`; under `"auto"`, MTL's rule for a
+    /// missing library, a warning, and the part is drawn without it.
+    fn bind(
+        &mut self,
+        scene: &Scene,
+        index: usize,
+        o: &crate::scene::Object,
+        file: Option<&crate::scene::FileMaterial>,
+        has_uvs: bool,
+        warnings: &mut Vec<String>,
+    ) -> Result<Option<TextureBinding>> {
+        let (path, scale, offset, wrap, what) = match file {
+            Some(m) => {
+                let Some(map) = &m.kd_map else {
+                    return Ok(None);
+                };
+                let wrap = if map.clamp {
+                    Wrap::Clamp
+                } else {
+                    o.material.texture_wrap
+                };
+                let what = format!(
+                    "object[{index}] ({}): material {:?}: map_Kd {}",
+                    o.mesh,
+                    m.name,
+                    map.path.display()
+                );
+                (map.path.clone(), map.scale, map.offset, wrap, what)
+            }
+            None => {
+                let Some(t) = &o.material.kd_texture else {
+                    return Ok(None);
+                };
+                let path = scene.base_dir.join(t);
+                let what = format!("object[{index}].material.kd_texture: {}", path.display());
+                (path, [1.0, 1.0], [0.0, 0.0], o.material.texture_wrap, what)
+            }
+        };
+        let strict = file.is_none() || o.materials == Materials::File;
+        let refuse = |message: String, warnings: &mut Vec<String>| {
+            if strict {
+                Err(Error::scene(scene.file.clone(), format!("{what}: {message}")))
+            } else {
+                warnings.push(format!("{what}: {message}; drawn without it"));
+                Ok(None)
+            }
+        };
+        if !has_uvs {
+            return refuse(
+                format!(
+                    "{} has no texture coordinates (vt in OBJ, u v in PLY)",
+                    o.mesh
+                ),
+                warnings,
+            );
+        }
+        let loaded = self.by_path.entry(path.clone()).or_insert_with(|| {
+            let t = Texture::load(&path, TextureKind::Color)?.with_mips();
+            self.loaded.push(Arc::new(t));
+            Ok(self.loaded.len() - 1)
+        });
+        match loaded.clone() {
+            Ok(texture) => Ok(Some(TextureBinding {
+                texture,
+                sampler: Sampler {
+                    wrap,
+                    filter: o.material.texture_filter,
+                    lod_bias: 0.0,
+                },
+                scale: scale.into(),
+                offset: offset.into(),
+            })),
+            Err(message) => refuse(message, warnings),
+        }
     }
 }
 
