@@ -22,6 +22,7 @@ mod ply;
 pub(crate) mod shapes;
 mod study;
 mod test_table;
+pub mod texture;
 pub mod tiling;
 pub mod topology;
 mod validate;
@@ -38,6 +39,7 @@ pub use obj::parse as parse_obj;
 pub use ply::parse as parse_ply;
 pub use study::{Metric, Study};
 pub use test_table::{LayerThresholds, Thresholds};
+pub use texture::{Filter, MipLevel, Texture, TextureKind, Wrap, MAX_TEXTURE_SIZE};
 
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;

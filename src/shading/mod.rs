@@ -9,6 +9,7 @@
 #![forbid(unsafe_code)]
 
 pub mod lighting;
+pub mod sampler;
 
 pub use lighting::SurfaceMaterial;
 
