@@ -213,6 +213,14 @@ impl GpuRenderer {
         self.kept.len()
     }
 
+    /// `(subTexelPrecisionBits, mipmapPrecisionBits)`: how finely the device's sampler
+    /// weighs texels and mip levels, from which the bound of its agreement with the f64
+    /// sampler follows ([`crate::shading::sampler::subtexel_bound`]).
+    pub fn texture_precision(&self) -> (u32, u32) {
+        let l = &self.device.properties.limits;
+        (l.sub_texel_precision_bits, l.mipmap_precision_bits)
+    }
+
     /// Supported sample counts for colour and depth together.
     pub fn supported_msaa(&self) -> Vec<u32> {
         let counts = self.device.sample_counts();

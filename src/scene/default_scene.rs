@@ -11,6 +11,7 @@ pub fn build() -> Scene {
         ks: [0.6, 0.6, 0.6],
         shininess: 40.0,
         specular: SpecularModel::Phong,
+        ..Material::default()
     };
     let sphere = |x: f64, shading: Shading| Object {
         subdivisions: 12,

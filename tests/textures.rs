@@ -1,0 +1,206 @@
+//! Textured materials on the GPU against the f64 reference, which samples as the Vulkan
+//! specification says a sampler does (`shading::sampler`): the two agree within the bound
+//! that the device's subtexel and mipmap precision give. Every render runs with validation
+//! on.
+
+mod common;
+
+use common::{cpu, gpu, gpu_renderer, save_artifacts};
+use sheen::compare::compare;
+use sheen::image::{Format, Image};
+use sheen::shading::sampler::subtexel_bound;
+use sheen::Scene;
+use std::path::{Path, PathBuf};
+
+/// A folder of its own under target/ for the images a test writes.
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("target/test-artifacts/textures")
+        .join(name);
+    std::fs::create_dir_all(&dir).expect("target/ is writable");
+    dir
+}
+
+/// An 8-bit sRGB PNG of `w` x `h` whose texel (x, y) is `f(x, y)`.
+fn write_png(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 3]) {
+    let img = image::RgbImage::from_fn(w, h, |x, y| image::Rgb(f(x, y)));
+    img.save(path).expect("the test PNG is written");
+}
+
+/// A checkerboard of `cell`-texel squares in two colours, with a gradient across it so
+/// that no two cells are alike.
+fn checker(x: u32, y: u32, cell: u32) -> [u8; 3] {
+    let on = (x / cell + y / cell) % 2 == 0;
+    let g = (x * 255 / 200).min(255) as u8;
+    if on {
+        [230, g, 40]
+    } else {
+        [20, 255 - g, 200]
+    }
+}
+
+/// A plane facing an orthographic camera that frames it exactly, its map `texture`
+/// sampled with `filter`, drawn with `shading` at `n` x `n` pixels: the texture
+/// coordinates are affine in window space, so their derivatives are the same for every
+/// pixel and every rule for the level of detail gives the same one.
+fn facing_plane(texture: &Path, filter: &str, shading: &str, n: u32) -> Scene {
+    let text = format!(
+        r#"
+[output]
+width = {n}
+height = {n}
+
+[camera]
+projection = "orthographic"
+view_height = 2.0
+
+[ambient]
+intensity = [0.2, 0.2, 0.2]
+
+[[light]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+intensity = [0.75, 0.75, 0.75]
+
+[[object]]
+mesh = "plane"
+subdivisions = 3
+rotate_degrees = [90.0, 0.0, 0.0]
+shading = "{shading}"
+
+[object.material]
+ka = [1.0, 1.0, 1.0]
+kd = [1.0, 1.0, 1.0]
+ks = [0.0, 0.0, 0.0]
+kd_texture = "{}"
+texture_filter = "{filter}"
+"#,
+        texture.display()
+    );
+    Scene::from_toml(&text, None).expect("the test scene parses")
+}
+
+/// The largest difference, per channel, between neighbouring texels of `path` on any
+/// level (decoded as sheen decodes it): the scale of what a weight's quantization moves.
+fn neighbour_range(path: &Path) -> f64 {
+    let t = sheen::scene::Texture::load(path, sheen::scene::TextureKind::Color)
+        .expect("the test texture loads")
+        .with_mips();
+    let mut most: f64 = 0.0;
+    for (k, l) in t.levels.iter().enumerate() {
+        for y in 0..l.height {
+            for x in 0..l.width {
+                let a = t.texel(k, x, y);
+                for (nx, ny) in [((x + 1) % l.width, y), (x, (y + 1) % l.height)] {
+                    let b = t.texel(k, nx, ny);
+                    for c in 0..3 {
+                        most = most.max((a[c] - b[c]).abs());
+                    }
+                }
+            }
+            // Across levels too: trilinear blends a texel with the next level's.
+            if k + 1 < t.levels.len() {
+                let next = &t.levels[k + 1];
+                for x in 0..l.width {
+                    let a = t.texel(k, x, y);
+                    let b = t.texel(k + 1, (x / 2).min(next.width - 1), (y / 2).min(next.height - 1));
+                    for c in 0..3 {
+                        most = most.max((a[c] - b[c]).abs());
+                    }
+                }
+            }
+        }
+    }
+    most
+}
+
+/// GPU against reference in float: the largest difference anywhere, and how many pixels
+/// both cover.
+fn float_difference(name: &str, scene: &Scene) -> (f64, usize, Image, Image) {
+    let g = gpu(scene, Format::Exr);
+    let c = cpu(scene, Format::Exr);
+    let cmp = compare(&g, &c).expect("same size");
+    let _ = name;
+    (cmp.interior.max_abs.max(cmp.all.max_abs), cmp.all.pixels, g, c)
+}
+
+#[test]
+fn a_facing_plane_samples_as_the_reference_within_the_devices_precision() {
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("facing");
+    // 200 texels over 64 pixels: rho = 3.125 and lambda = 1.644, between levels 1 and 2
+    // of a chain whose odd sizes (25, 12, ...) the box filter leaves a row short.
+    let path = dir.join("checker.png");
+    write_png(&path, 200, 200, |x, y| checker(x, y, 8));
+    let range = neighbour_range(&path);
+    for (filter, mip_bits) in [("bilinear", u32::MAX), ("trilinear", mipmap)] {
+        // What the device's quantized weights may move the texel by, times the most light
+        // that multiplies it (0.2 + 0.75), and f32 arithmetic on top.
+        let bound = subtexel_bound(subtexel, mip_bits) * range * 0.95 + 1e-5;
+        for shading in ["flat", "gouraud", "phong"] {
+            let scene = facing_plane(&path, filter, shading, 64);
+            let name = format!("facing-{filter}-{shading}");
+            let (err, pixels, g, c) = float_difference(&name, &scene);
+            eprintln!("{name}: max abs {err:.2e} (bound {bound:.2e}) over {pixels} px");
+            if !(err <= bound && pixels == 64 * 64) {
+                let dir = save_artifacts(&name, &g, &c);
+                panic!("{name}: {err:.3e} > {bound:.3e} or {pixels} px; images in {}", dir.display());
+            }
+        }
+    }
+}
+
+#[test]
+fn a_textured_scene_renders_its_untextured_parts_as_an_untextured_one() {
+    // The same two objects, one of them textured: the other's pixels are the same bits.
+    let dir = scratch("mixed");
+    let path = dir.join("checker.png");
+    write_png(&path, 64, 64, |x, y| checker(x, y, 4));
+    let text = |texture: bool| {
+        format!(
+            r#"
+[output]
+width = 96
+height = 48
+
+[[light]]
+type = "point"
+position = [2.0, 3.0, 4.0]
+
+[[object]]
+mesh = "sphere"
+translate = [-1.2, 0.0, 0.0]
+
+[[object]]
+mesh = "sphere"
+translate = [1.2, 0.0, 0.0]
+{}
+"#,
+            if texture {
+                format!("[object.material]\nkd_texture = \"{}\"\n", path.display())
+            } else {
+                String::new()
+            }
+        )
+    };
+    let plain = gpu(&Scene::from_toml(&text(false), None).unwrap(), Format::Png);
+    let mixed = gpu(&Scene::from_toml(&text(true), None).unwrap(), Format::Png);
+    let (a, b) = (plain.rgba8(), mixed.rgba8());
+    let mut same_left = true;
+    let mut differs_right = false;
+    for y in 0..48usize {
+        for x in 0..96usize {
+            let i = 4 * (y * 96 + x);
+            if x < 48 {
+                same_left &= a[i..i + 4] == b[i..i + 4];
+            } else {
+                differs_right |= a[i..i + 4] != b[i..i + 4];
+            }
+        }
+    }
+    assert!(same_left, "the untextured sphere changed");
+    assert!(differs_right, "the textured sphere looks untextured");
+}
