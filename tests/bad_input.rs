@@ -477,3 +477,123 @@ fn bad_mtl_and_ply_files_name_the_file_and_the_fault() {
     no_temporary_files(&d);
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+/// A PNG's bytes with an IHDR of `w` x `h` (8-bit RGB) and no pixel data: its header is all a
+/// reader sees before it must refuse the size.
+fn png_header(w: u32, h: u32) -> Vec<u8> {
+    fn crc(bytes: &[u8]) -> u32 {
+        let mut c = !0u32;
+        for &b in bytes {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 != 0 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        let mut out = (data.len() as u32).to_be_bytes().to_vec();
+        out.extend_from_slice(&body);
+        out.extend_from_slice(&crc(&body).to_be_bytes());
+        out
+    };
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &ihdr));
+    // zlib's stream of no bytes: the decoder reads the size before it runs dry.
+    png.extend(chunk(
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    ));
+    png.extend(chunk(b"IEND", &[]));
+    png
+}
+
+#[test]
+fn bad_textures_name_the_material_and_the_file() {
+    let d = tempdir("texture");
+    // A real PNG cut in half, an empty one, one too large to decode, and no file at all.
+    let whole = {
+        let img =
+            image::RgbImage::from_fn(64, 64, |x, y| image::Rgb([x as u8 * 4, y as u8 * 4, 99]));
+        let mut bytes = Vec::new();
+        img.write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .unwrap();
+        bytes
+    };
+    std::fs::write(d.join("truncated.png"), &whole[..whole.len() / 2]).unwrap();
+    std::fs::write(d.join("empty.png"), png_header(0, 0)).unwrap();
+    std::fs::write(d.join("huge.png"), png_header(65536, 65536)).unwrap();
+    std::fs::write(d.join("garbage.jpg"), PRECIOUS).unwrap();
+    for (file, says) in [
+        ("truncated.png", "truncated.png"),
+        ("empty.png", "empty.png"),
+        ("huge.png", "65536"),
+        ("garbage.jpg", "garbage.jpg"),
+        ("gone.png", "gone.png"),
+    ] {
+        let scene = format!("{file}.toml");
+        std::fs::write(
+            d.join(&scene),
+            format!("[[object]]\nmesh = \"sphere\"\n[object.material]\nkd_texture = \"{file}\"\n"),
+        )
+        .unwrap();
+        check_scene(&d, &scene, &["object[0].material.kd_texture", says]);
+    }
+    // A scene's map on a mesh without texture coordinates.
+    std::fs::write(d.join("flat.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    std::fs::write(
+        d.join("nouv.toml"),
+        "[[object]]\nmesh = \"flat.obj\"\n[object.material]\nkd_texture = \"truncated.png\"\n",
+    )
+    .unwrap();
+    check_scene(
+        &d,
+        "nouv.toml",
+        &["kd_texture", "flat.obj has no texture coordinates"],
+    );
+    // An MTL map that cannot be read: a warning under "auto" (drawn without it), the error
+    // under "file".
+    std::fs::write(
+        d.join("mapped.obj"),
+        "mtllib mapped.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("mapped.mtl"),
+        "newmtl m\nKd 1 1 1\nmap_Kd truncated.png\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("strict.toml"),
+        "[[object]]\nmesh = \"mapped.obj\"\nmaterials = \"file\"\n",
+    )
+    .unwrap();
+    check_scene(
+        &d,
+        "strict.toml",
+        &["material \"m\": map_Kd", "truncated.png"],
+    );
+    std::fs::write(d.join("auto.toml"), "[[object]]\nmesh = \"mapped.obj\"\n").unwrap();
+    let o = run(&d, &["render", "auto.toml", "-o", "auto.png"], &[]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("warning")
+            && stderr.contains("map_Kd")
+            && stderr.contains("drawn without it"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&d).unwrap();
+}

@@ -103,7 +103,11 @@ fn neighbour_range(path: &Path) -> f64 {
                 let next = &t.levels[k + 1];
                 for x in 0..l.width {
                     let a = t.texel(k, x, y);
-                    let b = t.texel(k + 1, (x / 2).min(next.width - 1), (y / 2).min(next.height - 1));
+                    let b = t.texel(
+                        k + 1,
+                        (x / 2).min(next.width - 1),
+                        (y / 2).min(next.height - 1),
+                    );
                     for c in 0..3 {
                         most = most.max((a[c] - b[c]).abs());
                     }
@@ -121,7 +125,12 @@ fn float_difference(name: &str, scene: &Scene) -> (f64, usize, Image, Image) {
     let c = cpu(scene, Format::Exr);
     let cmp = compare(&g, &c).expect("same size");
     let _ = name;
-    (cmp.interior.max_abs.max(cmp.all.max_abs), cmp.all.pixels, g, c)
+    (
+        cmp.interior.max_abs.max(cmp.all.max_abs),
+        cmp.all.pixels,
+        g,
+        c,
+    )
 }
 
 #[test]
@@ -147,7 +156,10 @@ fn a_facing_plane_samples_as_the_reference_within_the_devices_precision() {
             eprintln!("{name}: max abs {err:.2e} (bound {bound:.2e}) over {pixels} px");
             if !(err <= bound && pixels == 64 * 64) {
                 let dir = save_artifacts(&name, &g, &c);
-                panic!("{name}: {err:.3e} > {bound:.3e} or {pixels} px; images in {}", dir.display());
+                panic!(
+                    "{name}: {err:.3e} > {bound:.3e} or {pixels} px; images in {}",
+                    dir.display()
+                );
             }
         }
     }
@@ -203,4 +215,85 @@ translate = [1.2, 0.0, 0.0]
     }
     assert!(same_left, "the untextured sphere changed");
     assert!(differs_right, "the textured sphere looks untextured");
+}
+
+/// A sphere and a torus in perspective, turned so that their texture coordinates run
+/// obliquely across the screen, at `msaa`.
+fn perspective_scene(texture: &Path, filter: &str, shading: &str, msaa: u32) -> Scene {
+    let text = format!(
+        r#"
+[output]
+width = 96
+height = 64
+msaa = {msaa}
+
+[ambient]
+intensity = [0.15, 0.15, 0.15]
+
+[[light]]
+type = "point"
+position = [2.0, 3.0, 4.0]
+attenuation = [1.0, 0.05, 0.0]
+
+[[object]]
+mesh = "sphere"
+subdivisions = 24
+translate = [-1.1, 0.0, 0.0]
+rotate_degrees = [20.0, 35.0, 0.0]
+shading = "{shading}"
+[object.material]
+kd = [1.0, 1.0, 1.0]
+kd_texture = "{t}"
+texture_filter = "{filter}"
+
+[[object]]
+mesh = "torus"
+subdivisions = 24
+translate = [1.2, 0.0, 0.0]
+rotate_degrees = [60.0, 0.0, 20.0]
+shading = "{shading}"
+[object.material]
+kd = [0.9, 0.9, 0.9]
+ks = [0.3, 0.3, 0.3]
+kd_texture = "{t}"
+texture_filter = "{filter}"
+texture_wrap = "clamp"
+"#,
+        t = texture.display()
+    );
+    Scene::from_toml(&text, None).expect("the test scene parses")
+}
+
+#[test]
+fn curved_surfaces_in_perspective_match_the_reference() {
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("perspective");
+    let path = dir.join("checker.png");
+    write_png(&path, 128, 64, |x, y| checker(x, y, 8));
+    let range = neighbour_range(&path);
+    for (filter, mip_bits) in [("bilinear", u32::MAX), ("trilinear", mipmap)] {
+        for shading in ["flat", "gouraud", "phong"] {
+            let scene = perspective_scene(&path, filter, shading, 1);
+            let name = format!("perspective-{filter}-{shading}");
+            let g = gpu(&scene, Format::Exr);
+            let c = cpu(&scene, Format::Exr);
+            let cmp = compare(&g, &c).expect("same size");
+            let bound = subtexel_bound(subtexel, mip_bits) * range + 1e-4;
+            eprintln!(
+                "{name}: interior max abs {:.2e} mean {:.2e} (bound {bound:.2e}) over {} px",
+                cmp.interior.max_abs, cmp.interior.mean_abs, cmp.interior.pixels
+            );
+            if cmp.interior.max_abs > bound {
+                let dir = save_artifacts(&name, &g, &c);
+                panic!(
+                    "{name}: {:.3e} > {bound:.3e}; images in {}",
+                    cmp.interior.max_abs,
+                    dir.display()
+                );
+            }
+        }
+    }
 }

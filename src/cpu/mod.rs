@@ -109,8 +109,7 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
                     let (d, r) = lighting::shade_parts(c, n, v, m, p.ambient, &p.lights);
                     (d, r, n)
                 } else {
-                    let color =
-                        lighting::store(lighting::shade(c, n, v, m, p.ambient, &p.lights));
+                    let color = lighting::store(lighting::shade(c, n, v, m, p.ambient, &p.lights));
                     (color, DVec3::ZERO, n)
                 }
             })
@@ -123,7 +122,10 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
                     Some(&r) => Varyings::from3(r, DVec3::ZERO, DVec3::ZERO),
                     None => Varyings::default(),
                 }
-                .with_texture(DVec3::ZERO, mesh.uvs.get(i as usize).copied().unwrap_or_default()),
+                .with_texture(
+                    DVec3::ZERO,
+                    mesh.uvs.get(i as usize).copied().unwrap_or_default(),
+                ),
             });
             let surface = |var: &Varyings| Surface {
                 position: var.first(),

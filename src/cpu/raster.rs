@@ -333,9 +333,8 @@ fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, fr
                 // Attributes are evaluated at the pixel centre, once per pixel, as a
                 // fragment shader without sample shading does.
                 let (var, c) = *shaded.get_or_insert_with(|| {
-                    let at = |x: usize, y: usize| {
-                        interpolate(bary((x as f64 + 0.5, y as f64 + 0.5)))
-                    };
+                    let at =
+                        |x: usize, y: usize| interpolate(bary((x as f64 + 0.5, y as f64 + 0.5)));
                     let var = at(px, py);
                     // A texture's level of detail comes from the differences across the
                     // pixel's 2x2 quad: one per quad, from its top-left pixel to the next

@@ -1,6 +1,7 @@
 //! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
 //! geometry and frame slots built once), frames rendered many times.
 
+use super::bindings::BINDING_UVS;
 use super::cache::PipelineCache;
 use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
@@ -14,7 +15,6 @@ use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, LayerPass, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
-use super::bindings::BINDING_UVS;
 use super::textures::SceneTextures;
 use crate::image::{Format, Image as OutImage};
 use crate::layers::{LayerSpec, Layers};
@@ -980,9 +980,7 @@ impl GpuScene<'_> {
                     unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[c.vertices], &[0]) };
                     if let Some((uvs, material)) = c.texture {
                         // SAFETY: as above; the coordinates follow the vertices' order.
-                        unsafe {
-                            raw.cmd_bind_vertex_buffers(cb, BINDING_UVS, &[uvs], &[0])
-                        };
+                        unsafe { raw.cmd_bind_vertex_buffers(cb, BINDING_UVS, &[uvs], &[0]) };
                         // SAFETY: the set matches set 1 of the shared layout; its view and
                         // sampler live as long as the scene.
                         unsafe {

@@ -353,7 +353,11 @@ impl SceneTextures {
             }
         }
         let images = &self.images;
-        let barriers = |old, new, src: (vk::PipelineStageFlags2, vk::AccessFlags2), dst: (vk::PipelineStageFlags2, vk::AccessFlags2)| -> Vec<vk::ImageMemoryBarrier2<'static>> {
+        let barriers = |old,
+                        new,
+                        src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+                        dst: (vk::PipelineStageFlags2, vk::AccessFlags2)|
+         -> Vec<vk::ImageMemoryBarrier2<'static>> {
             images
                 .iter()
                 .map(|image| {
@@ -374,7 +378,10 @@ impl SceneTextures {
                 })
                 .collect()
         };
-        let copy = (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE);
+        let copy = (
+            vk::PipelineStageFlags2::COPY,
+            vk::AccessFlags2::TRANSFER_WRITE,
+        );
         let to_copy = barriers(
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::TRANSFER_DST_OPTIMAL,

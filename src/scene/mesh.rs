@@ -410,7 +410,11 @@ impl Mesh {
         let mut out = RenderMesh::<P> {
             positions: Vec::with_capacity(self.positions.len()),
             normals: Vec::with_capacity(self.positions.len()),
-            uvs: Vec::with_capacity(if self.corner_uvs.is_empty() { 0 } else { self.positions.len() }),
+            uvs: Vec::with_capacity(if self.corner_uvs.is_empty() {
+                0
+            } else {
+                self.positions.len()
+            }),
             triangles: Vec::with_capacity(triangles),
             triangle_polygon: Vec::with_capacity(triangles),
             polygon_vertices: Vec::with_capacity(self.corners.len()),
@@ -544,7 +548,8 @@ impl Mesh {
                     if textured {
                         // A corner without coordinates (a mesh that has them elsewhere)
                         // takes (0, 0); loading notes such a mesh.
-                        out.uvs.push(self.uvs.get(uv as usize).copied().unwrap_or_default());
+                        out.uvs
+                            .push(self.uvs.get(uv as usize).copied().unwrap_or_default());
                     }
                     if let Some(s) = source.as_deref_mut() {
                         s.push(corner[0]);

@@ -200,11 +200,16 @@ fn parse_map(rest: &str, dir: &Path) -> std::result::Result<(TextureMap, Vec<Str
     };
     let mut skipped = Vec::new();
     let mut i = 0;
-    while let Some(&(option, count)) = words.get(i).and_then(|w| MAP_OPTIONS.iter().find(|o| o.0 == *w)) {
+    while let Some(&(option, count)) = words
+        .get(i)
+        .and_then(|w| MAP_OPTIONS.iter().find(|o| o.0 == *w))
+    {
         i += 1;
         let values: Vec<&str> = match count {
             Some(n) => {
-                let v = words.get(i..i + n).ok_or_else(|| format!("{option} needs {n} value(s)"))?;
+                let v = words
+                    .get(i..i + n)
+                    .ok_or_else(|| format!("{option} needs {n} value(s)"))?;
                 v.to_vec()
             }
             None => words[i..]
@@ -308,9 +313,16 @@ mod tests {
         let a = m[0].kd_map.as_ref().unwrap();
         assert_eq!((a.scale, a.offset, a.clamp), ([2.0, 3.0], [0.5, 0.0], true));
         assert_eq!(a.path, Path::new("my texture.png"));
-        assert!(m[0].notes.iter().any(|n| n.contains("-bm 0.2")), "{:?}", m[0].notes);
+        assert!(
+            m[0].notes.iter().any(|n| n.contains("-bm 0.2")),
+            "{:?}",
+            m[0].notes
+        );
         let b = m[1].kd_map.as_ref().unwrap();
-        assert_eq!((b.scale, b.offset, b.clamp), ([4.0, 1.0], [0.0, 0.0], false));
+        assert_eq!(
+            (b.scale, b.offset, b.clamp),
+            ([4.0, 1.0], [0.0, 0.0], false)
+        );
         assert_eq!(m[1].ignored, ["map_Bump"]);
         for (bad, says) in [
             ("map_Kd -clamp maybe a.png", "-clamp \"maybe\""),
@@ -318,8 +330,13 @@ mod tests {
             ("map_Kd -o 1 2", "names no image file"),
             ("map_Kd -mm 1", "-mm needs 2 value(s)"),
         ] {
-            let e = parse_str(&format!("newmtl a\n{bad}\n")).unwrap_err().to_string();
-            assert!(e.contains("material \"a\": map_Kd") && e.contains(says), "{bad}: {e}");
+            let e = parse_str(&format!("newmtl a\n{bad}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains("material \"a\": map_Kd") && e.contains(says),
+                "{bad}: {e}"
+            );
         }
     }
 

@@ -56,12 +56,18 @@ fn push_poly(m: &mut Mesh, corners: &[[u32; 2]], uvs: &[u32]) {
 
 /// A `(columns + 1) x (rows + 1)` grid of texture coordinates, `u = j / columns` and `v =
 /// v_of(i)`, pushed onto `m` from index `first`; its index of `(i, j)`.
-fn uv_grid(m: &mut Mesh, columns: u32, rows: std::ops::RangeInclusive<u32>, v_of: impl Fn(u32) -> f64) -> impl Fn(u32, u32) -> u32 {
+fn uv_grid(
+    m: &mut Mesh,
+    columns: u32,
+    rows: std::ops::RangeInclusive<u32>,
+    v_of: impl Fn(u32) -> f64,
+) -> impl Fn(u32, u32) -> u32 {
     let first = m.uvs.len() as u32;
     let start = *rows.start();
     for i in rows {
         for j in 0..=columns {
-            m.uvs.push(DVec2::new(f64::from(j) / f64::from(columns), v_of(i)));
+            m.uvs
+                .push(DVec2::new(f64::from(j) / f64::from(columns), v_of(i)));
         }
     }
     move |i, j| first + (i - start) * (columns + 1) + j
@@ -102,19 +108,30 @@ fn sphere(s: u32) -> Mesh {
     let north = m.uvs.len() as u32;
     for pole_v in [1.0, 0.0] {
         for j in 0..s {
-            m.uvs.push(DVec2::new((f64::from(j) + 0.5) / f64::from(s), pole_v));
+            m.uvs
+                .push(DVec2::new((f64::from(j) + 0.5) / f64::from(s), pole_v));
         }
     }
     let south_uv = north + s;
     // s >= 3, so rings >= 2 and every polygon touches at most one pole.
-    let uv = uv_grid(&mut m, s, 1..=rings - 1, |i| 1.0 - f64::from(i) / f64::from(rings));
+    let uv = uv_grid(&mut m, s, 1..=rings - 1, |i| {
+        1.0 - f64::from(i) / f64::from(rings)
+    });
     for i in 0..rings {
         for j in 0..s {
             let (a, b, cc, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
             if i == 0 {
-                push_poly(&mut m, &[c(a), c(b), c(cc)], &[north + j, uv(1, j), uv(1, j + 1)]);
+                push_poly(
+                    &mut m,
+                    &[c(a), c(b), c(cc)],
+                    &[north + j, uv(1, j), uv(1, j + 1)],
+                );
             } else if i + 1 == rings {
-                push_poly(&mut m, &[c(a), c(b), c(d)], &[uv(i, j), south_uv + j, uv(i, j + 1)]);
+                push_poly(
+                    &mut m,
+                    &[c(a), c(b), c(d)],
+                    &[uv(i, j), south_uv + j, uv(i, j + 1)],
+                );
             } else {
                 push_poly(
                     &mut m,
@@ -268,7 +285,12 @@ mod tests {
                 let range = at..at + n as usize;
                 at += n as usize;
                 range
-                    .map(|k| (m.positions[m.corners[k][0] as usize], m.uvs[m.corner_uvs[k] as usize]))
+                    .map(|k| {
+                        (
+                            m.positions[m.corners[k][0] as usize],
+                            m.uvs[m.corner_uvs[k] as usize],
+                        )
+                    })
                     .collect()
             })
             .collect()
@@ -296,11 +318,17 @@ mod tests {
                     - us.iter().cloned().fold(f64::MAX, f64::min);
                 assert!(span <= 1.0 / f64::from(s) + 1e-12, "sphere({s}): {poly:?}");
                 for (p, uv) in poly {
-                    assert!(close(uv.y, 1.0 - p.y.clamp(-1.0, 1.0).acos() / PI), "{p:?} {uv:?}");
+                    assert!(
+                        close(uv.y, 1.0 - p.y.clamp(-1.0, 1.0).acos() / PI),
+                        "{p:?} {uv:?}"
+                    );
                     if p.x.hypot(p.z) > 1e-9 {
                         let phi = p.x.atan2(p.z).rem_euclid(TAU) / TAU;
                         let u = uv.x.rem_euclid(1.0);
-                        assert!(close(u, phi) || close(u + 1.0, phi) || close(u, phi + 1.0), "{p:?} {uv:?}");
+                        assert!(
+                            close(u, phi) || close(u + 1.0, phi) || close(u, phi + 1.0),
+                            "{p:?} {uv:?}"
+                        );
                     }
                 }
             }
@@ -311,7 +339,8 @@ mod tests {
                     let centre = DVec3::new(p.x, 0.0, p.z).normalize() * TORUS_MAJOR;
                     let d = p - centre;
                     let tube = d.y.atan2(d.dot(centre.normalize())).rem_euclid(TAU) / TAU;
-                    let near = |a: f64, b: f64| close(a.rem_euclid(1.0), b) || close(a, 1.0) && b < 1e-12;
+                    let near =
+                        |a: f64, b: f64| close(a.rem_euclid(1.0), b) || close(a, 1.0) && b < 1e-12;
                     assert!(near(uv.x, major) && near(uv.y, tube), "{p:?} {uv:?}");
                 }
             }
@@ -327,10 +356,18 @@ mod tests {
                 assert!(uv_area(poly) > 0.0, "cube({s}) polygon {k}");
                 // The face's uv is an affine function of the position's two in-face axes.
                 let face = &faces[k - k % (s * s) as usize..][..(s * s) as usize];
-                let (lo, hi) = face.iter().flatten().fold((DVec2::MAX, DVec2::MIN), |(l, h), c| {
-                    (l.min(c.1), h.max(c.1))
-                });
-                assert_eq!((lo, hi), (DVec2::ZERO, DVec2::ONE), "cube({s}) face {}", k / (s * s) as usize);
+                let (lo, hi) = face
+                    .iter()
+                    .flatten()
+                    .fold((DVec2::MAX, DVec2::MIN), |(l, h), c| {
+                        (l.min(c.1), h.max(c.1))
+                    });
+                assert_eq!(
+                    (lo, hi),
+                    (DVec2::ZERO, DVec2::ONE),
+                    "cube({s}) face {}",
+                    k / (s * s) as usize
+                );
             }
         }
     }

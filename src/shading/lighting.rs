@@ -297,7 +297,10 @@ mod tests {
         let ambient = DVec3::splat(0.1);
         let whole = shade(p, n, v, &m, ambient, &lights);
         let (d, r) = shade_parts(p, n, v, &m, ambient, &lights);
-        assert!((d + r - whole).abs().max_element() < 1e-15, "{d} {r} {whole}");
+        assert!(
+            (d + r - whole).abs().max_element() < 1e-15,
+            "{d} {r} {whole}"
+        );
         // T scales K_d: the parts with T are the equation with K_d T.
         let t = DVec3::new(0.5, 0.25, 1.0);
         let textured = SurfaceMaterial { kd: m.kd * t, ..m };
@@ -313,8 +316,14 @@ mod tests {
         assert!(d.min_element() > 1e9);
         assert_eq!(store(d * 2f64.powi(-30)), DVec3::ONE);
         // An illum 0 material is all diffuse: T multiplies the constant colour.
-        let constant = SurfaceMaterial { constant: true, ..m };
-        assert_eq!(shade_parts(p, n, v, &constant, ambient, &lights), (m.kd, DVec3::ZERO));
+        let constant = SurfaceMaterial {
+            constant: true,
+            ..m
+        };
+        assert_eq!(
+            shade_parts(p, n, v, &constant, ambient, &lights),
+            (m.kd, DVec3::ZERO)
+        );
     }
 
     #[test]

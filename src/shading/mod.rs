@@ -360,7 +360,10 @@ impl Textures {
         let strict = file.is_none() || o.materials == Materials::File;
         let refuse = |message: String, warnings: &mut Vec<String>| {
             if strict {
-                Err(Error::scene(scene.file.clone(), format!("{what}: {message}")))
+                Err(Error::scene(
+                    scene.file.clone(),
+                    format!("{what}: {message}"),
+                ))
             } else {
                 warnings.push(format!("{what}: {message}; drawn without it"));
                 Ok(None)
