@@ -297,3 +297,61 @@ fn curved_surfaces_in_perspective_match_the_reference() {
         }
     }
 }
+
+#[test]
+fn layers_of_a_textured_scene_match_the_reference_and_leave_its_colour_alone() {
+    use sheen::layers::Layer;
+    use sheen::{Backend, RenderOptions, Renderer};
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("layers");
+    let path = dir.join("checker.png");
+    write_png(&path, 128, 64, |x, y| checker(x, y, 8));
+    let bound = subtexel_bound(subtexel, mipmap) * neighbour_range(&path) + 1e-4;
+    let layers = [Layer::Depth, Layer::Normal, Layer::MaterialId];
+    let render = |backend: Backend, scene: &Scene, with: bool| {
+        let options = RenderOptions {
+            backend,
+            validate: true,
+            no_cache: true,
+            layers: with.then(|| layers.to_vec()),
+            ..RenderOptions::default()
+        };
+        Renderer::new(&options)
+            .expect("a renderer")
+            .render(scene, Format::Exr)
+            .expect("the textured scene renders")
+    };
+    for shading in ["flat", "gouraud", "phong"] {
+        let scene = perspective_scene(&path, "trilinear", shading, 4);
+        let g = render(Backend::Gpu, &scene, true);
+        let c = render(Backend::Cpu, &scene, true);
+        let plain = render(Backend::Gpu, &scene, false);
+        assert_eq!(g.image, plain.image, "{shading}: layers changed the colour");
+        let cmp = compare(&g.image, &c.image).expect("same size");
+        assert!(cmp.interior.max_abs <= bound, "{shading}: colour {:.3e} > {bound:.3e}", cmp.interior.max_abs);
+        // The normal layer is the geometric (interpolated) one: textures change no layer.
+        let (gn, cn) = (g.layers.get(Layer::Normal).unwrap(), c.layers.get(Layer::Normal).unwrap());
+        let ids = c.layers.get(Layer::MaterialId).unwrap();
+        let mut worst = 0.0f64;
+        let mut counted = 0;
+        for y in 1..63 {
+            for x in 1..95 {
+                let here = ids.at(x, y)[0];
+                let inside = here > 0.0
+                    && [(x - 1, y), (x + 1, y), (x, y - 1), (x, y + 1)]
+                        .iter()
+                        .all(|&(a, b)| ids.at(a, b)[0] == here);
+                if inside {
+                    counted += 1;
+                    for (u, v) in gn.at(x, y).iter().zip(&cn.at(x, y)) {
+                        worst = worst.max((u - v).abs());
+                    }
+                }
+            }
+        }
+        assert!(counted > 500 && worst <= 1e-4, "{shading}: normals {worst:e} over {counted} px");
+    }
+}
