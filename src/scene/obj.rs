@@ -12,12 +12,12 @@
 //! name has its line.
 
 use super::file_material::FileMaterial;
-use super::mesh::{FaceGroup, Mesh, NO_NORMAL};
+use super::mesh::{FaceGroup, Mesh, NO_NORMAL, NO_UV};
 use super::mtl;
-use super::obj_text::{self, Counts, Piece, Stop, MISSING};
+use super::obj_text::{self, Counts, Piece, Stop, TexIndex, MISSING};
 use super::Materials;
 use crate::{Error, Result};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
@@ -345,14 +345,18 @@ struct Text {
     before: Counts,
     positions: Vec<DVec3>,
     normals: Vec<DVec3>,
+    texcoords: Vec<DVec2>,
     corners: Vec<[u32; 2]>,
+    /// Texture indices beside `corners` ([`MISSING`] where a corner has none); empty until
+    /// the file's first corner with one.
+    corner_uvs: Vec<u32>,
     arities: Vec<u32>,
     refs: MaterialRefs,
     /// Objects (tobj's models) so far: the faces of each have their own vertices.
     objects: Vec<Object>,
     /// Where the open object began, and its texture indices' largest so far.
     open: Counts,
-    open_texcoord: Option<u64>,
+    open_texcoord: Option<TexIndex>,
 }
 
 /// One object's faces, and what the file had defined when it ended: its faces may refer
@@ -361,8 +365,21 @@ struct Text {
 struct Object {
     start: Counts,
     end: Counts,
-    max_texcoord: Option<u64>,
+    /// The largest texture index of its faces, with its line in the file.
+    max_texcoord: Option<TexIndex>,
 }
+
+impl Object {
+    /// Its largest texture index if that refers to no `vt` line up to its end. Where the
+    /// file has none there, its texture indices are ignored, as tobj ignores them.
+    fn texcoord_beyond(&self) -> Option<TexIndex> {
+        let n = self.end.texcoords as u64;
+        self.max_texcoord.filter(|t| n > 0 && t.index >= n)
+    }
+}
+
+// A corner the reader found no texture index for is the mesh's corner without one.
+const _: () = assert!(MISSING == NO_UV);
 
 fn fail(path: &Path, line: usize, message: String) -> Error {
     Error::mesh(path, Some(line), message)
@@ -453,14 +470,29 @@ impl Text {
             }
             Err(Stop::NeedsBase) => unreachable!("a stretch read with its base never waits"),
         }
+        // The stretch's lines become the file's.
+        let in_file = |t: Option<TexIndex>| {
+            t.map(|t| TexIndex {
+                line: b.lines + t.line,
+                ..t
+            })
+        };
         for brk in &piece.breaks {
-            self.open_texcoord = max_of(self.open_texcoord, brk.max_texcoord);
+            self.open_texcoord = TexIndex::max(self.open_texcoord, in_file(brk.max_texcoord));
             let at = b.plus(&brk.at);
             self.end_object(at);
         }
-        self.open_texcoord = max_of(self.open_texcoord, piece.max_texcoord);
+        self.open_texcoord = TexIndex::max(self.open_texcoord, in_file(piece.max_texcoord));
         self.positions.extend_from_slice(&piece.positions);
         self.normals.extend_from_slice(&piece.normals);
+        self.texcoords.extend_from_slice(&piece.texcoords);
+        if !piece.corner_uvs.is_empty() {
+            self.corner_uvs.resize(self.corners.len(), MISSING);
+            self.corner_uvs.extend_from_slice(&piece.corner_uvs);
+        } else if !self.corner_uvs.is_empty() {
+            self.corner_uvs
+                .resize(self.corners.len() + piece.corners.len(), MISSING);
+        }
         self.corners.extend_from_slice(&piece.corners);
         self.arities.extend_from_slice(&piece.arities);
         for (line, rest) in piece.libraries.drain(..) {
@@ -486,8 +518,9 @@ impl Text {
         }
     }
 
-    /// Gives each object its own vertices and normals, in the order its faces first use
-    /// them, as tobj's models have them; checks every index against its object's end.
+    /// Gives each object its own vertices, normals and texture coordinates, in the order
+    /// its faces first use them, as tobj's models have them; checks every index against
+    /// its object's end.
     fn finish(mut self, path: &Path) -> Result<(Mesh, MaterialRefs)> {
         let no_line = |message: String| Error::mesh(path, None, message);
         if self.arities.is_empty() {
@@ -505,27 +538,42 @@ impl Text {
     /// The remap of [`Text::finish`], for any file.
     fn remapped(mut self, path: &Path) -> Result<Mesh> {
         let no_line = |message: String| Error::mesh(path, None, message);
+        let with_uvs = !self.corner_uvs.is_empty();
         let mut mesh = Mesh {
             positions: Vec::with_capacity(self.positions.len()),
             normals: Vec::with_capacity(self.normals.len()),
+            uvs: Vec::with_capacity(if with_uvs { self.texcoords.len() } else { 0 }),
             ..Mesh::default()
         };
-        // Per file position and normal: the object that last used it, and its index there.
+        // Per file position, normal and texture coordinate: the object that last used it,
+        // and its index there.
         let mut position_of = vec![(u32::MAX, 0u32); self.positions.len()];
         let mut normal_of = vec![(u32::MAX, 0u32); self.normals.len()];
+        let mut uv_of = vec![(u32::MAX, 0u32); if with_uvs { self.texcoords.len() } else { 0 }];
         let mut without_normals = false;
         for (o, object) in self.objects.iter().enumerate() {
             let o = o as u32;
             let e = &object.end;
-            if let Some(vt) = object
-                .max_texcoord
-                .filter(|&vt| e.texcoords > 0 && vt >= e.texcoords as u64)
-            {
-                return Err(no_line(format!(
-                    "a face refers to texture coordinate {} beyond the {} there are",
-                    vt.wrapping_add(1),
-                    e.texcoords
-                )));
+            if let Some(t) = object.texcoord_beyond() {
+                return Err(texcoord_beyond(path, t, e.texcoords));
+            }
+            if with_uvs {
+                // As normals are, but a corner without a texture index keeps none: unlike a
+                // normal, a texture coordinate borrowed from the corner before would be
+                // wrong, not merely rough.
+                for t in &mut self.corner_uvs[object.start.corners..e.corners] {
+                    if *t == MISSING || e.texcoords == 0 {
+                        *t = NO_UV;
+                        continue;
+                    }
+                    // In range: `texcoord_beyond` checked the largest.
+                    let slot = &mut uv_of[*t as usize];
+                    if slot.0 != o {
+                        *slot = (o, mesh.uvs.len() as u32);
+                        mesh.uvs.push(self.texcoords[*t as usize]);
+                    }
+                    *t = slot.1;
+                }
             }
             let has_normals = e.normals > 0;
             without_normals |= !has_normals;
@@ -582,23 +630,36 @@ impl Text {
         }
         mesh.corners = self.corners;
         mesh.arities = self.arities;
+        if !mesh.uvs.is_empty() {
+            mesh.corner_uvs = self.corner_uvs;
+        }
         Ok(mesh)
     }
 
-    /// Whether the file is one object whose faces first use its positions and normals in
-    /// the order the file defines them, every index in range: then the remap in
-    /// [`Text::finish`] would copy them as they are. Exporters write most files this way;
-    /// on the 500k-triangle OBJ, copying and the remap's tables took 3,600 page faults.
+    /// Whether the file is one object whose faces first use its positions, normals and
+    /// texture coordinates in the order the file defines them, every index in range: then
+    /// the remap in [`Text::finish`] would copy them as they are. Exporters write most
+    /// files this way; on the 500k-triangle OBJ, copying and the remap's tables took 3,600
+    /// page faults.
     fn in_file_order(&self) -> bool {
         let [object] = self.objects[..] else {
             return false;
         };
         let e = &object.end;
-        if object
-            .max_texcoord
-            .is_some_and(|vt| e.texcoords > 0 && vt >= e.texcoords as u64)
-        {
+        if object.texcoord_beyond().is_some() {
             return false;
+        }
+        if e.texcoords > 0 {
+            let mut uvs = 0;
+            for &t in &self.corner_uvs {
+                if t == MISSING {
+                    continue;
+                }
+                if t as usize > uvs {
+                    return false;
+                }
+                uvs += usize::from(t as usize == uvs);
+            }
         }
         let (mut positions, mut normals, mut used_normal) = (0, 0, false);
         for c in &self.corners[object.start.corners..e.corners] {
@@ -624,11 +685,31 @@ impl Text {
         true
     }
 
-    /// The mesh [`Text::finish`] makes of a file [`Text::in_file_order`]: the positions and
-    /// normals the faces use, kept where they are, and each corner without a normal given
-    /// the one before it (tobj's rule, as in the remap).
+    /// The mesh [`Text::finish`] makes of a file [`Text::in_file_order`]: the positions,
+    /// normals and texture coordinates the faces use, kept where they are, and each corner
+    /// without a normal given the one before it (tobj's rule, as in the remap).
     fn kept_in_file_order(mut self) -> Mesh {
-        let has_normals = !self.normals.is_empty();
+        // What the object's end had defined, as in the remap: a `g` line after the last
+        // face ends the object before any `vn` or `vt` that follows it.
+        let end = self.objects.first().map_or(self.before, |o| o.end);
+        let has_normals = end.normals > 0;
+        let mut uvs = Vec::new();
+        let mut corner_uvs = Vec::new();
+        if end.texcoords > 0 && !self.corner_uvs.is_empty() {
+            // MISSING is NO_UV: the indices are kept as they are.
+            let used = self
+                .corner_uvs
+                .iter()
+                .filter(|&&t| t != MISSING)
+                .map(|&t| t as usize + 1)
+                .max()
+                .unwrap_or(0);
+            if used > 0 {
+                self.texcoords.truncate(used);
+                uvs = self.texcoords;
+                corner_uvs = self.corner_uvs;
+            }
+        }
         let (mut positions, mut normals, mut last) = (0, 0, None);
         for c in &mut self.corners {
             positions = positions.max(c[0] as usize + 1);
@@ -652,16 +733,24 @@ impl Text {
             normals: self.normals,
             corners: self.corners,
             arities: self.arities,
+            uvs,
+            corner_uvs,
             ..Mesh::default()
         }
     }
 }
 
-fn max_of(a: Option<u64>, b: Option<u64>) -> Option<u64> {
-    match (a, b) {
-        (Some(a), Some(b)) => Some(a.max(b)),
-        (a, b) => a.or(b),
-    }
+/// A face's texture index `t` that refers to none of the `count` texture coordinates its
+/// object may use.
+fn texcoord_beyond(path: &Path, t: TexIndex, count: usize) -> Error {
+    fail(
+        path,
+        t.line,
+        format!(
+            "face corner texture index {} refers to none of the {count} `vt` lines before its object ends",
+            t.written
+        ),
+    )
 }
 
 #[cfg(test)]
@@ -672,10 +761,10 @@ mod tests {
         parse(&mut s.as_bytes(), Path::new("m.obj"))
     }
 
-    /// One object's faces over `positions` positions and `normals` normals, made by a
-    /// small LCG: in the file's order where `in_order` (each corner an index used before or
-    /// the next new one), else anywhere; some corners without a normal; some positions and
-    /// normals after the last one used.
+    /// One object's faces over `positions` positions, `normals` normals and `texcoords`
+    /// texture coordinates, made by a small LCG: in the file's order where `in_order` (each
+    /// corner an index used before or the next new one), else anywhere; some corners
+    /// without a normal or a texture index; some of each after the last one used.
     fn one_object(seed: u64, in_order: bool) -> String {
         let mut state = seed
             .wrapping_mul(6364136223846793005)
@@ -687,6 +776,7 @@ mod tests {
             (state >> 33) as usize % n.max(1)
         };
         let (positions, normals) = (3 + next(40), next(3) * (1 + next(30)));
+        let texcoords = next(3) * (1 + next(30));
         let mut out = String::new();
         for i in 0..positions {
             out += &format!("v {i} {} 0.5\n", i % 7);
@@ -694,7 +784,10 @@ mod tests {
         for i in 0..normals {
             out += &format!("vn 0 {} 1\n", i % 5);
         }
-        let (mut used_p, mut used_n) = (0, 0);
+        for i in 0..texcoords {
+            out += &format!("vt {} {}\n", i % 3, i % 4);
+        }
+        let (mut used_p, mut used_n, mut used_t) = (0, 0, 0);
         let pick = |used: &mut usize, count: usize, next: &mut dyn FnMut(usize) -> usize| {
             let i = if in_order {
                 let i = next(*used + 1).min(count - 1);
@@ -709,11 +802,18 @@ mod tests {
             out += "f";
             for _ in 0..3 + next(3) {
                 let v = pick(&mut used_p, positions, &mut next);
+                let t = if texcoords > 0 && next(4) > 0 {
+                    pick(&mut used_t, texcoords, &mut next).to_string()
+                } else {
+                    String::new()
+                };
                 if normals > 0 && next(4) > 0 {
                     let n = pick(&mut used_n, normals, &mut next);
-                    out += &format!(" {v}//{n}");
-                } else {
+                    out += &format!(" {v}/{t}/{n}");
+                } else if t.is_empty() {
                     out += &format!(" {v}");
+                } else {
+                    out += &format!(" {v}/{t}");
                 }
             }
             out += "\n";
@@ -724,7 +824,7 @@ mod tests {
     #[test]
     fn a_file_in_order_keeps_its_arrays_as_the_remap_would_make_them() {
         let path = Path::new("m.obj");
-        let mut kept = 0;
+        let (mut kept, mut textured) = (0, 0);
         for seed in 0..400 {
             let text = one_object(seed, seed % 4 != 0);
             let read = read_text(&mut text.as_bytes(), path, Cuts::DEFAULT).unwrap();
@@ -740,15 +840,31 @@ mod tests {
                 assert_eq!(kept.normals, remapped.normals, "{text}");
                 assert_eq!(kept.corners, remapped.corners, "{text}");
                 assert_eq!(kept.arities, remapped.arities, "{text}");
+                assert_eq!(kept.uvs, remapped.uvs, "{text}");
+                assert_eq!(kept.corner_uvs, remapped.corner_uvs, "{text}");
+                textured += usize::from(!kept.uvs.is_empty());
             }
         }
-        assert!(kept >= 300, "{kept}");
+        assert!(kept >= 300 && textured >= 100, "{kept} {textured}");
+        // A `g` line after the last face ends the object before the `vn` and `vt` lines
+        // that follow: its faces have neither, however the file is kept.
+        let late = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1 2/1/1 3/1/1\ng\nvn 0 0 1\nvt 0 0\n";
+        let read = read_text(&mut late.as_bytes(), path, Cuts::DEFAULT).unwrap();
+        assert!(read.in_file_order());
+        let (kept, remapped) = (
+            read.clone().kept_in_file_order(),
+            read.remapped(path).unwrap(),
+        );
+        assert_eq!(kept, remapped);
+        assert!(!kept.has_normals() && kept.uvs.is_empty() && kept.corner_uvs.is_empty());
         // Out of order, two objects, or an index out of range: the remap decides.
         for text in [
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 2 1 3\n",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\no b\nf 1 2 3\n",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n",
             "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//2 3//1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nf 1/2 2/1 3\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3\n",
         ] {
             let read = read_text(&mut text.as_bytes(), path, Cuts::DEFAULT).unwrap();
             assert!(!read.in_file_order(), "{text}");
@@ -843,12 +959,14 @@ mod tests {
         assert!(e.to_string().starts_with("m.mtl:2: "), "{e}");
     }
 
-    /// Objects, relative indices (in every stretch), materials, a missing normal, CRLF and
-    /// a non-ASCII space: everything a cut could separate from what it depends on.
+    /// Objects, relative indices (in every stretch), materials, a missing normal or texture
+    /// index, CRLF, a non-ASCII space, and a texture coordinate after the face that uses
+    /// it: everything a cut could separate from what it depends on.
     const MIXED: &str = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\n\
-        vt 0 0\nf 1/1/1 2//1 3//1\ng side\r\nv 0 0 1 2\nf -1//1 -2//1 -3//1 -4//1\n\
-        usemtl red\nf 2 3 5\no next\nvn 0 1 0\nf 1//-1 4//-1 5 3//2\n\
-        v\u{a0}1 1 1\nf -1//1 -2//1 -3//1\ng\ng\nusemtl blue\nf 1//1 2//1 -1//1\n";
+        vt 0 0\nf 1/1/1 2//1 3//1\ng side\r\nv 0 0 1 2\nf -1/-1/1 -2//1 -3/1/1 -4//1\n\
+        usemtl red\nf 2 3 5\no next\nvn 0 1 0\nf 1//-1 4/1/-1 5 3//2\n\
+        v\u{a0}1 1 1\nf -1//1 -2//1 -3//1\ng\ng\nusemtl blue\nf 1/2/1 2//1 -1/-1/1\n\
+        vt 0.5 1 7\n";
 
     #[test]
     fn every_cut_of_a_file_reads_as_the_whole() {
@@ -873,6 +991,8 @@ mod tests {
                 assert_eq!(m.normals, whole.normals, "{cuts:?}");
                 assert_eq!(m.corners, whole.corners, "{cuts:?}");
                 assert_eq!(m.arities, whole.arities, "{cuts:?}");
+                assert_eq!(m.uvs, whole.uvs, "{cuts:?}");
+                assert_eq!(m.corner_uvs, whole.corner_uvs, "{cuts:?}");
                 assert_eq!(r, refs, "{cuts:?}");
             }
         }
@@ -884,6 +1004,16 @@ mod tests {
             ("f 2 -99 5", "m.obj:13: face corner index -99 refers"),
             ("f -99 3 x", "m.obj:13: face corner index -99 refers"),
             ("f 2 -99/x 5", "m.obj:13: face corner \"-99/x\""),
+            // Texture indices beyond the object's, found only when it ends.
+            (
+                "f 2 3/9 5",
+                "m.obj:13: face corner texture index 9 refers to none of the 1",
+            ),
+            (
+                "f 2/-7 3 5",
+                "m.obj:13: face corner texture index -7 refers to none of the 1",
+            ),
+            ("f 2 3 -99/-7", "m.obj:13: face corner index -99 refers"),
         ] {
             let broken = MIXED.replace("f 2 3 5", bad);
             for window in [16, 64, 200, 1 << 20] {
@@ -938,6 +1068,8 @@ mod tests {
                         let (m, _) = parse_cut(&mut r, path, Cuts { window, split_at }).unwrap();
                         assert_eq!(m.corners, whole.corners, "{step} {window} {split_at}");
                         assert_eq!(m.positions, whole.positions, "{step} {window} {split_at}");
+                        assert_eq!(m.uvs, whole.uvs, "{step} {window} {split_at}");
+                        assert_eq!(m.corner_uvs, whole.corner_uvs, "{step} {window} {split_at}");
                     }
                 }
             }
@@ -1015,6 +1147,89 @@ mod tests {
         assert_eq!(m.corners[7..10], [[6, 1], [5, 1], [3, 1]]);
         // Four objects (the second `g` ends none): 15 vertices, 5 normals.
         assert_eq!((m.positions.len(), m.normals.len()), (15, 5));
+        // Texture coordinates too: each object has its own copy of the first, and the
+        // last object its own of the second, written after its face. Corners without a
+        // texture index keep none.
+        let t = |u: f64, v: f64| DVec2::new(u, v);
+        assert_eq!(
+            m.uvs,
+            [t(0., 0.), t(0., 0.), t(0., 0.), t(0.5, 1.), t(0., 0.)]
+        );
+        let x = NO_UV;
+        #[rustfmt::skip]
+        assert_eq!(
+            m.corner_uvs,
+            [
+                0, x, x, // first object
+                1, x, 1, x, x, x, x, // `side`
+                x, 2, x, x, x, x, x, // `next`
+                3, x, 4, // the last
+            ]
+        );
+    }
+
+    #[test]
+    fn texture_coordinates_follow_their_own_indices() {
+        let quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0 0.5\nvt 1 1\n";
+        let t = |u: f64, v: f64| DVec2::new(u, v);
+        // A corner written `v` or `v//vn` has none, beside corners that have one.
+        let m = parse_str(&format!(
+            "{quad}vn 0 0 1\nf 1/1 2/2 3/3/1\nf 1/1/1 3/3 4//1\n"
+        ))
+        .unwrap();
+        assert_eq!(m.uvs, [t(0., 0.), t(1., 0.), t(1., 1.)]);
+        assert_eq!(m.corner_uvs, [0, 1, 2, 0, 2, NO_UV]);
+        // Used out of order: the remap lists them as the faces first use them.
+        let m = parse_str(&format!("{quad}f 1/3 2/1 3/3\n")).unwrap();
+        assert_eq!(m.uvs, [t(1., 1.), t(0., 0.)]);
+        assert_eq!(m.corner_uvs, [0, 1, 0]);
+        // No corner with a texture index, or none with a `vt` line to refer to (whose
+        // indices tobj ignores): both tables stay empty.
+        for text in [
+            format!("{quad}f 1 2 3\nf 1//1 2//1 3//1\nvn 0 0 1\n"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/7 3/-9\n".to_string(),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\no b\nvt 0 0\nf 1 2 3\n".to_string(),
+        ] {
+            let m = parse_str(&text).unwrap();
+            assert!(m.uvs.is_empty() && m.corner_uvs.is_empty(), "{text}");
+        }
+    }
+
+    #[test]
+    fn texture_indices_beyond_their_coordinates_name_the_line() {
+        let tri = "vt 0 0\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        for (faces, says) in [
+            (
+                "f 1/5 2/1 3/1\n",
+                "m.obj:5: face corner texture index 5 refers to none of the 1",
+            ),
+            (
+                "f 1/1 2/-3 3/1\n",
+                "m.obj:5: face corner texture index -3 refers to none of the 1",
+            ),
+            // The largest is named, where it is first written.
+            (
+                "f 1/1 2/1 3/2\nf 1/3 2/1 3/3\nf 1/3 2 3\n",
+                "m.obj:6: face corner texture index 3",
+            ),
+            // Checked against the object's end: a later `vt` does not count for an object
+            // that ended before it.
+            (
+                "f 1/2 2/1 3/1\ng\nvt 1 1\n",
+                "m.obj:5: face corner texture index 2",
+            ),
+        ] {
+            let e = parse_str(&format!("{tri}{faces}")).unwrap_err().to_string();
+            assert!(e.starts_with(says) && !e.contains('\n'), "{faces:?}: {e}");
+        }
+        let m = parse_str(&format!("{tri}f 1/2 2/1 3/1\nvt 1 1\n")).unwrap();
+        assert_eq!(m.corner_uvs, [0, 1, 1]);
+        let e = parse_str(&format!("{tri}vt 0 nan\nf 1/1 2/1 3/1\n")).unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("m.obj:5: texture coordinate 2 has a non-finite component"),
+            "{e}"
+        );
     }
 
     #[test]

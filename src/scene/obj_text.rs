@@ -6,7 +6,7 @@
 //! only a relative (negative) index needs to know how many vertices came before it. A
 //! stretch read without that knowledge keeps its relative position and normal indices
 //! aside ([`Deferred`]) until its predecessor is done, and stops at a relative texture
-//! index, to be read again then.
+//! index, to be read again then: a stretch's texture indices are always global.
 //!
 //! What each line means is tobj's reading of OBJ, which sheen used before this reader and
 //! which `tests/obj_reader.rs` compares it with: `v x y z [w | r g b]` (a `w` divides the
@@ -15,9 +15,9 @@
 //! keyword ignored. Words are split at Unicode whitespace, as `str::split_whitespace` does.
 
 use super::validate::MAX_COORD;
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
-/// Marks a corner without a normal index.
+/// Marks a corner without a normal (or texture coordinate) index.
 pub(super) const MISSING: u32 = u32::MAX;
 /// Marks a normal index that no file this size could satisfy.
 pub(super) const BEYOND: u32 = u32::MAX - 1;
@@ -53,7 +53,32 @@ pub(super) struct Break {
     /// What the stretch had defined before this line.
     pub at: Counts,
     /// The largest texture coordinate index of the faces since the previous break.
-    pub max_texcoord: Option<u64>,
+    pub max_texcoord: Option<TexIndex>,
+}
+
+/// The largest texture coordinate index of some faces, where it was first written: an
+/// object's texture indices can only be checked once it ends (its faces may use `vt` lines
+/// after them), and then the error still names the line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) struct TexIndex {
+    /// 0-based and global; a relative index before the first wraps to a huge one.
+    pub index: u64,
+    /// The index as the file wrote it.
+    pub written: i64,
+    /// 1-based line, in the stretch until the stretch is appended, then in the file.
+    pub line: usize,
+}
+
+impl TexIndex {
+    /// The larger of `a` and `b`, the earlier (`a`) where they are equal, so that the line
+    /// named is the first that wrote it however the file was cut.
+    pub fn max(a: Option<TexIndex>, b: Option<TexIndex>) -> Option<TexIndex> {
+        match (a, b) {
+            (Some(a), Some(b)) if b.index > a.index => Some(b),
+            (Some(a), _) => Some(a),
+            (None, b) => b,
+        }
+    }
 }
 
 /// The records of one stretch; line numbers and polygon indices count from its start.
@@ -61,13 +86,19 @@ pub(super) struct Break {
 pub(super) struct Piece {
     pub positions: Vec<DVec3>,
     pub normals: Vec<DVec3>,
+    /// `vt` lines' (u, v); a third number is dropped, as tobj drops it.
+    pub texcoords: Vec<DVec2>,
     /// Per corner: a 0-based position index (global), and a normal index (global),
     /// [`MISSING`] or [`BEYOND`].
     pub corners: Vec<[u32; 2]>,
+    /// Per corner beside `corners`: a texture coordinate index (global), [`MISSING`] or
+    /// [`BEYOND`]; empty until the stretch's first corner with one, so that a file without
+    /// texture indices has no table to fill.
+    pub corner_uvs: Vec<u32>,
     pub arities: Vec<u32>,
     pub breaks: Vec<Break>,
     /// The largest texture coordinate index of the faces after the last break.
-    pub max_texcoord: Option<u64>,
+    pub max_texcoord: Option<TexIndex>,
     /// `mtllib` lines: 1-based line, the rest of the line.
     pub libraries: Vec<(usize, String)>,
     /// `usemtl` lines: 1-based line, the material name, the polygons before it.
@@ -127,19 +158,22 @@ pub(super) enum Stop {
     NeedsBase,
 }
 
-/// A vertex or normal of a stretch, by its 0-based index there.
+/// A vertex, normal or texture coordinate of a stretch, by its 0-based index there.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Record {
     Vertex(usize),
     Normal(usize),
+    Texcoord(usize),
 }
 
 impl Record {
-    /// "vertex N" or "normal N", numbered from 1 in the file as faces number them.
+    /// "vertex N", "normal N" or "texture coordinate N", numbered from 1 in the file as
+    /// faces number them.
     pub fn name(self, before: &Counts) -> String {
         match self {
             Record::Vertex(i) => format!("vertex {}", before.positions + i + 1),
             Record::Normal(i) => format!("normal {}", before.normals + i + 1),
+            Record::Texcoord(i) => format!("texture coordinate {}", before.texcoords + i + 1),
         }
     }
 }
@@ -171,7 +205,9 @@ impl Piece {
         Piece {
             positions: Vec::with_capacity(RECORDS),
             normals: Vec::with_capacity(RECORDS),
+            texcoords: Vec::with_capacity(RECORDS),
             corners: Vec::with_capacity(3 * RECORDS),
+            corner_uvs: Vec::with_capacity(3 * RECORDS),
             arities: Vec::with_capacity(RECORDS),
             breaks: Vec::with_capacity(16),
             libraries: Vec::with_capacity(1),
@@ -184,7 +220,9 @@ impl Piece {
     fn clear(&mut self) {
         self.positions.clear();
         self.normals.clear();
+        self.texcoords.clear();
         self.corners.clear();
+        self.corner_uvs.clear();
         self.arities.clear();
         self.breaks.clear();
         self.max_texcoord = None;
@@ -335,8 +373,17 @@ impl Piece {
                 self.normals.push(n);
             }
             Some(b"vt") => {
-                numbers::<2>(&mut words)
+                let [u, v] = numbers(&mut words)
                     .ok_or_else(|| bad(number, "a `vt` line needs two numbers"))?;
+                let uv = DVec2::new(u, v);
+                if !uv.is_finite() {
+                    return Err(bad_record(
+                        number,
+                        Record::Texcoord(self.texcoords.len()),
+                        format!("has a non-finite component: {:?}", [u, v]),
+                    ));
+                }
+                self.texcoords.push(uv);
                 self.counts.texcoords += 1;
             }
             Some(b"f" | b"l") => self.face(number, words, before)?,
@@ -420,6 +467,7 @@ impl Piece {
         let first = self.corners.len();
         for word in words {
             let mut index = [u64::MAX; 3];
+            let mut written = [0i64; 3];
             let mut relative_position = None;
             for (k, part) in corner_parts(word).enumerate() {
                 if part.is_empty() {
@@ -431,6 +479,7 @@ impl Piece {
                 if k == 0 && x < 0 {
                     relative_position = Some(x);
                 }
+                written[k] = x;
                 index[k] = if x < 0 {
                     match before {
                         Some(before) => (self.so_far(before)[k] as i64).wrapping_add(x) as u64,
@@ -462,15 +511,25 @@ impl Piece {
                 };
                 return Err(bad(number, message));
             }
-            if vt != u64::MAX {
-                self.max_texcoord = Some(self.max_texcoord.map_or(vt, |m| m.max(vt)));
-            }
-            let vn = match vn {
+            let narrow = |i: u64| match i {
                 u64::MAX => MISSING,
-                n if n >= u64::from(BEYOND) => BEYOND,
-                n => n as u32,
+                i if i >= u64::from(BEYOND) => BEYOND,
+                i => i as u32,
             };
-            self.corners.push([v as u32, vn]);
+            if vt != u64::MAX {
+                let here = TexIndex {
+                    index: vt,
+                    written: written[1],
+                    line: number,
+                };
+                self.max_texcoord = TexIndex::max(self.max_texcoord, Some(here));
+            }
+            if vt != u64::MAX || !self.corner_uvs.is_empty() {
+                // The corners before the stretch's first texture index have none.
+                self.corner_uvs.resize(self.corners.len(), MISSING);
+                self.corner_uvs.push(narrow(vt));
+            }
+            self.corners.push([v as u32, narrow(vn)]);
         }
         let n = self.corners.len() - first;
         if n < 3 {
@@ -559,7 +618,16 @@ mod tests {
             piece("v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf -3//-1 2//1 +3//1\nf 1 2 3/7\n").unwrap();
         assert_eq!(p.corners[..3], [[0, 0], [1, 0], [2, 0]]);
         assert_eq!(p.corners[3..], [[0, MISSING], [1, MISSING], [2, MISSING]]);
-        assert_eq!(p.max_texcoord, Some(6));
+        assert_eq!(p.max_texcoord.map(|t| (t.index, t.line)), Some((6, 6)));
+        // Texture indices beside the corners from the first that has one.
+        assert_eq!(
+            p.corner_uvs,
+            [MISSING, MISSING, MISSING, MISSING, MISSING, 6]
+        );
+        let p = piece("vt 0.5 0.25 1\nvt 1 0\nf 1 2/2 3\nf 1/-2 2 3/-1\n").unwrap();
+        assert_eq!(p.texcoords, [DVec2::new(0.5, 0.25), DVec2::X]);
+        assert_eq!(p.corner_uvs, [MISSING, 1, MISSING, 0, MISSING, 1]);
+        assert_eq!(p.counts.texcoords, 2);
         assert_eq!(p.arities, [3, 3]);
     }
 
