@@ -105,10 +105,13 @@ impl Mesh {
             + size_of_val(self.corners.as_slice())
             + size_of_val(self.arities.as_slice())
             + size_of_val(self.groups.as_slice())
+            + size_of_val(self.uvs.as_slice())
+            + size_of_val(self.corner_uvs.as_slice())
     }
 
-    /// Continues FNV-1a hash `h` over the mesh's positions, normals and polygons, for
-    /// [`super::Scene::content_hash`].
+    /// Continues FNV-1a hash `h` over the mesh's positions, normals and polygons (and its
+    /// texture coordinates, where it has them: a mesh without hashes as it did before they
+    /// existed), for [`super::Scene::content_hash`].
     pub fn content_hash(&self, mut h: u64) -> u64 {
         let bytes = |v: &[DVec3]| -> Vec<u8> {
             v.iter()
@@ -125,7 +128,18 @@ impl Mesh {
             .chain(&self.arities)
             .flat_map(|v| v.to_le_bytes())
             .collect();
-        super::fnv1a(&ints, h)
+        h = super::fnv1a(&ints, h);
+        if !self.uvs.is_empty() {
+            let uvs: Vec<u8> = self
+                .uvs
+                .iter()
+                .flat_map(|t| t.to_array())
+                .flat_map(f64::to_le_bytes)
+                .chain(self.corner_uvs.iter().flat_map(|v| v.to_le_bytes()))
+                .collect();
+            h = super::fnv1a(&uvs, h);
+        }
+        h
     }
 }
 
@@ -203,5 +217,17 @@ mod tests {
         let h = crate::scene::FNV_OFFSET;
         assert_eq!(a.content_hash(h), a.clone().content_hash(h));
         assert_ne!(a.content_hash(h), b.content_hash(h));
+        // Texture coordinates count, where there are any.
+        let mut textured = a.clone();
+        textured.uvs = vec![glam::DVec2::ZERO, glam::DVec2::X];
+        textured.corner_uvs = vec![0, 1, 1, 0];
+        let mut other = textured.clone();
+        other.corner_uvs[2] = 0;
+        let hashes = [&a, &textured, &other].map(|m| m.content_hash(h));
+        assert!(
+            hashes[0] != hashes[1] && hashes[1] != hashes[2],
+            "{hashes:?}"
+        );
+        assert!(textured.heap_bytes() > a.heap_bytes());
     }
 }

@@ -2,11 +2,14 @@
 //! and big endian, read straight into a [`Mesh`].
 //!
 //! Vertices are the `vertex` element's `x y z` (and `nx ny nz`, as file normals, when all
-//! three are there); polygons are the `face` element's `vertex_indices` (or `vertex_index`)
-//! list, kept whole like OBJ quads. Properties of any type are read and converted; every
-//! other property and element is skipped. Values declared `float` are the `f32` the file
-//! holds in binary and the nearest `f32` to the text in ASCII, so the same mesh in either
-//! encoding is the same mesh.
+//! three are there; and `u v`, `s t`, `texture_u texture_v` or `texture_s texture_t` as
+//! texture coordinates, the first pair there, one of a pair without the other an error);
+//! polygons are the `face` element's `vertex_indices` (or `vertex_index`) list, kept whole
+//! like OBJ quads. A face's own `texcoord` list (u v for each corner, as MeshLab writes
+//! it) gives its corners texture coordinates of their own, in place of the vertices'.
+//! Properties of any type are read and converted; every other property and element is
+//! skipped. Values declared `float` are the `f32` the file holds in binary and the nearest
+//! `f32` to the text in ASCII, so the same mesh in either encoding is the same mesh.
 //!
 //! The reader is its own (no PLY crate: see docs/robustness.md for the measurement): a
 //! binary file is decoded in place from a 1 MiB buffer, record by record, with no
@@ -17,7 +20,7 @@
 use super::mesh::{Mesh, NO_NORMAL};
 use super::validate::MAX_COORD;
 use crate::{Error, Result};
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use std::io::Read;
 use std::path::Path;
 
@@ -29,6 +32,16 @@ const MAX_HEADER_BYTES: usize = 1 << 20;
 const MAX_LINE_BYTES: usize = 1 << 20;
 /// Elements reserved up front when the length of the input is unknown.
 const UNKNOWN_LENGTH_RESERVE: u64 = 1 << 16;
+/// The vertex properties that hold texture coordinates, in the order they are looked for:
+/// the names the common writers use (Blender's `s t`, MeshLab's `texture_u texture_v`).
+const UV_NAMES: [[&str; 2]; 4] = [
+    ["u", "v"],
+    ["s", "t"],
+    ["texture_u", "texture_v"],
+    ["texture_s", "texture_t"],
+];
+/// The face property that holds each corner's own texture coordinates.
+const FACE_UV_NAME: &str = "texcoord";
 
 /// A scalar type of the format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -189,12 +202,16 @@ enum Encoding {
 struct Header {
     encoding: Encoding,
     elements: Vec<Element>,
-    /// Index of the vertex element, and of x, y, z (and nx, ny, nz) in it.
+    /// Index of the vertex element, and of x, y, z (and nx, ny, nz, and u, v) in it.
     vertex: usize,
     xyz: [usize; 3],
     normals: Option<[usize; 3]>,
+    /// None where the faces have texture coordinates of their own.
+    uv: Option<[usize; 2]>,
     /// Index of the face element and of its index list, if there is one.
     face: Option<(usize, usize)>,
+    /// Index of the face element's `texcoord` list, if it has one.
+    face_uv: Option<usize>,
     lines: usize,
 }
 
@@ -333,6 +350,9 @@ fn read(reader: impl Read, path: &Path, len: Option<u64>) -> Result<Mesh> {
     if header.normals.is_some() {
         mesh.normals.reserve(reserve(vertices.count));
     }
+    if header.uv.is_some() {
+        mesh.uvs.reserve(reserve(vertices.count));
+    }
     if let Some((f, _)) = header.face {
         mesh.arities.reserve(reserve(header.elements[f].count));
         mesh.corners
@@ -345,14 +365,19 @@ fn read(reader: impl Read, path: &Path, len: Option<u64>) -> Result<Mesh> {
         line: header.lines,
         len,
         mesh,
+        texcoord: Vec::new(),
     };
     for (i, e) in header.elements.iter().enumerate() {
         reader.element(i, e)?;
     }
     reader.trailing()?;
-    let mesh = reader.mesh;
+    let mut mesh = reader.mesh;
     if mesh.arities.is_empty() {
         return Err(Error::mesh(path, None, "has no faces"));
+    }
+    if header.uv.is_some() {
+        // Each corner takes its vertex's, whose index is the vertex's own.
+        mesh.corner_uvs = mesh.corners.iter().map(|c| c[0]).collect();
     }
     Ok(mesh)
 }
@@ -502,6 +527,20 @@ fn header<R: Read>(input: &mut Input<R>, path: &Path) -> Result<Header> {
         )
     })?;
     let normals = find(["nx", "ny", "nz"]);
+    let mut uv = None;
+    for [a, b] in UV_NAMES {
+        match (v.scalar(a), v.scalar(b)) {
+            (Some(i), Some(j)) => uv = uv.or(Some([i, j])),
+            (None, None) => {}
+            (has, _) => {
+                let (one, other) = if has.is_some() { (a, b) } else { (b, a) };
+                return Err(fail(
+                    v.line,
+                    format!("the vertex element has a `{one}` property but no `{other}`: texture coordinates need both"),
+                ));
+            }
+        }
+    }
     let face = match elements.iter().position(|e| e.name == "face") {
         None => None,
         Some(f) => {
@@ -534,13 +573,21 @@ fn header<R: Read>(input: &mut Input<R>, path: &Path) -> Result<Header> {
             Some((f, list))
         }
     };
+    let face_uv = face.and_then(|(f, _)| {
+        elements[f]
+            .properties
+            .iter()
+            .position(|p| p.name == FACE_UV_NAME && matches!(p.kind, Kind::List(..)))
+    });
     Ok(Header {
         encoding,
         elements,
         vertex,
         xyz,
         normals,
+        uv: if face_uv.is_some() { None } else { uv },
         face,
+        face_uv,
         lines: line_no,
     })
 }
@@ -559,6 +606,8 @@ struct Reader<'a, R> {
     /// The input's length, where known (a file).
     len: Option<u64>,
     mesh: Mesh,
+    /// The `texcoord` list of the face being read.
+    texcoord: Vec<f64>,
 }
 
 impl<R: Read> Reader<'_, R> {
@@ -609,7 +658,7 @@ impl<R: Read> Reader<'_, R> {
     }
 
     /// Checks and keeps one vertex.
-    fn vertex(&mut self, p: [f64; 3], n: Option<[f64; 3]>) -> Result<()> {
+    fn vertex(&mut self, p: [f64; 3], n: Option<[f64; 3]>, uv: Option<[f64; 2]>) -> Result<()> {
         let v = DVec3::from(p);
         let i = self.mesh.positions.len() + 1;
         if !v.is_finite() {
@@ -628,6 +677,41 @@ impl<R: Read> Reader<'_, R> {
             }
             self.mesh.normals.push(n);
         }
+        if let Some(uv) = uv {
+            let uv = DVec2::from(uv);
+            if !uv.is_finite() {
+                return Err(self.fail(format!(
+                    "texture coordinates of vertex {i} have a non-finite component"
+                )));
+            }
+            self.mesh.uvs.push(uv);
+        }
+        Ok(())
+    }
+
+    /// Gives the corners of the face just read the texture coordinates of its `texcoord`
+    /// list, and empties it.
+    fn face_texcoords(&mut self) -> Result<()> {
+        let f = self.mesh.arities.len();
+        let n = self.mesh.arities.last().map_or(0, |&n| 2 * n as usize);
+        if self.texcoord.len() != n {
+            return Err(self.fail(format!(
+                "face {f}: its {FACE_UV_NAME} list has {} values, not 2 for each of its {} corners",
+                self.texcoord.len(),
+                n / 2
+            )));
+        }
+        for uv in self.texcoord.chunks_exact(2) {
+            let uv = DVec2::new(uv[0], uv[1]);
+            if !uv.is_finite() {
+                return Err(self.fail(format!(
+                    "face {f}: its {FACE_UV_NAME} list has a non-finite value"
+                )));
+            }
+            self.mesh.corner_uvs.push(self.mesh.uvs.len() as u32);
+            self.mesh.uvs.push(uv);
+        }
+        self.texcoord.clear();
         Ok(())
     }
 
@@ -685,6 +769,7 @@ impl<R: Read> Reader<'_, R> {
         let h = self.header;
         let xyz = h.xyz.map(|i| (offsets[i], ty(i)));
         let nrm = h.normals.map(|n| n.map(|i| (offsets[i], ty(i))));
+        let uvo = h.uv.map(|u| u.map(|i| (offsets[i], ty(i))));
         let mut done = 0u64;
         while done < e.count {
             if stride == 0 {
@@ -701,6 +786,7 @@ impl<R: Read> Reader<'_, R> {
                 let all_f32 = xyz
                     .iter()
                     .chain(nrm.iter().flatten())
+                    .chain(uvo.iter().flatten())
                     .all(|&(_, t)| t == Ty::F32);
                 let f32_at = |rec: &[u8], o: usize| {
                     let b: [u8; 4] = rec[o..o + 4].try_into().expect("invariant: 4 bytes");
@@ -715,29 +801,39 @@ impl<R: Read> Reader<'_, R> {
                 };
                 let records = &self.input.buf[self.input.pos..self.input.pos + k * stride];
                 for rec in records.chunks_exact(stride) {
-                    let (p, n) = if all_f32 {
-                        (at3(rec, xyz), nrm.map(|n| at3(rec, n)))
+                    let (p, n, uv) = if all_f32 {
+                        (
+                            at3(rec, xyz),
+                            nrm.map(|n| at3(rec, n)),
+                            uvo.map(|[a, b]| [f32_at(rec, a.0), f32_at(rec, b.0)]),
+                        )
                     } else {
                         (
                             xyz.map(|(o, t)| t.read(&rec[o..], big)),
                             nrm.map(|n| n.map(|(o, t)| t.read(&rec[o..], big))),
+                            uvo.map(|u| u.map(|(o, t)| t.read(&rec[o..], big))),
                         )
                     };
                     let v = DVec3::from(p);
                     let n = n.map(DVec3::from);
+                    let uv = uv.map(DVec2::from);
                     if v.is_finite()
                         && v.abs().max_element() <= MAX_COORD
                         && n.is_none_or(|n| n.is_finite())
+                        && uv.is_none_or(|uv| uv.is_finite())
                     {
                         self.mesh.positions.push(v);
                         if let Some(n) = n {
                             self.mesh.normals.push(n);
                         }
+                        if let Some(uv) = uv {
+                            self.mesh.uvs.push(uv);
+                        }
                         continue;
                     }
                     // Refused there, with the vertex's number.
                     return Err(self
-                        .vertex(p, n.map(|n| n.to_array()))
+                        .vertex(p, n.map(|n| n.to_array()), uv.map(|uv| uv.to_array()))
                         .expect_err("invariant: a bad vertex"));
                 }
             }
@@ -885,9 +981,11 @@ impl<R: Read> Reader<'_, R> {
         }
         let list = self.header.face.map(|f| f.1);
         let h = self.header;
+        let face_uv = h.face_uv.filter(|_| role == Role::Face);
         for done in 0..e.count {
             let mut p = [0.0; 3];
             let mut n = [0.0; 3];
+            let mut uv = [0.0; 2];
             for (pi, prop) in e.properties.iter().enumerate() {
                 match prop.kind {
                     Kind::Scalar(t) => {
@@ -904,6 +1002,9 @@ impl<R: Read> Reader<'_, R> {
                             {
                                 n[k] = v;
                             }
+                            if let Some(k) = h.uv.and_then(|us| us.iter().position(|&x| x == pi)) {
+                                uv[k] = v;
+                            }
                         }
                         self.input.advance(t.size());
                     }
@@ -915,6 +1016,12 @@ impl<R: Read> Reader<'_, R> {
                         let indices = role == Role::Face && list == Some(pi);
                         let count = if indices {
                             self.corners(count)?
+                        } else if face_uv == Some(pi) && count > 2 * MAX_FACE_CORNERS as i64 {
+                            // Checked before the list is held: a face has at most that many.
+                            return Err(self.fail(format!(
+                                "face {}: its {FACE_UV_NAME} list has {count} values, more than a face's corners can use",
+                                done + 1
+                            )));
                         } else if count < 0 {
                             return Err(self.fail(format!(
                                 "list {} has a negative length {count}",
@@ -939,6 +1046,15 @@ impl<R: Read> Reader<'_, R> {
                             }
                             self.mesh.arities.push(count as u32);
                             self.input.advance(bytes);
+                        } else if face_uv == Some(pi) {
+                            if !self.input.ensure(bytes).map_err(|err| self.io(err))? {
+                                return Err(self.ends(e, done));
+                            }
+                            let at = self.input.pos;
+                            let values = &self.input.buf[at..at + bytes];
+                            self.texcoord
+                                .extend(values.chunks_exact(it.size()).map(|b| it.read(b, big)));
+                            self.input.advance(bytes);
                         } else {
                             self.skip(bytes, e, done)?;
                         }
@@ -946,7 +1062,10 @@ impl<R: Read> Reader<'_, R> {
                 }
             }
             if role == Role::Vertex {
-                self.vertex(p, h.normals.map(|_| n))?;
+                self.vertex(p, h.normals.map(|_| n), h.uv.map(|_| uv))?;
+            }
+            if face_uv.is_some() {
+                self.face_texcoords()?;
             }
         }
         Ok(())
@@ -984,6 +1103,7 @@ impl<R: Read> Reader<'_, R> {
     fn ascii(&mut self, e: &Element, role: Role) -> Result<()> {
         let h = self.header;
         let list = h.face.map(|f| f.1);
+        let face_uv = h.face_uv.filter(|_| role == Role::Face);
         for done in 0..e.count {
             let Some(text) = self.next_line()? else {
                 return Err(self.ends(e, done));
@@ -991,6 +1111,7 @@ impl<R: Read> Reader<'_, R> {
             let mut tokens = text.split_ascii_whitespace();
             let mut p = [0.0; 3];
             let mut n = [0.0; 3];
+            let mut uv = [0.0; 2];
             for (pi, prop) in e.properties.iter().enumerate() {
                 let mut next = |what: &str| -> Result<&str> {
                     tokens.next().ok_or_else(|| {
@@ -1015,6 +1136,9 @@ impl<R: Read> Reader<'_, R> {
                                 h.normals.and_then(|ns| ns.iter().position(|&x| x == pi))
                             {
                                 n[k] = v;
+                            }
+                            if let Some(k) = h.uv.and_then(|us| us.iter().position(|&x| x == pi)) {
+                                uv[k] = v;
                             }
                         }
                     }
@@ -1048,8 +1172,12 @@ impl<R: Read> Reader<'_, R> {
                                         prop.name
                                     ))
                                 })?;
-                                it.parse_token(token)
+                                let v = it
+                                    .parse_token(token)
                                     .map_err(|m| self.fail(format!("{}: {m}", prop.name)))?;
+                                if face_uv == Some(pi) {
+                                    self.texcoord.push(v);
+                                }
                             }
                         }
                     }
@@ -1063,7 +1191,10 @@ impl<R: Read> Reader<'_, R> {
                 )));
             }
             if role == Role::Vertex {
-                self.vertex(p, h.normals.map(|_| n))?;
+                self.vertex(p, h.normals.map(|_| n), h.uv.map(|_| uv))?;
+            }
+            if face_uv.is_some() {
+                self.face_texcoords()?;
             }
         }
         Ok(())
@@ -1381,6 +1512,253 @@ mod tests {
                 e.contains(&format!("face {faces} refers to vertex {bad}")),
                 "{e}"
             );
+        }
+    }
+
+    /// A value of type `ty` (whose name the header uses) in the encoding `big` picks.
+    fn value(ty: &str, big: bool, v: f64) -> Vec<u8> {
+        macro_rules! bytes {
+            ($x:expr) => {
+                if big {
+                    $x.to_be_bytes().to_vec()
+                } else {
+                    $x.to_le_bytes().to_vec()
+                }
+            };
+        }
+        match ty {
+            "float" => bytes!(v as f32),
+            "double" => bytes!(v),
+            "uchar" => vec![v as u8],
+            "short" => bytes!(v as i16),
+            "int" => bytes!(v as i32),
+            "ushort" => bytes!(v as u16),
+            _ => unreachable!("{ty}"),
+        }
+    }
+
+    /// A quad and a triangle whose vertices have texture coordinates named `names`, of
+    /// type `ty`, in `format` (`ascii` or a binary one); with `extra`, each vertex also has
+    /// a list, which the binary reader reads property by property.
+    fn textured(names: [&str; 2], ty: &str, format: &str, extra: bool) -> Vec<u8> {
+        let list = if extra {
+            "property list uchar int extra\n"
+        } else {
+            ""
+        };
+        let mut out = format!(
+            "ply\nformat {format} 1.0\nelement vertex 5\nproperty float x\nproperty {ty} {}\n\
+             property float y\n{list}property float z\nproperty {ty} {}\nelement face 2\n\
+             property list uchar int vertex_indices\nend_header\n",
+            names[0], names[1]
+        )
+        .into_bytes();
+        let big = format == "binary_big_endian";
+        let scale = if ty == "float" || ty == "double" {
+            0.25
+        } else {
+            1.0
+        };
+        for (i, [x, y]) in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.5, 2.0]]
+            .into_iter()
+            .enumerate()
+        {
+            let (u, v) = (i as f64 * scale, (4 - i) as f64 * scale);
+            if format == "ascii" {
+                let list = if extra { " 1 7" } else { "" };
+                out.extend(format!("{x} {u} {y}{list} 0 {v}\n").bytes());
+                continue;
+            }
+            out.extend(value("float", big, x));
+            out.extend(value(ty, big, u));
+            out.extend(value("float", big, y));
+            if extra {
+                out.push(1);
+                out.extend(value("int", big, 7.0));
+            }
+            out.extend(value("float", big, 0.0));
+            out.extend(value(ty, big, v));
+        }
+        for face in [&[0, 1, 2, 3][..], &[0, 1, 4]] {
+            if format == "ascii" {
+                let words: Vec<String> = face.iter().map(|i| i.to_string()).collect();
+                out.extend(format!("{} {}\n", face.len(), words.join(" ")).bytes());
+                continue;
+            }
+            out.push(face.len() as u8);
+            for &k in face {
+                out.extend(value("int", big, f64::from(k)));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn vertex_texture_coordinates_of_every_name_type_and_encoding() {
+        let formats = ["ascii", "binary_little_endian", "binary_big_endian"];
+        for (k, names) in UV_NAMES.into_iter().enumerate() {
+            for ty in ["float", "double", "uchar", "short"] {
+                for format in formats {
+                    for extra in [false, true] {
+                        let what = format!("{names:?} {ty} {format} {extra}");
+                        let m = parse_bytes(&textured(names, ty, format, extra)).expect(&what);
+                        let scale = if ty == "float" || ty == "double" {
+                            0.25
+                        } else {
+                            1.0
+                        };
+                        let want: Vec<DVec2> = (0..5)
+                            .map(|i| DVec2::new(i as f64, (4 - i) as f64) * scale)
+                            .collect();
+                        assert_eq!(m.uvs, want, "{what}");
+                        // Each corner takes its vertex's.
+                        assert_eq!(m.corner_uvs, [0, 1, 2, 3, 0, 1, 4], "{what}");
+                        assert_eq!(m.positions[4], DVec3::new(0.5, 2.0, 0.0), "{what}");
+                        assert_eq!(m.arities, [4, 3], "{what}");
+                        if k > 0 || ty != "float" || extra {
+                            continue;
+                        }
+                        // One of a pair without the other is refused, naming it.
+                        let text = String::from_utf8_lossy(&textured(names, ty, format, extra))
+                            .replace("property float v\n", "");
+                        let e = parse_bytes(text.as_bytes()).unwrap_err().to_string();
+                        assert!(
+                            e.starts_with(
+                                "m.ply:3: the vertex element has a `u` property but no `v`"
+                            ),
+                            "{e}"
+                        );
+                    }
+                }
+            }
+        }
+        // The first pair there is the one read.
+        let both = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n\
+            property float z\nproperty float s\nproperty float t\nproperty uchar u\n\
+            property uchar v\nelement face 1\nproperty list uchar int vertex_indices\n\
+            end_header\n0 0 0 0.5 0.5 1 2\n1 0 0 0.5 0.5 1 2\n0 1 0 0.5 0.5 1 2\n3 0 1 2\n";
+        let m = parse_bytes(both.as_bytes()).unwrap();
+        assert_eq!(m.uvs, [DVec2::new(1.0, 2.0); 3]);
+        // None: both tables stay empty.
+        let plain = parse_bytes(QUAD_ASCII.as_bytes()).unwrap();
+        assert!(plain.uvs.is_empty() && plain.corner_uvs.is_empty());
+        // Non-finite ones are refused, in either encoding.
+        let text = String::from_utf8_lossy(&textured(["u", "v"], "float", "ascii", false))
+            .replace("1 0.25 0 0 0.75", "1 0.25 0 0 nan");
+        let e = parse_bytes(text.as_bytes()).unwrap_err().to_string();
+        assert!(
+            e.starts_with("m.ply:13: texture coordinates of vertex 2 have a non-finite"),
+            "{e}"
+        );
+        let mut binary = textured(["u", "v"], "float", "binary_little_endian", false);
+        let header = binary
+            .windows(11)
+            .position(|w| w == b"end_header\n")
+            .unwrap()
+            + 11;
+        // Vertex 2's v: its record is 5 floats, v the last.
+        binary[header + 20 + 16..header + 40].copy_from_slice(&f32::INFINITY.to_le_bytes());
+        let e = parse_bytes(&binary).unwrap_err().to_string();
+        assert!(
+            e.contains("texture coordinates of vertex 2 have a non-finite"),
+            "{e}"
+        );
+    }
+
+    /// A quad and a triangle whose faces list their corners' texture coordinates, in
+    /// `format`; `values` gives the triangle's list.
+    fn face_textured(format: &str, values: &[f32]) -> Vec<u8> {
+        let mut out = format!(
+            "ply\nformat {format} 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+             property float z\nproperty float u\nproperty float v\nelement face 2\n\
+             property list uchar float texcoord\nproperty list uchar int vertex_indices\n\
+             property uchar flags\nend_header\n"
+        )
+        .into_bytes();
+        let big = format == "binary_big_endian";
+        let quad: [f32; 8] = [0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0];
+        let faces: [(&[f32], &[i32]); 2] = [(&quad, &[0, 1, 2, 3]), (values, &[0, 2, 3])];
+        if format == "ascii" {
+            out.extend(b"0 0 0 9 9\n1 0 0 9 9\n1 1 0 9 9\n0 1 0 9 9\n");
+            for (uv, face) in faces {
+                let uv: Vec<String> = uv.iter().map(|t| t.to_string()).collect();
+                let face: Vec<String> = face.iter().map(|i| i.to_string()).collect();
+                let line = format!(
+                    "{} {} {} {} 5\n",
+                    uv.len(),
+                    uv.join(" "),
+                    face.len(),
+                    face.join(" ")
+                );
+                out.extend(line.bytes());
+            }
+            return out;
+        }
+        for p in [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]] {
+            for c in [p[0], p[1], 0.0, 9.0, 9.0] {
+                out.extend(value("float", big, c));
+            }
+        }
+        for (uv, face) in faces {
+            out.push(uv.len() as u8);
+            for &t in uv {
+                out.extend(value("float", big, f64::from(t)));
+            }
+            out.push(face.len() as u8);
+            for &i in face {
+                out.extend(value("int", big, f64::from(i)));
+            }
+            out.push(5);
+        }
+        out
+    }
+
+    #[test]
+    fn face_texture_coordinates_are_each_corners_own() {
+        let tri = [0.0, 0.0, 0.5, 0.5, 0.25, 1.0];
+        for format in ["ascii", "binary_little_endian", "binary_big_endian"] {
+            let m = parse_bytes(&face_textured(format, &tri)).expect(format);
+            let t = |u: f32, v: f32| DVec2::new(f64::from(u), f64::from(v));
+            // The faces' own, in place of the vertices' (9 9).
+            assert_eq!(
+                m.uvs,
+                [
+                    t(0.0, 0.0),
+                    t(1.0, 0.0),
+                    t(1.0, 1.0),
+                    t(0.0, 1.0),
+                    t(0.0, 0.0),
+                    t(0.5, 0.5),
+                    t(0.25, 1.0)
+                ],
+                "{format}"
+            );
+            assert_eq!(m.corner_uvs, [0, 1, 2, 3, 4, 5, 6], "{format}");
+            assert_eq!(
+                m.corners[4..].iter().map(|c| c[0]).collect::<Vec<_>>(),
+                [0, 2, 3]
+            );
+            // Not two for each corner, or not finite: refused, naming the face.
+            for (bad, says) in [
+                (
+                    &tri[..4],
+                    "face 2: its texcoord list has 4 values, not 2 for each of its 3",
+                ),
+                (
+                    &[0.0, 0.0, 1.0, f32::NAN, 0.0, 1.0][..],
+                    "face 2: its texcoord list has a non-finite",
+                ),
+            ] {
+                let e = parse_bytes(&face_textured(format, bad))
+                    .unwrap_err()
+                    .to_string();
+                let at = if format == "ascii" {
+                    "m.ply:19: "
+                } else {
+                    "m.ply: at byte "
+                };
+                assert!(e.starts_with(at) && e.contains(says), "{format}: {e}");
+            }
         }
     }
 
