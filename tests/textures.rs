@@ -331,9 +331,16 @@ fn layers_of_a_textured_scene_match_the_reference_and_leave_its_colour_alone() {
         let plain = render(Backend::Gpu, &scene, false);
         assert_eq!(g.image, plain.image, "{shading}: layers changed the colour");
         let cmp = compare(&g.image, &c.image).expect("same size");
-        assert!(cmp.interior.max_abs <= bound, "{shading}: colour {:.3e} > {bound:.3e}", cmp.interior.max_abs);
+        assert!(
+            cmp.interior.max_abs <= bound,
+            "{shading}: colour {:.3e} > {bound:.3e}",
+            cmp.interior.max_abs
+        );
         // The normal layer is the geometric (interpolated) one: textures change no layer.
-        let (gn, cn) = (g.layers.get(Layer::Normal).unwrap(), c.layers.get(Layer::Normal).unwrap());
+        let (gn, cn) = (
+            g.layers.get(Layer::Normal).unwrap(),
+            c.layers.get(Layer::Normal).unwrap(),
+        );
         let ids = c.layers.get(Layer::MaterialId).unwrap();
         let mut worst = 0.0f64;
         let mut counted = 0;
@@ -352,6 +359,107 @@ fn layers_of_a_textured_scene_match_the_reference_and_leave_its_colour_alone() {
                 }
             }
         }
-        assert!(counted > 500 && worst <= 1e-4, "{shading}: normals {worst:e} over {counted} px");
+        assert!(
+            counted > 500 && worst <= 1e-4,
+            "{shading}: normals {worst:e} over {counted} px"
+        );
+    }
+}
+
+/// A scene of one model from tests/data/textured (made by others, from registry packages:
+/// each folder's SOURCE.md), scaled by `scale`, turned by `rotate` and raised by `lift`,
+/// under its own MTL material and map.
+fn real_model(path: &str, scale: f64, rotate: [f64; 3], lift: f64, shading: &str) -> Scene {
+    let mesh = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/textured")
+        .join(path);
+    let text = format!(
+        r#"
+[output]
+width = 96
+height = 96
+
+[ambient]
+intensity = [0.3, 0.3, 0.3]
+
+[[light]]
+type = "point"
+position = [3.0, 4.0, 5.0]
+
+[[light]]
+type = "directional"
+direction = [1.0, -0.5, -1.0]
+intensity = [0.4, 0.4, 0.4]
+
+[[object]]
+mesh = "{}"
+materials = "file"
+shading = "{shading}"
+scale = [{scale}, {scale}, {scale}]
+rotate_degrees = [{}, {}, {}]
+translate = [0.0, {lift}, 0.0]
+"#,
+        mesh.display(),
+        rotate[0],
+        rotate[1],
+        rotate[2]
+    );
+    Scene::from_toml(&text, None).expect("the model's scene parses")
+}
+
+#[test]
+fn real_textured_models_match_the_reference() {
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/textured");
+    for (model, image, scale, rotate, lift) in [
+        (
+            "fox/fox.obj",
+            "fox/fox_texture.png",
+            0.03,
+            [0.0, 70.0, 0.0],
+            -1.2,
+        ),
+        (
+            "bullet_torus/torus_textured.obj",
+            "bullet_torus/cube.png",
+            2.0,
+            [50.0, 0.0, 10.0],
+            0.0,
+        ),
+        (
+            "pyglet_box/box.obj",
+            "pyglet_box/pyglet.png",
+            1.0,
+            [25.0, 35.0, 0.0],
+            0.0,
+        ),
+    ] {
+        let bound = subtexel_bound(subtexel, mipmap) * neighbour_range(&root.join(image)) + 1e-4;
+        for shading in ["flat", "gouraud", "phong"] {
+            let scene = real_model(model, scale, rotate, lift, shading);
+            let name = format!(
+                "real-{}-{shading}",
+                model.split('/').next().unwrap_or(model)
+            );
+            let g = gpu(&scene, Format::Exr);
+            let c = cpu(&scene, Format::Exr);
+            let cmp = compare(&g, &c).expect("same size");
+            eprintln!(
+                "{name}: interior max abs {:.2e} mean {:.2e} (bound {bound:.2e}) over {} px",
+                cmp.interior.max_abs, cmp.interior.mean_abs, cmp.interior.pixels
+            );
+            if cmp.interior.pixels < 1000 || cmp.interior.max_abs > bound {
+                let dir = save_artifacts(&name, &g, &c);
+                panic!(
+                    "{name}: {:.3e} > {bound:.3e} over {} px; images in {}",
+                    cmp.interior.max_abs,
+                    cmp.interior.pixels,
+                    dir.display()
+                );
+            }
+        }
     }
 }
