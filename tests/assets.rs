@@ -546,10 +546,15 @@ fn explain_lists_the_mtl_keys_it_ignores() {
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
-        stdout.contains(
-            "material \"Material\": ignored (outside the classic model): Ke, Ni, d, map_Kd"
-        ),
+        stdout.contains("material \"Material\": ignored (outside the classic model): Ke, Ni, d\n"),
         "{stdout}"
+    );
+    // map_Kd is read now; its image was not copied, so the faces are drawn without it, and
+    // the user hears so (materials = "auto").
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("material \"Material\": map_Kd") && stderr.contains("drawn without it"),
+        "{stderr}"
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

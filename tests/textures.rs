@@ -463,3 +463,70 @@ fn real_textured_models_match_the_reference() {
         }
     }
 }
+
+/// `scene` drawn by the analytic backend (its exact surfaces and coordinates) with `ss` x
+/// `ss` samples a pixel.
+fn analytic(scene: &Scene, ss: u32) -> Image {
+    sheen::analytic::render(scene, ss).expect("the analytic backend draws built-in shapes")
+}
+
+#[test]
+fn the_exact_surface_is_sampled_as_the_gpu_samples_a_tessellation_that_is_exact() {
+    // The plane's map is affine, so its tessellation's coordinates are the exact ones and
+    // the analytic backend's footprint (the next pixel's coordinates) is the quad's.
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("exact");
+    let path = dir.join("checker.png");
+    write_png(&path, 200, 200, |x, y| checker(x, y, 8));
+    let range = neighbour_range(&path);
+    for (filter, mip_bits) in [("bilinear", u32::MAX), ("trilinear", mipmap)] {
+        let scene = facing_plane(&path, filter, "phong", 64);
+        let bound = subtexel_bound(subtexel, mip_bits) * range * 0.95 + 1e-5;
+        let g = gpu(&scene, Format::Exr);
+        let truth = analytic(&scene, 1);
+        let cmp = compare(&g, &truth).expect("same size");
+        eprintln!(
+            "exact-{filter}: max abs {:.2e} (bound {bound:.2e})",
+            cmp.all.max_abs
+        );
+        assert!(
+            cmp.all.max_abs <= bound,
+            "{filter}: {:.3e} > {bound:.3e}",
+            cmp.all.max_abs
+        );
+    }
+}
+
+#[test]
+fn tessellated_textured_spheres_converge_on_the_exact_one() {
+    let dir = scratch("converge");
+    let path = dir.join("checker.png");
+    write_png(&path, 128, 64, |x, y| checker(x, y, 8));
+    // One sample a pixel on both sides and the bilinear filter, whose value does not depend
+    // on the footprint: what is left is the tessellation's error. (With trilinear filtering
+    // the footprints differ too — the exact surface's from each pixel to the next, the
+    // GPU's once per 2x2 quad — which floors the RMSE near 5e-3 here.)
+    let mut scene = perspective_scene(&path, "bilinear", "phong", 1);
+    scene.objects.truncate(1);
+    let truth = analytic(&scene, 1);
+    let mut last = f64::INFINITY;
+    for s in [8, 32, 128] {
+        scene.objects[0].subdivisions = s;
+        let g = gpu(&scene, Format::Exr);
+        let cmp = compare(&g, &truth).expect("same size");
+        eprintln!("converge s={s}: interior rmse {:.3e}", cmp.interior.rmse);
+        assert!(
+            cmp.interior.rmse < last,
+            "s = {s}: {:.3e} >= {last:.3e}",
+            cmp.interior.rmse
+        );
+        last = cmp.interior.rmse;
+    }
+    assert!(
+        last < 0.005,
+        "at 128 subdivisions the interior RMSE is {last:.3e}"
+    );
+}

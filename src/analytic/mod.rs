@@ -20,7 +20,14 @@
 //!   background where a sample hits nothing. Alpha is coverage: the fraction of samples that
 //!   hit (0 or 1 without supersampling);
 //! - output layers ([`crate::layers`]) from one more ray through each pixel centre, whatever
-//!   `ss`: its nearest hit's exact point and normal, and its object's id.
+//!   `ss`: its nearest hit's exact point and normal, and its object's id;
+//! - a textured material's map sampled at the exact texture coordinates of the exact surface
+//!   (the limits of the built-ins' tessellated maps, [`uv`]) by the same rules as the GPU's
+//!   sampler ([`crate::shading::sampler`]), with the footprint of the sample: the
+//!   coordinates' differences to the next sample along x and along y, found by casting
+//!   those rays too (the one before where the next misses), a periodic coordinate taken the
+//!   short way round. `K_d` times the map is the model's `K_d` at the point, as in Phong
+//!   shading, which every technique's image converges to.
 //!
 //! `output.msaa` does not apply: supersampling is `ss` here. Scenes with OBJ meshes are refused
 //! with an error naming the object.
@@ -35,13 +42,16 @@ pub mod torus;
 
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
+use crate::scene::Texture;
 use crate::scene::{expand_lights, CameraFrame, LightSample, Scene};
 use crate::shading::lighting::{shade, store, SurfaceMaterial};
-use crate::shading::model_matrix;
+use crate::shading::{model_matrix, TextureBinding, Textures};
 use crate::{Error, Result};
-use glam::{DMat3, DMat4, DVec3, DVec4};
+use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
 use intersect::Shape;
 use lights::Distributed;
+use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
 
 /// The largest `--ss` (samples per pixel side).
 pub const MAX_SS: u32 = 64;
@@ -53,6 +63,8 @@ struct Body {
     inverse: DMat4,
     normal_matrix: DMat3,
     material: SurfaceMaterial,
+    /// Its material's map, if it has one.
+    texture: Option<(Arc<Texture>, TextureBinding)>,
     /// 1-based index of its object in the scene.
     id: u32,
 }
@@ -97,7 +109,7 @@ pub fn render_layers(scene: &Scene, ss: u32, spec: &LayerSpec) -> Result<(Image,
             "--ss {ss}: supersampling must be 1 ..= {MAX_SS} samples per pixel side"
         )));
     }
-    let caster = Caster::new(scene);
+    let caster = Caster::new(scene)?;
     let (w, h) = (scene.output.width as usize, scene.output.height as usize);
     let mut pixels = vec![0.0f32; w * h * 4];
     let mut surfaces: Vec<Option<Surface>> = if spec.is_empty() {
@@ -140,38 +152,44 @@ pub fn render(scene: &Scene, ss: u32) -> Result<Image> {
 struct Hit<'a> {
     /// Camera-relative point.
     p: DVec3,
+    /// The point in the body's object space.
+    q: DVec3,
     /// Exact unit normal, world space.
     n: DVec3,
     body: &'a Body,
 }
 
 impl Caster {
-    fn new(scene: &Scene) -> Caster {
+    fn new(scene: &Scene) -> Result<Caster> {
         let camera = CameraFrame::new(&scene.camera, scene.output.width, scene.output.height);
         let to_eye = DMat4::from_translation(-camera.eye);
-        let bodies = scene
-            .objects
-            .iter()
-            .enumerate()
-            .filter_map(|(i, o)| {
-                let shape = Shape::from_name(&o.mesh)?;
-                let model =
-                    to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
-                Some(Body {
-                    shape,
-                    inverse: model.inverse(),
-                    normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
-                    material: SurfaceMaterial::from(&o.material),
-                    id: i as u32 + 1,
-                })
-            })
-            .collect();
+        // Maps are read and refused as the rasterizers' are.
+        let mut textures = Textures::default();
+        let mut warnings = Vec::new();
+        let mut bodies = Vec::new();
+        for (i, o) in scene.objects.iter().enumerate() {
+            let Some(shape) = Shape::from_name(&o.mesh) else {
+                continue;
+            };
+            let model = to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
+            let texture = textures
+                .bind(scene, i, o, None, true, &mut warnings)?
+                .map(|b| (textures.get(&b).clone(), b));
+            bodies.push(Body {
+                shape,
+                inverse: model.inverse(),
+                normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
+                material: SurfaceMaterial::from(&o.material),
+                texture,
+                id: i as u32 + 1,
+            });
+        }
         let (distributed, points): (Vec<_>, Vec<_>) = scene
             .lights
             .iter()
             .partition(|l| Distributed::new(l, camera.eye).is_some());
         let points: Vec<_> = points.into_iter().cloned().collect();
-        Caster {
+        Ok(Caster {
             inverse_view_proj: camera.view_proj.inverse(),
             points: expand_lights(&points, camera.eye),
             distributed: distributed
@@ -182,7 +200,7 @@ impl Caster {
             ambient: scene.ambient.intensity.into(),
             background: scene.output.background.into(),
             camera,
-        }
+        })
     }
 
     /// Fills `out` (RGBA rows from `first_row` on) and, where given, `surfaces` (the same
@@ -211,7 +229,7 @@ impl Caster {
             for i in 0..ss {
                 let sx = f64::from(x) + (f64::from(i) + 0.5) / f64::from(ss);
                 let sy = f64::from(y) + (f64::from(j) + 0.5) / f64::from(ss);
-                sum += match self.sample(sx, sy, w, h) {
+                sum += match self.sample_with(sx, sy, w, h, 1.0 / f64::from(ss)) {
                     Some(c) => c.extend(1.0),
                     None => self.background.extend(0.0),
                 };
@@ -221,11 +239,36 @@ impl Caster {
         mean.to_array().map(|c| c as f32)
     }
 
-    /// The stored colour seen at window position `(sx, sy)`, `None` for the background.
-    pub(crate) fn sample(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<DVec3> {
-        let Hit { p, n, body } = self.hit(sx, sy, w, h)?;
+    /// The stored colour seen at window position `(sx, sy)`, `None` for the background, for
+    /// a sample whose footprint is `step` pixels a side (`1 / ss`).
+    fn sample_with(&self, sx: f64, sy: f64, w: usize, h: usize, step: f64) -> Option<DVec3> {
+        let Hit { p, q, n, body } = self.hit(sx, sy, w, h)?;
         let v = self.camera.view_dir(p);
-        let m = &body.material;
+        let mut material = body.material;
+        if let Some((texture, binding)) = &body.texture {
+            let at = uv(body.shape, q);
+            // The coordinates at the next sample along each axis, on this body: the one
+            // before where the next misses it, or none (a footprint of one point).
+            let delta = |dx: f64, dy: f64| {
+                let on_body = |k: f64| {
+                    self.hit(sx + k * dx, sy + k * dy, w, h)
+                        .filter(|hit| std::ptr::eq(hit.body, body))
+                        .map(|hit| periodic(body.shape, uv(body.shape, hit.q) - at) * k)
+                };
+                on_body(1.0)
+                    .or_else(|| on_body(-1.0))
+                    .unwrap_or(DVec2::ZERO)
+            };
+            let (dx, dy) = (delta(step, 0.0), delta(0.0, step));
+            let t = binding.sampler.sample(
+                texture,
+                binding.st(at),
+                binding.st_delta(dx),
+                binding.st_delta(dy),
+            );
+            material.kd *= t.truncate();
+        }
+        let m = &material;
         let mut i = shade(p, n, v, m, self.ambient, &self.points);
         for l in &self.distributed {
             i += l.contribution(p, n, v, m);
@@ -237,7 +280,7 @@ impl Caster {
     /// built-in object has one material, so its material id is its object id
     /// ([`crate::layers::IdTable::of_builtins`]).
     fn surface(&self, sx: f64, sy: f64, w: usize, h: usize) -> Option<Surface> {
-        let Hit { p, n, body } = self.hit(sx, sy, w, h)?;
+        let Hit { p, n, body, .. } = self.hit(sx, sy, w, h)?;
         Some(Surface {
             position: p,
             normal: n,
@@ -263,8 +306,13 @@ impl Caster {
             }
         }
         let (t, n_obj, body) = best?;
+        let (oo, od) = (
+            body.inverse.transform_point3(o),
+            body.inverse.transform_vector3(d),
+        );
         Some(Hit {
             p: o + t * d,
+            q: oo + t * od,
             n: (body.normal_matrix * n_obj).normalize_or_zero(),
             body,
         })
@@ -279,6 +327,52 @@ impl Caster {
         // Reverse-Z: depth 1 is the near plane, 0 the far plane.
         let near = unproject(1.0);
         (near, unproject(0.0) - near)
+    }
+}
+
+/// The exact texture coordinates of object-space point `q` on `shape`: the limits of the
+/// maps `scene::shapes` gives the tessellations (docs/textures.md), `v` up.
+pub fn uv(shape: Shape, q: DVec3) -> DVec2 {
+    let around = |x: f64, z: f64| x.atan2(z).rem_euclid(TAU) / TAU;
+    match shape {
+        Shape::Sphere => DVec2::new(
+            around(q.x, q.z),
+            1.0 - (q.y / q.length()).clamp(-1.0, 1.0).acos() / PI,
+        ),
+        Shape::Plane => DVec2::new((q.x + 1.0) / 2.0, (1.0 - q.z) / 2.0),
+        Shape::Torus => {
+            let radial = DVec3::new(q.x, 0.0, q.z).normalize_or_zero();
+            let d = q - radial * intersect::TORUS_MAJOR;
+            DVec2::new(
+                around(q.x, q.z),
+                d.y.atan2(d.dot(radial)).rem_euclid(TAU) / TAU,
+            )
+        }
+        Shape::Cube => {
+            // The face the point lies on: its largest coordinate; then u along the face's
+            // first edge and v along its second, as `shapes::cube` lays them out.
+            let a = q.abs();
+            let (axis, sign) = if a.x >= a.y && a.x >= a.z {
+                (0, q.x.signum())
+            } else if a.y >= a.z {
+                (1, q.y.signum())
+            } else {
+                (2, q.z.signum())
+            };
+            let (ea, eb) = crate::scene::cube_face_axes(axis, sign);
+            DVec2::new((q.dot(ea) + 1.0) / 2.0, (q.dot(eb) + 1.0) / 2.0)
+        }
+    }
+}
+
+/// A difference of `shape`'s coordinates taken the short way round where they are periodic
+/// (the sphere's and torus's angles), so that a footprint across a seam is small.
+fn periodic(shape: Shape, d: DVec2) -> DVec2 {
+    let wrap = |x: f64| x - x.round();
+    match shape {
+        Shape::Sphere => DVec2::new(wrap(d.x), d.y),
+        Shape::Torus => DVec2::new(wrap(d.x), wrap(d.y)),
+        Shape::Plane | Shape::Cube => d,
     }
 }
 
@@ -308,14 +402,14 @@ mod tests {
         scene.output.width = 9;
         scene.output.height = 9;
         scene.objects.push(Object::new("sphere"));
-        let c = Caster::new(&scene);
+        let c = Caster::new(&scene).expect("the scene casts");
         let (o, d) = c.ray(4.5, 4.5, 9, 9);
         // Camera at z = 5 looking at the origin: the centre ray is along -z from the near
         // plane (0.1 in front of the eye).
         assert!((o - DVec3::new(0.0, 0.0, -0.1)).length() < 1e-12, "{o}");
         assert!(d.normalize().dot(-DVec3::Z) > 1.0 - 1e-12);
-        assert!(c.sample(4.5, 4.5, 9, 9).is_some());
-        assert!(c.sample(0.5, 0.5, 9, 9).is_none());
+        assert!(c.sample_with(4.5, 4.5, 9, 9, 1.0).is_some());
+        assert!(c.sample_with(0.5, 0.5, 9, 9, 1.0).is_none());
         // Row 0 is the top: a ray through the upper half goes up.
         assert!(c.ray(4.5, 0.5, 9, 9).1.y > 0.0);
     }
@@ -341,7 +435,7 @@ mod tests {
             scene.camera.near = near;
             scene.camera.far = far;
             scene.objects.push(Object::new("sphere"));
-            let c = Caster::new(&scene);
+            let c = Caster::new(&scene).expect("the scene casts");
             let (mut hits, mut worst) = (0, 0.0f64);
             for y in 0..15 {
                 for x in 0..15 {

@@ -307,7 +307,7 @@ impl GpuRenderer {
         features: &Features,
         target: &TargetDesc,
         reuse: bool,
-    ) -> Result<(Vec<Arc<Pipeline>>, f64, (Uploaded, SceneTextures), f64)> {
+    ) -> Result<Built> {
         let device = &self.device;
         let t = Instant::now();
         let descs: Vec<PipelineDesc> = features
@@ -533,6 +533,10 @@ impl GpuRenderer {
         })
     }
 }
+
+/// What [`GpuRenderer::build_and_upload`] made: the pipelines and the milliseconds they
+/// took, the geometry and textures and the milliseconds their upload took.
+type Built = (Vec<Arc<Pipeline>>, f64, (Uploaded, SceneTextures), f64);
 
 /// Frames a scene that binds several pipelines draws before it builds the first-bound one
 /// anew ([`GpuScene`] renews it between frames). lavapipe (Mesa 22.3.6) keeps heap for

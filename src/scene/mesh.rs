@@ -525,8 +525,10 @@ impl Mesh {
                     NormalSource::Average => [corner[0], NO_NORMAL],
                     NormalSource::Source => *corner,
                 };
+                // A table shorter than the corners (a mesh edited by hand) reads as
+                // corners without coordinates.
                 let uv = if textured {
-                    self.corner_uvs[at + k]
+                    self.corner_uvs.get(at + k).copied().unwrap_or(NO_UV)
                 } else {
                     NO_UV
                 };

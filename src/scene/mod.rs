@@ -20,6 +20,7 @@ mod obj;
 mod obj_text;
 mod ply;
 pub(crate) mod shapes;
+pub(crate) use shapes::cube_face_axes;
 mod study;
 mod test_table;
 pub mod texture;

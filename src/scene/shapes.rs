@@ -198,16 +198,29 @@ fn plane(s: u32) -> Mesh {
     m
 }
 
+/// (normal, a, b) of each cube face, with a x b = normal, so (a, then b) winds
+/// counter-clockwise; a face's texture coordinates run along a (u) and b (v).
+const FACES: [([i64; 3], [i64; 3], [i64; 3]); 6] = [
+    ([1, 0, 0], [0, 1, 0], [0, 0, 1]),
+    ([-1, 0, 0], [0, 0, 1], [0, 1, 0]),
+    ([0, 1, 0], [0, 0, 1], [1, 0, 0]),
+    ([0, -1, 0], [1, 0, 0], [0, 0, 1]),
+    ([0, 0, 1], [1, 0, 0], [0, 1, 0]),
+    ([0, 0, -1], [0, 1, 0], [1, 0, 0]),
+];
+
+/// The edges `(a, b)` of the cube face whose normal is `sign` along `axis`: its texture
+/// coordinates are `((q.a + 1) / 2, (q.b + 1) / 2)` at a point `q` on it.
+pub fn cube_face_axes(axis: usize, sign: f64) -> (DVec3, DVec3) {
+    let v = |e: [i64; 3]| DVec3::new(e[0] as f64, e[1] as f64, e[2] as f64);
+    FACES
+        .iter()
+        .find(|(n, _, _)| n[axis] as f64 == sign)
+        .map(|&(_, a, b)| (v(a), v(b)))
+        .expect("invariant: every axis and sign is a face")
+}
+
 fn cube(s: u32) -> Mesh {
-    // (normal, a, b) with a x b = normal, so (a, then b) winds counter-clockwise.
-    const FACES: [([i64; 3], [i64; 3], [i64; 3]); 6] = [
-        ([1, 0, 0], [0, 1, 0], [0, 0, 1]),
-        ([-1, 0, 0], [0, 0, 1], [0, 1, 0]),
-        ([0, 1, 0], [0, 0, 1], [1, 0, 0]),
-        ([0, -1, 0], [1, 0, 0], [0, 0, 1]),
-        ([0, 0, 1], [1, 0, 0], [0, 1, 0]),
-        ([0, 0, -1], [0, 1, 0], [1, 0, 0]),
-    ];
     let mut m = Mesh::default();
     let si = i64::from(s);
     // Doubled lattice coordinates in 0 ..= 2s keep shared edges exactly shared.

@@ -20,6 +20,8 @@ pub struct Study {
     pub samples: Vec<u32>,
     /// MSAA sample counts (1, 2, 4 or 8 each, as the device supports).
     pub msaa: Vec<u32>,
+    /// Filters of every map (`kd_texture`); ignored when no object has one.
+    pub texture_filter: Vec<super::Filter>,
     /// Timed frames per point; the median and its interval are reported (1 ..= 1000).
     pub frames: u32,
     /// Untimed frames before them (0 ..= 100).
@@ -113,6 +115,11 @@ impl Default for Study {
             subdivisions: vec![8, 16, 32, 64, 128],
             samples: vec![1, 4, 16, 64, 256],
             msaa: vec![1, 4],
+            texture_filter: vec![
+                super::Filter::Nearest,
+                super::Filter::Bilinear,
+                super::Filter::Trilinear,
+            ],
             frames: 15,
             warmup: 3,
             ss: 4,
@@ -153,6 +160,9 @@ impl Study {
         }
         if let Some(v) = self.msaa.iter().find(|v| ![1, 2, 4, 8].contains(*v)) {
             return fail("msaa", format!("{v} is not 1, 2, 4 or 8"));
+        }
+        if self.texture_filter.is_empty() {
+            return fail("texture_filter", "must list at least one filter".into());
         }
         if !(1..=1000).contains(&self.frames) {
             return fail(

@@ -51,6 +51,17 @@ pub enum Filter {
     Trilinear,
 }
 
+impl Filter {
+    /// The name in scene files, flags and labels.
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Nearest => "nearest",
+            Filter::Bilinear => "bilinear",
+            Filter::Trilinear => "trilinear",
+        }
+    }
+}
+
 /// What a texture's values mean, which decides how its file is decoded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum TextureKind {

@@ -464,6 +464,8 @@ mod tests {
     /// piece.
     fn damaged(rng: &mut Rng, mesh: &Mesh) -> Mesh {
         let mut m = mesh.clone();
+        // The damage moves corners; their texture coordinates are not what is tested.
+        m.drop_uvs();
         let polygons = |m: &Mesh| {
             let mut at = 0;
             m.arities

@@ -309,7 +309,7 @@ impl Prepared {
 
 /// The scene's textures as its parts bind them: each file read once.
 #[derive(Default)]
-struct Textures {
+pub(crate) struct Textures {
     loaded: Vec<Arc<Texture>>,
     /// Each file's index in `loaded`, or why it could not be read.
     by_path: HashMap<PathBuf, std::result::Result<usize, String>>,
@@ -321,7 +321,7 @@ impl Textures {
     /// or a mesh without texture coordinates — is an error for the scene's `kd_texture`
     /// and for an MTL material under `materials = "file"`; under `"auto"`, MTL's rule for a
     /// missing library, a warning, and the part is drawn without it.
-    fn bind(
+    pub(crate) fn bind(
         &mut self,
         scene: &Scene,
         index: usize,
@@ -396,6 +396,13 @@ impl Textures {
             })),
             Err(message) => refuse(message, warnings),
         }
+    }
+}
+
+impl Textures {
+    /// The texture a binding names.
+    pub(crate) fn get(&self, b: &TextureBinding) -> &Arc<Texture> {
+        &self.loaded[b.texture]
     }
 }
 

@@ -242,6 +242,7 @@ fn apply(scene: &Scene, shading: Shading, s: u32, n: u32, msaa: u32) -> Scene {
         subdivisions: if s == 0 { 32 } else { s },
         samples: (n > 0).then_some(n),
         msaa,
+        filter: None,
     }
     .apply(scene)
 }

@@ -1,6 +1,6 @@
 //! The points of a study: every combination of the swept axes, applied to a scene.
 
-use crate::scene::{Light, Scene, Shading, Study};
+use crate::scene::{Filter, Light, Scene, Shading, Study};
 use serde::{Deserialize, Serialize};
 
 /// One configuration: the same for every object and every distributed light of the scene.
@@ -14,14 +14,20 @@ pub struct Config {
     pub samples: Option<u32>,
     /// MSAA samples per pixel.
     pub msaa: u32,
+    /// How every map is filtered; `None` when no object has one (`kd_texture`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<Filter>,
 }
 
 impl Config {
-    /// A file-name-safe label, e.g. `phong-s32-n16-m4`.
+    /// A file-name-safe label, e.g. `phong-s32-n16-m4` (and `-ftrilinear` with a map).
     pub fn label(&self) -> String {
         let n = self.samples.map_or(String::new(), |n| format!("-n{n}"));
+        let f = self
+            .filter
+            .map_or(String::new(), |f| format!("-f{}", f.name()));
         format!(
-            "{}-s{}{n}-m{}",
+            "{}-s{}{n}-m{}{f}",
             self.shading.name(),
             self.subdivisions,
             self.msaa
@@ -35,6 +41,11 @@ impl Config {
         for o in &mut s.objects {
             o.shading = self.shading;
             o.subdivisions = self.subdivisions;
+        }
+        if let Some(f) = self.filter {
+            for o in &mut s.objects {
+                o.material.texture_filter = f;
+            }
         }
         if let Some(n) = self.samples {
             for l in &mut s.lights {
@@ -55,10 +66,23 @@ pub fn has_distributed(scene: &Scene) -> bool {
         .any(|l| matches!(l, Light::Rect { .. } | Light::Tube { .. }))
 }
 
-/// Every point, technique-major, then subdivisions, samples and MSAA.
+/// Whether an object has a map (so the filter axis applies).
+pub fn has_texture(scene: &Scene) -> bool {
+    scene
+        .objects
+        .iter()
+        .any(|o| o.material.kd_texture.is_some())
+}
+
+/// Every point, technique-major, then subdivisions, samples, MSAA and filter.
 pub fn points(scene: &Scene, study: &Study) -> Vec<Config> {
     let samples: Vec<Option<u32>> = if has_distributed(scene) {
         study.samples.iter().map(|&n| Some(n)).collect()
+    } else {
+        vec![None]
+    };
+    let filters: Vec<Option<Filter>> = if has_texture(scene) {
+        study.texture_filter.iter().map(|&f| Some(f)).collect()
     } else {
         vec![None]
     };
@@ -67,12 +91,15 @@ pub fn points(scene: &Scene, study: &Study) -> Vec<Config> {
         for &subdivisions in &study.subdivisions {
             for &n in &samples {
                 for &msaa in &study.msaa {
-                    out.push(Config {
-                        shading,
-                        subdivisions,
-                        samples: n,
-                        msaa,
-                    });
+                    for &filter in &filters {
+                        out.push(Config {
+                            shading,
+                            subdivisions,
+                            samples: n,
+                            msaa,
+                            filter,
+                        });
+                    }
                 }
             }
         }
