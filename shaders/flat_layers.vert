@@ -13,8 +13,9 @@ layout(location = 1) INTERP out vec3 out_position;
 layout(location = 2) flat out vec3 out_normal;
 #ifdef TEXTURED
 layout(location = 3) in vec2 in_uv;
-layout(location = 3) flat out vec3 out_rest;
+layout(location = 3) flat out vec3 out_ambient;
 layout(location = 4) smooth out vec2 out_uv;
+layout(location = 5) flat out vec3 out_specular;
 #endif
 
 void main() {
@@ -24,7 +25,7 @@ void main() {
     vec3 c = (o.model * vec4(in_centroid, 1.0)).xyz;
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
 #ifdef TEXTURED
-    shade_parts(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_color, out_rest);
+    shade_parts(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_ambient, out_color, out_specular);
     out_uv = in_uv;
 #else
     out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));

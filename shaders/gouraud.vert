@@ -1,8 +1,8 @@
 #version 450
 // Gouraud shading: the model once per vertex with the vertex normal; the clamped vertex
 // intensities are interpolated (INTERP: smooth or noperspective, chosen at build time).
-// Textured, the two parts of the model (lighting.glsl's shade_parts) are interpolated
-// unclamped instead, and the fragment multiplies the diffuse one by the map.
+// Textured, the three parts of the model (lighting.glsl's shade_parts) are interpolated
+// unclamped instead, and the fragment multiplies each by its map.
 #include "interface.glsl"
 #include "lighting.glsl"
 
@@ -12,8 +12,9 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 0) INTERP out vec3 out_color;
 #ifdef TEXTURED
 layout(location = 3) in vec2 in_uv;
-layout(location = 3) INTERP out vec3 out_rest;
+layout(location = 3) INTERP out vec3 out_ambient;
 layout(location = 4) INTERP out vec2 out_uv;
+layout(location = 5) INTERP out vec3 out_specular;
 #endif
 
 void main() {
@@ -22,7 +23,7 @@ void main() {
     gl_Position = frame.view_proj * vec4(p, 1.0);
     vec3 n = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
 #ifdef TEXTURED
-    shade_parts(p, n, view_dir(p), object_material(), frame.ambient.rgb, out_color, out_rest);
+    shade_parts(p, n, view_dir(p), object_material(), frame.ambient.rgb, out_ambient, out_color, out_specular);
     out_uv = in_uv;
 #else
     out_color = store(shade(p, n, view_dir(p), object_material(), frame.ambient.rgb));

@@ -5,8 +5,9 @@
 #include "layers.glsl"
 #ifdef TEXTURED
 #include "texture.glsl"
-layout(location = 3) INTERP in vec3 in_rest;
+layout(location = 3) INTERP in vec3 in_ambient;
 layout(location = 4) INTERP in vec2 in_uv;
+layout(location = 5) INTERP in vec3 in_specular;
 #endif
 
 layout(location = 0) INTERP in vec3 in_color;
@@ -16,7 +17,10 @@ layout(location = 0) out vec4 out_color;
 
 void main() {
 #ifdef TEXTURED
-    out_color = vec4(store(in_rest + kd_texel(in_uv) * in_color), 1.0);
+    vec2 st = map_st(in_uv);
+    if (cut_out(st)) discard;
+    out_color = vec4(store(map_rgb(MAP_KA, st) * in_ambient + map_rgb(MAP_KD, st) * in_color
+                           + map_rgb(MAP_KS, st) * in_specular), 1.0);
 #else
     out_color = vec4(clamp(in_color, 0.0, 1.0), 1.0);
 #endif

@@ -4,6 +4,7 @@
 #ifdef TEXTURED
 #include "texture.glsl"
 layout(location = 4) INTERP in vec2 in_uv;
+layout(location = 5) INTERP in vec4 in_tangent;
 #endif
 
 layout(location = 0) INTERP in vec3 in_position;
@@ -14,8 +15,11 @@ void main() {
     vec3 n = normalize_or_zero(in_normal);
     SurfaceMaterial m = object_material();
 #ifdef TEXTURED
-    // The map multiplies K_d where the model runs: per fragment.
-    m.kd *= kd_texel(in_uv);
+    // The maps change the material and the normal where the model runs: per fragment.
+    vec2 st = map_st(in_uv);
+    if (cut_out(st)) discard;
+    m = mapped_material(m, st);
+    n = mapped_normal(n, in_tangent, st);
 #endif
     out_color = vec4(store(shade(in_position, n, view_dir(in_position), m, frame.ambient.rgb)), 1.0);
 }

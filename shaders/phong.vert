@@ -9,9 +9,12 @@ layout(location = 1) in vec3 in_normal;
 layout(location = 0) INTERP out vec3 out_position;
 layout(location = 1) INTERP out vec3 out_normal;
 #ifdef TEXTURED
-// A textured material's coordinates (the second vertex binding), for the fragment to sample.
+// A textured material's coordinates and tangents (vertex bindings 1 and 2), for the
+// fragment to sample its maps with and turn its normal by.
 layout(location = 3) in vec2 in_uv;
+layout(location = 6) in vec4 in_tangent;
 layout(location = 4) INTERP out vec2 out_uv;
+layout(location = 5) INTERP out vec4 out_tangent;
 #endif
 
 void main() {
@@ -22,5 +25,7 @@ void main() {
     out_normal = normalize_or_zero(mat3(o.normal_matrix) * in_normal);
 #ifdef TEXTURED
     out_uv = in_uv;
+    // A tangent is a direction along the surface: it goes with the model matrix.
+    out_tangent = vec4(mat3(o.model) * in_tangent.xyz, in_tangent.w);
 #endif
 }

@@ -7,6 +7,7 @@
 #ifdef TEXTURED
 #include "texture.glsl"
 layout(location = 4) INTERP in vec2 in_uv;
+layout(location = 5) INTERP in vec4 in_tangent;
 #endif
 
 layout(location = 0) INTERP in vec3 in_position;
@@ -17,7 +18,11 @@ void main() {
     vec3 n = normalize_or_zero(in_normal);
     SurfaceMaterial m = object_material();
 #ifdef TEXTURED
-    m.kd *= kd_texel(in_uv);
+    // The normal layer is the mapped normal, the one the model runs with.
+    vec2 st = map_st(in_uv);
+    if (cut_out(st)) discard;
+    m = mapped_material(m, st);
+    n = mapped_normal(n, in_tangent, st);
 #endif
     out_color = vec4(store(shade(in_position, n, view_dir(in_position), m, frame.ambient.rgb)), 1.0);
     write_layers(in_position, n);

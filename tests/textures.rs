@@ -530,3 +530,152 @@ fn tessellated_textured_spheres_converge_on_the_exact_one() {
         "at 128 subdivisions the interior RMSE is {last:.3e}"
     );
 }
+
+/// An 8-bit RGBA PNG of `w` x `h` whose texel (x, y) is `f(x, y)`.
+fn write_rgba(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) {
+    let img = image::RgbaImage::from_fn(w, h, |x, y| image::Rgba(f(x, y)));
+    img.save(path).expect("the test PNG is written");
+}
+
+#[test]
+fn a_constant_normal_map_tilts_the_normal_by_the_hand_computed_amount() {
+    // Every texel the normal (200, 128, 230) / 255 * 2 - 1 in the plane's tangent frame;
+    // the plane faces the camera and a directional light along the view: the diffuse
+    // term is K_d I_p n'.L with n' the normalized mapped normal and L = +z. Data maps are
+    // linear: the code c reads as c / 255 exactly (c * 257 in UNORM16).
+    let dir = scratch("normal");
+    let path = dir.join("normal.png");
+    write_png(&path, 16, 16, |_, _| [200, 128, 230]);
+    let m = glam::DVec3::new(200.0, 128.0, 230.0) / 255.0 * 2.0 - glam::DVec3::ONE;
+    let nl = m.normalize().z;
+    let text = format!(
+        r#"
+[output]
+width = 16
+height = 16
+[camera]
+projection = "orthographic"
+view_height = 2.0
+[ambient]
+intensity = [0.1, 0.1, 0.1]
+[[light]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+intensity = [0.8, 0.8, 0.8]
+[[object]]
+mesh = "plane"
+rotate_degrees = [90.0, 0.0, 0.0]
+shading = "phong"
+[object.material]
+ka = [1.0, 1.0, 1.0]
+kd = [0.5, 0.6, 0.7]
+ks = [0.0, 0.0, 0.0]
+normal_texture = "{}"
+texture_filter = "nearest"
+"#,
+        path.display()
+    );
+    let scene = Scene::from_toml(&text, None).unwrap();
+    let want = [0.5, 0.6, 0.7].map(|kd| 0.1 + kd * 0.8 * nl);
+    for (name, img) in [
+        ("gpu", gpu(&scene, Format::Exr)),
+        ("cpu", cpu(&scene, Format::Exr)),
+        ("analytic", analytic(&scene, 1)),
+    ] {
+        let px = img.linear();
+        for (i, texel) in px.chunks_exact(4).enumerate() {
+            for c in 0..3 {
+                let err = (f64::from(texel[c]) - want[c]).abs();
+                assert!(err < 2e-6, "{name} pixel {i} channel {c}: {} vs {}", texel[c], want[c]);
+            }
+        }
+    }
+    // Untextured, the plane's own normal: n.L = 1.
+    let flat = Scene::from_toml(&text.replace("normal_texture", "# normal_texture"), None).unwrap();
+    let px = gpu(&flat, Format::Exr).linear();
+    assert!((f64::from(px[0]) - (0.1 + 0.5 * 0.8)).abs() < 2e-6, "{}", px[0]);
+}
+
+#[test]
+fn every_mtl_map_matches_the_reference_and_cut_outs_leave_holes() {
+    // A quad with map_Ka, map_Kd, map_Ks, map_Ns, map_d and norm, each its own image; flat
+    // and Gouraud leave out map_Ns and the normal map (with a note), Phong applies them all.
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("mtl");
+    write_png(&dir.join("kd.png"), 64, 64, |x, y| checker(x, y, 8));
+    write_png(&dir.join("ka.png"), 32, 32, |x, y| [(x * 8) as u8, (y * 8) as u8, 128]);
+    write_png(&dir.join("ks.png"), 32, 32, |x, _| [255 - (x * 8) as u8; 3]);
+    write_png(&dir.join("ns.png"), 16, 16, |x, y| [((x + y) * 8) as u8; 3]);
+    write_png(&dir.join("n.png"), 32, 32, |x, y| [(128 + x * 3) as u8, (128 + y * 2) as u8, 220]);
+    // Coverage in alpha: a disc cut out of the middle.
+    write_rgba(&dir.join("d.png"), 64, 64, |x, y| {
+        let (dx, dy) = (x as f64 - 31.5, y as f64 - 31.5);
+        [255, 255, 255, if dx.hypot(dy) < 16.0 { 0 } else { 255 }]
+    });
+    std::fs::write(
+        dir.join("quad.obj"),
+        "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         vn 0 0 1\nusemtl all\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("quad.mtl"),
+        "newmtl all\nKa 0.3 0.3 0.3\nKd 1 1 1\nKs 0.8 0.8 0.8\nNs 60\nillum 2\nmap_Ka ka.png\n\
+         map_Kd kd.png\nmap_Ks ks.png\nmap_Ns ns.png\nmap_d d.png\nnorm n.png\n",
+    )
+    .unwrap();
+    let range = ["kd.png", "ka.png", "ks.png"]
+        .iter()
+        .map(|f| neighbour_range(&dir.join(f)))
+        .fold(0.0, f64::max);
+    for shading in ["flat", "gouraud", "phong"] {
+        let text = format!(
+            r#"
+[output]
+width = 64
+height = 64
+[ambient]
+intensity = [0.4, 0.4, 0.4]
+[[light]]
+type = "point"
+position = [0.5, 0.8, 3.0]
+[[object]]
+mesh = "{}"
+materials = "file"
+shading = "{shading}"
+rotate_degrees = [-25.0, 20.0, 0.0]
+scale = [1.6, 1.6, 1.6]
+"#,
+            dir.join("quad.obj").display()
+        );
+        let scene = Scene::from_toml(&text, None).unwrap();
+        let g = gpu(&scene, Format::Exr);
+        let c = cpu(&scene, Format::Exr);
+        let cmp = compare(&g, &c).expect("same size");
+        // Three maps scale three parts, each within its bound.
+        let bound = 3.0 * subtexel_bound(subtexel, mipmap) * range + 1e-4;
+        eprintln!(
+            "mtl-{shading}: interior max abs {:.2e} (bound {bound:.2e}) over {} px, {} coverage mismatches",
+            cmp.interior.max_abs, cmp.interior.pixels, cmp.coverage_mismatch
+        );
+        assert!(
+            cmp.interior.max_abs <= bound,
+            "{shading}: {:.3e} > {bound:.3e}",
+            cmp.interior.max_abs
+        );
+        // The hole: the quad's middle pixel is background on both, its ring covered.
+        let alpha = |img: &Image, x: usize, y: usize| img.linear()[4 * (y * 64 + x) + 3];
+        for img in [&g, &c] {
+            assert_eq!(alpha(img, 32, 32), 0.0, "{shading}: the cut-out is drawn");
+        }
+        let covered = g.linear().chunks_exact(4).filter(|p| p[3] > 0.0).count();
+        let reference = c.linear().chunks_exact(4).filter(|p| p[3] > 0.0).count();
+        assert!(
+            covered.abs_diff(reference) * 50 <= reference && reference > 1000,
+            "{shading}: {covered} covered against {reference}"
+        );
+    }
+}

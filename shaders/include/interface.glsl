@@ -56,7 +56,8 @@ layout(push_constant, std430) uniform Push {
     vec4 kd;
     vec4 ks;
     vec4 params;        // x: shininess n; y: SPECULAR_PHONG or SPECULAR_BLINN; z: 1 for a
-                        // constant colour (MTL illum 0)
+                        // constant colour (MTL illum 0); w: the part's mask of maps
+                        // (textured pipelines, texture.glsl)
 #ifdef TEXTURED
     vec4 uv_transform;  // xy: the map's scale, zw: its offset (MTL -s, -o; texture.glsl)
 #endif

@@ -134,18 +134,17 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
 }
 
 #ifdef TEXTURED
-// A texture that multiplies K_d after the lighting has run (flat and Gouraud, whose
-// fragments sample it) needs the equation in two parts: the diffuse sum D, with K_d in it,
-// and the rest R (ambient and specular), so that a fragment stores store(R + T D). Each
-// light's diffuse term is capped at DIFFUSE_CAP = 2^64 instead of 1, since T < 1 scales it
-// after: a filtered texel is 0 or at least 2^-40 (UNORM16 texels, weights of 8 subtexel and
+// Maps that multiply K_a, K_d and K_s after the lighting has run (flat and Gouraud, whose
+// fragments sample them) need the equation in parts: the ambient term A, the diffuse sum D
+// and the specular sum S, so that a fragment stores store(T_a A + T_d D + T_s S). Each
+// light's terms are capped at PART_CAP = 2^64 instead of 1, since a map scales them after:
+// a filtered texel is 0 or at least 2^-40 (UNORM16 texels, weights of 8 subtexel and
 // mipmap bits), so a capped term times T still stores 1 wherever the uncapped one would.
-// The specular terms are added, not scaled, and saturate at 1 as in light_contribution.
 // Mirror: `light_parts` and `shade_parts` in src/shading/lighting.rs.
-const float DIFFUSE_CAP = 18446744073709551616.0;
+const float PART_CAP = 18446744073709551616.0;
 
 void light_parts(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind,
-                 inout vec3 diffuse, inout vec3 rest) {
+                 inout vec3 diffuse, inout vec3 specular) {
     vec3 l;
     float denominator = 1.0;
     float emit = 1.0;
@@ -163,35 +162,37 @@ void light_parts(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint ki
     float s = (!SPECIALIZED || HAS_SPECULAR) ? specular_term(n, l, v, ndotl, m) : 0.0;
     vec3 d_un = min(light.intensity.rgb * emit * (m.kd * ndotl), vec3(FLT_MAX));
     vec3 s_un = min(light.intensity.rgb * emit * (m.ks * s), vec3(FLT_MAX));
-    diffuse += mix(min(d_un / denominator, vec3(DIFFUSE_CAP)), vec3(0.0), equal(d_un, vec3(0.0)));
-    rest += mix(min(s_un / denominator, vec3(1.0)), vec3(0.0), equal(s_un, vec3(0.0)));
+    diffuse += mix(min(d_un / denominator, vec3(PART_CAP)), vec3(0.0), equal(d_un, vec3(0.0)));
+    specular += mix(min(s_un / denominator, vec3(PART_CAP)), vec3(0.0), equal(s_un, vec3(0.0)));
 }
 
-// `shade` in two parts (see above), over the same lights in the same order.
-void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient, out vec3 diffuse, out vec3 rest) {
+// `shade` in three parts (see above), over the same lights in the same order.
+void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient,
+                 out vec3 a, out vec3 diffuse, out vec3 specular) {
+    a = vec3(0.0);
     diffuse = vec3(0.0);
-    rest = vec3(0.0);
-    // A constant colour (MTL illum 0) is K_d, unlit, and the texture still multiplies it.
+    specular = vec3(0.0);
+    // A constant colour (MTL illum 0) is K_d, unlit, and a map of K_d still multiplies it.
     if (m.constant) {
         diffuse = m.kd;
         return;
     }
-    rest = m.ka * ambient;
+    a = m.ka * ambient;
     if (SPECIALIZED) {
         uint base = 0u;
-        for (uint k = 0u; k < POINT_LIGHTS; ++k) light_parts(p, n, v, point_light(base + k, k), m, LIGHT_POINT, diffuse, rest);
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) light_parts(p, n, v, point_light(base + k, k), m, LIGHT_POINT, diffuse, specular);
         base += POINT_LIGHTS;
-        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) light_parts(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL, diffuse, rest);
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) light_parts(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL, diffuse, specular);
         base += DIRECTIONAL_LIGHTS;
 #ifdef AREA_LIGHTS
-        for (uint k = 0u; k < RECT_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_PANEL, diffuse, rest);
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_PANEL, diffuse, specular);
         base += RECT_SAMPLES;
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_POINT, diffuse, rest);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_POINT, diffuse, specular);
 #endif
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];
-            light_parts(p, n, v, light, m, uint(light.position.w), diffuse, rest);
+            light_parts(p, n, v, light, m, uint(light.position.w), diffuse, specular);
         }
     }
 }

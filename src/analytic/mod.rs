@@ -42,9 +42,8 @@ pub mod torus;
 
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
-use crate::scene::Texture;
-use crate::scene::{expand_lights, CameraFrame, LightSample, Scene};
-use crate::shading::lighting::{shade, store, SurfaceMaterial};
+use crate::scene::{expand_lights, CameraFrame, LightSample, MapKind, Scene, Shading, Texture};
+use crate::shading::lighting::{mapped_normal, shade, store, SurfaceMaterial};
 use crate::shading::{model_matrix, TextureBinding, Textures};
 use crate::{Error, Result};
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
@@ -63,8 +62,10 @@ struct Body {
     inverse: DMat4,
     normal_matrix: DMat3,
     material: SurfaceMaterial,
-    /// Its material's map, if it has one.
-    texture: Option<(Arc<Texture>, TextureBinding)>,
+    /// Its material's maps, if it has any.
+    texture: Option<TextureBinding>,
+    /// Object space to camera-relative world space, for tangents.
+    model: DMat3,
     /// 1-based index of its object in the scene.
     id: u32,
 }
@@ -72,6 +73,8 @@ struct Body {
 /// Everything a sample needs, resolved once.
 struct Caster {
     camera: CameraFrame,
+    /// The textures the bodies' maps index.
+    textures: Vec<Arc<Texture>>,
     inverse_view_proj: DMat4,
     bodies: Vec<Body>,
     ambient: DVec3,
@@ -172,11 +175,12 @@ impl Caster {
                 continue;
             };
             let model = to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
-            let texture = textures
-                .bind(scene, i, o, None, true, &mut warnings)?
-                .map(|b| (textures.get(&b).clone(), b));
+            // The exact surface runs the model per point, as Phong shading does.
+            let texture =
+                textures.bind(scene, i, o, Shading::Phong, None, true, &mut warnings, &mut Vec::new())?;
             bodies.push(Body {
                 shape,
+                model: DMat3::from_mat4(model),
                 inverse: model.inverse(),
                 normal_matrix: DMat3::from_mat4(model).inverse().transpose(),
                 material: SurfaceMaterial::from(&o.material),
@@ -190,6 +194,7 @@ impl Caster {
             .partition(|l| Distributed::new(l, camera.eye).is_some());
         let points: Vec<_> = points.into_iter().cloned().collect();
         Ok(Caster {
+            textures: textures.into_loaded(),
             inverse_view_proj: camera.view_proj.inverse(),
             points: expand_lights(&points, camera.eye),
             distributed: distributed
@@ -242,10 +247,10 @@ impl Caster {
     /// The stored colour seen at window position `(sx, sy)`, `None` for the background, for
     /// a sample whose footprint is `step` pixels a side (`1 / ss`).
     fn sample_with(&self, sx: f64, sy: f64, w: usize, h: usize, step: f64) -> Option<DVec3> {
-        let Hit { p, q, n, body } = self.hit(sx, sy, w, h)?;
+        let Hit { p, q, mut n, body } = self.hit(sx, sy, w, h)?;
         let v = self.camera.view_dir(p);
         let mut material = body.material;
-        if let Some((texture, binding)) = &body.texture {
+        if let Some(binding) = &body.texture {
             let at = uv(body.shape, q);
             // The coordinates at the next sample along each axis, on this body: the one
             // before where the next misses it, or none (a footprint of one point).
@@ -260,13 +265,22 @@ impl Caster {
                     .unwrap_or(DVec2::ZERO)
             };
             let (dx, dy) = (delta(step, 0.0), delta(0.0, step));
-            let t = binding.sampler.sample(
-                texture,
-                binding.st(at),
-                binding.st_delta(dx),
-                binding.st_delta(dy),
-            );
-            material.kd *= t.truncate();
+            let (st, d_dx, d_dy) = (binding.st(at), binding.st_delta(dx), binding.st_delta(dy));
+            let value = |kind: MapKind| {
+                let m = binding.map(kind)?;
+                Some(m.sampler.sample(&self.textures[m.texture], st, d_dx, d_dy))
+            };
+            let rgb = |kind| value(kind).map_or(DVec3::ONE, |v| v.truncate());
+            material.ka *= rgb(MapKind::Ka);
+            material.kd *= rgb(MapKind::Kd);
+            material.ks *= rgb(MapKind::Ks);
+            if let Some(ns) = value(MapKind::Ns) {
+                material.shininess *= ns.x;
+            }
+            if let Some(c) = value(MapKind::Normal) {
+                let (t, w) = tangent(body.shape, q);
+                n = mapped_normal(n, body.model * t, w, c.truncate());
+            }
         }
         let m = &material;
         let mut i = shade(p, n, v, m, self.ambient, &self.points);
@@ -363,6 +377,46 @@ pub fn uv(shape: Shape, q: DVec3) -> DVec2 {
             DVec2::new((q.dot(ea) + 1.0) / 2.0, (q.dot(eb) + 1.0) / 2.0)
         }
     }
+}
+
+/// The exact tangent `dP/du` of `shape` at object-space point `q` (unit, object space) and
+/// the handedness `w` of the bitangent `dP/dv` (`sign((n x t) . b)`): the limits of the
+/// tessellations' tangents ([`crate::scene::RenderMesh::tangents_from_uvs`]).
+pub fn tangent(shape: Shape, q: DVec3) -> (DVec3, f64) {
+    let around = DVec3::new(q.z, 0.0, -q.x).normalize_or_zero();
+    let (t, b, n) = match shape {
+        Shape::Sphere => {
+            // v = 1 - theta / pi: dP/dv points towards the north pole.
+            let s = q.x.hypot(q.z);
+            let b = if s > 0.0 {
+                DVec3::new(-q.y * q.x / s, s, -q.y * q.z / s)
+            } else {
+                DVec3::ZERO
+            };
+            (around, b, q.normalize_or_zero())
+        }
+        Shape::Plane => (DVec3::X, -DVec3::Z, DVec3::Y),
+        Shape::Torus => {
+            let radial = DVec3::new(q.x, 0.0, q.z).normalize_or_zero();
+            let d = q - radial * intersect::TORUS_MAJOR;
+            let b = radial * -d.y + DVec3::Y * d.dot(radial);
+            (around, b, d.normalize_or_zero())
+        }
+        Shape::Cube => {
+            let a = q.abs();
+            let (axis, sign) = if a.x >= a.y && a.x >= a.z {
+                (0, q.x.signum())
+            } else if a.y >= a.z {
+                (1, q.y.signum())
+            } else {
+                (2, q.z.signum())
+            };
+            let (ea, eb) = crate::scene::cube_face_axes(axis, sign);
+            (ea, eb, ea.cross(eb))
+        }
+    };
+    let w = if n.cross(t).dot(b) < 0.0 { -1.0 } else { 1.0 };
+    (t, w)
 }
 
 /// A difference of `shape`'s coordinates taken the short way round where they are periodic

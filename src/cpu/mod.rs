@@ -16,7 +16,8 @@ pub use raster::{sample_positions, SUBPIXEL_BITS};
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
 use crate::scene::{Interpolation, Shading};
-use crate::shading::{lighting, Part, Prepared, PreparedObject};
+use crate::scene::MapKind;
+use crate::shading::{lighting, Part, Prepared, PreparedObject, TextureBinding};
 use glam::{DVec2, DVec3, DVec4};
 use raster::{ClipVertex, Fragment, Target, Varyings};
 
@@ -83,7 +84,8 @@ fn world_normal(o: &PreparedObject, n: DVec3) -> DVec3 {
 }
 
 /// One colour per polygon; the varyings carry only the camera-relative position, and only
-/// where layers are asked for. The layers' normal is the polygon's, as the lighting's is.
+/// where layers are asked for (and, under maps, the texture coordinates). The layers'
+/// normal is the polygon's, as the lighting's is.
 fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
     let mesh = &o.mesh;
     let clips: Vec<DVec4> = mesh.positions.iter().map(|&x| clip(p, o, x)).collect();
@@ -95,55 +97,35 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
     };
     for part in &o.parts {
         let polygons = part.polygons.start as usize..part.polygons.end as usize;
-        let textured = part.texture.is_some();
-        // (stored colour or, textured, the diffuse part; the rest; world normal) of each
-        // polygon.
-        let lit: Vec<(DVec3, DVec3, DVec3)> = mesh.polygons[polygons.clone()]
+        // (stored colour, or under maps the model's parts; world normal) of each polygon.
+        let lit: Vec<(Lit, DVec3)> = mesh.polygons[polygons.clone()]
             .iter()
             .map(|poly| {
                 let c = o.model.transform_point3(mesh.centroid(poly));
                 let n = world_normal(o, poly.normal);
-                let v = p.camera.view_dir(c);
-                let m = &part.material;
-                if textured {
-                    let (d, r) = lighting::shade_parts(c, n, v, m, p.ambient, &p.lights);
-                    (d, r, n)
-                } else {
-                    let color = lighting::store(lighting::shade(c, n, v, m, p.ambient, &p.lights));
-                    (color, DVec3::ZERO, n)
-                }
+                (lit(p, part, c, n), n)
             })
             .collect();
         for t in part.triangles.start as usize..part.triangles.end as usize {
-            let (color, rest, normal) = lit[mesh.triangle_polygon[t] as usize - polygons.start];
+            let (shade, normal) = lit[mesh.triangle_polygon[t] as usize - polygons.start];
             let verts = mesh.triangles[t].map(|i| ClipVertex {
                 clip: clips[i as usize],
                 varyings: match relative.get(i as usize) {
                     Some(&r) => Varyings::from3(r, DVec3::ZERO, DVec3::ZERO),
                     None => Varyings::default(),
                 }
-                .with_texture(
-                    DVec3::ZERO,
-                    mesh.uvs.get(i as usize).copied().unwrap_or_default(),
-                ),
+                .with_texture(DVec3::ZERO, uv_of(mesh, i)),
             });
-            let surface = |var: &Varyings| Surface {
+            let surface = |var: &Varyings, _: &[Varyings; 2]| Surface {
                 position: var.first(),
                 normal,
                 object_id,
                 material_id: part.material_id,
             };
-            let shaded = |var: &Varyings, d: &[Varyings; 2]| {
-                if textured {
-                    let t = texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
-                    lighting::store(rest + t * color)
-                } else {
-                    color
-                }
-            };
+            let shaded = |var: &Varyings, d: &[Varyings; 2]| shade.store(p, part, var, d);
             let frag = Fragment {
                 color: &shaded,
-                derivatives: textured,
+                derivatives: part.texture.is_some(),
                 surface: &surface,
             };
             raster::draw_triangle(target, verts, o.interpolation, &frag);
@@ -151,45 +133,95 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
     }
 }
 
+/// What flat and Gouraud shading light a polygon or vertex with: the stored colour, or under
+/// maps the model's three parts, which each fragment scales by its maps (flat.frag,
+/// gouraud.frag).
+#[derive(Clone, Copy)]
+enum Lit {
+    Stored(DVec3),
+    Parts(lighting::Parts),
+}
+
+/// The light of `part` at camera-relative `at` with world normal `n`.
+fn lit(p: &Prepared, part: &Part, at: DVec3, n: DVec3) -> Lit {
+    let (v, m) = (p.camera.view_dir(at), &part.material);
+    if part.texture.is_some() {
+        Lit::Parts(lighting::shade_parts(at, n, v, m, p.ambient, &p.lights))
+    } else {
+        Lit::Stored(lighting::store(lighting::shade(at, n, v, m, p.ambient, &p.lights)))
+    }
+}
+
+impl Lit {
+    /// The fragment's stored colour, for flat shading (whose light is the polygon's): `None`
+    /// where a cut-out discards it.
+    fn store(&self, p: &Prepared, part: &Part, var: &Varyings, d: &[Varyings; 2]) -> Option<DVec3> {
+        match self {
+            Lit::Stored(c) => Some(*c),
+            Lit::Parts(parts) => scaled_parts(p, part, var, d, parts),
+        }
+    }
+}
+
+/// `store(T_a A + T_d D + T_s S)` with the maps of `part` at the fragment's coordinates;
+/// `None` where its cut-out discards the fragment.
+fn scaled_parts(
+    p: &Prepared,
+    part: &Part,
+    var: &Varyings,
+    d: &[Varyings; 2],
+    parts: &lighting::Parts,
+) -> Option<DVec3> {
+    let maps = Maps::at(p, part, var, d);
+    if maps.cut_out() {
+        return None;
+    }
+    let [a, kd, ks] = [MapKind::Ka, MapKind::Kd, MapKind::Ks].map(|k| maps.rgb(k));
+    Some(lighting::store(parts.scaled(a, kd, ks)))
+}
+
 /// Colour lit per vertex; the varyings carry it, then the camera-relative position and the
-/// world normal for the layers (interpolated apart from it, so colour is unchanged).
+/// world normal for the layers (interpolated apart from it, so colour is unchanged), and
+/// under maps the other two parts of the model and the texture coordinates.
 fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
     let mesh = &o.mesh;
     for part in &o.parts {
         // A vertex shared by two parts is lit once with each material, as the GPU's
         // vertex shader runs once per draw.
         let textured = part.texture.is_some();
-        let mut lit: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
+        let mut lit_at: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
         let mut vertex = |i: u32| -> ClipVertex {
-            *lit[i as usize].get_or_insert_with(|| {
+            *lit_at[i as usize].get_or_insert_with(|| {
                 let pos = mesh.positions[i as usize];
                 let w = o.model.transform_point3(pos);
                 let n = world_normal(o, mesh.normals[i as usize]);
-                let (v, m) = (p.camera.view_dir(w), &part.material);
-                // Textured: the two parts of the model, unclamped (gouraud.vert).
-                let (c, rest) = if textured {
-                    lighting::shade_parts(w, n, v, m, p.ambient, &p.lights)
-                } else {
-                    let c = lighting::store(lighting::shade(w, n, v, m, p.ambient, &p.lights));
-                    (c, DVec3::ZERO)
+                // Under maps: the three parts, unclamped (gouraud.vert).
+                let varyings = match lit(p, part, w, n) {
+                    Lit::Stored(c) => Varyings::from3(c, w, n),
+                    Lit::Parts(parts) => Varyings::from3(parts.diffuse, w, n)
+                        .with_texture(parts.ambient, uv_of(mesh, i))
+                        .with_fifth(parts.specular.extend(0.0)),
                 };
-                let uv = mesh.uvs.get(i as usize).copied().unwrap_or_default();
                 ClipVertex {
                     clip: clip(p, o, pos),
-                    varyings: Varyings::from3(c, w, n).with_texture(rest, uv),
+                    varyings,
                 }
             })
         };
         // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
         let color = |var: &Varyings, d: &[Varyings; 2]| {
             if textured {
-                let t = texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
-                lighting::store(var.fourth() + t * var.first())
+                let parts = lighting::Parts {
+                    ambient: var.fourth(),
+                    diffuse: var.first(),
+                    specular: var.fifth().truncate(),
+                };
+                scaled_parts(p, part, var, d, &parts)
             } else {
-                var.first().clamp(DVec3::ZERO, DVec3::ONE)
+                Some(var.first().clamp(DVec3::ZERO, DVec3::ONE))
             }
         };
-        let surface = |var: &Varyings| Surface {
+        let surface = |var: &Varyings, _: &[Varyings; 2]| Surface {
             position: var.second(),
             normal: var.third().normalize_or_zero(),
             object_id,
@@ -208,7 +240,8 @@ fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut T
 }
 
 /// Lit per fragment from the interpolated camera-relative position and world normal, which
-/// the layers take as they are.
+/// the layers take as they are (turned by a normal map where the part has one), and under
+/// maps the texture coordinates and the world tangent.
 fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
     let mesh = &o.mesh;
     let verts: Vec<ClipVertex> = mesh
@@ -216,44 +249,72 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
         .iter()
         .zip(&mesh.normals)
         .enumerate()
-        .map(|(i, (&pos, &nrm))| ClipVertex {
-            clip: clip(p, o, pos),
-            varyings: Varyings::from3(
-                o.model.transform_point3(pos),
-                world_normal(o, nrm),
-                DVec3::ZERO,
-            )
-            .with_texture(DVec3::ZERO, mesh.uvs.get(i).copied().unwrap_or_default()),
+        .map(|(i, (&pos, &nrm))| {
+            // A tangent is a direction along the surface: it goes with the model matrix.
+            let tangent = mesh.tangents.get(i).map_or(DVec4::ZERO, |t| {
+                o.model.transform_vector3(t.truncate()).extend(t.w)
+            });
+            ClipVertex {
+                clip: clip(p, o, pos),
+                varyings: Varyings::from3(
+                    o.model.transform_point3(pos),
+                    world_normal(o, nrm),
+                    DVec3::ZERO,
+                )
+                .with_texture(DVec3::ZERO, uv_of(mesh, i as u32))
+                .with_fifth(tangent),
+            }
         })
         .collect();
     for part in &o.parts {
-        let textured = part.texture.is_some();
+        // The material and normal at the fragment: the maps apply where the model runs
+        // (phong.frag); `None` for a cut-out.
+        let surface_at = |var: &Varyings, d: &[Varyings; 2]| {
+            let n = var.second().normalize_or_zero();
+            if part.texture.is_none() {
+                return Some((part.material, n));
+            }
+            let maps = Maps::at(p, part, var, d);
+            if maps.cut_out() {
+                return None;
+            }
+            let mut m = part.material;
+            m.ka *= maps.rgb(MapKind::Ka);
+            m.kd *= maps.rgb(MapKind::Kd);
+            m.ks *= maps.rgb(MapKind::Ks);
+            if let Some(ns) = maps.value(MapKind::Ns) {
+                m.shininess *= ns.x;
+            }
+            let n = match maps.value(MapKind::Normal) {
+                Some(c) => {
+                    let t = var.fifth();
+                    lighting::mapped_normal(n, t.truncate(), t.w, c.truncate())
+                }
+                None => n,
+            };
+            Some((m, n))
+        };
         let color = |var: &Varyings, d: &[Varyings; 2]| {
             let pos = var.first();
-            let n = var.second().normalize_or_zero();
-            // The map multiplies K_d where the model runs (phong.frag).
-            let mut m = part.material;
-            if textured {
-                m.kd *= texel(p, part, var.uv(), [d[0].uv(), d[1].uv()]);
-            }
-            lighting::store(lighting::shade(
+            let (m, n) = surface_at(var, d)?;
+            Some(lighting::store(lighting::shade(
                 pos,
                 n,
                 p.camera.view_dir(pos),
                 &m,
                 p.ambient,
                 &p.lights,
-            ))
+            )))
         };
-        let surface = |var: &Varyings| Surface {
+        let surface = |var: &Varyings, d: &[Varyings; 2]| Surface {
             position: var.first(),
-            normal: var.second().normalize_or_zero(),
+            normal: surface_at(var, d).map_or(DVec3::ZERO, |s| s.1),
             object_id,
             material_id: part.material_id,
         };
         let frag = Fragment {
             color: &color,
-            derivatives: textured,
+            derivatives: part.texture.is_some(),
             surface: &surface,
         };
         for t in part.triangles.start as usize..part.triangles.end as usize {
@@ -263,19 +324,47 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
     }
 }
 
-/// The linear RGB of `part`'s map at the mesh's coordinates `uv`, whose differences across
-/// the fragment's quad are `d` (along x and y), sampled as the GPU's sampler does; white
-/// for a part without a map.
-fn texel(p: &Prepared, part: &Part, uv: DVec2, d: [DVec2; 2]) -> DVec3 {
-    match &part.texture {
-        Some(t) => {
-            let texture = &p.textures[t.texture];
-            let st = t.st(uv);
-            t.sampler
-                .sample(texture, st, t.st_delta(d[0]), t.st_delta(d[1]))
-                .truncate()
-        }
-        None => DVec3::ONE,
+/// Vertex `i`'s texture coordinates, (0, 0) for a mesh without.
+fn uv_of(mesh: &crate::scene::RenderMesh, i: u32) -> DVec2 {
+    mesh.uvs.get(i as usize).copied().unwrap_or_default()
+}
+
+/// A part's maps at one fragment: where they are sampled and with which derivatives.
+struct Maps<'a> {
+    p: &'a Prepared,
+    texture: Option<&'a TextureBinding>,
+    st: DVec2,
+    d: [DVec2; 2],
+}
+
+impl<'a> Maps<'a> {
+    /// The maps of `part` at the fragment with varyings `var`, whose differences across its
+    /// quad are `d`.
+    fn at(p: &'a Prepared, part: &'a Part, var: &Varyings, d: &[Varyings; 2]) -> Self {
+        let texture = part.texture.as_ref();
+        let (st, d) = match texture {
+            Some(t) => (t.st(var.uv()), [t.st_delta(d[0].uv()), t.st_delta(d[1].uv())]),
+            None => (DVec2::ZERO, [DVec2::ZERO; 2]),
+        };
+        Maps { p, texture, st, d }
+    }
+
+    /// The filtered RGBA of the map of `kind`, sampled as the GPU's sampler does; `None`
+    /// where the part has none.
+    fn value(&self, kind: MapKind) -> Option<DVec4> {
+        let b = self.texture?.map(kind)?;
+        let texture = &self.p.textures[b.texture];
+        Some(b.sampler.sample(texture, self.st, self.d[0], self.d[1]))
+    }
+
+    /// A reflectivity map's linear RGB, or 1 without one (`map_rgb` in texture.glsl).
+    fn rgb(&self, kind: MapKind) -> DVec3 {
+        self.value(kind).map_or(DVec3::ONE, |v| v.truncate())
+    }
+
+    /// Whether the coverage map cuts the fragment out (below one half).
+    fn cut_out(&self) -> bool {
+        self.value(MapKind::D).is_some_and(|v| v.w < 0.5)
     }
 }
 

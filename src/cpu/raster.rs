@@ -34,22 +34,30 @@ pub fn sample_positions(samples: u32) -> &'static [(f64, f64)] {
     }
 }
 
-/// Up to fourteen interpolated values (four vec3s and texture coordinates). Each component
-/// is interpolated on its own, so the ones the layers add never change those colour is
-/// computed from.
+/// Up to eighteen interpolated values (four vec3s, texture coordinates and a vec4). Each
+/// component is interpolated on its own, so the ones the layers add never change those
+/// colour is computed from.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Varyings([f64; 14]);
+pub struct Varyings([f64; 18]);
 
 impl Varyings {
     pub fn from3(a: DVec3, b: DVec3, c: DVec3) -> Self {
-        let mut v = [0.0; 14];
+        let mut v = [0.0; 18];
         v[..9].copy_from_slice(&[a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z]);
         Varyings(v)
     }
     /// These with a fourth vec3 and texture coordinates.
     pub fn with_texture(mut self, d: DVec3, uv: glam::DVec2) -> Self {
-        self.0[9..].copy_from_slice(&[d.x, d.y, d.z, uv.x, uv.y]);
+        self.0[9..14].copy_from_slice(&[d.x, d.y, d.z, uv.x, uv.y]);
         self
+    }
+    /// These with a vec4 last (a tangent, or a third colour part).
+    pub fn with_fifth(mut self, e: glam::DVec4) -> Self {
+        self.0[14..].copy_from_slice(&e.to_array());
+        self
+    }
+    pub fn fifth(&self) -> glam::DVec4 {
+        glam::DVec4::new(self.0[14], self.0[15], self.0[16], self.0[17])
     }
     pub fn fourth(&self) -> DVec3 {
         DVec3::new(self.0[9], self.0[10], self.0[11])
@@ -88,12 +96,12 @@ pub struct ClipVertex {
 pub struct Fragment<'a> {
     /// The stored colour of the fragment with these (pixel-centre) varyings and, where
     /// `derivatives` asks for them, their differences across its 2x2 quad along x and y
-    /// (zero otherwise).
-    pub color: &'a dyn Fn(&Varyings, &[Varyings; 2]) -> DVec3,
-    /// Whether `color` reads the derivatives (a texture's level of detail does).
+    /// (zero otherwise); `None` where the fragment is discarded (a map's cut-out).
+    pub color: &'a dyn Fn(&Varyings, &[Varyings; 2]) -> Option<DVec3>,
+    /// Whether `color` and `surface` read the derivatives (a map's level of detail does).
     pub derivatives: bool,
-    /// Its surface; called only where the target keeps surfaces.
-    pub surface: &'a dyn Fn(&Varyings) -> Surface,
+    /// Its surface; called only where the target keeps surfaces, and for a fragment kept.
+    pub surface: &'a dyn Fn(&Varyings, &[Varyings; 2]) -> Surface,
 }
 
 /// Colour and depth per sample, and the surface at sample 0 of each pixel where layers are
@@ -319,7 +327,7 @@ fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, fr
         for px in xs..=(max_x as usize) {
             let pixel = py * target.width as usize + px;
             let base = pixel * n;
-            let mut shaded: Option<(Varyings, DVec3)> = None;
+            let mut shaded: Option<(Varyings, [Varyings; 2], Option<DVec3>)> = None;
             for (k, &(ox, oy)) in target.positions.iter().enumerate() {
                 let q = (px as f64 + ox, py as f64 + oy);
                 if !covers(&coverage_edges(q)) {
@@ -332,7 +340,7 @@ fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, fr
                 }
                 // Attributes are evaluated at the pixel centre, once per pixel, as a
                 // fragment shader without sample shading does.
-                let (var, c) = *shaded.get_or_insert_with(|| {
+                let (var, d, c) = *shaded.get_or_insert_with(|| {
                     let at =
                         |x: usize, y: usize| interpolate(bary((x as f64 + 0.5, y as f64 + 0.5)));
                     let var = at(px, py);
@@ -348,13 +356,15 @@ fn raster(target: &mut Target, mut v: [ClipVertex; 3], interp: Interpolation, fr
                     } else {
                         [Varyings::default(); 2]
                     };
-                    (var, (frag.color)(&var, &d))
+                    (var, d, (frag.color)(&var, &d))
                 });
+                // A discarded fragment writes nothing, depth included.
+                let Some(c) = c else { break };
                 target.depth[base + k] = z;
                 target.color[base + k] = [c.x, c.y, c.z, 1.0];
                 if k == 0 {
                     if let Some(surfaces) = &mut target.surfaces {
-                        surfaces[pixel] = Some((frag.surface)(&var));
+                        surfaces[pixel] = Some((frag.surface)(&var, &d));
                     }
                 }
             }
@@ -373,11 +383,11 @@ mod tests {
         }
     }
 
-    fn white(_: &Varyings, _: &[Varyings; 2]) -> DVec3 {
-        DVec3::ONE
+    fn white(_: &Varyings, _: &[Varyings; 2]) -> Option<DVec3> {
+        Some(DVec3::ONE)
     }
 
-    fn untagged(_: &Varyings) -> Surface {
+    fn untagged(_: &Varyings, _: &[Varyings; 2]) -> Surface {
         Surface {
             position: DVec3::ZERO,
             normal: DVec3::ZERO,
@@ -455,7 +465,7 @@ mod tests {
 
     /// Draws `tri` with surfaces tagged `id`.
     fn draw_tagged(t: &mut Target, tri: [ClipVertex; 3], id: u32) {
-        let surface = |var: &Varyings| Surface {
+        let surface = |var: &Varyings, _: &[Varyings; 2]| Surface {
             position: var.first(),
             normal: var.third(),
             object_id: id,

@@ -89,9 +89,26 @@ pub const SPECULAR_BLINN: u32 = 1;
 /// `SPEC_SPECULAR_MODEL` when the pipeline's materials mix both models.
 pub const SPECULAR_PER_OBJECT: u32 = 2;
 
-/// Binding of a textured material's colour map (a combined image sampler) in set 1, which
-/// only textured pipelines declare (shaders/include/texture.glsl).
-pub const BINDING_KD_MAP: u32 = 0;
+/// First binding of a textured material's maps (combined image samplers) in set 1, which
+/// only textured pipelines declare (shaders/include/texture.glsl): kind k at
+/// `BINDING_MAPS + k`, in `MapKind`'s order.
+pub const BINDING_MAPS: u32 = 0;
+/// `MapKind` values, as the shaders name them.
+pub const MAP_KA: u32 = 0;
+pub const MAP_KD: u32 = 1;
+pub const MAP_KS: u32 = 2;
+pub const MAP_NS: u32 = 3;
+pub const MAP_D: u32 = 4;
+pub const MAP_NORMAL: u32 = 5;
+/// Specialization constant of textured pipelines: the mask of map kinds any of their parts
+/// has (the others are folded away).
+pub const SPEC_MAPS: u32 = 13;
+/// Byte offset of `params.w`, the part's mask of maps, in the push constants.
+pub const PUSH_MAP_MASK_OFFSET: u32 = 76;
+/// Vertex binding of the tangents of a textured Phong pipeline (normal maps).
+pub const BINDING_TANGENTS: u32 = 2;
+/// Vertex attribute location of the tangents.
+pub const LOCATION_TANGENT: u32 = 6;
 /// Byte offset of `uv_transform` in the push constants (`DrawConstants` in layout.rs),
 /// after the 80 bytes of the object and its material.
 pub const PUSH_UV_TRANSFORM_OFFSET: u32 = 80;
@@ -141,6 +158,14 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("SPECULAR_PHONG", SPECULAR_PHONG),
     ("SPECULAR_BLINN", SPECULAR_BLINN),
     ("SPECULAR_PER_OBJECT", SPECULAR_PER_OBJECT),
-    ("BINDING_KD_MAP", BINDING_KD_MAP),
+    ("BINDING_MAPS", BINDING_MAPS),
+    ("MAP_KA", MAP_KA),
+    ("MAP_KD", MAP_KD),
+    ("MAP_KS", MAP_KS),
+    ("MAP_NS", MAP_NS),
+    ("MAP_D", MAP_D),
+    ("MAP_NORMAL", MAP_NORMAL),
+    ("SPEC_MAPS", SPEC_MAPS),
+    ("PUSH_MAP_MASK_OFFSET", PUSH_MAP_MASK_OFFSET),
     ("PUSH_UV_TRANSFORM_OFFSET", PUSH_UV_TRANSFORM_OFFSET),
 ];

@@ -357,9 +357,12 @@ impl Device {
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
+        // Demotion to a helper invocation is what glslang makes of a map's cut-out
+        // (`discard` in texture.glsl) for Vulkan 1.3; the feature is required there.
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
-            .synchronization2(true);
+            .synchronization2(true)
+            .shader_demote_to_helper_invocation(true);
         let info_create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
             .push_next(&mut features13);

@@ -59,6 +59,9 @@ fn attenuates(l: &Light) -> bool {
 
 const MAX_BAKED: usize = MAX_BAKED_LIGHTS as usize;
 
+/// Every kind of map: what the generic textured pipeline samples.
+const MAP_MASK_ALL: u32 = (1 << crate::scene::MAP_KINDS) - 1;
+
 type BakedLights = ([[u32; 6]; MAX_BAKED], [[u32; 3]; MAX_BAKED]);
 
 fn bits<const N: usize>(v: [f32; N]) -> [u32; N] {
@@ -177,6 +180,16 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                 })
                 .collect();
             let constant = materials.iter().any(|m| m.constant);
+            // The kinds of map any textured part of this pipeline has.
+            let maps: u32 = p
+                .objects
+                .iter()
+                .filter(|o| {
+                    o.shading == shading
+                        && pipeline_interpolation(o.shading, o.interpolation) == interpolation
+                })
+                .flat_map(|o| o.parts.iter().filter_map(|part| part.texture.as_ref()))
+                .fold(0, |m, t| m | t.mask());
             let specular = materials
                 .iter()
                 .any(|m| !m.constant && m.ks.max_element() > 0.0);
@@ -221,6 +234,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_point: baked_lights.map_or([[0; 6]; MAX_BAKED], |b| b.0),
                     baked_directional: baked_lights.map_or([[0; 3]; MAX_BAKED], |b| b.1),
                     baked_material_values: baked_material.unwrap_or([0; 10]),
+                    maps,
                 }
             } else {
                 Specialization {
@@ -240,6 +254,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_point: [[0; 6]; MAX_BAKED],
                     baked_directional: [[0; 3]; MAX_BAKED],
                     baked_material_values: [0; 10],
+                    maps: if textured { MAP_MASK_ALL } else { 0 },
                 }
             };
             PipelineKey {
@@ -308,7 +323,7 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
     if s.specialized == 0 {
         return serde_json::json!({ "specialized": false });
     }
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "specialized": true,
         "point_lights": s.point_lights,
         "directional_lights": s.directional_lights,
@@ -322,5 +337,14 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
         "baked_lights": s.baked_lights != 0,
         "baked_material": s.baked_material != 0,
         "constant_material": s.constant_material != 0,
-    })
+    });
+    if s.maps != 0 {
+        let names: Vec<&str> = crate::scene::MapKind::ALL
+            .iter()
+            .filter(|k| s.maps & k.bit() != 0)
+            .map(|k| k.key())
+            .collect();
+        v["maps"] = serde_json::json!(names);
+    }
+    v
 }

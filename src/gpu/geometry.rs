@@ -42,6 +42,8 @@ pub(crate) struct Geometry<'p> {
     /// coordinates (one per vertex of the layout, zero for untextured objects').
     smooth_uvs: bool,
     flat_uvs: bool,
+    /// Whether a textured Phong draw reads tangents (zero for objects without a normal map).
+    smooth_tangents: bool,
     pub draws: Vec<Draw>,
 }
 
@@ -55,6 +57,7 @@ pub(crate) struct Uploaded {
     pub flat_indices: Option<Buffer>,
     pub smooth_uvs: Option<Buffer>,
     pub flat_uvs: Option<Buffer>,
+    pub smooth_tangents: Option<Buffer>,
 }
 
 impl Uploaded {
@@ -70,6 +73,7 @@ impl Uploaded {
             ("flat indices", &self.flat_indices),
             ("smooth texture coordinates", &self.smooth_uvs),
             ("flat texture coordinates", &self.flat_uvs),
+            ("smooth tangents", &self.smooth_tangents),
         ]
         .into_iter()
         .filter_map(|(name, b)| {
@@ -94,10 +98,11 @@ struct Out<'a> {
     flat_indices: &'a mut [u32],
     smooth_uvs: &'a mut [[f32; 2]],
     flat_uvs: &'a mut [[f32; 2]],
+    smooth_tangents: &'a mut [[f32; 4]],
 }
 
 /// The buffers of a scene's geometry, in [`Out`]'s order.
-const PARTS: usize = 6;
+const PARTS: usize = 7;
 
 impl<'a> Out<'a> {
     /// Splits the parts' bytes, laid out one after another from `bytes[0]`.
@@ -107,7 +112,8 @@ impl<'a> Out<'a> {
         let (flat, rest) = rest.split_at_mut(parts[2].0);
         let (flat_indices, rest) = rest.split_at_mut(parts[3].0);
         let (smooth_uvs, rest) = rest.split_at_mut(parts[4].0);
-        let flat_uvs = &mut rest[..parts[5].0];
+        let (flat_uvs, rest) = rest.split_at_mut(parts[5].0);
+        let smooth_tangents = &mut rest[..parts[6].0];
         Out {
             smooth: cast(smooth),
             smooth_indices: cast(smooth_indices),
@@ -115,6 +121,7 @@ impl<'a> Out<'a> {
             flat_indices: cast(flat_indices),
             smooth_uvs: cast(smooth_uvs),
             flat_uvs: cast(flat_uvs),
+            smooth_tangents: cast(smooth_tangents),
         }
     }
 }
@@ -186,6 +193,12 @@ fn fill_object<P: Point>(
             *dst = uv_of(m, v);
         }
     }
+    if !out.smooth_tangents.is_empty() && shading != Shading::Flat {
+        let n = m.positions.len();
+        for (v, dst) in (0..n).zip(&mut out.smooth_tangents[*sv..]) {
+            *dst = m.tangents.get(v).map_or([0.0; 4], |t| t.as_vec4().to_array());
+        }
+    }
     match shading {
         Shading::Flat => {
             // Each polygon gets its own corners, all carrying its centroid and normal.
@@ -238,6 +251,7 @@ impl<'p> Geometry<'p> {
             flat_indices: 0,
             smooth_uvs: false,
             flat_uvs: false,
+            smooth_tangents: false,
             draws: Vec::new(),
         };
         for (i, o) in p.objects.iter().enumerate() {
@@ -264,6 +278,7 @@ impl<'p> Geometry<'p> {
                     g.smooth += positions;
                     g.smooth_indices += 3 * triangles;
                     g.smooth_uvs |= textured;
+                    g.smooth_tangents |= textured && o.shading == Shading::Phong;
                     g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
@@ -357,6 +372,11 @@ impl<'p> Geometry<'p> {
                 vk::BufferUsageFlags::VERTEX_BUFFER,
                 "flat texture coordinates",
             ),
+            (
+                if self.smooth_tangents { self.smooth * 16 } else { 0 },
+                vk::BufferUsageFlags::VERTEX_BUFFER,
+                "smooth tangents",
+            ),
         ];
         let total: usize = parts.iter().map(|p| p.0).sum();
         let out = if total == 0 {
@@ -376,8 +396,9 @@ impl<'p> Geometry<'p> {
                 make(parts[3])?,
                 make(parts[4])?,
                 make(parts[5])?,
+                make(parts[6])?,
             ];
-            let [a, b, c, d, e, f] = &mut buffers;
+            let [a, b, c, d, e, f, g] = &mut buffers;
             self.fill(Out {
                 smooth: cast(mapped(a, parts[0].0)),
                 smooth_indices: cast(mapped(b, parts[1].0)),
@@ -385,6 +406,7 @@ impl<'p> Geometry<'p> {
                 flat_indices: cast(mapped(d, parts[3].0)),
                 smooth_uvs: cast(mapped(e, parts[4].0)),
                 flat_uvs: cast(mapped(f, parts[5].0)),
+                smooth_tangents: cast(mapped(g, parts[6].0)),
             });
             Vec::from(buffers)
         } else {
@@ -402,6 +424,7 @@ impl<'p> Geometry<'p> {
             flat_indices: next(),
             smooth_uvs: next(),
             flat_uvs: next(),
+            smooth_tangents: next(),
         })
     }
 }

@@ -171,9 +171,11 @@ impl DrawConstants {
         }
     }
 
-    /// With the transform of `texture`'s coordinates, where the part has a map.
+    /// With the mask of `texture`'s maps and the transform of its coordinates, where the
+    /// part has maps.
     pub fn with_texture(mut self, texture: Option<&TextureBinding>) -> Self {
         if let Some(t) = texture {
+            self.params[3] = t.mask() as f32;
             self.uv_transform = [
                 t.scale.x as f32,
                 t.scale.y as f32,
@@ -242,6 +244,8 @@ pub(crate) struct Specialization {
     pub baked_directional: [[u32; 3]; MAX_BAKED],
     /// `MATERIAL_KA_R ..= MATERIAL_N`, as `f32` bits.
     pub baked_material_values: [u32; 10],
+    /// `MAPS`: the map kinds any part of a textured pipeline has (texture.glsl).
+    pub maps: u32,
 }
 
 const MAX_BAKED: usize = super::bindings::MAX_BAKED_LIGHTS as usize;

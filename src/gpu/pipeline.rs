@@ -1,8 +1,9 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_KD_MAP, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_OBJECTS,
-    BINDING_OBJECTS_UNIFORM, BINDING_UVS, LOCATION_UV, MAX_BAKED_LIGHTS, SPEC_ATTENUATION,
+    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_MAPS, BINDING_OBJECTS,
+    BINDING_OBJECTS_UNIFORM, BINDING_TANGENTS, BINDING_UVS, LOCATION_TANGENT, LOCATION_UV,
+    MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_MAPS,
     SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS, SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES,
     SPEC_BAKED_POINT, SPEC_CONSTANT_MATERIAL, SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT,
     SPEC_LIGHTS_UNIFORM, SPEC_OBJECTS_UNIFORM, SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR,
@@ -42,7 +43,7 @@ fn binding_count(ty: vk::DescriptorType) -> u32 {
 pub(crate) struct Layout {
     pipeline_layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
-    /// Set 1: a textured material's map (`BINDING_KD_MAP`). In the one pipeline layout of
+    /// Set 1: a textured material's maps (`BINDING_MAPS` on). In the one pipeline layout of
     /// every pipeline, so that set 0 binds once per frame whatever is drawn; an untextured
     /// pipeline declares no set 1 and none is bound for it.
     material_layout: vk::DescriptorSetLayout,
@@ -70,11 +71,15 @@ impl Layout {
             material_layout: vk::DescriptorSetLayout::null(),
             device: device.clone(),
         };
-        let map = [vk::DescriptorSetLayoutBinding::default()
-            .binding(BINDING_KD_MAP)
-            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+        let map: Vec<_> = (0..crate::scene::MAP_KINDS as u32)
+            .map(|k| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(BINDING_MAPS + k)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            })
+            .collect();
         let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&map);
         device.fault("vkCreateDescriptorSetLayout")?;
         // SAFETY: valid create info; owned by `layout` from here on.
@@ -99,7 +104,7 @@ impl Layout {
         self.set_layout
     }
 
-    /// Set 1's layout: one textured material's map.
+    /// Set 1's layout: one textured material's maps.
     pub fn material_layout(&self) -> vk::DescriptorSetLayout {
         self.material_layout
     }
@@ -422,6 +427,7 @@ impl Pipeline {
                 SPEC_CONSTANT_MATERIAL,
                 offset_of!(Specialization, constant_material),
             ),
+            entry(SPEC_MAPS, offset_of!(Specialization, maps)),
         ];
         // The baked values: consecutive IDs over consecutive u32s.
         for (first_id, offset, count) in [
@@ -534,6 +540,20 @@ impl Pipeline {
                 format: vk::Format::R32G32_SFLOAT,
                 offset: 0,
             });
+            if desc.shading == Shading::Phong {
+                // And tangents, for normal maps: only Phong turns normals by a map.
+                bindings.push(vk::VertexInputBindingDescription {
+                    binding: BINDING_TANGENTS,
+                    stride: size_of::<[f32; 4]>() as u32,
+                    input_rate: vk::VertexInputRate::VERTEX,
+                });
+                attributes.push(vk::VertexInputAttributeDescription {
+                    location: LOCATION_TANGENT,
+                    binding: BINDING_TANGENTS,
+                    format: vk::Format::R32G32B32A32_SFLOAT,
+                    offset: 0,
+                });
+            }
         }
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(&bindings)

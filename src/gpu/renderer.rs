@@ -1,7 +1,7 @@
 //! Rendering on the GPU: a [`GpuRenderer`] per device, a [`GpuScene`] per scene (pipelines,
 //! geometry and frame slots built once), frames rendered many times.
 
-use super::bindings::BINDING_UVS;
+use super::bindings::{BINDING_TANGENTS, BINDING_UVS};
 use super::cache::PipelineCache;
 use super::commands::OneShots;
 use super::context::{ContextOptions, Device, DeviceInfo};
@@ -578,8 +578,9 @@ struct Bound<'a> {
     /// Into the scene's pipelines.
     pipeline: usize,
     vertices: vk::Buffer,
-    /// A textured draw's coordinates (vertex binding 1) and its map's set (set 1).
-    texture: Option<(vk::Buffer, vk::DescriptorSet)>,
+    /// A textured draw's coordinates (vertex binding 1), tangents (binding 2, Phong) and its
+    /// maps' set (set 1).
+    texture: Option<(vk::Buffer, Option<vk::Buffer>, vk::DescriptorSet)>,
     indices: vk::Buffer,
     first_index: u32,
     index_count: u32,
@@ -698,6 +699,7 @@ impl<'r> GpuScene<'r> {
             &self.uploaded.flat_indices,
             &self.uploaded.smooth_uvs,
             &self.uploaded.flat_uvs,
+            &self.uploaded.smooth_tangents,
         ]
         .into_iter()
         .flatten()
@@ -875,7 +877,11 @@ impl GpuScene<'_> {
                     ),
                 };
                 let texture = if draw.textured {
-                    Some((uvs?.raw(), textures.set(draw.object, draw.part)?))
+                    let tangents = match draw.shading {
+                        Shading::Phong => Some(uploaded.smooth_tangents.as_ref()?.raw()),
+                        _ => None,
+                    };
+                    Some((uvs?.raw(), tangents, textures.set(draw.object, draw.part)?))
                 } else {
                     None
                 };
@@ -982,9 +988,15 @@ impl GpuScene<'_> {
                     // the upload, or (culled indices) written through coherent host memory
                     // before this submission.
                     unsafe { raw.cmd_bind_vertex_buffers(cb, 0, &[c.vertices], &[0]) };
-                    if let Some((uvs, material)) = c.texture {
+                    if let Some((uvs, tangents, material)) = c.texture {
                         // SAFETY: as above; the coordinates follow the vertices' order.
                         unsafe { raw.cmd_bind_vertex_buffers(cb, BINDING_UVS, &[uvs], &[0]) };
+                        if let Some(t) = tangents {
+                            // SAFETY: as above; so do the tangents.
+                            unsafe {
+                                raw.cmd_bind_vertex_buffers(cb, BINDING_TANGENTS, &[t], &[0])
+                            };
+                        }
                         // SAFETY: the set matches set 1 of the shared layout; its view and
                         // sampler live as long as the scene.
                         unsafe {

@@ -1,6 +1,8 @@
-//! A scene's colour maps on the device: each of [`Prepared::textures`] uploaded once, however
-//! many parts share it; one sampler per distinct way they are sampled; one descriptor set
-//! (set 1, `BINDING_KD_MAP`) per textured part. A scene without maps makes none of this.
+//! A scene's maps on the device: each of [`Prepared::textures`] uploaded once, however many
+//! parts share it; one sampler per distinct way they are sampled; one descriptor set (set 1,
+//! a binding per [`MapKind`] from `BINDING_MAPS`) per textured part, a 1x1 white image in
+//! the bindings of the kinds it lacks (which the push constants' mask keeps the shaders
+//! from reading). A scene without maps makes none of this.
 //!
 //! Texels are `R16G16B16A16_UNORM`, linear: the host decodes sRGB and builds the mip chain
 //! (`scene::texture`), so the device samples exactly the values the f64 reference samples
@@ -9,7 +11,7 @@
 //! staging buffer and `vkCmdCopyBufferToImage`, on either memory path: a sampled image with
 //! mips must be optimally tiled, which the host cannot write in place.
 
-use super::bindings::BINDING_KD_MAP;
+use super::bindings::{BINDING_MAPS, MAP_D, MAP_KA, MAP_KD, MAP_KS, MAP_NORMAL, MAP_NS};
 use super::buffer::Buffer;
 use super::commands::OneShots;
 use super::context::Device;
@@ -17,7 +19,7 @@ use super::error::VkResultExt;
 use super::image::{Image, ImageDesc};
 use super::live::Kind;
 use super::pipeline::Layout;
-use crate::scene::{Filter, Texture, Wrap};
+use crate::scene::{Filter, MapKind, Texture, TextureKind, Wrap, MAP_KINDS};
 use crate::shading::{Prepared, Sampler as SamplerDesc};
 use crate::{Error, Result};
 use ash::vk;
@@ -26,6 +28,16 @@ use std::sync::Arc;
 
 /// The texel format of every map.
 pub(crate) const TEXEL_FORMAT: vk::Format = vk::Format::R16G16B16A16_UNORM;
+
+// The shaders' kinds are MapKind's: binding BINDING_MAPS + k holds kind k.
+const _: () = assert!(
+    MapKind::Ka as u32 == MAP_KA
+        && MapKind::Kd as u32 == MAP_KD
+        && MapKind::Ks as u32 == MAP_KS
+        && MapKind::Ns as u32 == MAP_NS
+        && MapKind::D as u32 == MAP_D
+        && MapKind::Normal as u32 == MAP_NORMAL
+);
 
 /// A `VkSampler`.
 struct Sampler {
@@ -144,7 +156,7 @@ impl SceneTextures {
             .iter()
             .map(|i| super::features::ResourceInfo {
                 kind: "image",
-                name: "colour map".into(),
+                name: "map".into(),
                 size: format!(
                     "{}x{} {:?} x{} levels",
                     i.desc.width, i.desc.height, i.desc.format, i.desc.mip_levels
@@ -177,17 +189,21 @@ impl SceneTextures {
         }
         check_format(device)?;
         let max = device.properties.limits.max_image_dimension2_d;
+        let bindings = || {
+            p.objects
+                .iter()
+                .flat_map(|o| &o.parts)
+                .filter_map(|part| part.texture.as_ref())
+                .flat_map(|t| t.maps.iter().flatten())
+        };
         // A map only nearest or bilinear parts sample needs its first level alone.
-        let levels: Vec<u32> = p
+        let mut levels: Vec<u32> = p
             .textures
             .iter()
             .enumerate()
             .map(|(t, texture)| {
-                let trilinear = p.objects.iter().flat_map(|o| &o.parts).any(|part| {
-                    part.texture
-                        .as_ref()
-                        .is_some_and(|b| b.texture == t && b.sampler.filter == Filter::Trilinear)
-                });
+                let trilinear = bindings()
+                    .any(|b| b.texture == t && b.sampler.filter == Filter::Trilinear);
                 if trilinear {
                     texture.levels.len() as u32
                 } else {
@@ -195,8 +211,19 @@ impl SceneTextures {
                 }
             })
             .collect();
+        // The white texel the bindings of missing kinds point at, last.
+        let mut textures = p.textures.clone();
+        textures.push(Arc::new(Texture::from_texels(
+            "",
+            TextureKind::Data,
+            1,
+            1,
+            vec![[u16::MAX; 4]],
+        )));
+        levels.push(1);
+        let white = textures.len() - 1;
         let mut out = Self::none();
-        for (texture, &n) in p.textures.iter().zip(&levels) {
+        for (texture, &n) in textures.iter().zip(&levels) {
             if texture.width() > max || texture.height() > max {
                 return Err(Error::Usage(format!(
                     "{}: {}x{} is larger than {} samples ({max}x{max})",
@@ -208,7 +235,7 @@ impl SceneTextures {
             }
             out.images.push(Image::new(
                 device,
-                "colour map",
+                "map",
                 ImageDesc {
                     width: texture.width(),
                     height: texture.height(),
@@ -221,26 +248,44 @@ impl SceneTextures {
                 },
             )?);
         }
-        out.upload(device, one_shots, &p.textures, &levels)?;
-        // One sampler per distinct description.
-        let mut sampler_of = Vec::new();
+        out.upload(device, one_shots, &textures, &levels)?;
+        // One sampler per distinct description (the white texel takes the first).
+        let sampler = |desc: SamplerDesc, out: &mut Self| -> Result<vk::Sampler> {
+            if let Some(s) = out.samplers.iter().find(|s| s.desc == desc) {
+                return Ok(s.raw);
+            }
+            out.samplers.push(Sampler::new(device, desc)?);
+            Ok(out.samplers.last().expect("invariant: just pushed").raw)
+        };
+        let mut infos: Vec<[vk::DescriptorImageInfo; MAP_KINDS]> = Vec::new();
         for &(i, k) in &parts {
             let binding = p.objects[i].parts[k]
                 .texture
                 .as_ref()
                 .expect("invariant: parts holds textured parts");
-            let index = match out.samplers.iter().position(|s| s.desc == binding.sampler) {
-                Some(s) => s,
-                None => {
-                    out.samplers.push(Sampler::new(device, binding.sampler)?);
-                    out.samplers.len() - 1
-                }
-            };
-            sampler_of.push((binding.texture, index));
+            let first = binding
+                .maps
+                .iter()
+                .flatten()
+                .next()
+                .map_or_else(SamplerDesc::default, |b| b.sampler);
+            let mut set = [vk::DescriptorImageInfo::default(); MAP_KINDS];
+            for (slot, map) in set.iter_mut().zip(&binding.maps) {
+                let (texture, desc) = match map {
+                    Some(b) => (b.texture, b.sampler),
+                    None => (white, first),
+                };
+                *slot = vk::DescriptorImageInfo {
+                    sampler: sampler(desc, &mut out)?,
+                    image_view: out.images[texture].view(),
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                };
+            }
+            infos.push(set);
         }
         let sizes = [vk::DescriptorPoolSize {
             ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-            descriptor_count: parts.len() as u32,
+            descriptor_count: (parts.len() * MAP_KINDS) as u32,
         }];
         let info = vk::DescriptorPoolCreateInfo::default()
             .max_sets(parts.len() as u32)
@@ -262,25 +307,17 @@ impl SceneTextures {
         // SAFETY: the pool has room for exactly these sets.
         let sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
             .ctx("vkAllocateDescriptorSets")?;
-        let infos: Vec<[vk::DescriptorImageInfo; 1]> = sampler_of
-            .iter()
-            .map(|&(texture, sampler)| {
-                [vk::DescriptorImageInfo {
-                    sampler: out.samplers[sampler].raw,
-                    image_view: out.images[texture].view(),
-                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                }]
-            })
-            .collect();
         let writes: Vec<_> = sets
             .iter()
             .zip(&infos)
-            .map(|(&set, info)| {
-                vk::WriteDescriptorSet::default()
-                    .dst_set(set)
-                    .dst_binding(BINDING_KD_MAP)
-                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
-                    .image_info(info)
+            .flat_map(|(&set, info)| {
+                info.iter().enumerate().map(move |(k, image)| {
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(BINDING_MAPS + k as u32)
+                        .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                        .image_info(std::slice::from_ref(image))
+                })
             })
             .collect();
         // SAFETY: the sets, views and samplers are live; no submission uses the sets yet.

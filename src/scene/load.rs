@@ -104,8 +104,7 @@ pub fn load_object_mesh<P: Point>(
     let mut mesh = loaded.mesh;
     // Texture coordinates only where a material samples a map: elsewhere they would split
     // vertices along their seams for nothing.
-    let textured =
-        object.material.kd_texture.is_some() || mesh.materials.iter().any(|m| m.kd_map.is_some());
+    let textured = object.material.has_maps() || mesh.materials.iter().any(|m| m.has_maps());
     if !textured {
         mesh.drop_uvs();
     } else if mesh.corners_without_uvs() > 0 {

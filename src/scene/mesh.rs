@@ -13,7 +13,7 @@
 //! `tiling` read them.
 
 use super::file_material::FileMaterial;
-use glam::{DVec2, DVec3, Vec3};
+use glam::{DVec2, DVec3, DVec4, Vec3};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -140,6 +140,10 @@ pub struct RenderMesh<P = DVec3> {
     /// without. Kept in f64 whatever `P` is, and rounded where they are uploaded: they are
     /// small and only textured objects have them.
     pub uvs: Vec<DVec2>,
+    /// Tangents per vertex for normal maps (xyz, and w = ±1 the bitangent's handedness),
+    /// object space, from [`RenderMesh::tangents_from_uvs`]; empty unless a normal map
+    /// needs them.
+    pub tangents: Vec<DVec4>,
     /// Triangles as vertex indices, fanned from each polygon's first corner.
     pub triangles: Vec<[u32; 3]>,
     /// The polygon each triangle belongs to.
@@ -602,6 +606,56 @@ impl<P: Point> RenderMesh<P> {
             .iter()
             .fold(DVec3::ZERO, |s, &v| s + self.positions[v as usize].to_f64());
         sum / f64::from(p.len)
+    }
+
+    /// Per-vertex tangents from the texture coordinates, for tangent-space normal maps:
+    /// each triangle's tangent `dP/du` and bitangent `dP/dv` (from its edges and their
+    /// coordinate differences, unnormalized, so weighted by its area in texture space) summed
+    /// at its vertices; then per vertex the tangent made orthogonal to the vertex normal
+    /// and normalized, and `w` the sign of `(n x t) . b`. This is Lengyel's construction, the
+    /// one MikkTSpace refines; sheen's vertices are already split where the coordinates or
+    /// normals are, so no vertex mixes two charts. A vertex whose triangles give no
+    /// direction gets a zero tangent (the normal map leaves its normal alone).
+    pub fn tangents_from_uvs(&self) -> Vec<DVec4> {
+        let n = self.positions.len();
+        if self.uvs.len() != n {
+            return vec![DVec4::ZERO; n];
+        }
+        let mut t = vec![DVec3::ZERO; n];
+        let mut b = vec![DVec3::ZERO; n];
+        for tri in &self.triangles {
+            let [i, j, k] = tri.map(|v| v as usize);
+            let (p0, p1, p2) = (
+                self.positions[i].to_f64(),
+                self.positions[j].to_f64(),
+                self.positions[k].to_f64(),
+            );
+            let (e1, e2) = (p1 - p0, p2 - p0);
+            let (d1, d2) = (self.uvs[j] - self.uvs[i], self.uvs[k] - self.uvs[i]);
+            let det = d1.x * d2.y - d2.x * d1.y;
+            if det == 0.0 || !det.is_finite() {
+                continue;
+            }
+            let sign = det.signum();
+            let tangent = (e1 * d2.y - e2 * d1.y) * sign;
+            let bitangent = (e2 * d1.x - e1 * d2.x) * sign;
+            for v in [i, j, k] {
+                t[v] += tangent;
+                b[v] += bitangent;
+            }
+        }
+        (0..n)
+            .map(|v| {
+                let normal = self.normals[v].to_f64();
+                let tangent = (t[v] - normal * normal.dot(t[v])).normalize_or_zero();
+                let w = if normal.cross(tangent).dot(b[v]) < 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                tangent.extend(w)
+            })
+            .collect()
     }
 
     /// Number of triangles drawn.

@@ -30,7 +30,7 @@ mod validate;
 
 pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, PoseConvention, Projection};
-pub use file_material::{FileMaterial, Illum, TextureMap};
+pub use file_material::{FileMaterial, Illum, MapKind, TextureMap, MAP_KINDS};
 pub use layer::{Layer, NormalSpace};
 pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
 pub use load::LoadedMesh;
@@ -445,11 +445,34 @@ pub struct Material {
     /// file relative to the scene, sampled at the mesh's texture coordinates.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub kd_texture: Option<String>,
+    /// A colour map that multiplies `K_s` (an extension, as `kd_texture`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ks_texture: Option<String>,
+    /// A tangent-space normal map (an extension; Phong shading): linear RGB `c` is the
+    /// normal `2c - 1` in the frame of the surface's tangent, bitangent and normal.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub normal_texture: Option<String>,
     /// How this object's maps (`kd_texture`, and its MTL materials' `map_Kd` without
     /// `-clamp`) are addressed outside [0, 1]: "repeat" or "clamp".
     pub texture_wrap: Wrap,
     /// How this object's maps are filtered: "nearest", "bilinear" or "trilinear".
     pub texture_filter: Filter,
+}
+
+impl Material {
+    /// Its maps by kind, as the scene file names them (relative to the scene).
+    pub fn maps(&self) -> [(MapKind, Option<&String>); 3] {
+        [
+            (MapKind::Kd, self.kd_texture.as_ref()),
+            (MapKind::Ks, self.ks_texture.as_ref()),
+            (MapKind::Normal, self.normal_texture.as_ref()),
+        ]
+    }
+
+    /// Whether it names any map.
+    pub fn has_maps(&self) -> bool {
+        self.maps().iter().any(|m| m.1.is_some())
+    }
 }
 
 impl Default for Material {
@@ -461,6 +484,8 @@ impl Default for Material {
             shininess: 32.0,
             specular: SpecularModel::Phong,
             kd_texture: None,
+            ks_texture: None,
+            normal_texture: None,
             texture_wrap: Wrap::default(),
             texture_filter: Filter::default(),
         }

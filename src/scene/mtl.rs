@@ -6,7 +6,7 @@
 //! model: it is kept by name so `--explain` can list it as ignored, and does not change
 //! the image.
 
-use super::file_material::{FileMaterial, TextureMap};
+use super::file_material::{FileMaterial, MapKind, TextureMap};
 use super::lines::{Counted, Line};
 use crate::{Error, Result};
 use std::io::BufRead;
@@ -135,34 +135,39 @@ fn convert(m: tobj::Material, path: &Path, line: Option<usize>) -> Result<FileMa
             ));
         }
     }
-    if let Some(rest) = &m.diffuse_texture {
-        let dir = path.parent().unwrap_or(Path::new(""));
+    let dir = path.parent().unwrap_or(Path::new(""));
+    // `norm` is no statement tobj knows: it keeps it among the unknown ones.
+    for (kind, key, rest) in [
+        (MapKind::Ka, "map_Ka", m.ambient_texture.as_ref()),
+        (MapKind::Kd, "map_Kd", m.diffuse_texture.as_ref()),
+        (MapKind::Ks, "map_Ks", m.specular_texture.as_ref()),
+        (MapKind::Ns, "map_Ns", m.shininess_texture.as_ref()),
+        (MapKind::D, "map_d", m.dissolve_texture.as_ref()),
+        (MapKind::Normal, "map_Bump", m.normal_texture.as_ref()),
+        (MapKind::Normal, "norm", m.unknown_param.get("norm")),
+    ] {
+        let Some(rest) = rest else { continue };
         let (map, skipped) =
-            parse_map(rest, dir).map_err(|message| fail(format!("map_Kd {rest:?}: {message}")))?;
+            parse_map(rest, dir).map_err(|message| fail(format!("{key} {rest:?}: {message}")))?;
         if !skipped.is_empty() {
             out.notes.push(format!(
-                "material {name:?}: map_Kd options ignored: {}",
+                "material {name:?}: {key} options ignored: {}",
                 skipped.join(" ")
             ));
         }
-        out.kd_map = Some(map);
+        out.maps[kind as usize] = Some(map);
     }
     let mut ignored: Vec<String> = Vec::new();
     for (key, present) in [
         ("Ke", m.emissive.is_some()),
         ("d", m.dissolve.is_some()),
         ("Ni", m.optical_density.is_some()),
-        ("map_Ka", m.ambient_texture.is_some()),
-        ("map_Ks", m.specular_texture.is_some()),
-        ("map_Bump", m.normal_texture.is_some()),
-        ("map_Ns", m.shininess_texture.is_some()),
-        ("map_d", m.dissolve_texture.is_some()),
     ] {
         if present {
             ignored.push(key.to_string());
         }
     }
-    ignored.extend(m.unknown_param.keys().cloned());
+    ignored.extend(m.unknown_param.keys().filter(|k| *k != "norm").cloned());
     ignored.sort();
     ignored.dedup();
     out.ignored = ignored;
@@ -295,7 +300,7 @@ mod tests {
         assert_eq!(m[0].shininess, Some(12.0));
         assert_eq!(m[0].illum_model(), Illum::Specular);
         assert_eq!(m[0].ignored, ["Ke", "Pr", "Tr", "d"]);
-        let map = m[0].kd_map.as_ref().expect("map_Kd is read");
+        let map = m[0].maps[MapKind::Kd as usize].as_ref().expect("map_Kd is read");
         assert_eq!(map.path, Path::new("a.png"));
         // One value is the spec's shorthand for three.
         assert_eq!(m[1].kd, Some([0.25; 3]));
@@ -310,7 +315,7 @@ mod tests {
              newmtl b\nmap_Kd -s 4 b.jpg\nmap_Bump n.png\n",
         )
         .unwrap();
-        let a = m[0].kd_map.as_ref().unwrap();
+        let a = m[0].maps[MapKind::Kd as usize].as_ref().unwrap();
         assert_eq!((a.scale, a.offset, a.clamp), ([2.0, 3.0], [0.5, 0.0], true));
         assert_eq!(a.path, Path::new("my texture.png"));
         assert!(
@@ -318,12 +323,20 @@ mod tests {
             "{:?}",
             m[0].notes
         );
-        let b = m[1].kd_map.as_ref().unwrap();
+        let b = m[1].maps[MapKind::Kd as usize].as_ref().unwrap();
         assert_eq!(
             (b.scale, b.offset, b.clamp),
             ([4.0, 1.0], [0.0, 0.0], false)
         );
-        assert_eq!(m[1].ignored, ["map_Bump"]);
+        let n = m[1].maps[MapKind::Normal as usize].as_ref().expect("map_Bump is read");
+        assert_eq!(n.path, Path::new("n.png"));
+        assert!(m[1].ignored.is_empty(), "{:?}", m[1].ignored);
+        let norm = parse_str("newmtl c\nnorm -s 2 2 n2.png\nmap_Ks s.png\nmap_d -clamp on d.png\n").unwrap();
+        let maps = &norm[0].maps;
+        assert_eq!(maps[MapKind::Normal as usize].as_ref().unwrap().scale, [2.0, 2.0]);
+        assert_eq!(maps[MapKind::Ks as usize].as_ref().unwrap().path, Path::new("s.png"));
+        assert!(maps[MapKind::D as usize].as_ref().unwrap().clamp);
+        assert!(norm[0].ignored.is_empty(), "{:?}", norm[0].ignored);
         for (bad, says) in [
             ("map_Kd -clamp maybe a.png", "-clamp \"maybe\""),
             ("map_Kd -s", "-s needs a number"),

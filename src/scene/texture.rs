@@ -210,6 +210,20 @@ impl Texture {
         }
     }
 
+    /// A coverage map (MTL's `map_d`) with its coverage in alpha: the file's alpha where it
+    /// has any transparency, else its first channel (a grey mask). Level 0 only; make the
+    /// chain after.
+    pub fn with_coverage_in_alpha(mut self) -> Texture {
+        self.levels.truncate(1);
+        let level = &mut self.levels[0];
+        if level.texels.iter().all(|t| t[3] == u16::MAX) {
+            for t in &mut level.texels {
+                t[3] = t[0];
+            }
+        }
+        self
+    }
+
     /// The full chain down to 1×1, from level 0 (levels already below it are rebuilt).
     ///
     /// Level `k+1` is `max(1, w/2) × max(1, h/2)`, integer halving, which is how Vulkan

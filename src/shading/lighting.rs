@@ -176,15 +176,34 @@ pub fn shade(
     i
 }
 
-/// Each light's diffuse term in [`shade_parts`] is capped here, 2^64, instead of at 1.
+/// Each light's diffuse and specular terms in [`shade_parts`] are capped here, 2^64,
+/// instead of at 1.
 ///
-/// A texture multiplies the diffuse part after it is summed, so a term saturated at 1
-/// would store `T` where the whole term stores 1. A filtered texel is 0 or at least 2^-40
-/// (UNORM16 texels, 8 bits of bilinear and of mipmap weight), so a term capped at 2^64 still
-/// stores 1 times any such `T`, and the sum stays finite. `DIFFUSE_CAP` in lighting.glsl.
-pub const DIFFUSE_CAP: f64 = 18_446_744_073_709_551_616.0;
+/// A map multiplies each part after it is summed, so a term saturated at 1 would store `T`
+/// where the whole term stores 1. A filtered texel is 0 or at least 2^-40 (UNORM16 texels, 8
+/// bits of bilinear and of mipmap weight), so a term capped at 2^64 still stores 1 times any
+/// such `T`, and the sum stays finite. `PART_CAP` in lighting.glsl.
+pub const PART_CAP: f64 = 18_446_744_073_709_551_616.0;
 
-/// One light's contribution in the two parts [`shade_parts`] sums: `(diffuse, rest)`.
+/// The equation in the parts a map scales, at one point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Parts {
+    /// `K_a I_a`.
+    pub ambient: DVec3,
+    /// `sum f_att I_p K_d max(N.L, 0)`, each light's term capped at [`PART_CAP`].
+    pub diffuse: DVec3,
+    /// `sum f_att I_p K_s S`, likewise.
+    pub specular: DVec3,
+}
+
+impl Parts {
+    /// The intensity with each part scaled by its map's value: `T_a A + T_d D + T_s S`.
+    pub fn scaled(&self, ka: DVec3, kd: DVec3, ks: DVec3) -> DVec3 {
+        ka * self.ambient + kd * self.diffuse + ks * self.specular
+    }
+}
+
+/// One light's contribution in the two parts [`shade_parts`] sums: `(diffuse, specular)`.
 pub fn light_parts(
     p: DVec3,
     n: DVec3,
@@ -213,20 +232,20 @@ pub fn light_parts(
     let cap = DVec3::splat(MAX);
     let diffuse = (light.intensity * emit * (m.kd * ndotl)).min(cap);
     let specular = (light.intensity * emit * (m.ks * s)).min(cap);
-    let part = |un: DVec3, saturate: f64| {
+    let part = |un: DVec3| {
         DVec3::select(
             un.cmpeq(DVec3::ZERO),
             DVec3::ZERO,
-            (un / denominator).min(DVec3::splat(saturate)),
+            (un / denominator).min(DVec3::splat(PART_CAP)),
         )
     };
-    (part(diffuse, DIFFUSE_CAP), part(specular, 1.0))
+    (part(diffuse), part(specular))
 }
 
-/// The equation in two parts for a texture that multiplies `K_d` after lighting (flat and
-/// Gouraud shading, whose fragments sample it): the diffuse sum `D`, with `K_d` in it, and
-/// the rest `R` (ambient and specular), so that a fragment stores `store(R + T D)`. A
-/// constant colour is all `D`. Mirror: `shade_parts` in lighting.glsl.
+/// The equation in three parts for maps that scale `K_a`, `K_d` and `K_s` after lighting
+/// (flat and Gouraud shading, whose fragments sample them): a fragment stores
+/// `store(T_a A + T_d D + T_s S)`. A constant colour is all `D`. Mirror: `shade_parts` in
+/// lighting.glsl.
 pub fn shade_parts(
     p: DVec3,
     n: DVec3,
@@ -234,18 +253,44 @@ pub fn shade_parts(
     m: &SurfaceMaterial,
     ambient: DVec3,
     lights: &[LightSample],
-) -> (DVec3, DVec3) {
+) -> Parts {
     if m.constant {
-        return (m.kd, DVec3::ZERO);
+        return Parts {
+            ambient: DVec3::ZERO,
+            diffuse: m.kd,
+            specular: DVec3::ZERO,
+        };
     }
-    let mut diffuse = DVec3::ZERO;
-    let mut rest = m.ka * ambient;
+    let mut out = Parts {
+        ambient: m.ka * ambient,
+        diffuse: DVec3::ZERO,
+        specular: DVec3::ZERO,
+    };
     for light in lights {
-        let (d, r) = light_parts(p, n, v, light, m);
-        diffuse += d;
-        rest += r;
+        let (d, s) = light_parts(p, n, v, light, m);
+        out.diffuse += d;
+        out.specular += s;
     }
-    (diffuse, rest)
+    out
+}
+
+/// A tangent-space normal map's value `c` (linear, in [0, 1]) turned into a world-space unit
+/// normal: `2c - 1` in the frame of the tangent `t` (Gram-Schmidt against the unit normal
+/// `n`), the bitangent `w n x t` and `n`. Where the tangent has no direction, or the result
+/// none, `n` is kept. Mirror: `mapped_normal` in texture.glsl.
+pub fn mapped_normal(n: DVec3, tangent: DVec3, w: f64, c: DVec3) -> DVec3 {
+    let t = (tangent - n * n.dot(tangent)).normalize_or_zero();
+    if t == DVec3::ZERO {
+        return n;
+    }
+    let b = n.cross(t) * if w < 0.0 { -1.0 } else { 1.0 };
+    let m = c * 2.0 - DVec3::ONE;
+    let out = (t * m.x + b * m.y + n * m.z).normalize_or_zero();
+    if out == DVec3::ZERO {
+        n
+    } else {
+        out
+    }
 }
 
 /// The stored value: `clamp(I, 0, 1)` per channel; +inf stores 1.
@@ -287,7 +332,7 @@ mod tests {
     }
 
     #[test]
-    fn the_two_parts_sum_to_the_equation_and_scale_only_the_diffuse_term() {
+    fn the_parts_sum_to_the_equation_and_each_scales_its_own_term() {
         let m = mat(SpecularModel::Phong);
         let lights = [
             point(DVec3::new(0.0, 3.0, 4.0), DVec3::new(1.0, 0.1, 0.01)),
@@ -296,34 +341,49 @@ mod tests {
         let (p, n, v) = (DVec3::ZERO, DVec3::Z, DVec3::new(0.0, 0.6, 0.8));
         let ambient = DVec3::splat(0.1);
         let whole = shade(p, n, v, &m, ambient, &lights);
-        let (d, r) = shade_parts(p, n, v, &m, ambient, &lights);
-        assert!(
-            (d + r - whole).abs().max_element() < 1e-15,
-            "{d} {r} {whole}"
-        );
-        // T scales K_d: the parts with T are the equation with K_d T.
-        let t = DVec3::new(0.5, 0.25, 1.0);
-        let textured = SurfaceMaterial { kd: m.kd * t, ..m };
+        let parts = shade_parts(p, n, v, &m, ambient, &lights);
+        let one = parts.scaled(DVec3::ONE, DVec3::ONE, DVec3::ONE);
+        assert!((one - whole).abs().max_element() < 1e-15, "{parts:?} {whole}");
+        // Each map scales its reflectivity: the parts with T are the equation with K T.
+        let (ta, td, ts) = (DVec3::new(0.5, 0.25, 1.0), DVec3::splat(0.3), DVec3::new(0.9, 0.1, 0.6));
+        let textured = SurfaceMaterial {
+            ka: m.ka * ta,
+            kd: m.kd * td,
+            ks: m.ks * ts,
+            ..m
+        };
         let scaled = shade(p, n, v, &textured, ambient, &lights);
-        assert!((r + t * d - scaled).abs().max_element() < 1e-15);
+        assert!((parts.scaled(ta, td, ts) - scaled).abs().max_element() < 1e-15);
         // A term far past 1 still stores 1 once scaled by a small T; saturated at 1 it
         // would store T.
         let bright = LightSample {
             intensity: DVec3::splat(1e12),
             ..lights[0]
         };
-        let (d, _) = light_parts(p, n, v, &bright, &m);
-        assert!(d.min_element() > 1e9);
+        let (d, s) = light_parts(p, n, v, &bright, &m);
+        assert!(d.min_element() > 1e9 && s.min_element() > 1e9);
         assert_eq!(store(d * 2f64.powi(-30)), DVec3::ONE);
-        // An illum 0 material is all diffuse: T multiplies the constant colour.
-        let constant = SurfaceMaterial {
-            constant: true,
-            ..m
-        };
-        assert_eq!(
-            shade_parts(p, n, v, &constant, ambient, &lights),
-            (m.kd, DVec3::ZERO)
-        );
+        // An illum 0 material is all diffuse: the map multiplies the constant colour.
+        let constant = SurfaceMaterial { constant: true, ..m };
+        let c = shade_parts(p, n, v, &constant, ambient, &lights);
+        assert_eq!((c.ambient, c.diffuse, c.specular), (DVec3::ZERO, m.kd, DVec3::ZERO));
+    }
+
+    #[test]
+    fn a_normal_map_turns_the_normal_in_the_tangent_frame() {
+        let (n, t) = (DVec3::Z, DVec3::X);
+        // The flat value (0.5, 0.5, 1) keeps the normal; (1, 0.5, 0.5) turns it to the
+        // tangent; w flips the bitangent.
+        assert!((mapped_normal(n, t, 1.0, DVec3::new(0.5, 0.5, 1.0)) - n).length() < 1e-15);
+        assert!((mapped_normal(n, t, 1.0, DVec3::new(1.0, 0.5, 0.5)) - t).length() < 1e-15);
+        let up = DVec3::new(0.5, 1.0, 0.5);
+        assert!((mapped_normal(n, t, 1.0, up) - DVec3::Y).length() < 1e-15);
+        assert!((mapped_normal(n, t, -1.0, up) + DVec3::Y).length() < 1e-15);
+        // A tangent along the normal has no direction left: the normal is kept.
+        assert_eq!(mapped_normal(n, n * 3.0, 1.0, up), n);
+        // A tangent off the surface is made orthogonal first.
+        let tilted = mapped_normal(n, DVec3::new(1.0, 0.0, 5.0), 1.0, DVec3::new(1.0, 0.5, 0.5));
+        assert!((tilted - DVec3::X).length() < 1e-15, "{tilted}");
     }
 
     #[test]

@@ -16,7 +16,7 @@ pub use sampler::Sampler;
 
 use crate::scene::{
     expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, LoadedMesh,
-    Materials, Point, RenderMesh, Scene, Shading, Texture, TextureKind, Wrap,
+    MapKind, Materials, Point, RenderMesh, Scene, Shading, Texture, TextureKind, Wrap, MAP_KINDS,
 };
 use crate::{Error, Result};
 use glam::{DMat3, DMat4, DQuat, DVec2, DVec3, EulerRot, Vec3};
@@ -38,18 +38,25 @@ pub struct Part {
     pub material_id: u32,
     /// The material's name: the MTL name, or `"NAME.material"` for the object's own.
     pub material_name: String,
-    /// The colour map that multiplies its `K_d`, if it has one.
+    /// Its maps, if it has any.
     pub texture: Option<TextureBinding>,
 }
 
-/// A part's colour map: which of the scene's textures, how it is sampled, and the transform
-/// of the mesh's texture coordinates that the MTL options give.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TextureBinding {
+/// One map of a part: which of the scene's textures, and how it is sampled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MapBinding {
     /// An index into [`Prepared::textures`].
     pub texture: usize,
     /// How it is sampled.
     pub sampler: Sampler,
+}
+
+/// A part's maps, by [`MapKind`], and the transform of the mesh's texture coordinates they
+/// are sampled at (the MTL options of its `map_Kd`, else of its first map).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TextureBinding {
+    /// Each kind's map, where the part has one.
+    pub maps: [Option<MapBinding>; MAP_KINDS],
     /// `-s`: the coordinates' scale.
     pub scale: DVec2,
     /// `-o`: their offset.
@@ -57,9 +64,23 @@ pub struct TextureBinding {
 }
 
 impl TextureBinding {
+    /// The map of `kind`, if the part has one.
+    pub fn map(&self, kind: MapKind) -> Option<&MapBinding> {
+        self.maps[kind as usize].as_ref()
+    }
+
+    /// Which kinds it has, as [`MapKind::bit`]s.
+    pub fn mask(&self) -> u32 {
+        MapKind::ALL
+            .iter()
+            .filter(|k| self.map(**k).is_some())
+            .map(|k| k.bit())
+            .sum()
+    }
+
     /// The normalized coordinates `(s, t)` the map is sampled at for the mesh's `uv`: scaled
     /// and offset, then turned so that `t = 0` is the image's top row, as Vulkan samples
-    /// it (OBJ's `v` runs up). Mirror: `kd_texel` in texture.glsl.
+    /// it (OBJ's `v` runs up). Mirror: `map_st` in texture.glsl.
     pub fn st(&self, uv: DVec2) -> DVec2 {
         let m = uv * self.scale + self.offset;
         DVec2::new(m.x, 1.0 - m.y)
@@ -196,7 +217,7 @@ impl Prepared {
             .map(|(index, (o, loaded))| {
                 warnings.extend(loaded.warnings);
                 notes.extend(loaded.notes);
-                let mesh = loaded.mesh;
+                let mut mesh = loaded.mesh;
                 let world = model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
                 let model = relative_to(world, camera.eye);
                 let material = SurfaceMaterial::from(&o.material);
@@ -221,9 +242,11 @@ impl Prepared {
                             scene,
                             index,
                             o,
+                            shading.unwrap_or(o.shading),
                             r.material.map(|i| &mesh.materials[i as usize]),
                             !mesh.uvs.is_empty(),
                             &mut warnings,
+                            &mut notes,
                         )?;
                         Ok(Part {
                             triangles: r.triangles,
@@ -240,7 +263,15 @@ impl Prepared {
                             texture,
                         })
                     })
-                    .collect::<Result<Vec<_>>>()?;
+                    .collect::<Result<Vec<Part>>>()?;
+                // Tangents only where a normal map turns normals by them.
+                if parts.iter().any(|p| {
+                    p.texture
+                        .as_ref()
+                        .is_some_and(|t| t.map(MapKind::Normal).is_some())
+                }) {
+                    mesh.tangents = mesh.tangents_from_uvs();
+                }
                 let mut object = PreparedObject {
                     triangles: mesh.triangle_count(),
                     mesh: Arc::default(),
@@ -307,102 +338,185 @@ impl Prepared {
     }
 }
 
-/// The scene's textures as its parts bind them: each file read once.
+/// The scene's textures as its parts bind them: each file read once for each way it is
+/// read (a colour or data).
 #[derive(Default)]
 pub(crate) struct Textures {
     loaded: Vec<Arc<Texture>>,
     /// Each file's index in `loaded`, or why it could not be read.
-    by_path: HashMap<PathBuf, std::result::Result<usize, String>>,
+    by_path: HashMap<(PathBuf, bool), std::result::Result<usize, String>>,
+}
+
+/// One map a material names, before it is read.
+struct MapSource {
+    kind: MapKind,
+    path: PathBuf,
+    scale: [f64; 2],
+    offset: [f64; 2],
+    wrap: Wrap,
+    /// What names it, for messages: `object[i].material.kd_texture: FILE` or
+    /// `object[i] (MESH): material "M": map_Kd FILE`.
+    what: String,
 }
 
 impl Textures {
-    /// The map of a part of object `index` (`o`) under `file` (an MTL material) or, for
-    /// `None`, the object's own material. A map that cannot be used — an unreadable image,
-    /// or a mesh without texture coordinates — is an error for the scene's `kd_texture`
-    /// and for an MTL material under `materials = "file"`; under `"auto"`, MTL's rule for a
-    /// missing library, a warning, and the part is drawn without it.
+    /// The maps of a part of object `index` (`o`, drawn with `shading`) under `file` (an
+    /// MTL material) or, for `None`, the object's own material. A map that cannot be used
+    /// — an unreadable image, or a mesh without texture coordinates — is an error for the
+    /// scene's keys and for an MTL material under `materials = "file"`; under `"auto"`,
+    /// MTL's rule for a missing library, a warning, and the part is drawn without it. A
+    /// map that needs the model per fragment (`map_Ns`, normal maps) is left out of a flat
+    /// or Gouraud part, with a note.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn bind(
         &mut self,
         scene: &Scene,
         index: usize,
         o: &crate::scene::Object,
+        shading: Shading,
         file: Option<&crate::scene::FileMaterial>,
         has_uvs: bool,
         warnings: &mut Vec<String>,
+        notes: &mut Vec<String>,
     ) -> Result<Option<TextureBinding>> {
-        let (path, scale, offset, wrap, what) = match file {
-            Some(m) => {
-                let Some(map) = &m.kd_map else {
-                    return Ok(None);
-                };
-                let wrap = if map.clamp {
-                    Wrap::Clamp
-                } else {
-                    o.material.texture_wrap
-                };
-                let what = format!(
-                    "object[{index}] ({}): material {:?}: map_Kd {}",
-                    o.mesh,
-                    m.name,
-                    map.path.display()
-                );
-                (map.path.clone(), map.scale, map.offset, wrap, what)
-            }
-            None => {
-                let Some(t) = &o.material.kd_texture else {
-                    return Ok(None);
-                };
-                let path = scene.base_dir.join(t);
-                let what = format!("object[{index}].material.kd_texture: {}", path.display());
-                (path, [1.0, 1.0], [0.0, 0.0], o.material.texture_wrap, what)
-            }
+        let sources: Vec<MapSource> = match file {
+            Some(m) => MapKind::ALL
+                .iter()
+                .filter_map(|&kind| {
+                    let map = m.maps[kind as usize].as_ref()?;
+                    Some(MapSource {
+                        kind,
+                        path: map.path.clone(),
+                        scale: map.scale,
+                        offset: map.offset,
+                        wrap: if map.clamp {
+                            Wrap::Clamp
+                        } else {
+                            o.material.texture_wrap
+                        },
+                        what: format!(
+                            "object[{index}] ({}): material {:?}: {} {}",
+                            o.mesh,
+                            m.name,
+                            kind.key(),
+                            map.path.display()
+                        ),
+                    })
+                })
+                .collect(),
+            None => o
+                .material
+                .maps()
+                .iter()
+                .filter_map(|&(kind, t)| {
+                    let path = scene.base_dir.join(t?);
+                    let key = match kind {
+                        MapKind::Kd => "kd_texture",
+                        MapKind::Ks => "ks_texture",
+                        _ => "normal_texture",
+                    };
+                    Some(MapSource {
+                        kind,
+                        what: format!("object[{index}].material.{key}: {}", path.display()),
+                        path,
+                        scale: [1.0, 1.0],
+                        offset: [0.0, 0.0],
+                        wrap: o.material.texture_wrap,
+                    })
+                })
+                .collect(),
         };
         let strict = file.is_none() || o.materials == Materials::File;
-        let refuse = |message: String, warnings: &mut Vec<String>| {
-            if strict {
-                Err(Error::scene(
-                    scene.file.clone(),
-                    format!("{what}: {message}"),
-                ))
-            } else {
-                warnings.push(format!("{what}: {message}; drawn without it"));
-                Ok(None)
-            }
+        let mut out = TextureBinding {
+            maps: [None; MAP_KINDS],
+            scale: DVec2::ONE,
+            offset: DVec2::ZERO,
         };
-        if !has_uvs {
-            return refuse(
-                format!(
-                    "{} has no texture coordinates (vt in OBJ, u v in PLY)",
-                    o.mesh
-                ),
-                warnings,
-            );
+        let mut transform: Option<([f64; 2], [f64; 2])> = None;
+        for source in &sources {
+            let refuse = |message: String, warnings: &mut Vec<String>| {
+                if strict {
+                    Err(Error::scene(
+                        scene.file.clone(),
+                        format!("{}: {message}", source.what),
+                    ))
+                } else {
+                    warnings.push(format!("{}: {message}; drawn without it", source.what));
+                    Ok(())
+                }
+            };
+            if !has_uvs {
+                refuse(
+                    format!("{} has no texture coordinates (vt in OBJ, u v in PLY)", o.mesh),
+                    warnings,
+                )?;
+                continue;
+            }
+            if source.kind.per_fragment_only() && shading != Shading::Phong {
+                notes.push(format!(
+                    "{}: left out: it needs the model per fragment (phong), not {}",
+                    source.what,
+                    shading.name()
+                ));
+                continue;
+            }
+            let key = (source.path.clone(), source.kind.is_color());
+            let loaded = self.by_path.entry(key).or_insert_with(|| {
+                let kind = if source.kind.is_color() {
+                    TextureKind::Color
+                } else {
+                    TextureKind::Data
+                };
+                let mut t = Texture::load(&source.path, kind)?;
+                if source.kind == MapKind::D {
+                    t = t.with_coverage_in_alpha();
+                }
+                self.loaded.push(Arc::new(t.with_mips()));
+                Ok(self.loaded.len() - 1)
+            });
+            match loaded.clone() {
+                Ok(texture) => {
+                    out.maps[source.kind as usize] = Some(MapBinding {
+                        texture,
+                        sampler: Sampler {
+                            wrap: source.wrap,
+                            filter: o.material.texture_filter,
+                            lod_bias: 0.0,
+                        },
+                    });
+                    // One transform for all of a part's maps: map_Kd's, else the first's.
+                    let this = (source.scale, source.offset);
+                    match transform {
+                        None => transform = Some(this),
+                        Some(t) if t != this && source.kind == MapKind::Kd => {
+                            transform = Some(this);
+                        }
+                        _ => {}
+                    }
+                }
+                Err(message) => refuse(message, warnings)?,
+            }
         }
-        let loaded = self.by_path.entry(path.clone()).or_insert_with(|| {
-            let t = Texture::load(&path, TextureKind::Color)?.with_mips();
-            self.loaded.push(Arc::new(t));
-            Ok(self.loaded.len() - 1)
-        });
-        match loaded.clone() {
-            Ok(texture) => Ok(Some(TextureBinding {
-                texture,
-                sampler: Sampler {
-                    wrap,
-                    filter: o.material.texture_filter,
-                    lod_bias: 0.0,
-                },
-                scale: scale.into(),
-                offset: offset.into(),
-            })),
-            Err(message) => refuse(message, warnings),
+        let Some((scale, offset)) = transform else {
+            return Ok(None);
+        };
+        if sources
+            .iter()
+            .any(|s| out.maps[s.kind as usize].is_some() && (s.scale, s.offset) != (scale, offset))
+        {
+            notes.push(format!(
+                "object[{index}]: the maps' -s and -o differ; all are sampled with map_Kd's \
+                 (or the first map's): -s {scale:?} -o {offset:?}"
+            ));
         }
+        out.scale = scale.into();
+        out.offset = offset.into();
+        Ok(Some(out))
     }
-}
 
-impl Textures {
-    /// The texture a binding names.
-    pub(crate) fn get(&self, b: &TextureBinding) -> &Arc<Texture> {
-        &self.loaded[b.texture]
+    /// The textures read, in the order bindings index them.
+    pub(crate) fn into_loaded(self) -> Vec<Arc<Texture>> {
+        self.loaded
     }
 }
 
