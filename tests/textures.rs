@@ -586,14 +586,23 @@ texture_filter = "nearest"
         for (i, texel) in px.chunks_exact(4).enumerate() {
             for c in 0..3 {
                 let err = (f64::from(texel[c]) - want[c]).abs();
-                assert!(err < 2e-6, "{name} pixel {i} channel {c}: {} vs {}", texel[c], want[c]);
+                assert!(
+                    err < 2e-6,
+                    "{name} pixel {i} channel {c}: {} vs {}",
+                    texel[c],
+                    want[c]
+                );
             }
         }
     }
     // Untextured, the plane's own normal: n.L = 1.
     let flat = Scene::from_toml(&text.replace("normal_texture", "# normal_texture"), None).unwrap();
     let px = gpu(&flat, Format::Exr).linear();
-    assert!((f64::from(px[0]) - (0.1 + 0.5 * 0.8)).abs() < 2e-6, "{}", px[0]);
+    assert!(
+        (f64::from(px[0]) - (0.1 + 0.5 * 0.8)).abs() < 2e-6,
+        "{}",
+        px[0]
+    );
 }
 
 #[test]
@@ -606,10 +615,14 @@ fn every_mtl_map_matches_the_reference_and_cut_outs_leave_holes() {
         .texture_precision();
     let dir = scratch("mtl");
     write_png(&dir.join("kd.png"), 64, 64, |x, y| checker(x, y, 8));
-    write_png(&dir.join("ka.png"), 32, 32, |x, y| [(x * 8) as u8, (y * 8) as u8, 128]);
+    write_png(&dir.join("ka.png"), 32, 32, |x, y| {
+        [(x * 8) as u8, (y * 8) as u8, 128]
+    });
     write_png(&dir.join("ks.png"), 32, 32, |x, _| [255 - (x * 8) as u8; 3]);
     write_png(&dir.join("ns.png"), 16, 16, |x, y| [((x + y) * 8) as u8; 3]);
-    write_png(&dir.join("n.png"), 32, 32, |x, y| [(128 + x * 3) as u8, (128 + y * 2) as u8, 220]);
+    write_png(&dir.join("n.png"), 32, 32, |x, y| {
+        [(128 + x * 3) as u8, (128 + y * 2) as u8, 220]
+    });
     // Coverage in alpha: a disc cut out of the middle.
     write_rgba(&dir.join("d.png"), 64, 64, |x, y| {
         let (dx, dy) = (x as f64 - 31.5, y as f64 - 31.5);

@@ -78,13 +78,22 @@ class Mesh:
     ``vertices`` is ``(N, 3)``; ``faces`` is ``(M, 3)`` for triangles or ``(M, 4)`` for quads
     (any integer dtype; counter-clockwise seen from the front); ``normals``, optional, is one
     ``(N, 3)`` normal per vertex. Without normals the renderers average the faces' normals
-    at each vertex, as for an OBJ file without ``vn``. Bad values raise ``ValueError`` naming
-    the argument and the first bad index (``faces[7][2]: index 12 is out of range``).
+    at each vertex, as for an OBJ file without ``vn``. ``uvs``, optional, is one ``(N, 2)``
+    texture coordinate per vertex (``v`` up, as OBJ's ``vt``), which a material's maps
+    (``kd_texture``, ``ks_texture``, ``normal_texture``) are sampled at. Bad values raise
+    ``ValueError`` naming the argument and the first bad index (``faces[7][2]: index 12 is
+    out of range``).
     """
 
     __slots__ = ("_native",)
 
-    def __init__(self, vertices: ArrayLike, faces: ArrayLike, normals: Optional[ArrayLike] = None):
+    def __init__(
+        self,
+        vertices: ArrayLike,
+        faces: ArrayLike,
+        normals: Optional[ArrayLike] = None,
+        uvs: Optional[ArrayLike] = None,
+    ):
         v = _rows("vertices", vertices, 3)
         try:
             f = np.asarray(faces)
@@ -101,19 +110,22 @@ class Mesh:
             m, k = np.argwhere(f > np.iinfo(np.uint32).max)[0]
             raise ValueError(f"faces[{m}][{k}]: index {f[m, k]} is out of range ({len(v)} vertices)")
         n = None if normals is None else _rows("normals", normals, 3)
+        t = None if uvs is None else _rows("uvs", uvs, 2)
         arity = f.shape[1]
         flat = np.ascontiguousarray(f, dtype=np.uint32).reshape(-1)
-        self._native = _sheen.Mesh(v, flat, arity, n)
+        self._native = _sheen.Mesh(v, flat, arity, n, t)
 
     @classmethod
     def from_trimesh(cls, mesh: Any, normals: bool = False) -> "Mesh":
         """A mesh from any object with ``.vertices`` and ``.faces`` (a ``trimesh.Trimesh``,
         for one; trimesh itself is not needed). ``normals=True`` takes its
-        ``.vertex_normals`` too instead of sheen's own averaging."""
+        ``.vertex_normals`` too instead of sheen's own averaging. Texture coordinates come
+        along where it has them (``.visual.uv``, as a textured trimesh has)."""
         if not (hasattr(mesh, "vertices") and hasattr(mesh, "faces")):
             raise ValueError(f"mesh: a {type(mesh).__name__} has no .vertices and .faces")
         n = np.asarray(mesh.vertex_normals) if normals else None
-        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), n)
+        uv = getattr(getattr(mesh, "visual", None), "uv", None)
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), n, None if uv is None else np.asarray(uv))
 
     @classmethod
     def builtin(cls, name: str, subdivisions: int = 32) -> "Mesh":

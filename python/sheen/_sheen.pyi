@@ -17,6 +17,7 @@ class Mesh:
         faces: np.ndarray,
         arity: int,
         normals: Optional[np.ndarray] = None,
+        uvs: Optional[np.ndarray] = None,
     ) -> None: ...
     @staticmethod
     def builtin(name: str, subdivisions: int = 32) -> "Mesh": ...

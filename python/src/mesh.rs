@@ -15,15 +15,29 @@ pub struct Mesh {
 #[pymethods]
 impl Mesh {
     /// `vertices`: float64 `(N, 3)`; `faces`: uint32, `arity` indices per face, flat;
-    /// `normals`: float64 `(N, 3)` or `None`.
+    /// `normals`: float64 `(N, 3)` or `None`; `uvs`: float64 `(N, 2)` or `None`.
     #[new]
-    #[pyo3(signature = (vertices, faces, arity, normals=None))]
+    #[pyo3(signature = (vertices, faces, arity, normals=None, uvs=None))]
     fn new(
         vertices: PyReadonlyArray2<'_, f64>,
         faces: PyReadonlyArray1<'_, u32>,
         arity: usize,
         normals: Option<PyReadonlyArray2<'_, f64>>,
+        uvs: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<Self> {
+        if let Some(a) = uvs.as_ref().filter(|a| a.shape()[1] != 2) {
+            return Err(value(
+                "uvs",
+                format!("shape {:?}; expected (N, 2)", a.shape()),
+            ));
+        }
+        let uv_rows: Option<Vec<[f64; 2]>> = uvs.as_ref().map(|a| {
+            a.as_array()
+                .rows()
+                .into_iter()
+                .map(|r| [r[0], r[1]])
+                .collect()
+        });
         for (name, a) in [("vertices", Some(&vertices)), ("normals", normals.as_ref())] {
             if let Some(a) = a.filter(|a| a.shape()[1] != 3) {
                 return Err(value(
@@ -43,7 +57,11 @@ impl Mesh {
         let normals = normals.as_ref().map(rows);
         let faces: Vec<u32> = faces.as_array().iter().copied().collect();
         let mesh = guarded(|| {
-            sheen::scene::Mesh::from_arrays(&positions, &faces, arity, normals.as_deref())
+            let m = sheen::scene::Mesh::from_arrays(&positions, &faces, arity, normals.as_deref())?;
+            match &uv_rows {
+                Some(t) => m.with_uvs(t),
+                None => Ok(m),
+            }
         })?;
         Ok(Mesh {
             mesh: Arc::new(mesh),

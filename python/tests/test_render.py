@@ -158,6 +158,36 @@ def test_mesh_from_numpy_equals_the_same_obj_file(gpu, tmp_path, shading):
     assert np.array_equal(a, b)
 
 
+def test_a_textured_numpy_mesh_equals_the_same_obj_file_and_bad_uvs_are_named(gpu, cpu, tmp_path, repo):
+    # A quad with per-vertex coordinates and the project's checker as its kd_texture, once
+    # as arrays and once as an OBJ with vt: the same bytes, and the map visibly there.
+    tex = repo / "examples" / "textures" / "checker.png"
+    v = np.array([[-1.0, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]])
+    uv = np.array([[0.0, 0], [2, 0], [2, 1], [0, 1]])
+    f = np.array([[0, 1, 2, 3]])
+    obj = "".join(f"v {a} {b} {c}\n" for a, b, c in v) + "".join(f"vt {a} {b}\n" for a, b in uv)
+    (tmp_path / "quad.obj").write_text(obj + "f 1/1 2/2 3/3 4/4\n")
+    keys = {"shading": "phong", "rotate_degrees": [-20, 25, 0], "material": {"kd": [1, 1, 1], "kd_texture": str(tex)}}
+    base = {"output": {"width": 48, "height": 48}, "light": [{"type": "point"}]}
+    from_file = sheen.Scene.from_dict({**base, "object": [{"mesh": "quad.obj", **keys}]}, base_dir=tmp_path)
+    in_memory = sheen.Scene.from_dict({**base, "object": [{"mesh": sheen.Mesh(v, f, uvs=uv), **keys}]})
+    a, b = gpu.render(from_file), gpu.render(in_memory)
+    assert np.array_equal(a, b)
+    plain = gpu.render(sheen.Scene.from_dict({**base, "object": [{"mesh": sheen.Mesh(v, f), **{**keys, "material": {"kd": [1, 1, 1]}}}]}))
+    assert not np.array_equal(a, plain)
+    c = sheen.compare(gpu.render(in_memory, dtype=np.float32), cpu.render(in_memory, dtype=np.float32))
+    assert c["interior"]["max_abs"] < 0.07, c
+    with pytest.raises(ValueError, match=r"uvs: shape \(4, 3\); expected \(N, 2\)"):
+        sheen.Mesh(v, f, uvs=np.zeros((4, 3)))
+    with pytest.raises(ValueError, match=r"uvs: 3 rows for 4 vertices"):
+        sheen.Mesh(v, f, uvs=uv[:3])
+    with pytest.raises(ValueError, match=r"uvs\[2\]"):
+        sheen.Mesh(v, f, uvs=np.array([[0.0, 0], [1, 0], [np.nan, 1], [0, 1]]))
+    # A map on a mesh without coordinates: the error names the key.
+    with pytest.raises(sheen.SceneError, match=r"kd_texture.*no texture coordinates"):
+        gpu.render(sheen.Scene.from_dict({**base, "object": [{"mesh": sheen.Mesh(v, f), **keys}]}))
+
+
 def test_trimesh_like_objects_are_meshes(gpu):
     class Duck:  # what trimesh.Trimesh offers, without trimesh
         vertices = _obj_arrays()[0]

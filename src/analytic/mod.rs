@@ -176,8 +176,16 @@ impl Caster {
             };
             let model = to_eye * model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
             // The exact surface runs the model per point, as Phong shading does.
-            let texture =
-                textures.bind(scene, i, o, Shading::Phong, None, true, &mut warnings, &mut Vec::new())?;
+            let texture = textures.bind(
+                scene,
+                i,
+                o,
+                Shading::Phong,
+                None,
+                true,
+                &mut warnings,
+                &mut Vec::new(),
+            )?;
             bodies.push(Body {
                 shape,
                 model: DMat3::from_mat4(model),

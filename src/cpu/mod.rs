@@ -15,8 +15,8 @@ pub use raster::{sample_positions, SUBPIXEL_BITS};
 
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
-use crate::scene::{Interpolation, Shading};
 use crate::scene::MapKind;
+use crate::scene::{Interpolation, Shading};
 use crate::shading::{lighting, Part, Prepared, PreparedObject, TextureBinding};
 use glam::{DVec2, DVec3, DVec4};
 use raster::{ClipVertex, Fragment, Target, Varyings};
@@ -148,7 +148,9 @@ fn lit(p: &Prepared, part: &Part, at: DVec3, n: DVec3) -> Lit {
     if part.texture.is_some() {
         Lit::Parts(lighting::shade_parts(at, n, v, m, p.ambient, &p.lights))
     } else {
-        Lit::Stored(lighting::store(lighting::shade(at, n, v, m, p.ambient, &p.lights)))
+        Lit::Stored(lighting::store(lighting::shade(
+            at, n, v, m, p.ambient, &p.lights,
+        )))
     }
 }
 
@@ -343,7 +345,10 @@ impl<'a> Maps<'a> {
     fn at(p: &'a Prepared, part: &'a Part, var: &Varyings, d: &[Varyings; 2]) -> Self {
         let texture = part.texture.as_ref();
         let (st, d) = match texture {
-            Some(t) => (t.st(var.uv()), [t.st_delta(d[0].uv()), t.st_delta(d[1].uv())]),
+            Some(t) => (
+                t.st(var.uv()),
+                [t.st_delta(d[0].uv()), t.st_delta(d[1].uv())],
+            ),
             None => (DVec2::ZERO, [DVec2::ZERO; 2]),
         };
         Maps { p, texture, st, d }

@@ -196,7 +196,10 @@ fn fill_object<P: Point>(
     if !out.smooth_tangents.is_empty() && shading != Shading::Flat {
         let n = m.positions.len();
         for (v, dst) in (0..n).zip(&mut out.smooth_tangents[*sv..]) {
-            *dst = m.tangents.get(v).map_or([0.0; 4], |t| t.as_vec4().to_array());
+            *dst = m
+                .tangents
+                .get(v)
+                .map_or([0.0; 4], |t| t.as_vec4().to_array());
         }
     }
     match shading {
@@ -373,7 +376,11 @@ impl<'p> Geometry<'p> {
                 "flat texture coordinates",
             ),
             (
-                if self.smooth_tangents { self.smooth * 16 } else { 0 },
+                if self.smooth_tangents {
+                    self.smooth * 16
+                } else {
+                    0
+                },
                 vk::BufferUsageFlags::VERTEX_BUFFER,
                 "smooth tangents",
             ),

@@ -202,8 +202,8 @@ impl SceneTextures {
             .iter()
             .enumerate()
             .map(|(t, texture)| {
-                let trilinear = bindings()
-                    .any(|b| b.texture == t && b.sampler.filter == Filter::Trilinear);
+                let trilinear =
+                    bindings().any(|b| b.texture == t && b.sampler.filter == Filter::Trilinear);
                 if trilinear {
                     texture.levels.len() as u32
                 } else {

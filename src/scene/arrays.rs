@@ -9,6 +9,28 @@ use crate::{Error, Result};
 use glam::DVec3;
 
 impl Mesh {
+    /// The same mesh with texture coordinates, one `(u, v)` per position (`v` up, as OBJ's
+    /// `vt`; [Textures](../../docs/textures.md)): what a material's maps are sampled at.
+    /// Every value must be finite and there must be one per position.
+    pub fn with_uvs(mut self, uvs: &[[f64; 2]]) -> Result<Mesh> {
+        if uvs.len() != self.positions.len() {
+            return Err(Error::Value(format!(
+                "uvs: {} rows for {} vertices; expected one per vertex",
+                uvs.len(),
+                self.positions.len()
+            )));
+        }
+        if let Some(i) = uvs.iter().position(|t| !t.iter().all(|c| c.is_finite())) {
+            return Err(Error::Value(format!(
+                "uvs[{i}]: {:?} is not finite",
+                uvs[i]
+            )));
+        }
+        self.uvs = uvs.iter().map(|t| glam::DVec2::from(*t)).collect();
+        self.corner_uvs = self.corners.iter().map(|c| c[0]).collect();
+        Ok(self)
+    }
+
     /// A mesh of `positions` and polygons of `arity` corners each (3 for triangles, 4 for
     /// quads): `faces` holds `arity` position indices per polygon, counter-clockwise seen
     /// from the front. `normals`, where given, holds one per position (per-vertex normals,
@@ -229,5 +251,20 @@ mod tests {
             "{hashes:?}"
         );
         assert!(textured.heap_bytes() > a.heap_bytes());
+    }
+
+    #[test]
+    fn texture_coordinates_go_with_their_vertices_and_bad_ones_are_named() {
+        let quad = Mesh::from_arrays(&SQUARE, &[0, 1, 2, 3], 4, None).unwrap();
+        let uvs = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]];
+        let m = quad.clone().with_uvs(&uvs).unwrap();
+        assert_eq!(m.corner_uvs, [0, 1, 2, 3]);
+        assert_eq!(m.uvs[2], glam::DVec2::ONE);
+        let h = crate::scene::FNV_OFFSET;
+        assert_ne!(m.content_hash(h), quad.content_hash(h));
+        let e = err(quad.clone().with_uvs(&uvs[..3]));
+        assert!(e.contains("uvs: 3 rows for 4 vertices"), "{e}");
+        let e = err(quad.with_uvs(&[[0.0, 0.0], [1.0, f64::NAN], [1.0, 1.0], [0.0, 1.0]]));
+        assert!(e.starts_with("uvs[1]:"), "{e}");
     }
 }

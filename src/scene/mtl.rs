@@ -300,7 +300,9 @@ mod tests {
         assert_eq!(m[0].shininess, Some(12.0));
         assert_eq!(m[0].illum_model(), Illum::Specular);
         assert_eq!(m[0].ignored, ["Ke", "Pr", "Tr", "d"]);
-        let map = m[0].maps[MapKind::Kd as usize].as_ref().expect("map_Kd is read");
+        let map = m[0].maps[MapKind::Kd as usize]
+            .as_ref()
+            .expect("map_Kd is read");
         assert_eq!(map.path, Path::new("a.png"));
         // One value is the spec's shorthand for three.
         assert_eq!(m[1].kd, Some([0.25; 3]));
@@ -328,13 +330,22 @@ mod tests {
             (b.scale, b.offset, b.clamp),
             ([4.0, 1.0], [0.0, 0.0], false)
         );
-        let n = m[1].maps[MapKind::Normal as usize].as_ref().expect("map_Bump is read");
+        let n = m[1].maps[MapKind::Normal as usize]
+            .as_ref()
+            .expect("map_Bump is read");
         assert_eq!(n.path, Path::new("n.png"));
         assert!(m[1].ignored.is_empty(), "{:?}", m[1].ignored);
-        let norm = parse_str("newmtl c\nnorm -s 2 2 n2.png\nmap_Ks s.png\nmap_d -clamp on d.png\n").unwrap();
+        let norm = parse_str("newmtl c\nnorm -s 2 2 n2.png\nmap_Ks s.png\nmap_d -clamp on d.png\n")
+            .unwrap();
         let maps = &norm[0].maps;
-        assert_eq!(maps[MapKind::Normal as usize].as_ref().unwrap().scale, [2.0, 2.0]);
-        assert_eq!(maps[MapKind::Ks as usize].as_ref().unwrap().path, Path::new("s.png"));
+        assert_eq!(
+            maps[MapKind::Normal as usize].as_ref().unwrap().scale,
+            [2.0, 2.0]
+        );
+        assert_eq!(
+            maps[MapKind::Ks as usize].as_ref().unwrap().path,
+            Path::new("s.png")
+        );
         assert!(maps[MapKind::D as usize].as_ref().unwrap().clamp);
         assert!(norm[0].ignored.is_empty(), "{:?}", norm[0].ignored);
         for (bad, says) in [

@@ -20,7 +20,8 @@ pub struct Study {
     pub samples: Vec<u32>,
     /// MSAA sample counts (1, 2, 4 or 8 each, as the device supports).
     pub msaa: Vec<u32>,
-    /// Filters of every map (`kd_texture`); ignored when no object has one.
+    /// Filters of every map (`kd_texture`, `ks_texture`, `normal_texture`); ignored when no
+    /// object has one.
     pub texture_filter: Vec<super::Filter>,
     /// Timed frames per point; the median and its interval are reported (1 ..= 1000).
     pub frames: u32,

@@ -343,9 +343,16 @@ mod tests {
         let whole = shade(p, n, v, &m, ambient, &lights);
         let parts = shade_parts(p, n, v, &m, ambient, &lights);
         let one = parts.scaled(DVec3::ONE, DVec3::ONE, DVec3::ONE);
-        assert!((one - whole).abs().max_element() < 1e-15, "{parts:?} {whole}");
+        assert!(
+            (one - whole).abs().max_element() < 1e-15,
+            "{parts:?} {whole}"
+        );
         // Each map scales its reflectivity: the parts with T are the equation with K T.
-        let (ta, td, ts) = (DVec3::new(0.5, 0.25, 1.0), DVec3::splat(0.3), DVec3::new(0.9, 0.1, 0.6));
+        let (ta, td, ts) = (
+            DVec3::new(0.5, 0.25, 1.0),
+            DVec3::splat(0.3),
+            DVec3::new(0.9, 0.1, 0.6),
+        );
         let textured = SurfaceMaterial {
             ka: m.ka * ta,
             kd: m.kd * td,
@@ -364,9 +371,15 @@ mod tests {
         assert!(d.min_element() > 1e9 && s.min_element() > 1e9);
         assert_eq!(store(d * 2f64.powi(-30)), DVec3::ONE);
         // An illum 0 material is all diffuse: the map multiplies the constant colour.
-        let constant = SurfaceMaterial { constant: true, ..m };
+        let constant = SurfaceMaterial {
+            constant: true,
+            ..m
+        };
         let c = shade_parts(p, n, v, &constant, ambient, &lights);
-        assert_eq!((c.ambient, c.diffuse, c.specular), (DVec3::ZERO, m.kd, DVec3::ZERO));
+        assert_eq!(
+            (c.ambient, c.diffuse, c.specular),
+            (DVec3::ZERO, m.kd, DVec3::ZERO)
+        );
     }
 
     #[test]

@@ -447,7 +447,10 @@ impl Textures {
             };
             if !has_uvs {
                 refuse(
-                    format!("{} has no texture coordinates (vt in OBJ, u v in PLY)", o.mesh),
+                    format!(
+                        "{} has no texture coordinates (vt in OBJ, u v in PLY)",
+                        o.mesh
+                    ),
                     warnings,
                 )?;
                 continue;

@@ -14,7 +14,7 @@ pub struct Config {
     pub samples: Option<u32>,
     /// MSAA samples per pixel.
     pub msaa: u32,
-    /// How every map is filtered; `None` when no object has one (`kd_texture`).
+    /// How every map is filtered; `None` when no object has one (`kd_texture`, ...
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub filter: Option<Filter>,
 }
@@ -68,10 +68,7 @@ pub fn has_distributed(scene: &Scene) -> bool {
 
 /// Whether an object has a map (so the filter axis applies).
 pub fn has_texture(scene: &Scene) -> bool {
-    scene
-        .objects
-        .iter()
-        .any(|o| o.material.kd_texture.is_some())
+    scene.objects.iter().any(|o| o.material.has_maps())
 }
 
 /// Every point, technique-major, then subdivisions, samples, MSAA and filter.
