@@ -692,3 +692,123 @@ scale = [1.6, 1.6, 1.6]
         );
     }
 }
+
+/// A closed UV sphere as OBJ text: `n` segments around and `n / 2` rings, welded at the
+/// seam and poles (texture coordinates split there), wound outwards.
+fn obj_sphere(n: u32, mtl: &str) -> String {
+    use std::f64::consts::PI;
+    let rings = n / 2;
+    let mut out = format!("mtllib {mtl}\n");
+    // Positions: the north pole, the rings' points, the south pole.
+    out += "v 0 1 0\n";
+    for i in 1..rings {
+        let theta = PI * f64::from(i) / f64::from(rings);
+        for j in 0..n {
+            let phi = 2.0 * PI * f64::from(j) / f64::from(n);
+            out += &format!(
+                "v {} {} {}\n",
+                theta.sin() * phi.sin(),
+                theta.cos(),
+                theta.sin() * phi.cos()
+            );
+        }
+    }
+    out += "v 0 -1 0\n";
+    for i in 0..=rings {
+        for j in 0..=n {
+            out += &format!(
+                "vt {} {}\n",
+                f64::from(j) / f64::from(n),
+                1.0 - f64::from(i) / f64::from(rings)
+            );
+        }
+    }
+    let south = 2 + (rings - 1) * n;
+    let at = |i: u32, j: u32| match i {
+        0 => 1,
+        _ if i == rings => south,
+        _ => 2 + (i - 1) * n + j % n,
+    };
+    let uv = |i: u32, j: u32| 1 + i * (n + 1) + j;
+    out += "usemtl holes\n";
+    for i in 0..rings {
+        for j in 0..n {
+            let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let corners: Vec<String> = c
+                .iter()
+                .filter(|&&(ci, cj)| {
+                    !(i == 0 && ci == 0 && cj == j + 1)
+                        && !(i + 1 == rings && ci == rings && cj == j + 1)
+                })
+                .map(|&(ci, cj)| format!("{}/{}", at(ci, cj), uv(ci, cj)))
+                .collect();
+            out += &format!("f {}\n", corners.join(" "));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_closed_mesh_with_holes_shows_its_back_faces_through_them() {
+    // A closed sphere wound outwards (culling would leave out the back faces it can prove
+    // hidden) with a map_d that cuts a checkerboard of holes: through each hole the inside
+    // of the far side is seen, on the GPU as on the reference, which culls nothing.
+    let (subtexel, mipmap) = gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision();
+    let dir = scratch("holes");
+    std::fs::write(dir.join("ball.obj"), obj_sphere(32, "ball.mtl")).unwrap();
+    write_png(&dir.join("kd.png"), 64, 32, |x, y| checker(x, y, 4));
+    write_rgba(&dir.join("holes.png"), 64, 32, |x, y| {
+        [
+            255,
+            255,
+            255,
+            if (x / 8 + y / 8) % 2 == 0 { 0 } else { 255 },
+        ]
+    });
+    std::fs::write(
+        dir.join("ball.mtl"),
+        "newmtl holes\nKa 0.2 0.2 0.2\nKd 1 1 1\nKs 0.3 0.3 0.3\nNs 20\nmap_Kd kd.png\nmap_d holes.png\n",
+    )
+    .unwrap();
+    let range = neighbour_range(&dir.join("kd.png"));
+    let text = format!(
+        r#"
+[output]
+width = 96
+height = 96
+[ambient]
+intensity = [0.3, 0.3, 0.3]
+[[light]]
+type = "point"
+position = [2.0, 3.0, 4.0]
+[[object]]
+mesh = "{}"
+materials = "file"
+shading = "phong"
+rotate_degrees = [25.0, 35.0, 0.0]
+scale = [1.8, 1.8, 1.8]
+"#,
+        dir.join("ball.obj").display()
+    );
+    let scene = Scene::from_toml(&text, None).unwrap();
+    let g = gpu(&scene, Format::Exr);
+    let c = cpu(&scene, Format::Exr);
+    let cmp = compare(&g, &c).expect("same size");
+    let bound = subtexel_bound(subtexel, mipmap) * range + 1e-4;
+    eprintln!(
+        "holes: interior max abs {:.2e} (bound {bound:.2e}), {} coverage mismatches",
+        cmp.interior.max_abs, cmp.coverage_mismatch
+    );
+    if cmp.interior.max_abs > bound || cmp.coverage_mismatch * 100 > cmp.all.pixels {
+        let dir = save_artifacts("holes", &g, &c);
+        panic!(
+            "{:.3e} > {bound:.3e} or {} coverage mismatches; images in {}",
+            cmp.interior.max_abs,
+            cmp.coverage_mismatch,
+            dir.display()
+        );
+    }
+}

@@ -395,7 +395,9 @@ pub fn tangent(shape: Shape, q: DVec3) -> (DVec3, f64) {
     let (t, b, n) = match shape {
         Shape::Sphere => {
             // v = 1 - theta / pi: dP/dv points towards the north pole.
-            let s = q.x.hypot(q.z);
+            // Not `hypot`: glibc 2.35 versioned it anew, and the Python wheel's manylinux
+            // tag allows glibc 2.34 symbols at most.
+            let s = (q.x * q.x + q.z * q.z).sqrt();
             let b = if s > 0.0 {
                 DVec3::new(-q.y * q.x / s, s, -q.y * q.z / s)
             } else {

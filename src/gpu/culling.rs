@@ -32,7 +32,7 @@ use super::context::Device;
 use super::features::ResourceInfo;
 use super::geometry::{fan, Draw};
 use crate::scene::topology;
-use crate::scene::{CameraFrame, Point, RenderMesh};
+use crate::scene::{CameraFrame, MapKind, Point, RenderMesh};
 use crate::shading::{DrawnMesh, Prepared, PreparedObject};
 use crate::{Error, Result};
 use ash::vk;
@@ -59,6 +59,8 @@ const CHECKED_TRIANGLES: usize = 1_000_000;
 pub(crate) struct Shape {
     /// Too many triangles to check (a mesh file's; see [`CHECKED_TRIANGLES`]).
     unchecked: bool,
+    /// A material of it cuts holes (`map_d`): its back faces show through them.
+    cut_out: bool,
     /// For a closed mesh wound outwards, its geometry as the choice reads it.
     solid: Option<Solid>,
     min: DVec3,
@@ -141,12 +143,21 @@ impl Shape {
         );
         let unchecked = !matches!(o.mesh_name.as_str(), "sphere" | "cube" | "plane" | "torus")
             && m.triangles.len() > CHECKED_TRIANGLES;
+        let cut_out = o.parts.iter().any(|part| {
+            part.texture
+                .as_ref()
+                .is_some_and(|t| t.map(MapKind::D).is_some())
+        });
         let open = || Shape {
             unchecked,
+            cut_out,
             solid: None,
             min,
             max,
         };
+        if cut_out {
+            return (open(), None);
+        }
         // The solid, and the first frame's choice from it.
         let solid = |id: &[u32], count: usize| {
             let shape = Shape {
@@ -197,6 +208,9 @@ impl Shape {
         o: &PreparedObject,
         camera: &CameraFrame,
     ) -> std::result::Result<DMat4, &'static str> {
+        if self.cut_out {
+            return Err("its material cuts holes (map_d), through which back faces show");
+        }
         if self.unchecked {
             return Err("a mesh file of more than 1,000,000 triangles, not checked for closedness");
         }
