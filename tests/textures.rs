@@ -736,9 +736,10 @@ fn obj_sphere(n: u32, mtl: &str) -> String {
             let c = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
             let corners: Vec<String> = c
                 .iter()
+                // A pole is one corner, not two: its second is left out.
                 .filter(|&&(ci, cj)| {
-                    !(i == 0 && ci == 0 && cj == j + 1)
-                        && !(i + 1 == rings && ci == rings && cj == j + 1)
+                    let pole = (i == 0 && ci == 0) || (i + 1 == rings && ci == rings);
+                    !(pole && cj == j + 1)
                 })
                 .map(|&(ci, cj)| format!("{}/{}", at(ci, cj), uv(ci, cj)))
                 .collect();
