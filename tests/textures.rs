@@ -12,6 +12,14 @@ use sheen::shading::sampler::subtexel_bound;
 use sheen::Scene;
 use std::path::{Path, PathBuf};
 
+/// The device's `(subTexelPrecisionBits, mipmapPrecisionBits)`.
+fn precision() -> (u32, u32) {
+    gpu_renderer()
+        .gpu()
+        .expect("a GPU renderer")
+        .texture_precision()
+}
+
 /// A folder of its own under target/ for the images a test writes.
 fn scratch(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -135,10 +143,7 @@ fn float_difference(name: &str, scene: &Scene) -> (f64, usize, Image, Image) {
 
 #[test]
 fn a_facing_plane_samples_as_the_reference_within_the_devices_precision() {
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("facing");
     // 200 texels over 64 pixels: rho = 3.125 and lambda = 1.644, between levels 1 and 2
     // of a chain whose odd sizes (25, 12, ...) the box filter leaves a row short.
@@ -266,10 +271,7 @@ texture_wrap = "clamp"
 
 #[test]
 fn curved_surfaces_in_perspective_match_the_reference() {
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("perspective");
     let path = dir.join("checker.png");
     write_png(&path, 128, 64, |x, y| checker(x, y, 8));
@@ -302,10 +304,7 @@ fn curved_surfaces_in_perspective_match_the_reference() {
 fn layers_of_a_textured_scene_match_the_reference_and_leave_its_colour_alone() {
     use sheen::layers::Layer;
     use sheen::{Backend, RenderOptions, Renderer};
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("layers");
     let path = dir.join("checker.png");
     write_png(&path, 128, 64, |x, y| checker(x, y, 8));
@@ -409,10 +408,7 @@ translate = [0.0, {lift}, 0.0]
 
 #[test]
 fn real_textured_models_match_the_reference() {
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/textured");
     for (model, image, scale, rotate, lift) in [
         (
@@ -474,10 +470,7 @@ fn analytic(scene: &Scene, ss: u32) -> Image {
 fn the_exact_surface_is_sampled_as_the_gpu_samples_a_tessellation_that_is_exact() {
     // The plane's map is affine, so its tessellation's coordinates are the exact ones and
     // the analytic backend's footprint (the next pixel's coordinates) is the quad's.
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("exact");
     let path = dir.join("checker.png");
     write_png(&path, 200, 200, |x, y| checker(x, y, 8));
@@ -609,10 +602,7 @@ texture_filter = "nearest"
 fn every_mtl_map_matches_the_reference_and_cut_outs_leave_holes() {
     // A quad with map_Ka, map_Kd, map_Ks, map_Ns, map_d and norm, each its own image; flat
     // and Gouraud leave out map_Ns and the normal map (with a note), Phong applies them all.
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("mtl");
     write_png(&dir.join("kd.png"), 64, 64, |x, y| checker(x, y, 8));
     write_png(&dir.join("ka.png"), 32, 32, |x, y| {
@@ -754,10 +744,7 @@ fn a_closed_mesh_with_holes_shows_its_back_faces_through_them() {
     // A closed sphere wound outwards (culling would leave out the back faces it can prove
     // hidden) with a map_d that cuts a checkerboard of holes: through each hole the inside
     // of the far side is seen, on the GPU as on the reference, which culls nothing.
-    let (subtexel, mipmap) = gpu_renderer()
-        .gpu()
-        .expect("a GPU renderer")
-        .texture_precision();
+    let (subtexel, mipmap) = precision();
     let dir = scratch("holes");
     std::fs::write(dir.join("ball.obj"), obj_sphere(32, "ball.mtl")).unwrap();
     write_png(&dir.join("kd.png"), 64, 32, |x, y| checker(x, y, 4));

@@ -78,10 +78,13 @@ float specular_term(vec3 n, vec3 l, vec3 v, float ndotl, SurfaceMaterial m) {
 
 // `kind` is LIGHT_POINT, LIGHT_DIRECTIONAL or LIGHT_PANEL. The specialized loops in `shade`
 // pass it as a constant, so the branches on it (and on HAS_*) fold away.
-vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind) {
-    vec3 l;
-    float denominator = 1.0;
-    float emit = 1.0;
+// Where a light is from p with normal n: the unit vector l towards it, what its term is
+// divided by (1 for a directional light, or without attenuation) and how much the sample
+// emits towards p (a rect sample's cosine, else 1).
+void light_geometry(vec3 p, vec3 n, Light light, uint kind, out vec3 l, out float denominator,
+                    out float emit) {
+    denominator = 1.0;
+    emit = 1.0;
     if (kind == LIGHT_DIRECTIONAL) {
         l = light.position.xyz;
     } else {
@@ -92,6 +95,13 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
         if (kind == LIGHT_PANEL) emit = max(dot(light.panel.xyz, -l), 0.0);
         if (!SPECIALIZED || HAS_ATTENUATION) denominator = attenuation_denominator(light.attenuation.xyz, d);
     }
+}
+
+vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind) {
+    vec3 l;
+    float denominator;
+    float emit;
+    light_geometry(p, n, light, kind, l, denominator, emit);
     float ndotl = dot(n, l);
     if (ndotl <= 0.0 || emit <= 0.0) return vec3(0.0);
     float s = (!SPECIALIZED || HAS_SPECULAR) ? specular_term(n, l, v, ndotl, m) : 0.0;
@@ -146,17 +156,9 @@ const float PART_CAP = 18446744073709551616.0;
 void light_parts(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind,
                  inout vec3 diffuse, inout vec3 specular) {
     vec3 l;
-    float denominator = 1.0;
-    float emit = 1.0;
-    if (kind == LIGHT_DIRECTIONAL) {
-        l = light.position.xyz;
-    } else {
-        vec3 to_light = light.position.xyz - p;
-        float d = length(to_light);
-        l = d > 0.0 ? to_light / d : n;
-        if (kind == LIGHT_PANEL) emit = max(dot(light.panel.xyz, -l), 0.0);
-        if (!SPECIALIZED || HAS_ATTENUATION) denominator = attenuation_denominator(light.attenuation.xyz, d);
-    }
+    float denominator;
+    float emit;
+    light_geometry(p, n, light, kind, l, denominator, emit);
     float ndotl = dot(n, l);
     if (ndotl <= 0.0 || emit <= 0.0) return;
     float s = (!SPECIALIZED || HAS_SPECULAR) ? specular_term(n, l, v, ndotl, m) : 0.0;

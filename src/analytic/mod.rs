@@ -371,20 +371,25 @@ pub fn uv(shape: Shape, q: DVec3) -> DVec2 {
             )
         }
         Shape::Cube => {
-            // The face the point lies on: its largest coordinate; then u along the face's
-            // first edge and v along its second, as `shapes::cube` lays them out.
-            let a = q.abs();
-            let (axis, sign) = if a.x >= a.y && a.x >= a.z {
-                (0, q.x.signum())
-            } else if a.y >= a.z {
-                (1, q.y.signum())
-            } else {
-                (2, q.z.signum())
-            };
-            let (ea, eb) = crate::scene::cube_face_axes(axis, sign);
+            // u along the face's first edge and v along its second.
+            let (ea, eb) = cube_face(q);
             DVec2::new((q.dot(ea) + 1.0) / 2.0, (q.dot(eb) + 1.0) / 2.0)
         }
     }
+}
+
+/// The edges of the cube face `q` lies on (its largest coordinate's), along which its
+/// texture coordinates run, as `shapes::cube` lays them out.
+fn cube_face(q: DVec3) -> (DVec3, DVec3) {
+    let a = q.abs();
+    let (axis, sign) = if a.x >= a.y && a.x >= a.z {
+        (0, q.x.signum())
+    } else if a.y >= a.z {
+        (1, q.y.signum())
+    } else {
+        (2, q.z.signum())
+    };
+    crate::scene::cube_face_axes(axis, sign)
 }
 
 /// The exact tangent `dP/du` of `shape` at object-space point `q` (unit, object space) and
@@ -413,15 +418,7 @@ pub fn tangent(shape: Shape, q: DVec3) -> (DVec3, f64) {
             (around, b, d.normalize_or_zero())
         }
         Shape::Cube => {
-            let a = q.abs();
-            let (axis, sign) = if a.x >= a.y && a.x >= a.z {
-                (0, q.x.signum())
-            } else if a.y >= a.z {
-                (1, q.y.signum())
-            } else {
-                (2, q.z.signum())
-            };
-            let (ea, eb) = crate::scene::cube_face_axes(axis, sign);
+            let (ea, eb) = cube_face(q);
             (ea, eb, ea.cross(eb))
         }
     };

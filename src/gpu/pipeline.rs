@@ -271,15 +271,8 @@ fn spirv(
     }
 }
 
-/// The SPIR-V of a technique that also writes `layers.count` output layers: the
-/// `*_layers` shaders, found by name in the table build.rs writes (Phong's vertex shader
-/// already passes on what the layers read).
-fn layer_spirv(
-    shading: Shading,
-    interp: Interpolation,
-    build: Build,
-    layers: &LayerOutputs,
-) -> Result<(&'static [u32], &'static [u32])> {
+/// The parts of a shader's name that build.rs gives its interpolation and its build.
+fn suffixes(interp: Interpolation, build: Build) -> (&'static str, &'static str) {
     let interp_suffix = match interp {
         Interpolation::Perspective => "_PERSPECTIVE",
         Interpolation::Screen => "_SCREEN",
@@ -289,6 +282,19 @@ fn layer_spirv(
         Build::Specialized => "_SPECIALIZED",
         Build::SpecializedArea => "_SPECIALIZED_AREA",
     };
+    (interp_suffix, build_suffix)
+}
+
+/// The SPIR-V of a technique that also writes `layers.count` output layers: the
+/// `*_layers` shaders, found by name in the table build.rs writes (Phong's vertex shader
+/// already passes on what the layers read).
+fn layer_spirv(
+    shading: Shading,
+    interp: Interpolation,
+    build: Build,
+    layers: &LayerOutputs,
+) -> Result<(&'static [u32], &'static [u32])> {
+    let (interp_suffix, build_suffix) = suffixes(interp, build);
     // Shaders that do not light have no area build: theirs is the specialized one.
     let find = |name: String| {
         let plain = name.replace("_SPECIALIZED_AREA", "_SPECIALIZED");
@@ -320,15 +326,7 @@ fn textured_spirv(
     build: Build,
     layers: &LayerOutputs,
 ) -> Result<(&'static [u32], &'static [u32])> {
-    let interp_suffix = match interp {
-        Interpolation::Perspective => "_PERSPECTIVE",
-        Interpolation::Screen => "_SCREEN",
-    };
-    let build_suffix = match build {
-        Build::Generic => "_GENERIC",
-        Build::Specialized => "_SPECIALIZED",
-        Build::SpecializedArea => "_SPECIALIZED_AREA",
-    };
+    let (interp_suffix, build_suffix) = suffixes(interp, build);
     let find = |base: String, layer_suffix: &str| {
         let builds = [build_suffix, build_suffix.trim_end_matches("_AREA"), ""];
         let base = base.as_str();

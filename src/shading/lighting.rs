@@ -108,17 +108,11 @@ pub fn specular_term(n: DVec3, l: DVec3, v: DVec3, ndotl: f64, m: &SurfaceMateri
     }
 }
 
-/// The contribution of one light at `p` (camera-relative) with unit normal `n` and unit
-/// view vector `v`, saturated at 1 per channel (see the end of the function) but otherwise
-/// before clamping.
-pub fn light_contribution(
-    p: DVec3,
-    n: DVec3,
-    v: DVec3,
-    light: &LightSample,
-    m: &SurfaceMaterial,
-) -> DVec3 {
-    let (l, denominator, emit) = match light.kind {
+/// Where one light is from `p` (camera-relative) with unit normal `n`: the unit vector
+/// towards it, what its term is divided by (`K_c + K_l d + K_q d^2`, 1 for a directional
+/// light) and how much of it the sample emits towards `p` (a rect sample's cosine, else 1).
+pub fn light_geometry(p: DVec3, n: DVec3, light: &LightSample) -> (DVec3, f64, f64) {
+    match light.kind {
         SampleKind::Directional => (light.position, 1.0, 1.0),
         SampleKind::Point => {
             let to_light = light.position - p;
@@ -131,7 +125,20 @@ pub fn light_contribution(
             };
             (l, attenuation_denominator(light.attenuation, d), emit)
         }
-    };
+    }
+}
+
+/// The contribution of one light at `p` (camera-relative) with unit normal `n` and unit
+/// view vector `v`, saturated at 1 per channel (see the end of the function) but otherwise
+/// before clamping.
+pub fn light_contribution(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    light: &LightSample,
+    m: &SurfaceMaterial,
+) -> DVec3 {
+    let (l, denominator, emit) = light_geometry(p, n, light);
     let ndotl = n.dot(l);
     if ndotl <= 0.0 || emit <= 0.0 {
         return DVec3::ZERO;
@@ -211,19 +218,7 @@ pub fn light_parts(
     light: &LightSample,
     m: &SurfaceMaterial,
 ) -> (DVec3, DVec3) {
-    let (l, denominator, emit) = match light.kind {
-        SampleKind::Directional => (light.position, 1.0, 1.0),
-        SampleKind::Point => {
-            let to_light = light.position - p;
-            let d = to_light.length();
-            let l = if d > 0.0 { to_light / d } else { n };
-            let emit = match light.panel_normal {
-                Some(pn) => pn.dot(-l).max(0.0),
-                None => 1.0,
-            };
-            (l, attenuation_denominator(light.attenuation, d), emit)
-        }
-    };
+    let (l, denominator, emit) = light_geometry(p, n, light);
     let ndotl = n.dot(l);
     if ndotl <= 0.0 || emit <= 0.0 {
         return (DVec3::ZERO, DVec3::ZERO);
