@@ -178,6 +178,11 @@ fn bad_obj_files_name_the_file_and_the_fault() {
             &["normal.obj", "normal 7 beyond the 1"],
         ),
         (
+            "uv.obj",
+            format!("{tri}vt 0 0\nf 1/1 2/5 3/1\n").into_bytes(),
+            &["uv.obj:5:", "texture index 5"],
+        ),
+        (
             "two.obj",
             format!("{tri}f 1 2\n").into_bytes(),
             &["two.obj:4:", "3 corners"],
