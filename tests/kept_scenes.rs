@@ -139,6 +139,47 @@ fn in_memory_meshes_are_kept_by_identity_and_mesh_files_never() {
 }
 
 #[test]
+fn a_scene_with_maps_is_kept_until_a_map_file_changes() {
+    // A built-in sphere with a kd_texture and a normal_texture: kept, since the files are
+    // the same; written anew (another size or time), prepared anew, with the new image.
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-artifacts/kept-maps");
+    std::fs::create_dir_all(&dir).unwrap();
+    let write = |name: &str, colour: [u8; 3], size: u32| {
+        image::RgbImage::from_pixel(size, size, image::Rgb(colour))
+            .save(dir.join(name))
+            .unwrap();
+    };
+    write("kd.png", [200, 40, 40], 8);
+    write("n.png", [128, 128, 255], 8);
+    let mut scene = small(Scene::default_scene());
+    scene.base_dir = dir.clone();
+    for o in &mut scene.objects {
+        o.material.kd_texture = Some("kd.png".into());
+        o.material.normal_texture = Some("n.png".into());
+    }
+    let r = keeping(None);
+    let first = r.render(&scene, Format::Png).unwrap();
+    let again = r.render(&scene, Format::Png).unwrap();
+    assert!(
+        !was_kept(&first) && was_kept(&again),
+        "the same files are the same scene"
+    );
+    assert_eq!(again.image, fresh(&scene));
+    write("kd.png", [40, 200, 40], 16);
+    let changed = r.render(&scene, Format::Png).unwrap();
+    assert!(!was_kept(&changed), "a map written anew is read anew");
+    assert!(changed.image != again.image && changed.image == fresh(&scene));
+    // A map that cannot be read keeps nothing: the render fails, naming it.
+    std::fs::remove_file(dir.join("n.png")).unwrap();
+    let e = match r.render(&scene, Format::Png) {
+        Ok(_) => panic!("a missing map rendered"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("normal_texture") && e.contains("n.png"), "{e}");
+}
+
+#[test]
 fn the_least_recently_used_scene_goes_beyond_the_bound() {
     let r = keeping(Some(2));
     let scenes: Vec<Scene> = [0.3, 0.6, 0.9]

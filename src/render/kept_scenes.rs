@@ -12,8 +12,9 @@
 //! A scene is kept under a key of everything it is prepared from except its camera: the
 //! scene's serialized tables with the camera left out, the output format, the layers, and
 //! the identity of each in-memory mesh it draws (the entry holds that mesh, so its address
-//! names it until the entry goes). A scene that reads a mesh or texture file is never kept: the file
-//! may change between renders, and reading it to find out is most of preparing it.
+//! names it until the entry goes), and the size and modification time of each map the
+//! scene's materials name. A scene that reads a mesh file is never kept: the file may
+//! change between renders, and reading it to find out is most of preparing it.
 //!
 //! The bound is [`KEPT_SCENES`] scenes and [`KEPT_SCENE_BYTES`] of their device memory,
 //! the least recently used let go first; a scene larger than the whole budget is rendered
@@ -47,13 +48,24 @@ pub(super) struct SceneKey {
 
 impl SceneKey {
     /// The key of `scene` rendered for `format` with `spec`, or `None` where the scene
-    /// reads a mesh or an image file (either may change between renders).
+    /// reads a mesh file (which may change between renders, and reading it to find out is
+    /// most of preparing it). The scene's own maps (`kd_texture`, ...) are image files too,
+    /// but a dataset renders one textured asset again and again: each is keyed by its
+    /// size and modification time, a `stat` a render, so a file written anew is read anew;
+    /// one that cannot be read is never kept.
     pub(super) fn of(scene: &Scene, format: Format, spec: &LayerSpec) -> Option<SceneKey> {
         let mut pins = Vec::new();
         let mut meshes = String::new();
         for o in &scene.objects {
-            if o.material.kd_texture.is_some() {
-                return None;
+            for (_, map) in o.material.maps() {
+                let Some(file) = map else { continue };
+                let meta = std::fs::metadata(scene.base_dir.join(file)).ok()?;
+                let modified = meta
+                    .modified()
+                    .ok()?
+                    .duration_since(std::time::UNIX_EPOCH)
+                    .ok()?;
+                meshes.push_str(&format!("{file}#{}#{};", meta.len(), modified.as_nanos()));
             }
             if crate::scene::is_builtin(&o.mesh) {
                 continue;

@@ -104,6 +104,100 @@ fn light_counts(s: &Scene) -> (u32, u32) {
     (points, s.lights.len() as u32 - points)
 }
 
+/// phong.wgsl for a textured sphere: (u, v) passed from the vertex to the fragment, the map
+/// and its sampler at bindings 1 and 2, and Kd times the map's linear RGB at
+/// `(u, 1 - v)` (t = 0 is the image's top row, as in sheen).
+fn textured_source() -> String {
+    let plain = include_str!("phong.wgsl");
+    let replace = |s: String, old: &str, new: &str| {
+        assert!(s.contains(old), "phong.wgsl has no {old:?}");
+        s.replace(old, new)
+    };
+    let s = replace(
+        plain.to_string(),
+        "    @location(1) normal: vec3<f32>,\n};",
+        "    @location(1) normal: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n};\n\n\
+         @group(0) @binding(1) var kd_map: texture_2d<f32>;\n\
+         @group(0) @binding(2) var kd_sampler: sampler;",
+    );
+    let s = replace(
+        s,
+        "fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> Varyings {",
+        "fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @location(2) uv: vec2<f32>) -> Varyings {",
+    );
+    let s = replace(s, "    return out;\n}", "    out.uv = uv;\n    return out;\n}");
+    replace(
+        s,
+        "    return frame.kd.rgb;\n}",
+        "    return frame.kd.rgb * textureSample(kd_map, kd_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y)).rgb;\n}",
+    )
+}
+
+/// The map of a textured scene as an `Rgba8UnormSrgb` mip chain: the image decoded, each
+/// level the 2x2 box filter of the one above in linear light (the last row or column of an
+/// odd size left out, as sheen does), encoded back to sRGB. The device decodes sRGB when it
+/// samples, before it filters.
+fn mip_chain(path: &std::path::Path) -> Result<(u32, u32, Vec<Vec<u8>>), String> {
+    let img = image::open(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .to_rgba8();
+    let (w, h) = img.dimensions();
+    let decode = |c: u8| {
+        let c = f64::from(c) / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    let encode = |l: f64| {
+        let c = if l <= 0.0031308 {
+            l * 12.92
+        } else {
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        };
+        (c.clamp(0.0, 1.0) * 255.0).round() as u8
+    };
+    let mut linear: Vec<[f64; 4]> = img
+        .pixels()
+        .map(|p| [decode(p[0]), decode(p[1]), decode(p[2]), f64::from(p[3]) / 255.0])
+        .collect();
+    let (mut lw, mut lh) = (w, h);
+    let mut levels = Vec::new();
+    loop {
+        levels.push(
+            linear
+                .iter()
+                .flat_map(|t| [encode(t[0]), encode(t[1]), encode(t[2]), (t[3] * 255.0).round() as u8])
+                .collect(),
+        );
+        if lw == 1 && lh == 1 {
+            return Ok((w, h, levels));
+        }
+        let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
+        let at = |x: u32, y: u32| linear[(y * lw + x) as usize];
+        let mut next = Vec::with_capacity((nw * nh) as usize);
+        for y in 0..nh {
+            for x in 0..nw {
+                let xs = if lw == 1 { vec![0] } else { vec![2 * x, 2 * x + 1] };
+                let ys = if lh == 1 { vec![0] } else { vec![2 * y, 2 * y + 1] };
+                let mut sum = [0.0; 4];
+                for &yy in &ys {
+                    for &xx in &xs {
+                        let t = at(xx, yy);
+                        for c in 0..4 {
+                            sum[c] += t[c];
+                        }
+                    }
+                }
+                let n = (xs.len() * ys.len()) as f64;
+                next.push(sum.map(|v| v / n));
+            }
+        }
+        (linear, lw, lh) = (next, nw, nh);
+    }
+}
+
 struct Renderer {
     device_name: String,
     device: wgpu::Device,
@@ -111,6 +205,8 @@ struct Renderer {
     shader: wgpu::ShaderModule,
     pipeline_layout: wgpu::PipelineLayout,
     pipeline: wgpu::RenderPipeline,
+    /// Whether the sphere carries a map (kd_texture).
+    textured: bool,
     /// Building `pipeline`, ms.
     pipeline_ms: f64,
     bind_group: wgpu::BindGroup,
@@ -146,10 +242,19 @@ impl Renderer {
         }))
         .map_err(|e| format!("no device: {e}"))?;
 
-        let (vertex_data, index_data) = scene::sphere(s.objects[0].subdivisions);
+        let material = &s.objects[0].material;
+        let textured = material.kd_texture.is_some();
+        let subdivisions = s.objects[0].subdivisions;
+        let (vertex_bytes, index_data): (Vec<u8>, Vec<u32>) = if textured {
+            let (v, i) = scene::textured_sphere(subdivisions);
+            (bytemuck::cast_slice(&v).to_vec(), i)
+        } else {
+            let (v, i) = scene::sphere(subdivisions);
+            (bytemuck::cast_slice(&v).to_vec(), i)
+        };
         let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("vertices"),
-            contents: bytemuck::cast_slice(&vertex_data),
+            contents: &vertex_bytes,
             usage: wgpu::BufferUsages::VERTEX,
         });
         let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -162,30 +267,130 @@ impl Renderer {
             contents: bytemuck::bytes_of(&FrameU::new(s)),
             usage: wgpu::BufferUsages::UNIFORM,
         });
+        let mut layout_entries = vec![wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }];
+        // A textured sphere's map: its mip chain made once, uploaded level by level.
+        let map = match &material.kd_texture {
+            Some(file) => {
+                let (w, h, levels) = mip_chain(&s.dir.join(file))?;
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("kd map"),
+                    size: wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: levels.len() as u32,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                for (k, texels) in levels.iter().enumerate() {
+                    let (lw, lh) = ((w >> k).max(1), (h >> k).max(1));
+                    queue.write_texture(
+                        wgpu::TexelCopyTextureInfo {
+                            texture: &texture,
+                            mip_level: k as u32,
+                            origin: wgpu::Origin3d::ZERO,
+                            aspect: wgpu::TextureAspect::All,
+                        },
+                        texels,
+                        wgpu::TexelCopyBufferLayout {
+                            offset: 0,
+                            bytes_per_row: Some(4 * lw),
+                            rows_per_image: Some(lh),
+                        },
+                        wgpu::Extent3d {
+                            width: lw,
+                            height: lh,
+                            depth_or_array_layers: 1,
+                        },
+                    );
+                }
+                let filter = |f: &str| match f {
+                    "nearest" => wgpu::FilterMode::Nearest,
+                    _ => wgpu::FilterMode::Linear,
+                };
+                let address = match material.texture_wrap.as_str() {
+                    "clamp" => wgpu::AddressMode::ClampToEdge,
+                    _ => wgpu::AddressMode::Repeat,
+                };
+                let trilinear = material.texture_filter == "trilinear";
+                let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                    address_mode_u: address,
+                    address_mode_v: address,
+                    address_mode_w: address,
+                    mag_filter: filter(&material.texture_filter),
+                    min_filter: filter(&material.texture_filter),
+                    mipmap_filter: if trilinear {
+                        wgpu::MipmapFilterMode::Linear
+                    } else {
+                        wgpu::MipmapFilterMode::Nearest
+                    },
+                    lod_max_clamp: if trilinear { 32.0 } else { 0.0 },
+                    ..Default::default()
+                });
+                layout_entries.push(wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                });
+                layout_entries.push(wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                });
+                Some((texture.create_view(&Default::default()), sampler))
+            }
+            None => None,
+        };
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: None,
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            }],
+            entries: &layout_entries,
         });
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: uniforms.as_entire_binding(),
+        }];
+        if let Some((view, sampler)) = &map {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(view),
+            });
+            entries.push(wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            });
+        }
         let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: None,
             layout: &layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniforms.as_entire_binding(),
-            }],
+            entries: &entries,
         });
+        let source = if textured {
+            textured_source()
+        } else {
+            include_str!("phong.wgsl").to_string()
+        };
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("phong"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("phong.wgsl").into()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: None,
@@ -224,7 +429,13 @@ impl Renderer {
         });
         let [r, g, b] = s.output.background;
         let t = Instant::now();
-        let pipeline = build_pipeline(&device, &pipeline_layout, &shader, Some(light_counts(s)));
+        let pipeline = build_pipeline(
+            &device,
+            &pipeline_layout,
+            &shader,
+            Some(light_counts(s)),
+            textured,
+        );
         let pipeline_ms = ms(t);
         Ok(Renderer {
             device_name: adapter.get_info().name,
@@ -236,6 +447,7 @@ impl Renderer {
             shader,
             pipeline_layout,
             pipeline,
+            textured,
             pipeline_ms,
             bind_group,
             vertices,
@@ -254,7 +466,13 @@ impl Renderer {
     /// Switches to the generic pipeline (light counts read at run time).
     fn use_generic_pipeline(&mut self) {
         let t = Instant::now();
-        self.pipeline = build_pipeline(&self.device, &self.pipeline_layout, &self.shader, None);
+        self.pipeline = build_pipeline(
+            &self.device,
+            &self.pipeline_layout,
+            &self.shader,
+            None,
+            self.textured,
+        );
         self.pipeline_ms = ms(t);
     }
 
@@ -377,8 +595,11 @@ fn build_pipeline(
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
     lights: Option<(u32, u32)>,
+    textured: bool,
 ) -> wgpu::RenderPipeline {
     let (points, directionals) = lights.unwrap_or_default();
+    let plain = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
+    let with_uv = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
     let constants = [
         ("SPECIALIZED", f64::from(u8::from(lights.is_some()))),
         ("POINT_LIGHTS", f64::from(points)),
@@ -396,9 +617,9 @@ fn build_pipeline(
             entry_point: Some("vs_main"),
             compilation_options: options.clone(),
             buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: 24,
+                array_stride: if textured { 32 } else { 24 },
                 step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                attributes: if textured { &with_uv } else { &plain },
             })],
         },
         // No culling: sheen draws back faces.

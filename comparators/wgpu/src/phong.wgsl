@@ -60,8 +60,14 @@ fn specular_power(x: f32, n: f32) -> f32 {
     return pow(x, n);
 }
 
+// The fragment's Kd: the material's (a textured scene's shader replaces this function with
+// one that multiplies it by the map; see textured_source in main.rs).
+fn surface_kd(in: Varyings) -> vec3<f32> {
+    return frame.kd.rgb;
+}
+
 // Kd max(N.L, 0) + Ks S for a unit L towards the light; 0 where N.L <= 0.
-fn reflected(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
+fn reflected(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, kd: vec3<f32>) -> vec3<f32> {
     let ndotl = dot(n, l);
     if ndotl <= 0.0 { return vec3<f32>(0.0); }
     var s: f32;
@@ -70,13 +76,14 @@ fn reflected(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>) -> vec3<f32> {
     } else {
         s = specular_power(max(dot(2.0 * ndotl * n - l, v), 0.0), frame.ks.w);
     }
-    return frame.kd.rgb * ndotl + frame.ks.rgb * s;
+    return kd * ndotl + frame.ks.rgb * s;
 }
 
 @fragment
 fn fs_main(in: Varyings) -> @location(0) vec4<f32> {
     let n = normalize_or_zero(in.normal);
     let v = normalize_or_zero(-in.position);
+    let kd = surface_kd(in);
     let points = select(frame.counts.x, POINT_LIGHTS, SPECIALIZED);
     let directionals = select(frame.counts.y, DIRECTIONAL_LIGHTS, SPECIALIZED);
     var i = frame.ka.rgb * frame.ambient.rgb;
@@ -88,11 +95,11 @@ fn fs_main(in: Varyings) -> @location(0) vec4<f32> {
         let l = select(n, to_light / d, d > 0.0);
         let a = light.attenuation.xyz;
         let denominator = max(a.x + a.y * d + a.z * d * d, 1.17549435e-38);
-        i += light.intensity.rgb * reflected(n, l, v) / denominator;
+        i += light.intensity.rgb * reflected(n, l, v, kd) / denominator;
     }
     for (var k = 0u; k < directionals; k++) {
         let light = frame.lights[points + k];
-        i += light.intensity.rgb * reflected(n, light.position.xyz, v);
+        i += light.intensity.rgb * reflected(n, light.position.xyz, v, kd);
     }
     return vec4<f32>(clamp(i, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
 }

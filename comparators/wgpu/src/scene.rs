@@ -9,6 +9,9 @@ use std::f64::consts::{PI, TAU};
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
+    /// The scene file's folder, which a texture's path is relative to.
+    #[serde(skip)]
+    pub dir: std::path::PathBuf,
     #[serde(default)]
     pub output: Output,
     #[serde(default)]
@@ -133,6 +136,10 @@ pub struct Material {
     pub ks: [f64; 3],
     pub shininess: f64,
     pub specular: String,
+    /// A colour map multiplying kd (sheen's extension), sampled at the sphere's (u, v).
+    pub kd_texture: Option<String>,
+    pub texture_filter: String,
+    pub texture_wrap: String,
 }
 
 impl Default for Material {
@@ -143,6 +150,9 @@ impl Default for Material {
             ks: [0.5; 3],
             shininess: 32.0,
             specular: "phong".into(),
+            kd_texture: None,
+            texture_filter: "trilinear".into(),
+            texture_wrap: "repeat".into(),
         }
     }
 }
@@ -182,7 +192,11 @@ impl Scene {
     /// Reads a scene file and refuses what this comparator does not draw as sheen does.
     pub fn load(path: &str) -> Result<Scene, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-        let s: Scene = toml::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+        let mut s: Scene = toml::from_str(&text).map_err(|e| format!("{path}: {e}"))?;
+        s.dir = std::path::Path::new(path)
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
         let unsupported =
             |what: &str| Err(format!("{path}: {what} is not supported by wgpu-sheen"));
         let o = &s.output;
@@ -214,6 +228,11 @@ impl Scene {
         }
         if !matches!(ob.material.specular.as_str(), "phong" | "blinn") {
             return unsupported("material.specular other than \"phong\" or \"blinn\"");
+        }
+        if !matches!(ob.material.texture_filter.as_str(), "nearest" | "bilinear" | "trilinear")
+            || !matches!(ob.material.texture_wrap.as_str(), "repeat" | "clamp")
+        {
+            return unsupported("a texture_filter or texture_wrap sheen does not name");
         }
         if s.lights.len() > crate::MAX_LIGHTS {
             return unsupported("more than 8 lights");
@@ -247,6 +266,64 @@ impl Scene {
             DVec3::from(o.translate) - self.eye(),
         )
     }
+}
+
+/// [`sphere`] with sheen's texture coordinates (docs/textures.md): `u = phi / 2 pi`,
+/// `v = 1 - theta / pi`, a pole's corner in segment j at `u = (j + 1/2) / s`. The seam and
+/// poles split the vertices, so the vertex order differs from [`sphere`]'s; the triangles
+/// are the same, in the same order. Vertices: position, normal, (u, v).
+pub fn textured_sphere(s: u32) -> (Vec<[f32; 8]>, Vec<u32>) {
+    let rings = s.div_ceil(2);
+    let point = |i: u32, j: u32| {
+        let (theta, phi) = (
+            PI * f64::from(i) / f64::from(rings),
+            TAU * f64::from(j % s) / f64::from(s),
+        );
+        if i == 0 {
+            DVec3::Y
+        } else if i == rings {
+            -DVec3::Y
+        } else {
+            DVec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos())
+        }
+    };
+    let mut vertices: Vec<[f32; 8]> = Vec::new();
+    let mut index: std::collections::HashMap<(u32, u32, bool), u32> = Default::default();
+    let mut vertex = |i: u32, j: u32, pole: bool| -> u32 {
+        *index.entry((i, j, pole)).or_insert_with(|| {
+            let p = point(i, j);
+            let u = if pole {
+                (f64::from(j) + 0.5) / f64::from(s)
+            } else {
+                f64::from(j) / f64::from(s)
+            };
+            let v = 1.0 - f64::from(i) / f64::from(rings);
+            let (x, y, z) = (p.x as f32, p.y as f32, p.z as f32);
+            vertices.push([x, y, z, x, y, z, u as f32, v as f32]);
+            (vertices.len() - 1) as u32
+        })
+    };
+    let mut indices = Vec::with_capacity(6 * (s * rings) as usize);
+    for i in 0..rings {
+        for j in 0..s {
+            if i == 0 {
+                let t = [vertex(0, j, true), vertex(1, j, false), vertex(1, j + 1, false)];
+                indices.extend_from_slice(&t);
+            } else if i + 1 == rings {
+                let t = [vertex(i, j, false), vertex(rings, j, true), vertex(i, j + 1, false)];
+                indices.extend_from_slice(&t);
+            } else {
+                let (a, b, c, d) = (
+                    vertex(i, j, false),
+                    vertex(i + 1, j, false),
+                    vertex(i + 1, j + 1, false),
+                    vertex(i, j + 1, false),
+                );
+                indices.extend_from_slice(&[a, b, c, a, c, d]);
+            }
+        }
+    }
+    (vertices, indices)
 }
 
 /// sheen's UV sphere: `s` segments around y, `ceil(s/2)` rings from pole to pole, welded
