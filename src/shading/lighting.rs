@@ -210,7 +210,7 @@ impl Parts {
     }
 }
 
-/// One light's contribution in the two parts [`shade_parts`] sums: `(diffuse, specular)`.
+/// One light's diffuse and specular terms, as [`shade_parts`] sums them: `(diffuse, specular)`.
 pub fn light_parts(
     p: DVec3,
     n: DVec3,
