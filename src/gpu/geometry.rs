@@ -42,8 +42,11 @@ pub(crate) struct Geometry<'p> {
     /// coordinates (one per vertex of the layout, zero for untextured objects').
     smooth_uvs: bool,
     flat_uvs: bool,
-    /// Whether a textured Phong draw reads tangents (zero for objects without a normal map).
+    /// Whether a textured Phong draw reads tangents, and whether any has a normal map: only
+    /// then one per vertex (zero for objects without one); else one zero tangent, which a
+    /// pipeline without normal maps reads at stride 0 for every vertex.
     smooth_tangents: bool,
+    normal_maps: bool,
     pub draws: Vec<Draw>,
 }
 
@@ -193,7 +196,11 @@ fn fill_object<P: Point>(
             *dst = uv_of(m, v);
         }
     }
-    if !out.smooth_tangents.is_empty() && shading != Shading::Flat {
+    // One tangent a vertex where a normal map needs them, else the single zero tangent that
+    // every vertex reads at stride 0 (mapped memory is not zeroed when it is made).
+    if out.smooth_tangents.len() == 1 {
+        out.smooth_tangents[0] = [0.0; 4];
+    } else if !out.smooth_tangents.is_empty() && shading != Shading::Flat {
         let n = m.positions.len();
         for (v, dst) in (0..n).zip(&mut out.smooth_tangents[*sv..]) {
             *dst = m
@@ -255,6 +262,7 @@ impl<'p> Geometry<'p> {
             smooth_uvs: false,
             flat_uvs: false,
             smooth_tangents: false,
+            normal_maps: false,
             draws: Vec::new(),
         };
         for (i, o) in p.objects.iter().enumerate() {
@@ -282,6 +290,12 @@ impl<'p> Geometry<'p> {
                     g.smooth_indices += 3 * triangles;
                     g.smooth_uvs |= textured;
                     g.smooth_tangents |= textured && o.shading == Shading::Phong;
+                    g.normal_maps |= o.shading == Shading::Phong
+                        && o.parts.iter().any(|part| {
+                            part.texture
+                                .as_ref()
+                                .is_some_and(|t| t.map(crate::scene::MapKind::Normal).is_some())
+                        });
                     g.push_parts(i, o, o.interpolation, first, base);
                 }
             }
@@ -376,10 +390,10 @@ impl<'p> Geometry<'p> {
                 "flat texture coordinates",
             ),
             (
-                if self.smooth_tangents {
-                    self.smooth * 16
-                } else {
-                    0
+                match (self.smooth_tangents, self.normal_maps) {
+                    (true, true) => self.smooth * 16,
+                    (true, false) => 16,
+                    (false, _) => 0,
                 },
                 vk::BufferUsageFlags::VERTEX_BUFFER,
                 "smooth tangents",

@@ -17,7 +17,7 @@ use super::layout::{
 };
 use super::live::Kind;
 use super::shaders;
-use crate::scene::{Interpolation, Shading};
+use crate::scene::{Interpolation, MapKind, Shading};
 use crate::Result;
 use ash::vk;
 use std::mem::{offset_of, size_of};
@@ -539,9 +539,16 @@ impl Pipeline {
             });
             if desc.shading == Shading::Phong {
                 // And tangents, for normal maps: only Phong turns normals by a map.
+                // Without a normal map in the pipeline its tangents are never read: one zero
+                // tangent at stride 0 serves every vertex (gpu::geometry).
+                let normal_maps = desc.specialization.maps & MapKind::Normal.bit() != 0;
                 bindings.push(vk::VertexInputBindingDescription {
                     binding: BINDING_TANGENTS,
-                    stride: size_of::<[f32; 4]>() as u32,
+                    stride: if normal_maps {
+                        size_of::<[f32; 4]>() as u32
+                    } else {
+                        0
+                    },
                     input_rate: vk::VertexInputRate::VERTEX,
                 });
                 attributes.push(vk::VertexInputAttributeDescription {
