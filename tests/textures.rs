@@ -800,3 +800,66 @@ scale = [1.8, 1.8, 1.8]
         );
     }
 }
+
+#[test]
+fn anisotropic_filtering_is_closer_to_the_box_filtered_truth_at_a_grazing_angle_and_off_by_default()
+{
+    // A checker plane seen at a grazing angle: trilinear filtering takes the LOD from the
+    // footprint's long axis and blurs the far checks; texture_anisotropy = 16 samples along
+    // it and keeps more of them. 1 is the default and changes no byte; the f64 reference
+    // samples isotropically whatever the value (its image does not change).
+    let checker = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/textures/checker.png");
+    let scene = |anisotropy: Option<f64>| {
+        let key = anisotropy.map_or(String::new(), |a| format!("texture_anisotropy = {a:.1}\n"));
+        let text = format!(
+            r#"
+[output]
+width = 128
+height = 96
+[ambient]
+intensity = [0.3, 0.3, 0.3]
+[[light]]
+type = "directional"
+direction = [0.0, -1.0, -0.3]
+[[object]]
+mesh = "plane"
+scale = [3.0, 1.0, 3.0]
+translate = [0.0, -0.6, 0.0]
+shading = "phong"
+[object.material]
+kd = [1.0, 1.0, 1.0]
+ks = [0.0, 0.0, 0.0]
+kd_texture = "{}"
+{key}"#,
+            checker.display()
+        );
+        Scene::from_toml(&text, None).expect("the scene parses")
+    };
+    let plain = gpu(&scene(None), Format::Png);
+    assert_eq!(plain.rgba8(), gpu(&scene(Some(1.0)), Format::Png).rgba8());
+    let sharp = gpu(&scene(Some(16.0)), Format::Png);
+    // Against the map box-filtered over each pixel (the analytic backend, 8 x 8 samples a
+    // pixel, each with its own small footprint): anisotropic filtering is the closer.
+    let truth = analytic(&scene(None), 8);
+    let error = |anisotropy: Option<f64>| {
+        let img = gpu(&scene(anisotropy), Format::Exr);
+        compare(&img, &truth).expect("same size").interior.rmse
+    };
+    let (blurred, kept) = (error(None), error(Some(16.0)));
+    eprintln!("grazing plane, interior RMSE against ss 8: trilinear {blurred:.4}, anisotropic 16 {kept:.4}");
+    assert!(kept < 0.9 * blurred, "{kept} against {blurred}");
+    assert_ne!(sharp.rgba8(), plain.rgba8());
+    assert_eq!(
+        cpu(&scene(Some(16.0)), Format::Png),
+        cpu(&scene(None), Format::Png)
+    );
+    // Out of range is named.
+    let e = Scene::from_toml(
+        "[[object]]\nmesh = \"sphere\"\n[object.material]\ntexture_anisotropy = 32.0\n",
+        None,
+    )
+    .and_then(|s| s.validate())
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("texture_anisotropy") && e.contains("32"), "{e}");
+}

@@ -294,6 +294,8 @@ pub(crate) struct Device {
     pub memory_bytes: u64,
     /// Whether the queue supports timestamp queries.
     pub timestamps: bool,
+    /// Whether anisotropic filtering is enabled (the device has `samplerAnisotropy`).
+    pub anisotropy: bool,
     physical: vk::PhysicalDevice,
     // Declared last: the instance must outlive the device.
     pub instance: Arc<Instance>,
@@ -363,8 +365,14 @@ impl Device {
             .dynamic_rendering(true)
             .synchronization2(true)
             .shader_demote_to_helper_invocation(true);
+        // Anisotropic filtering, where the device has it (`texture_anisotropy`).
+        // SAFETY: physical is a valid handle of this instance; a plain query.
+        let supported = unsafe { instance.raw.get_physical_device_features(physical) };
+        let anisotropy = supported.sampler_anisotropy == vk::TRUE;
+        let features = vk::PhysicalDeviceFeatures::default().sampler_anisotropy(anisotropy);
         let info_create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queues)
+            .enabled_features(&features)
             .push_next(&mut features13);
         // SAFETY: every pointer in the create info refers to locals that outlive the call.
         let raw = unsafe { instance.raw.create_device(physical, &info_create, None) }
@@ -425,6 +433,7 @@ impl Device {
             live: Default::default(),
             memory_bytes,
             timestamps,
+            anisotropy,
             physical,
             instance,
         }))

@@ -63,6 +63,14 @@ impl Sampler {
             Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
             Wrap::Clamp => vk::SamplerAddressMode::CLAMP_TO_EDGE,
         };
+        let anisotropic = desc.max_anisotropy > 1.0;
+        if anisotropic && !device.anisotropy {
+            return Err(Error::Usage(format!(
+                "material.texture_anisotropy = {}: {} has no anisotropic filtering (samplerAnisotropy); use 1",
+                desc.max_anisotropy, device.info.name
+            )));
+        }
+        let limit = device.properties.limits.max_sampler_anisotropy;
         let info = vk::SamplerCreateInfo::default()
             .mag_filter(filter)
             .min_filter(filter)
@@ -71,7 +79,12 @@ impl Sampler {
             .address_mode_v(address)
             .address_mode_w(address)
             .mip_lod_bias(desc.lod_bias as f32)
-            .anisotropy_enable(false)
+            .anisotropy_enable(anisotropic)
+            .max_anisotropy(if anisotropic {
+                (desc.max_anisotropy as f32).min(limit)
+            } else {
+                1.0
+            })
             .compare_enable(false)
             .min_lod(0.0)
             .max_lod(max_lod)

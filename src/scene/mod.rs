@@ -457,6 +457,10 @@ pub struct Material {
     pub texture_wrap: Wrap,
     /// How this object's maps are filtered: "nearest", "bilinear" or "trilinear".
     pub texture_filter: Filter,
+    /// Anisotropic filtering of this object's maps on the GPU, `maxAnisotropy` (1 ..= 16; 1,
+    /// the default, is off); refused on a device without it. The f64 reference samples
+    /// isotropically (docs/textures.md).
+    pub texture_anisotropy: f64,
 }
 
 impl Material {
@@ -488,6 +492,7 @@ impl Default for Material {
             normal_texture: None,
             texture_wrap: Wrap::default(),
             texture_filter: Filter::default(),
+            texture_anisotropy: 1.0,
         }
     }
 }

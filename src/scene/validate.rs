@@ -340,6 +340,13 @@ fn object(o: &Object) -> Check {
             format!("{n} must be a finite number >= 0"),
         ));
     }
+    let a = o.material.texture_anisotropy;
+    if !(1.0..=16.0).contains(&a) {
+        return Err((
+            "material.texture_anisotropy".into(),
+            format!("{a} is outside 1 ..= 16"),
+        ));
+    }
     Ok(())
 }
 

@@ -485,6 +485,7 @@ impl Textures {
                             wrap: source.wrap,
                             filter: o.material.texture_filter,
                             lod_bias: 0.0,
+                            max_anisotropy: o.material.texture_anisotropy,
                         },
                     });
                     // One transform for all of a part's maps: map_Kd's, else the first's.

@@ -48,6 +48,11 @@ pub struct Sampler {
     pub filter: Filter,
     /// `mipLodBias`, added to the LOD before it is clamped.
     pub lod_bias: f64,
+    /// `maxAnisotropy` where above 1 (`anisotropyEnable`), on the GPU's sampler only: the
+    /// specification leaves an anisotropic footprint (how many samples, where) to the
+    /// implementation, so this mirror samples isotropically whatever the value, and a
+    /// scene that asks for anisotropy is compared on the GPU alone (docs/textures.md).
+    pub max_anisotropy: f64,
 }
 
 /// `VkFilter`, within one level.
@@ -289,6 +294,7 @@ mod tests {
             wrap,
             filter,
             lod_bias: 0.0,
+            max_anisotropy: 1.0,
         }
     }
 
@@ -572,6 +578,7 @@ mod tests {
                     wrap,
                     filter: Filter::Trilinear,
                     lod_bias: 0.0,
+                    max_anisotropy: 1.0,
                 };
                 let moved = Sampler {
                     lod_bias: 0.5f64.powi(m as i32),
