@@ -250,3 +250,46 @@ fn renewed_pipelines_draw_the_same_bytes_in_renders_and_in_sequences() {
     .unwrap();
     assert_eq!(n, frames);
 }
+
+#[test]
+fn textured_renders_again_and_again_leave_every_count_flat() {
+    // Alternating renders of a kept textured scene (a built-in sphere's kd_texture and
+    // normal_texture) and one that is never kept (an OBJ whose MTL names a map). Once the
+    // kept pipelines have served KEPT_PIPELINE_USES scenes and been built afresh (the kept
+    // scene holds its own until it goes, one pipeline more), every live Vulkan object and
+    // allocator byte is the same after each of 150 more pairs: neither the kept scene nor
+    // the scenes made and freed each render leave anything behind.
+    let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut kept = small(Scene::default_scene());
+    kept.base_dir = data.join("examples/textures");
+    for o in &mut kept.objects {
+        o.material.kd_texture = Some("photo.jpg".into());
+        o.material.normal_texture = Some("checker.png".into());
+    }
+    let mut file = small(Scene::default_scene());
+    file.objects.truncate(1);
+    file.objects[0].mesh = "pyglet_box/box.obj".into();
+    file.base_dir = data.join("tests/data/textured");
+    let r = keeping(None);
+    let pair = || {
+        let a = r.render(&kept, Format::Png).unwrap();
+        let b = r.render(&file, Format::Png).unwrap();
+        (a.image, b.image)
+    };
+    let first = pair();
+    for _ in 0..sheen::gpu::KEPT_PIPELINE_USES + 4 {
+        assert!(pair() == first);
+    }
+    let live = r.gpu().unwrap().live_objects();
+    assert!(live.samplers > 0 && live.images > 0, "{live:?}");
+    for k in 0..150 {
+        let images = pair();
+        assert_eq!(r.gpu().unwrap().live_objects(), live, "after pair {k}");
+        assert!(images == first, "pair {k} drew other bytes");
+    }
+    assert_eq!(
+        r.kept_scenes().0,
+        1,
+        "the kept scene once, the OBJ scene never"
+    );
+}

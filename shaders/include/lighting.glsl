@@ -97,6 +97,12 @@ void light_geometry(vec3 p, vec3 n, Light light, uint kind, out vec3 l, out floa
     }
 }
 
+// unattenuated / denominator saturated at cap, and 0 wherever unattenuated is 0 (0 * inf is
+// 0: a channel that receives nothing stays 0 even at f_att = inf).
+vec3 attenuated(vec3 unattenuated, float denominator, float cap) {
+    return mix(min(unattenuated / denominator, vec3(cap)), vec3(0.0), equal(unattenuated, vec3(0.0)));
+}
+
 vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint kind) {
     vec3 l;
     float denominator;
@@ -111,7 +117,7 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
     // 0 * inf is 0 here: a channel that receives nothing stays 0 even at f_att = inf.
     // Every term is >= 0, so one >= 1 stores 1 whatever is added: saturating each light's term
     // at 1 changes no stored value and keeps the sum finite.
-    return mix(min(unattenuated / denominator, vec3(1.0)), vec3(0.0), equal(unattenuated, vec3(0.0)));
+    return attenuated(unattenuated, denominator, 1.0);
 }
 
 // Lights are summed in buffer order (points, directionals, rect samples, tube samples), the
@@ -164,8 +170,8 @@ void light_parts(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, uint ki
     float s = (!SPECIALIZED || HAS_SPECULAR) ? specular_term(n, l, v, ndotl, m) : 0.0;
     vec3 d_un = min(light.intensity.rgb * emit * (m.kd * ndotl), vec3(FLT_MAX));
     vec3 s_un = min(light.intensity.rgb * emit * (m.ks * s), vec3(FLT_MAX));
-    diffuse += mix(min(d_un / denominator, vec3(PART_CAP)), vec3(0.0), equal(d_un, vec3(0.0)));
-    specular += mix(min(s_un / denominator, vec3(PART_CAP)), vec3(0.0), equal(s_un, vec3(0.0)));
+    diffuse += attenuated(d_un, denominator, PART_CAP);
+    specular += attenuated(s_un, denominator, PART_CAP);
 }
 
 // `shade` in three parts (see above), over the same lights in the same order.

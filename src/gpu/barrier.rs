@@ -6,7 +6,7 @@ use super::context::Device;
 use super::image::Image;
 use ash::vk;
 
-/// A whole-image layout transition with its two synchronization scopes.
+/// A whole-image layout transition (every mip level) with its two synchronization scopes.
 pub(crate) fn image_barrier(
     img: &Image,
     old: vk::ImageLayout,
@@ -26,7 +26,7 @@ pub(crate) fn image_barrier(
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(img.raw())
-        .subresource_range(Image::range(img.desc.aspect))
+        .subresource_range(Image::range(&img.desc))
 }
 
 /// Records one `vkCmdPipelineBarrier2` with the given barriers.

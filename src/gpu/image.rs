@@ -123,10 +123,7 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
-            .subresource_range(vk::ImageSubresourceRange {
-                level_count: desc.mip_levels.max(1),
-                ..Self::range(desc.aspect)
-            });
+            .subresource_range(Self::range(&desc));
         device.fault("vkCreateImageView")?;
         // SAFETY: the image is bound to memory; the view is destroyed before it in Drop.
         image.view =
@@ -135,11 +132,12 @@ impl Image {
         Ok(image)
     }
 
-    pub fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
+    /// The whole of an image of `desc`: every mip level of its one layer.
+    pub fn range(desc: &ImageDesc) -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
-            aspect_mask: aspect,
+            aspect_mask: desc.aspect,
             base_mip_level: 0,
-            level_count: 1,
+            level_count: desc.mip_levels.max(1),
             base_array_layer: 0,
             layer_count: 1,
         }

@@ -11,6 +11,7 @@
 //! staging buffer and `vkCmdCopyBufferToImage`, on either memory path: a sampled image with
 //! mips must be optimally tiled, which the host cannot write in place.
 
+use super::barrier::image_barrier;
 use super::bindings::{BINDING_MAPS, MAP_D, MAP_KA, MAP_KD, MAP_KS, MAP_NORMAL, MAP_NS};
 use super::buffer::Buffer;
 use super::commands::OneShots;
@@ -202,28 +203,9 @@ impl SceneTextures {
         }
         check_format(device)?;
         let max = device.properties.limits.max_image_dimension2_d;
-        let bindings = || {
-            p.objects
-                .iter()
-                .flat_map(|o| &o.parts)
-                .filter_map(|part| part.texture.as_ref())
-                .flat_map(|t| t.maps.iter().flatten())
-        };
-        // A map only nearest or bilinear parts sample needs its first level alone.
-        let mut levels: Vec<u32> = p
-            .textures
-            .iter()
-            .enumerate()
-            .map(|(t, texture)| {
-                let trilinear =
-                    bindings().any(|b| b.texture == t && b.sampler.filter == Filter::Trilinear);
-                if trilinear {
-                    texture.levels.len() as u32
-                } else {
-                    1
-                }
-            })
-            .collect();
+        // Every level each map has: only a map a trilinear part samples has a chain
+        // (`shading::Textures::into_loaded`).
+        let mut levels: Vec<u32> = p.textures.iter().map(|t| t.levels.len() as u32).collect();
         // The white texel the bindings of missing kinds point at, last.
         let mut textures = p.textures.clone();
         textures.push(Arc::new(Texture::from_texels(
@@ -410,22 +392,7 @@ impl SceneTextures {
          -> Vec<vk::ImageMemoryBarrier2<'static>> {
             images
                 .iter()
-                .map(|image| {
-                    vk::ImageMemoryBarrier2::default()
-                        .src_stage_mask(src.0)
-                        .src_access_mask(src.1)
-                        .dst_stage_mask(dst.0)
-                        .dst_access_mask(dst.1)
-                        .old_layout(old)
-                        .new_layout(new)
-                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .image(image.raw())
-                        .subresource_range(vk::ImageSubresourceRange {
-                            level_count: image.desc.mip_levels,
-                            ..Image::range(vk::ImageAspectFlags::COLOR)
-                        })
-                })
+                .map(|image| image_barrier(image, old, new, src.0, src.1, dst.0, dst.1))
                 .collect()
         };
         let copy = (

@@ -152,10 +152,16 @@ pub fn light_contribution(
     // Every term of the sum is >= 0, so a term >= 1 stores 1 whatever is added to it:
     // saturating each light's term at 1 changes no stored value and keeps the sum finite
     // (`+inf` stores 1 by the spec, with no infinity ever formed in the sum).
+    attenuated(unattenuated, denominator, 1.0)
+}
+
+/// `unattenuated / denominator` saturated at `cap`, and 0 wherever `unattenuated` is 0 (so
+/// `0 * inf` is 0: a channel that receives nothing stays 0 even at `f_att = inf`).
+pub fn attenuated(unattenuated: DVec3, denominator: f64, cap: f64) -> DVec3 {
     DVec3::select(
         unattenuated.cmpeq(DVec3::ZERO),
         DVec3::ZERO,
-        (unattenuated / denominator).min(DVec3::ONE),
+        (unattenuated / denominator).min(DVec3::splat(cap)),
     )
 }
 
@@ -227,14 +233,10 @@ pub fn light_parts(
     let cap = DVec3::splat(MAX);
     let diffuse = (light.intensity * emit * (m.kd * ndotl)).min(cap);
     let specular = (light.intensity * emit * (m.ks * s)).min(cap);
-    let part = |un: DVec3| {
-        DVec3::select(
-            un.cmpeq(DVec3::ZERO),
-            DVec3::ZERO,
-            (un / denominator).min(DVec3::splat(PART_CAP)),
-        )
-    };
-    (part(diffuse), part(specular))
+    (
+        attenuated(diffuse, denominator, PART_CAP),
+        attenuated(specular, denominator, PART_CAP),
+    )
 }
 
 /// The equation in three parts for maps that scale `K_a`, `K_d` and `K_s` after lighting

@@ -15,8 +15,9 @@ pub use lighting::SurfaceMaterial;
 pub use sampler::Sampler;
 
 use crate::scene::{
-    expand_lights, Camera, CameraFrame, Encoding, Interpolation, Light, LightSample, LoadedMesh,
-    MapKind, Materials, Point, RenderMesh, Scene, Shading, Texture, TextureKind, Wrap, MAP_KINDS,
+    expand_lights, Camera, CameraFrame, Encoding, Filter, Interpolation, Light, LightSample,
+    LoadedMesh, MapKind, Materials, Point, RenderMesh, Scene, Shading, Texture, TextureKind, Wrap,
+    MAP_KINDS,
 };
 use crate::{Error, Result};
 use glam::{DMat3, DMat4, DQuat, DVec2, DVec3, EulerRot, Vec3};
@@ -299,7 +300,7 @@ impl Prepared {
             ambient: scene.ambient.intensity.into(),
             camera,
             objects,
-            textures: textures.loaded,
+            textures: textures.into_loaded(),
             scene_lights: scene.lights.clone(),
             warnings,
             notes,
@@ -342,7 +343,11 @@ impl Prepared {
 /// read (a colour or data).
 #[derive(Default)]
 pub(crate) struct Textures {
-    loaded: Vec<Arc<Texture>>,
+    /// Level 0 of each, until [`Textures::into_loaded`] makes the chains trilinear
+    /// sampling reads.
+    loaded: Vec<Texture>,
+    /// Whether a trilinear binding samples each: only those need a mip chain.
+    trilinear: Vec<bool>,
     /// Each file's index in `loaded`, or why it could not be read.
     by_path: HashMap<(PathBuf, bool), std::result::Result<usize, String>>,
 }
@@ -474,11 +479,13 @@ impl Textures {
                 if source.kind == MapKind::D {
                     t = t.with_coverage_in_alpha();
                 }
-                self.loaded.push(Arc::new(t.with_mips()));
+                self.loaded.push(t);
+                self.trilinear.push(false);
                 Ok(self.loaded.len() - 1)
             });
             match loaded.clone() {
                 Ok(texture) => {
+                    self.trilinear[texture] |= o.material.texture_filter == Filter::Trilinear;
                     out.maps[source.kind as usize] = Some(MapBinding {
                         texture,
                         sampler: Sampler {
@@ -518,9 +525,14 @@ impl Textures {
         Ok(Some(out))
     }
 
-    /// The textures read, in the order bindings index them.
+    /// The textures read, in the order bindings index them, each with its mip chain where
+    /// a trilinear binding samples it (nearest and bilinear read level 0 alone).
     pub(crate) fn into_loaded(self) -> Vec<Arc<Texture>> {
         self.loaded
+            .into_iter()
+            .zip(self.trilinear)
+            .map(|(t, chain)| Arc::new(if chain { t.with_mips() } else { t }))
+            .collect()
     }
 }
 
