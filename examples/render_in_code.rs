@@ -24,10 +24,12 @@ fn main() -> Result<(), sheen::Error> {
                 position: [2.0, 3.0, 4.0],
                 intensity: [1.0, 0.95, 0.9],
                 attenuation: [1.0, 0.0, 0.01],
+                shadows: false,
             },
             Light::Directional {
                 direction: [-1.0, -0.5, -0.8],
                 intensity: [0.2, 0.25, 0.35],
+                shadows: false,
             },
         ],
         ..Scene::default()

@@ -368,6 +368,7 @@ fn the_benchmark_scenes_are_what_the_readme_says() {
                 sheen::scene::Light::Directional { .. } => "directional",
                 sheen::scene::Light::Rect { .. } => "rect",
                 sheen::scene::Light::Tube { .. } => "tube",
+                sheen::scene::Light::Spot { .. } => "spot",
             })
             .collect();
         assert_eq!(kinds.join("+"), lights, "{name}: the docs' {label:?}");

@@ -16,9 +16,10 @@ layout(set = 0, binding = BINDING_FRAME, std140) uniform Frame {
 
 struct Light {
     vec4 position;     // xyz: position, or unit vector towards a directional light; w: LIGHT_*
-    vec4 intensity;    // rgb: I_p of this sample
+    vec4 intensity;    // rgb: I_p of this sample; w: a spot's cone scale
     vec4 attenuation;  // xyz: K_c, K_l, K_q
-    vec4 panel;        // xyz: rect panel normal; w: 1 if the sample is a one-sided panel point
+    vec4 panel;        // xyz: rect panel normal, or a spot's unit axis; w: 1 for a panel
+                       // point, a spot's cos(outer)
 };
 
 layout(set = 0, binding = BINDING_LIGHTS, std430) readonly buffer Lights {
@@ -79,6 +80,7 @@ layout(constant_id = SPEC_POINT_LIGHTS) const uint POINT_LIGHTS = 0u;
 layout(constant_id = SPEC_DIRECTIONAL_LIGHTS) const uint DIRECTIONAL_LIGHTS = 0u;
 layout(constant_id = SPEC_RECT_SAMPLES) const uint RECT_SAMPLES = 0u;
 layout(constant_id = SPEC_TUBE_SAMPLES) const uint TUBE_SAMPLES = 0u;
+layout(constant_id = SPEC_SPOT_LIGHTS) const uint SPOT_LIGHTS = 0u;
 layout(constant_id = SPEC_SPECULAR) const bool HAS_SPECULAR = true;
 layout(constant_id = SPEC_SPECULAR_MODEL) const uint SPECULAR_MODEL = SPECULAR_PER_OBJECT;
 layout(constant_id = SPEC_ATTENUATION) const bool HAS_ATTENUATION = true;

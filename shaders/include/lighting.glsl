@@ -76,11 +76,18 @@ float specular_term(vec3 n, vec3 l, vec3 v, float ndotl, SurfaceMaterial m) {
     return specular_power(max(dot(r, v), 0.0), m.shininess);
 }
 
-// `kind` is LIGHT_POINT, LIGHT_DIRECTIONAL or LIGHT_PANEL. The specialized loops in `shade`
+// glTF's spot factor for the unit direction from the light towards the point:
+// clamp((cos angle - cos outer) * scale, 0, 1)^2. Mirror: `Cone::factor` in src/scene/light.rs.
+float spot_factor(Light light, vec3 from_light) {
+    float t = clamp((dot(light.panel.xyz, from_light) - light.panel.w) * light.intensity.w, 0.0, 1.0);
+    return t * t;
+}
+
+// `kind` is LIGHT_POINT, LIGHT_DIRECTIONAL, LIGHT_PANEL or LIGHT_SPOT. The specialized loops in `shade`
 // pass it as a constant, so the branches on it (and on HAS_*) fold away.
 // Where a light is from p with normal n: the unit vector l towards it, what its term is
 // divided by (1 for a directional light, or without attenuation) and how much the sample
-// emits towards p (a rect sample's cosine, else 1).
+// emits towards p (a rect sample's cosine, a spot's cone factor, else 1).
 void light_geometry(vec3 p, vec3 n, Light light, uint kind, out vec3 l, out float denominator,
                     out float emit) {
     denominator = 1.0;
@@ -93,6 +100,7 @@ void light_geometry(vec3 p, vec3 n, Light light, uint kind, out vec3 l, out floa
         // A light exactly on the surface has no direction; it is taken as along N.
         l = d > 0.0 ? to_light / d : n;
         if (kind == LIGHT_PANEL) emit = max(dot(light.panel.xyz, -l), 0.0);
+        if (kind == LIGHT_SPOT) emit = spot_factor(light, -l);
         if (!SPECIALIZED || HAS_ATTENUATION) denominator = attenuation_denominator(light.attenuation.xyz, d);
     }
 }
@@ -120,7 +128,7 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
     return attenuated(unattenuated, denominator, 1.0);
 }
 
-// Lights are summed in buffer order (points, directionals, rect samples, tube samples), the
+// Lights are summed in buffer order (points, directionals, rect samples, tube samples, spots), the
 // order of the Rust mirror's sample list, on both paths.
 vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
     // A constant colour (MTL illum 0) is K_d, unlit.
@@ -137,9 +145,10 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
         // Only in the build for scenes with area lights (build.rs): elsewhere these loops,
         // whose counts are 0, would still be compiled by the driver before it drops them.
         for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_PANEL);
-        base += RECT_SAMPLES;
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_POINT);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + RECT_SAMPLES + k), m, LIGHT_POINT);
 #endif
+        base += RECT_SAMPLES + TUBE_SAMPLES;
+        for (uint k = 0u; k < SPOT_LIGHTS; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_SPOT);
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];
@@ -194,9 +203,10 @@ void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient,
         base += DIRECTIONAL_LIGHTS;
 #ifdef AREA_LIGHTS
         for (uint k = 0u; k < RECT_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_PANEL, diffuse, specular);
-        base += RECT_SAMPLES;
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_POINT, diffuse, specular);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + RECT_SAMPLES + k), m, LIGHT_POINT, diffuse, specular);
 #endif
+        base += RECT_SAMPLES + TUBE_SAMPLES;
+        for (uint k = 0u; k < SPOT_LIGHTS; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_SPOT, diffuse, specular);
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];

@@ -150,6 +150,77 @@ impl Distributed {
     }
 }
 
+impl Distributed {
+    /// What of the light reaches `p` (normal `n`, view `v`) where `visible(q)` says whether
+    /// the source's point `q` does, before clamping, and the visible fraction of the
+    /// source (its area or length): the integral over the visible part only
+    /// ([`super::shadowed`]), to [`SHADOWED_TOLERANCE`].
+    pub fn shadowed(
+        &self,
+        p: DVec3,
+        n: DVec3,
+        view: DVec3,
+        m: &SurfaceMaterial,
+        visible: &mut dyn FnMut(DVec3) -> bool,
+    ) -> (DVec3, f64) {
+        use super::shadowed::{across, visible_line};
+        match *self {
+            Distributed::Rect {
+                corner,
+                u,
+                v,
+                normal,
+                intensity,
+                attenuation: k,
+            } => {
+                let scale = intensity.max_element() * m.kd.max(m.ks).max_element();
+                let tol = SHADOWED_TOLERANCE / scale.max(1e-300);
+                let [d, s, area] = across(&mut |t| {
+                    let at = |s: f64| corner + s * u + t * v;
+                    let (terms, len) = visible_line(
+                        &mut |s| visible(at(s)),
+                        &mut |s| point_terms(p, n, view, at(s), Some(normal), k, m),
+                        tol,
+                    );
+                    [terms[0], terms[1], len]
+                });
+                (intensity * (m.kd * d + m.ks * s), area)
+            }
+            Distributed::Tube {
+                from,
+                to,
+                intensity,
+                attenuation: k,
+            } => {
+                let scale = intensity.max_element() * m.kd.max(m.ks).max_element();
+                let tol = SHADOWED_TOLERANCE / scale.max(1e-300);
+                let at = |t: f64| from + t * (to - from);
+                let ([d, s], len) = visible_line(
+                    &mut |t| visible(at(t)),
+                    &mut |t| point_terms(p, n, view, at(t), None, k, m),
+                    tol,
+                );
+                (intensity * (m.kd * d + m.ks * s), len)
+            }
+        }
+    }
+
+    /// The points whose convex hull the source is: a rect's corners, a tube's ends.
+    pub fn hull(&self) -> Vec<DVec3> {
+        match *self {
+            Distributed::Rect { corner, u, v, .. } => {
+                vec![corner, corner + u, corner + u + v, corner + v]
+            }
+            Distributed::Tube { from, to, .. } => vec![from, to],
+        }
+    }
+}
+
+/// Tolerance of a shadowed distributed light's converged term, in units of stored
+/// intensity: coarser than [`TOLERANCE`], since where an occluder's silhouette crosses the
+/// source the integrand jumps (docs/shadows.md).
+pub const SHADOWED_TOLERANCE: f64 = 1e-5;
+
 /// `[f_att · emit · max(N.L, 0), f_att · emit · S]` for a unit source at `q`: the integrands,
 /// the same expression as [`crate::shading::lighting::light_contribution`] per sample.
 fn point_terms(
@@ -203,6 +274,7 @@ mod tests {
             intensity: [3.0, 3.0, 3.0],
             attenuation: att,
             samples,
+            shadows: false,
         }
     }
 
@@ -245,6 +317,7 @@ mod tests {
             intensity: [2.0; 3],
             attenuation: [0.5, 0.0, 0.5],
             samples: 1,
+            shadows: false,
         };
         let m = material(0.5);
         let (p, n, v) = (DVec3::ZERO, DVec3::Y, DVec3::new(0.2, 0.6, 0.7).normalize());
@@ -258,6 +331,7 @@ mod tests {
                 intensity: [2.0; 3],
                 attenuation: [0.5, 0.0, 0.5],
                 samples: 65536,
+                shadows: false,
             },
             p,
             n,

@@ -38,12 +38,17 @@ pub mod intersect;
 pub mod lights;
 pub mod polygon;
 pub mod quadrature;
+pub mod shadowed;
 pub mod torus;
 
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
-use crate::scene::{expand_lights, CameraFrame, LightSample, MapKind, Scene, Shading, Texture};
-use crate::shading::lighting::{mapped_normal, shade, store, SurfaceMaterial};
+use crate::scene::{
+    expand_lights, shadow_slots, CameraFrame, LightSample, MapKind, Scene, Shading, Texture,
+    MAX_SHADOWED_LIGHTS,
+};
+use crate::shading::lighting::{mapped_normal, shade_visible, store, SurfaceMaterial};
+use crate::shading::visibility::{light_fractions, sample_visibility, visible, Occluders};
 use crate::shading::{model_matrix, TextureBinding, Textures};
 use crate::{Error, Result};
 use glam::{DMat3, DMat4, DVec2, DVec3, DVec4};
@@ -68,6 +73,112 @@ struct Body {
     model: DMat3,
     /// 1-based index of its object in the scene.
     id: u32,
+    /// Whether it blocks lights with shadows.
+    casts: bool,
+    /// Whether lights with shadows can be blocked from it.
+    receives: bool,
+}
+
+/// The largest distance from the origin of a point of `shape` in object space.
+fn bounding_radius(shape: Shape) -> f64 {
+    match shape {
+        Shape::Sphere => 1.0,
+        Shape::Plane => std::f64::consts::SQRT_2,
+        Shape::Cube => 3f64.sqrt(),
+        Shape::Torus => intersect::TORUS_MAJOR + intersect::TORUS_MINOR,
+    }
+}
+
+/// The bodies that cast shadows, as exact visibility sees them.
+struct Casting<'a>(&'a [Body]);
+
+impl Occluders for Casting<'_> {
+    fn blocks(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> bool {
+        self.0.iter().filter(|b| b.casts).any(|b| {
+            let (oo, od) = (
+                b.inverse.transform_point3(o),
+                b.inverse.transform_vector3(d),
+            );
+            b.shape.intersect(oo, od, t0, t1).is_some()
+        })
+    }
+}
+
+impl Casting<'_> {
+    /// Whether any casting body may meet a segment from `p` (on `receiver`) to a point of
+    /// the convex hull of `hull`: `false` only where none can, by a separating plane of the
+    /// hull of `p` and `hull` against each body's bounding sphere, by the straddle of a
+    /// plane, and, for the convex body `p` lies on, by its tangent plane there. Conservative:
+    /// `true` sends the light to the full visible-part integration.
+    fn may_block(&self, p: DVec3, hull: &[DVec3], receiver: &Body) -> bool {
+        self.0.iter().filter(|b| b.casts).any(|b| {
+            let q = b.inverse.transform_point3(p);
+            let pts: Vec<DVec3> = hull
+                .iter()
+                .map(|&c| b.inverse.transform_point3(c))
+                .collect();
+            if b.shape == Shape::Plane {
+                // A segment crosses y = 0 only between points strictly on either side.
+                return q.y != 0.0 && pts.iter().any(|c| c.y * q.y < 0.0);
+            }
+            if std::ptr::eq(b, receiver) && matches!(b.shape, Shape::Sphere | Shape::Cube) {
+                // A convex body blocks a segment from its own surface only towards points
+                // below its tangent plane there.
+                let n = match b.shape {
+                    Shape::Sphere => q,
+                    _ => {
+                        let (ea, eb) = cube_face(q);
+                        ea.cross(eb)
+                    }
+                };
+                if pts
+                    .iter()
+                    .all(|c| (*c - q).dot(n) > 1e-9 * (1.0 + c.length()))
+                {
+                    return false;
+                }
+            }
+            !separated(q, &pts, bounding_radius(b.shape))
+        })
+    }
+}
+
+/// Whether a plane of the convex hull of `apex` and `base` (a rect's four corners in order,
+/// or a tube's two ends) leaves the ball of radius `r` about the origin wholly outside.
+fn separated(apex: DVec3, base: &[DVec3], r: f64) -> bool {
+    let mut pts = base.to_vec();
+    pts.push(apex);
+    let centroid = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+    // A plane through `a` with normal `n`, turned away from the hull's centroid.
+    let outside = |a: DVec3, n: DVec3| {
+        let n = n.normalize_or_zero();
+        if n == DVec3::ZERO {
+            return false;
+        }
+        let n = if (centroid - a).dot(n) > 0.0 { -n } else { n };
+        -a.dot(n) > r
+    };
+    let k = base.len();
+    if k >= 3 {
+        let base_normal = (base[1] - base[0]).cross(base[2] - base[0]);
+        outside(base[0], base_normal)
+            || (0..k).any(|i| {
+                let (a, b) = (base[i], base[(i + 1) % k]);
+                outside(apex, (a - apex).cross(b - apex))
+            })
+    } else {
+        let (a, b) = (base[0], base[1]);
+        let n = (a - apex).cross(b - apex);
+        let plane = |s: f64| {
+            let m = n.normalize_or_zero() * s;
+            m != DVec3::ZERO && -apex.dot(m) > r
+        };
+        plane(1.0)
+            || plane(-1.0)
+            || [(apex, a, b), (a, b, apex), (b, apex, a)]
+                .iter()
+                .any(|&(e0, e1, _)| outside(e0, (e1 - e0).cross(n)))
+    }
 }
 
 /// Everything a sample needs, resolved once.
@@ -79,7 +190,8 @@ struct Caster {
     bodies: Vec<Body>,
     ambient: DVec3,
     points: Vec<LightSample>,
-    distributed: Vec<Distributed>,
+    /// Rect and tube lights, with their shadow slots where they cast shadows.
+    distributed: Vec<(Distributed, Option<u32>)>,
     background: DVec3,
 }
 
@@ -194,20 +306,26 @@ impl Caster {
                 material: SurfaceMaterial::from(&o.material),
                 texture,
                 id: i as u32 + 1,
+                casts: o.cast_shadows,
+                receives: o.receive_shadows,
             });
         }
-        let (distributed, points): (Vec<_>, Vec<_>) = scene
-            .lights
-            .iter()
-            .partition(|l| Distributed::new(l, camera.eye).is_some());
-        let points: Vec<_> = points.into_iter().cloned().collect();
+        // Point-like lights as the other backends sample them (their shadow slots counted
+        // over every light), distributed ones in the limit.
+        let slots = shadow_slots(&scene.lights);
+        let points = expand_lights(&scene.lights, camera.eye)
+            .into_iter()
+            .filter(|s| Distributed::new(&scene.lights[s.light as usize], camera.eye).is_none())
+            .collect();
         Ok(Caster {
             textures: textures.into_loaded(),
             inverse_view_proj: camera.view_proj.inverse(),
-            points: expand_lights(&points, camera.eye),
-            distributed: distributed
+            points,
+            distributed: scene
+                .lights
                 .iter()
-                .filter_map(|l| Distributed::new(l, camera.eye))
+                .zip(slots)
+                .filter_map(|(l, slot)| Some((Distributed::new(l, camera.eye)?, slot)))
                 .collect(),
             bodies,
             ambient: scene.ambient.intensity.into(),
@@ -291,11 +409,60 @@ impl Caster {
             }
         }
         let m = &material;
-        let mut i = shade(p, n, v, m, self.ambient, &self.points);
-        for l in &self.distributed {
-            i += l.contribution(p, n, v, m);
+        let visibility = self.point_visibility(p, body);
+        let mut i = shade_visible(p, n, v, m, self.ambient, &self.points, &visibility);
+        for (l, slot) in &self.distributed {
+            i += match self.shadowed_by(*slot, p, l, body) {
+                Some(occluders) => {
+                    l.shadowed(p, n, v, m, &mut |q| visible(&occluders, p, &point_at(q)))
+                        .0
+                }
+                None => l.contribution(p, n, v, m),
+            };
         }
         Some(store(i))
+    }
+
+    /// Per point-like light sample, whether it reaches `p` on `body` (empty where no light
+    /// casts shadows: every sample does).
+    fn point_visibility(&self, p: DVec3, body: &Body) -> Vec<f64> {
+        if !self.points.iter().any(|s| s.shadow.is_some()) {
+            return Vec::new();
+        }
+        sample_visibility(&Casting(&self.bodies), p, &self.points, body.receives)
+    }
+
+    /// The casting bodies, where distributed light `l` of shadow slot `slot` may be partly
+    /// blocked from `p` on `body`; `None` where it cannot be (no shadows, a body that does
+    /// not receive them, or nothing near the light's hull), and the light is whole.
+    fn shadowed_by(
+        &self,
+        slot: Option<u32>,
+        p: DVec3,
+        l: &Distributed,
+        body: &Body,
+    ) -> Option<Casting<'_>> {
+        let casting = Casting(&self.bodies);
+        (slot.is_some() && body.receives && casting.may_block(p, &l.hull(), body))
+            .then_some(casting)
+    }
+
+    /// Per shadow slot, the fraction of its light that reaches `p` on `body`: its samples
+    /// for point-like lights, the visible part of the source for distributed ones.
+    fn fractions(&self, p: DVec3, n: DVec3, body: &Body) -> [f64; MAX_SHADOWED_LIGHTS] {
+        let mut out = light_fractions(&self.points, &self.point_visibility(p, body));
+        let v = self.camera.view_dir(p);
+        for (l, slot) in &self.distributed {
+            let (Some(k), Some(occluders)) = (slot, self.shadowed_by(*slot, p, l, body)) else {
+                continue;
+            };
+            out[*k as usize] = l
+                .shadowed(p, n, v, &body.material, &mut |q| {
+                    visible(&occluders, p, &point_at(q))
+                })
+                .1;
+        }
+        out
     }
 
     /// What the layers see at window position `(sx, sy)`, `None` for the background. Each
@@ -308,6 +475,7 @@ impl Caster {
             normal: n,
             object_id: body.id,
             material_id: body.id,
+            shadow: self.fractions(p, n, body),
         })
     }
 
@@ -349,6 +517,20 @@ impl Caster {
         // Reverse-Z: depth 1 is the near plane, 0 the far plane.
         let near = unproject(1.0);
         (near, unproject(0.0) - near)
+    }
+}
+
+/// A point source at camera-relative `q`, as exact visibility casts towards it.
+fn point_at(q: DVec3) -> LightSample {
+    LightSample {
+        kind: crate::scene::SampleKind::Point,
+        position: q,
+        intensity: DVec3::ONE,
+        attenuation: DVec3::X,
+        panel_normal: None,
+        cone: None,
+        light: 0,
+        shadow: Some(0),
     }
 }
 

@@ -10,16 +10,35 @@
 #![forbid(unsafe_code)]
 
 mod raster;
+mod shadows;
 
 pub use raster::{sample_positions, SUBPIXEL_BITS};
 
 use crate::image::Image;
 use crate::layers::{LayerSpec, Layers, Surface};
-use crate::scene::MapKind;
-use crate::scene::{Interpolation, Shading};
+use crate::scene::{Interpolation, MapKind, Shading, MAX_SHADOWED_LIGHTS};
 use crate::shading::{lighting, Part, Prepared, PreparedObject, TextureBinding};
 use glam::{DVec2, DVec3, DVec4};
 use raster::{ClipVertex, Fragment, Target, Varyings};
+use shadows::Shadowing;
+
+/// Per shadow slot, the fraction of a light's samples that reach a point: all of each
+/// where nothing casts shadows.
+type Fractions = [f64; MAX_SHADOWED_LIGHTS];
+
+/// What a fragment of object `o` receives of each light with shadows, at camera-relative
+/// `at`.
+fn fractions_at(
+    p: &Prepared,
+    o: &PreparedObject,
+    shadows: Option<&Shadowing>,
+    at: DVec3,
+) -> Fractions {
+    match shadows {
+        Some(s) => s.fractions(p, at, o.receive_shadows),
+        None => [1.0; MAX_SHADOWED_LIGHTS],
+    }
+}
 
 /// Renders `prepared` and the layers of `spec`. The colour is [`render`]'s bit for bit: the
 /// layers only read what the fragments already computed. Every layer comes from sample 0 of
@@ -36,8 +55,15 @@ pub fn render_layers(prepared: &Prepared, spec: &LayerSpec) -> (Image, Layers) {
     if !spec.is_empty() {
         target = target.with_surfaces();
     }
+    let shadows = Shadowing::new(prepared);
     for (index, object) in prepared.objects.iter().enumerate() {
-        draw_object(prepared, object, index as u32 + 1, &mut target);
+        draw_object(
+            prepared,
+            object,
+            index as u32 + 1,
+            shadows.as_ref(),
+            &mut target,
+        );
     }
     let pixels = target.resolve();
     let layers = layers_of(&target, prepared, spec);
@@ -63,13 +89,20 @@ fn layers_of(target: &Target, p: &Prepared, spec: &LayerSpec) -> Layers {
     layers
 }
 
-/// Draws object `object_id` (1-based, scene order) with its technique.
-fn draw_object(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+/// Draws object `object_id` (1-based, scene order) with its technique, shadowed by
+/// `shadows` where a light has them.
+fn draw_object(
+    p: &Prepared,
+    o: &PreparedObject,
+    object_id: u32,
+    shadows: Option<&Shadowing>,
+    target: &mut Target,
+) {
     // Each part is drawn in order with its own material, as the GPU draws one per part.
     match o.shading {
-        Shading::Flat => draw_flat(p, o, object_id, target),
-        Shading::Gouraud => draw_gouraud(p, o, object_id, target),
-        Shading::Phong => draw_phong(p, o, object_id, target),
+        Shading::Flat => draw_flat(p, o, object_id, shadows, target),
+        Shading::Gouraud => draw_gouraud(p, o, object_id, shadows, target),
+        Shading::Phong => draw_phong(p, o, object_id, shadows, target),
     }
 }
 
@@ -84,12 +117,19 @@ fn world_normal(o: &PreparedObject, n: DVec3) -> DVec3 {
 }
 
 /// One colour per polygon; the varyings carry only the camera-relative position, and only
-/// where layers are asked for (and, under maps, the texture coordinates). The layers'
-/// normal is the polygon's, as the lighting's is.
-fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+/// where layers or shadows need it (and, under maps, the texture coordinates). The layers'
+/// normal is the polygon's, as the lighting's is. With shadows, each fragment takes away
+/// the shares of the polygon's light that do not reach it ([`lighting::Shares`]).
+fn draw_flat(
+    p: &Prepared,
+    o: &PreparedObject,
+    object_id: u32,
+    shadows: Option<&Shadowing>,
+    target: &mut Target,
+) {
     let mesh = &o.mesh;
     let clips: Vec<DVec4> = mesh.positions.iter().map(|&x| clip(p, o, x)).collect();
-    let relative: Vec<DVec3> = if target.keeps_surfaces() {
+    let relative: Vec<DVec3> = if target.keeps_surfaces() || shadows.is_some() {
         let to_eye = |&x: &DVec3| o.model.transform_point3(x);
         mesh.positions.iter().map(to_eye).collect()
     } else {
@@ -103,7 +143,7 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
             .map(|poly| {
                 let c = o.model.transform_point3(mesh.centroid(poly));
                 let n = world_normal(o, poly.normal);
-                (lit(p, part, c, n), n)
+                (lit(p, part, c, n, shadows.is_some()), n)
             })
             .collect();
         for t in part.triangles.start as usize..part.triangles.end as usize {
@@ -121,8 +161,12 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
                 normal,
                 object_id,
                 material_id: part.material_id,
+                shadow: fractions_at(p, o, shadows, var.first()),
             };
-            let shaded = |var: &Varyings, d: &[Varyings; 2]| shade.store(p, part, var, d);
+            let shaded = |var: &Varyings, d: &[Varyings; 2]| {
+                let f = shadows.map(|_| fractions_at(p, o, shadows, var.first()));
+                shade.store(p, part, var, d, f.as_ref())
+            };
             let frag = Fragment {
                 color: &shaded,
                 derivatives: part.texture.is_some(),
@@ -135,32 +179,53 @@ fn draw_flat(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Targ
 
 /// What flat and Gouraud shading light a polygon or vertex with: the stored colour, or under
 /// maps the model's three parts, which each fragment scales by its maps (flat.frag,
-/// gouraud.frag).
+/// gouraud.frag); with shadows, each light's share beside them.
 #[derive(Clone, Copy)]
 enum Lit {
     Stored(DVec3),
     Parts(lighting::Parts),
+    Shared(lighting::Shares),
+    SharedParts(lighting::Parts, lighting::PartShares),
 }
 
-/// The light of `part` at camera-relative `at` with world normal `n`.
-fn lit(p: &Prepared, part: &Part, at: DVec3, n: DVec3) -> Lit {
+/// The light of `part` at camera-relative `at` with world normal `n`, with each shadowed
+/// light's share where `shadowed`.
+fn lit(p: &Prepared, part: &Part, at: DVec3, n: DVec3, shadowed: bool) -> Lit {
     let (v, m) = (p.camera.view_dir(at), &part.material);
-    if part.texture.is_some() {
-        Lit::Parts(lighting::shade_parts(at, n, v, m, p.ambient, &p.lights))
-    } else {
-        Lit::Stored(lighting::store(lighting::shade(
+    match (part.texture.is_some(), shadowed) {
+        (true, false) => Lit::Parts(lighting::shade_parts(at, n, v, m, p.ambient, &p.lights)),
+        (true, true) => Lit::SharedParts(
+            lighting::shade_parts(at, n, v, m, p.ambient, &p.lights),
+            lighting::shade_part_shares(at, n, v, m, &p.lights),
+        ),
+        (false, false) => Lit::Stored(lighting::store(lighting::shade(
             at, n, v, m, p.ambient, &p.lights,
-        )))
+        ))),
+        (false, true) => Lit::Shared(lighting::shade_shares(at, n, v, m, p.ambient, &p.lights)),
     }
 }
 
 impl Lit {
-    /// The fragment's stored colour, for flat shading (whose light is the polygon's): `None`
-    /// where a cut-out discards it.
-    fn store(&self, p: &Prepared, part: &Part, var: &Varyings, d: &[Varyings; 2]) -> Option<DVec3> {
+    /// The fragment's stored colour, for flat shading (whose light is the polygon's), when
+    /// it receives `fractions` of each light with shadows: `None` where a cut-out discards
+    /// it.
+    fn store(
+        &self,
+        p: &Prepared,
+        part: &Part,
+        var: &Varyings,
+        d: &[Varyings; 2],
+        fractions: Option<&Fractions>,
+    ) -> Option<DVec3> {
+        let all = [1.0; MAX_SHADOWED_LIGHTS];
+        let f = fractions.unwrap_or(&all);
         match self {
             Lit::Stored(c) => Some(*c),
             Lit::Parts(parts) => scaled_parts(p, part, var, d, parts),
+            Lit::Shared(shares) => Some(shares.store(f)),
+            Lit::SharedParts(parts, shares) => {
+                scaled_parts(p, part, var, d, &shares.apply(parts, f))
+            }
         }
     }
 }
@@ -184,58 +249,117 @@ fn scaled_parts(
 
 /// Colour lit per vertex; the varyings carry it, then the camera-relative position and the
 /// world normal for the layers (interpolated apart from it, so colour is unchanged), and
-/// under maps the other two parts of the model and the texture coordinates.
-fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+/// under maps the other two parts of the model and the texture coordinates. With shadows,
+/// each corner also carries its barycentric coordinates, with which a fragment
+/// interpolates its triangle's per-vertex shares of each light ([`lighting::Shares`]).
+fn draw_gouraud(
+    p: &Prepared,
+    o: &PreparedObject,
+    object_id: u32,
+    shadows: Option<&Shadowing>,
+    target: &mut Target,
+) {
     let mesh = &o.mesh;
     for part in &o.parts {
         // A vertex shared by two parts is lit once with each material, as the GPU's
         // vertex shader runs once per draw.
         let textured = part.texture.is_some();
-        let mut lit_at: Vec<Option<ClipVertex>> = vec![None; mesh.positions.len()];
-        let mut vertex = |i: u32| -> ClipVertex {
+        let mut lit_at: Vec<Option<(ClipVertex, Lit)>> = vec![None; mesh.positions.len()];
+        let mut vertex = |i: u32| -> (ClipVertex, Lit) {
             *lit_at[i as usize].get_or_insert_with(|| {
                 let pos = mesh.positions[i as usize];
                 let w = o.model.transform_point3(pos);
                 let n = world_normal(o, mesh.normals[i as usize]);
+                let lit = lit(p, part, w, n, shadows.is_some());
                 // Under maps: the three parts, unclamped (gouraud.vert).
-                let varyings = match lit(p, part, w, n) {
+                let varyings = match lit {
                     Lit::Stored(c) => Varyings::from3(c, w, n),
-                    Lit::Parts(parts) => Varyings::from3(parts.diffuse, w, n)
-                        .with_texture(parts.ambient, uv_of(mesh, i))
-                        .with_fifth(parts.specular.extend(0.0)),
+                    Lit::Shared(shares) => Varyings::from3(shares.stored, w, n),
+                    Lit::Parts(parts) | Lit::SharedParts(parts, _) => {
+                        Varyings::from3(parts.diffuse, w, n)
+                            .with_texture(parts.ambient, uv_of(mesh, i))
+                            .with_fifth(parts.specular.extend(0.0))
+                    }
                 };
-                ClipVertex {
-                    clip: clip(p, o, pos),
-                    varyings,
-                }
+                (
+                    ClipVertex {
+                        clip: clip(p, o, pos),
+                        varyings,
+                    },
+                    lit,
+                )
             })
         };
-        // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
-        let color = |var: &Varyings, d: &[Varyings; 2]| {
-            if textured {
+        for t in part.triangles.start as usize..part.triangles.end as usize {
+            let corners = mesh.triangles[t].map(&mut vertex);
+            let mut v = corners.map(|c| c.0);
+            let lits = corners.map(|c| c.1);
+            if shadows.is_some() {
+                for (k, corner) in v.iter_mut().enumerate() {
+                    corner.varyings = corner.varyings.with_sixth(DVec3::AXES[k]);
+                }
+            }
+            // The fragment's shares, from its triangle's vertices' by its barycentrics.
+            let fractions = |var: &Varyings| fractions_at(p, o, shadows, var.second());
+            let blend = |var: &Varyings| -> Lit {
+                let b = var.sixth();
+                let mix3 = |f: &dyn Fn(&Lit) -> DVec3| {
+                    b.x * f(&lits[0]) + b.y * f(&lits[1]) + b.z * f(&lits[2])
+                };
+                match lits[0] {
+                    Lit::Shared(first) => Lit::Shared(lighting::Shares {
+                        stored: var.first(),
+                        share: std::array::from_fn(|k| {
+                            mix3(&|l| match l {
+                                Lit::Shared(s) => s.share[k],
+                                _ => first.share[k],
+                            })
+                        }),
+                    }),
+                    Lit::SharedParts(parts, first) => {
+                        let pick = |l: &Lit| match l {
+                            Lit::SharedParts(_, s) => *s,
+                            _ => first,
+                        };
+                        Lit::SharedParts(
+                            parts,
+                            lighting::PartShares {
+                                diffuse: std::array::from_fn(|k| mix3(&|l| pick(l).diffuse[k])),
+                                specular: std::array::from_fn(|k| mix3(&|l| pick(l).specular[k])),
+                            },
+                        )
+                    }
+                    other => other,
+                }
+            };
+            // Clamped again as gouraud.frag does: interpolation may overshoot by rounding.
+            let color = |var: &Varyings, d: &[Varyings; 2]| {
                 let parts = lighting::Parts {
                     ambient: var.fourth(),
                     diffuse: var.first(),
                     specular: var.fifth().truncate(),
                 };
-                scaled_parts(p, part, var, d, &parts)
-            } else {
-                Some(var.first().clamp(DVec3::ZERO, DVec3::ONE))
-            }
-        };
-        let surface = |var: &Varyings, _: &[Varyings; 2]| Surface {
-            position: var.second(),
-            normal: var.third().normalize_or_zero(),
-            object_id,
-            material_id: part.material_id,
-        };
-        let frag = Fragment {
-            color: &color,
-            derivatives: textured,
-            surface: &surface,
-        };
-        for t in part.triangles.start as usize..part.triangles.end as usize {
-            let v = mesh.triangles[t].map(&mut vertex);
+                match blend(var) {
+                    Lit::Stored(_) => Some(var.first().clamp(DVec3::ZERO, DVec3::ONE)),
+                    Lit::Parts(_) => scaled_parts(p, part, var, d, &parts),
+                    Lit::Shared(shares) => Some(shares.store(&fractions(var))),
+                    Lit::SharedParts(_, shares) => {
+                        scaled_parts(p, part, var, d, &shares.apply(&parts, &fractions(var)))
+                    }
+                }
+            };
+            let surface = |var: &Varyings, _: &[Varyings; 2]| Surface {
+                position: var.second(),
+                normal: var.third().normalize_or_zero(),
+                object_id,
+                material_id: part.material_id,
+                shadow: fractions(var),
+            };
+            let frag = Fragment {
+                color: &color,
+                derivatives: textured,
+                surface: &surface,
+            };
             raster::draw_triangle(target, v, o.interpolation, &frag);
         }
     }
@@ -244,7 +368,13 @@ fn draw_gouraud(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut T
 /// Lit per fragment from the interpolated camera-relative position and world normal, which
 /// the layers take as they are (turned by a normal map where the part has one), and under
 /// maps the texture coordinates and the world tangent.
-fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Target) {
+fn draw_phong(
+    p: &Prepared,
+    o: &PreparedObject,
+    object_id: u32,
+    shadows: Option<&Shadowing>,
+    target: &mut Target,
+) {
     let mesh = &o.mesh;
     let verts: Vec<ClipVertex> = mesh
         .positions
@@ -296,16 +426,20 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
             };
             Some((m, n))
         };
+        // Each light sample's term scaled by whether it reaches the fragment.
         let color = |var: &Varyings, d: &[Varyings; 2]| {
             let pos = var.first();
             let (m, n) = surface_at(var, d)?;
-            Some(lighting::store(lighting::shade(
+            let visibility =
+                shadows.map_or_else(Vec::new, |s| s.samples(p, pos, o.receive_shadows));
+            Some(lighting::store(lighting::shade_visible(
                 pos,
                 n,
                 p.camera.view_dir(pos),
                 &m,
                 p.ambient,
                 &p.lights,
+                &visibility,
             )))
         };
         let surface = |var: &Varyings, d: &[Varyings; 2]| Surface {
@@ -313,6 +447,7 @@ fn draw_phong(p: &Prepared, o: &PreparedObject, object_id: u32, target: &mut Tar
             normal: surface_at(var, d).map_or(DVec3::ZERO, |s| s.1),
             object_id,
             material_id: part.material_id,
+            shadow: fractions_at(p, o, shadows, var.first()),
         };
         let frag = Fragment {
             color: &color,
@@ -406,7 +541,7 @@ mod tests {
         scene.objects.push(o);
         let p = Prepared::new(&scene, None).expect("the scene prepares");
         let mut t = Target::new(16, 16, msaa, DVec3::ZERO).with_surfaces();
-        draw_object(&p, &p.objects[0], 1, &mut t);
+        draw_object(&p, &p.objects[0], 1, None, &mut t);
         (p, t)
     }
 

@@ -34,15 +34,15 @@ pub fn sample_positions(samples: u32) -> &'static [(f64, f64)] {
     }
 }
 
-/// Up to eighteen interpolated values (four vec3s, texture coordinates and a vec4). Each
-/// component is interpolated on its own, so the ones the layers add never change those
-/// colour is computed from.
+/// Up to twenty-one interpolated values (four vec3s, texture coordinates, a vec4 and a
+/// sixth vec3). Each component is interpolated on its own, so the ones the layers add never
+/// change those colour is computed from.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Varyings([f64; 18]);
+pub struct Varyings([f64; 21]);
 
 impl Varyings {
     pub fn from3(a: DVec3, b: DVec3, c: DVec3) -> Self {
-        let mut v = [0.0; 18];
+        let mut v = [0.0; 21];
         v[..9].copy_from_slice(&[a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z]);
         Varyings(v)
     }
@@ -51,10 +51,19 @@ impl Varyings {
         self.0[9..14].copy_from_slice(&[d.x, d.y, d.z, uv.x, uv.y]);
         self
     }
-    /// These with a vec4 last (a tangent, or a third colour part).
+    /// These with a vec4 (a tangent, or a third colour part).
     pub fn with_fifth(mut self, e: glam::DVec4) -> Self {
-        self.0[14..].copy_from_slice(&e.to_array());
+        self.0[14..18].copy_from_slice(&e.to_array());
         self
+    }
+    /// These with a sixth vec3 last (a vertex's barycentric coordinates, where shadows
+    /// need the triangle's per-vertex shares at the fragment).
+    pub fn with_sixth(mut self, f: DVec3) -> Self {
+        self.0[18..].copy_from_slice(&f.to_array());
+        self
+    }
+    pub fn sixth(&self) -> DVec3 {
+        DVec3::new(self.0[18], self.0[19], self.0[20])
     }
     pub fn fifth(&self) -> glam::DVec4 {
         glam::DVec4::new(self.0[14], self.0[15], self.0[16], self.0[17])
@@ -393,6 +402,7 @@ mod tests {
             normal: DVec3::ZERO,
             object_id: 0,
             material_id: 0,
+            shadow: crate::layers::LIT,
         }
     }
 
@@ -470,6 +480,7 @@ mod tests {
             normal: var.third(),
             object_id: id,
             material_id: id,
+            shadow: crate::layers::LIT,
         };
         let frag = Fragment {
             color: &white,

@@ -54,6 +54,8 @@ pub const SPEC_OBJECTS_UNIFORM: u32 = 11;
 /// Specialization constant: 1 if any material drawn by the pipeline is a constant colour
 /// (MTL `illum 0`), read from the push constants; 0 folds the test away.
 pub const SPEC_CONSTANT_MATERIAL: u32 = 12;
+/// Specialization constant: spot lights (fifth group, after the tube samples).
+pub const SPEC_SPOT_LIGHTS: u32 = 14;
 /// Point and directional lights whose values can be baked, per kind.
 pub const MAX_BAKED_LIGHTS: u32 = 4;
 /// First constant ID of point light k's baked `I_p` (rgb) and `K_c, K_l, K_q`: six IDs each.
@@ -82,6 +84,8 @@ pub const LIGHT_POINT: u32 = 0;
 pub const LIGHT_DIRECTIONAL: u32 = 1;
 /// `Light.position.w` of a rect sample: a point that emits by the panel's cosine.
 pub const LIGHT_PANEL: u32 = 2;
+/// `Light.position.w` of a spot light: a point that emits by its cone's factor.
+pub const LIGHT_SPOT: u32 = 3;
 /// `Object.params.y` for Phong's `(R.V)^n`.
 pub const SPECULAR_PHONG: u32 = 0;
 /// `Object.params.y` for Blinn's `(N.H)^n`.
@@ -155,6 +159,8 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_PANEL", LIGHT_PANEL),
+    ("LIGHT_SPOT", LIGHT_SPOT),
+    ("SPEC_SPOT_LIGHTS", SPEC_SPOT_LIGHTS),
     ("SPECULAR_PHONG", SPECULAR_PHONG),
     ("SPECULAR_BLINN", SPECULAR_BLINN),
     ("SPECULAR_PER_OBJECT", SPECULAR_PER_OBJECT),

@@ -52,7 +52,8 @@ fn attenuates(l: &Light) -> bool {
     match l {
         Light::Point { attenuation, .. }
         | Light::Rect { attenuation, .. }
-        | Light::Tube { attenuation, .. } => *attenuation != [1.0, 0.0, 0.0],
+        | Light::Tube { attenuation, .. }
+        | Light::Spot { attenuation, .. } => *attenuation != [1.0, 0.0, 0.0],
         Light::Directional { .. } => false,
     }
 }
@@ -145,7 +146,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
         .collect();
     keys.sort();
     keys.dedup();
-    let [point, directional, rect, tube] = sample_counts(&p.scene_lights);
+    let [point, directional, rect, tube, spot] = sample_counts(&p.scene_lights);
     let attenuation = p.scene_lights.iter().any(attenuates);
     let lights_uniform = p.lights.len() <= LIGHT_UNIFORM_CAPACITY as usize;
     let objects_uniform = p.objects.len() <= OBJECT_UNIFORM_CAPACITY as usize;
@@ -235,6 +236,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_directional: baked_lights.map_or([[0; 3]; MAX_BAKED], |b| b.1),
                     baked_material_values: baked_material.unwrap_or([0; 10]),
                     maps,
+                    spot_lights: spot,
                 }
             } else {
                 Specialization {
@@ -255,6 +257,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_directional: [[0; 3]; MAX_BAKED],
                     baked_material_values: [0; 10],
                     maps: if textured { MAP_MASK_ALL } else { 0 },
+                    spot_lights: 0,
                 }
             };
             PipelineKey {
@@ -280,6 +283,7 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
             (directional, "directional-light"),
             (rect, "rect-light"),
             (tube, "tube-light"),
+            (spot, "spot-light"),
         ] {
             if n == 0 {
                 left_out.push(format!("{what} loop: no such light"));
@@ -338,6 +342,9 @@ pub(crate) fn specialization_json(s: &Specialization) -> serde_json::Value {
         "baked_material": s.baked_material != 0,
         "constant_material": s.constant_material != 0,
     });
+    if s.spot_lights != 0 {
+        v["spot_lights"] = serde_json::json!(s.spot_lights);
+    }
     if s.maps != 0 {
         let names: Vec<&str> = crate::scene::MapKind::ALL
             .iter()

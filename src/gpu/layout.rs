@@ -3,7 +3,7 @@
 //! Built from vec4s and mat4s only, so std140 and std430 agree with `#[repr(C)]`.
 
 use super::bindings::{
-    LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, SPECULAR_BLINN, SPECULAR_PHONG,
+    LIGHT_DIRECTIONAL, LIGHT_PANEL, LIGHT_POINT, LIGHT_SPOT, SPECULAR_BLINN, SPECULAR_PHONG,
 };
 use crate::scene::{LightSample, SampleKind, SpecularModel};
 use crate::shading::{Prepared, PreparedObject, SurfaceMaterial, TextureBinding};
@@ -77,20 +77,26 @@ pub(crate) struct GpuLight {
 const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 
 impl GpuLight {
+    /// The sample as the shaders read it. A rect sample's panel normal and a spot's axis
+    /// share `panel.xyz`; a spot's cone is in `panel.w` (`cos outer`) and `intensity.w`
+    /// (its scale).
     pub fn new(l: &LightSample) -> Self {
-        let kind = match (l.kind, l.panel_normal) {
-            (SampleKind::Directional, _) => LIGHT_DIRECTIONAL,
-            (SampleKind::Point, Some(_)) => LIGHT_PANEL,
-            (SampleKind::Point, None) => LIGHT_POINT,
+        let kind = match (l.kind, l.panel_normal, l.cone) {
+            (SampleKind::Directional, _, _) => LIGHT_DIRECTIONAL,
+            (SampleKind::Point, Some(_), _) => LIGHT_PANEL,
+            (SampleKind::Point, None, Some(_)) => LIGHT_SPOT,
+            (SampleKind::Point, None, None) => LIGHT_POINT,
+        };
+        let (panel, scale) = match (l.panel_normal, l.cone) {
+            (Some(n), _) => (v4(n, 1.0), 0.0),
+            (None, Some(c)) => (v4(c.axis, c.cos_outer as f32), c.scale as f32),
+            (None, None) => ([0.0; 4], 0.0),
         };
         GpuLight {
             position: v4(l.position, kind as f32),
-            intensity: v4(l.intensity, 0.0),
+            intensity: v4(l.intensity, scale),
             attenuation: v4(l.attenuation, 0.0),
-            panel: match l.panel_normal {
-                Some(n) => v4(n, 1.0),
-                None => [0.0; 4],
-            },
+            panel,
         }
     }
 }
@@ -246,6 +252,8 @@ pub(crate) struct Specialization {
     pub baked_material_values: [u32; 10],
     /// `MAPS`: the map kinds any part of a textured pipeline has (texture.glsl).
     pub maps: u32,
+    /// `SPOT_LIGHTS`.
+    pub spot_lights: u32,
 }
 
 const MAX_BAKED: usize = super::bindings::MAX_BAKED_LIGHTS as usize;

@@ -6,7 +6,8 @@ use super::bindings::{
     MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS,
     SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT, SPEC_CONSTANT_MATERIAL,
     SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT, SPEC_LIGHTS_UNIFORM, SPEC_MAPS, SPEC_OBJECTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
+    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_SPOT_LIGHTS,
+    SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -425,6 +426,7 @@ impl Pipeline {
                 offset_of!(Specialization, constant_material),
             ),
             entry(SPEC_MAPS, offset_of!(Specialization, maps)),
+            entry(SPEC_SPOT_LIGHTS, offset_of!(Specialization, spot_lights)),
         ];
         // The baked values: consecutive IDs over consecutive u32s.
         for (first_id, offset, count) in [

@@ -169,7 +169,13 @@ pub struct Surface {
     pub object_id: u32,
     /// 1-based material id.
     pub material_id: u32,
+    /// Per shadow slot, the fraction of that light's point sources that reach the point
+    /// (1 for slots without a light, and where nothing casts shadows).
+    pub shadow: [f64; crate::scene::MAX_SHADOWED_LIGHTS],
 }
+
+/// A surface's `shadow` where nothing casts shadows.
+pub const LIT: [f64; crate::scene::MAX_SHADOWED_LIGHTS] = [1.0; crate::scene::MAX_SHADOWED_LIGHTS];
 
 /// The layers of one render, in the order asked (colour is the render's image, not here).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -372,6 +378,7 @@ mod tests {
             normal: glam::DVec3::X,
             object_id: 1,
             material_id: 1,
+            shadow: crate::layers::LIT,
         };
         layers.write(1, 2, &s, &cam, &spec);
         assert_eq!(layers.get(Layer::Depth).unwrap().at(1, 2), vec![4.0]);

@@ -41,10 +41,12 @@ pub fn build() -> Scene {
                 position: [3.0, 3.0, 4.0],
                 intensity: [0.9, 0.85, 0.8],
                 attenuation: [1.0, 0.0, 0.01],
+                shadows: false,
             },
             Light::Directional {
                 direction: [1.0, -0.3, -0.6],
                 intensity: [0.25, 0.3, 0.45],
+                shadows: false,
             },
             Light::Rect {
                 center: [0.0, 4.0, 1.0],
@@ -53,6 +55,7 @@ pub fn build() -> Scene {
                 intensity: [0.5, 0.5, 0.5],
                 attenuation: [1.0, 0.0, 0.0],
                 samples: 16,
+                shadows: false,
             },
         ],
         objects: vec![
@@ -61,6 +64,7 @@ pub fn build() -> Scene {
             sphere(2.4, Shading::Phong),
         ],
         test: None,
+        shadows: None,
         animation: None,
         study: None,
         meshes: Default::default(),

@@ -94,8 +94,8 @@ mod tests {
 
     #[test]
     fn unknown_light_type_is_named() {
-        let e = err("[[light]]\ntype = \"spot\"\n");
-        assert!(e.contains("spot"), "{e}");
+        let e = err("[[light]]\ntype = \"area\"\n");
+        assert!(e.contains("area"), "{e}");
         assert!(e.starts_with("s.toml:"), "{e}");
     }
 

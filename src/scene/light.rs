@@ -30,6 +30,45 @@ pub struct LightSample {
     /// For a rect's samples, the panel's unit normal: the sample's intensity towards P is
     /// scaled by `max(cos t, 0)`. `None` for sources that emit equally in all directions.
     pub panel_normal: Option<DVec3>,
+    /// A spot light's cone: its intensity towards P is scaled by [`Cone::factor`].
+    pub cone: Option<Cone>,
+    /// Which light of the scene it belongs to (its index in `[[light]]`).
+    pub light: u32,
+    /// Where its light casts shadows, the light's place among those that do (in scene
+    /// order, `0 .. MAX_SHADOWED_LIGHTS`): its `shadow` layer channel and its share of flat
+    /// and Gouraud shading. `None` for a light without shadows.
+    pub shadow: Option<u32>,
+}
+
+/// A spot light's cone, as glTF's `KHR_lights_punctual` defines its falloff.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cone {
+    /// The unit axis: the direction in which the light travels.
+    pub axis: DVec3,
+    /// `cos(outer_cone_degrees)`.
+    pub cos_outer: f64,
+    /// `1 / max(1e-3, cos(inner) - cos(outer))`.
+    pub scale: f64,
+}
+
+impl Cone {
+    /// The cone of half-angles `inner` ..= `outer` degrees about `direction`.
+    pub fn new(direction: [f64; 3], inner: f64, outer: f64) -> Cone {
+        let cos_outer = outer.to_radians().cos();
+        Cone {
+            axis: DVec3::from(direction).normalize(),
+            cos_outer,
+            scale: 1.0 / (inner.to_radians().cos() - cos_outer).max(1e-3),
+        }
+    }
+
+    /// glTF's spot factor for the unit direction `from_light` (from the light towards the
+    /// point): `clamp((cos angle - cos outer) * scale, 0, 1)^2`. Mirror: `spot_factor` in
+    /// lighting.glsl.
+    pub fn factor(&self, from_light: DVec3) -> f64 {
+        let t = ((self.axis.dot(from_light) - self.cos_outer) * self.scale).clamp(0.0, 1.0);
+        t * t
+    }
 }
 
 /// The `cols x rows` midpoint grid used for a rect of `samples` points: `cols` is the divisor
@@ -48,9 +87,9 @@ pub fn quadrature_grid(samples: u32, len_u: f64, len_v: f64) -> (u32, u32) {
     (cols, samples / cols)
 }
 
-/// Samples per group of [`expand_lights`]'s order: `[point, directional, rect, tube]`.
-pub fn sample_counts(lights: &[Light]) -> [u32; 4] {
-    let mut counts = [0u32; 4];
+/// Samples per group of [`expand_lights`]'s order: `[point, directional, rect, tube, spot]`.
+pub fn sample_counts(lights: &[Light]) -> [u32; 5] {
+    let mut counts = [0u32; 5];
     for l in lights {
         counts[group(l)] += match l {
             Light::Rect { samples, .. } | Light::Tube { samples, .. } => *samples,
@@ -67,39 +106,87 @@ fn group(light: &Light) -> usize {
         Light::Directional { .. } => 1,
         Light::Rect { .. } => 2,
         Light::Tube { .. } => 3,
+        Light::Spot { .. } => 4,
     }
 }
 
+/// Each light's place among the lights with shadows (scene order), `None` for the others:
+/// what [`LightSample::shadow`] holds.
+pub fn shadow_slots(lights: &[Light]) -> Vec<Option<u32>> {
+    let mut next = 0;
+    lights
+        .iter()
+        .map(|l| {
+            l.shadows().then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
 /// Expands the scene's lights into samples relative to `eye`, grouped by kind: point lights,
-/// then directional lights, then rect samples, then tube samples (scene order within each
-/// group). The GPU's specialized pipelines loop over each group separately; summing in the
+/// then directional lights, then rect samples, then tube samples, then spot lights (scene
+/// order within each group). The GPU's specialized pipelines loop over each group separately; summing in the
 /// same order everywhere keeps the CPU, specialized and generic results bit-comparable.
 pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
     let mut out = Vec::new();
-    let mut ordered: Vec<&Light> = lights.iter().collect();
-    ordered.sort_by_key(|l| group(l));
-    for light in ordered {
+    let slots = shadow_slots(lights);
+    let mut ordered: Vec<(usize, &Light)> = lights.iter().enumerate().collect();
+    ordered.sort_by_key(|(_, l)| group(l));
+    for (index, light) in ordered {
+        let (index, shadow) = (index as u32, slots[index]);
         match light {
             Light::Point {
                 position,
                 intensity,
                 attenuation,
+                ..
             } => out.push(LightSample {
                 kind: SampleKind::Point,
                 position: DVec3::from(*position) - eye,
                 intensity: DVec3::from(*intensity),
                 attenuation: DVec3::from(*attenuation),
                 panel_normal: None,
+                cone: None,
+                light: index,
+                shadow,
+            }),
+            Light::Spot {
+                position,
+                direction,
+                inner_cone_degrees,
+                outer_cone_degrees,
+                intensity,
+                attenuation,
+                ..
+            } => out.push(LightSample {
+                kind: SampleKind::Point,
+                position: DVec3::from(*position) - eye,
+                intensity: DVec3::from(*intensity),
+                attenuation: DVec3::from(*attenuation),
+                panel_normal: None,
+                cone: Some(Cone::new(
+                    *direction,
+                    *inner_cone_degrees,
+                    *outer_cone_degrees,
+                )),
+                light: index,
+                shadow,
             }),
             Light::Directional {
                 direction,
                 intensity,
+                ..
             } => out.push(LightSample {
                 kind: SampleKind::Directional,
                 position: -DVec3::from(*direction).normalize(),
                 intensity: DVec3::from(*intensity),
                 attenuation: DVec3::new(1.0, 0.0, 0.0),
                 panel_normal: None,
+                cone: None,
+                light: index,
+                shadow,
             }),
             Light::Rect {
                 center,
@@ -108,6 +195,7 @@ pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
                 intensity,
                 attenuation,
                 samples,
+                ..
             } => {
                 let (u, v) = (DVec3::from(*edge_u), DVec3::from(*edge_v));
                 let normal = u.cross(v).normalize();
@@ -124,6 +212,9 @@ pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
                             intensity: each,
                             attenuation: DVec3::from(*attenuation),
                             panel_normal: Some(normal),
+                            cone: None,
+                            light: index,
+                            shadow,
                         });
                     }
                 }
@@ -134,6 +225,7 @@ pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
                 intensity,
                 attenuation,
                 samples,
+                ..
             } => {
                 let (a, b) = (DVec3::from(*from) - eye, DVec3::from(*to) - eye);
                 let each = DVec3::from(*intensity) / f64::from(*samples);
@@ -145,6 +237,9 @@ pub fn expand_lights(lights: &[Light], eye: DVec3) -> Vec<LightSample> {
                         intensity: each,
                         attenuation: DVec3::from(*attenuation),
                         panel_normal: None,
+                        cone: None,
+                        light: index,
+                        shadow,
                     });
                 }
             }
@@ -177,6 +272,7 @@ mod tests {
             intensity: [4.0, 4.0, 4.0],
             attenuation: [1.0, 0.0, 0.0],
             samples: 4,
+            shadows: false,
         };
         let s = expand_lights(&[l], DVec3::new(0.0, 1.0, 0.0));
         assert_eq!(s.len(), 4);
@@ -195,6 +291,7 @@ mod tests {
             intensity: [1.0; 3],
             attenuation: [1.0, 0.0, 0.0],
             samples: 2,
+            shadows: false,
         };
         let s = expand_lights(&[l], DVec3::ZERO);
         assert_eq!(s[0].position.x, 1.0);

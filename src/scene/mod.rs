@@ -32,7 +32,9 @@ pub use animation::{Animation, CameraKey};
 pub use camera::{CameraFrame, PoseConvention, Projection};
 pub use file_material::{FileMaterial, Illum, MapKind, TextureMap, MAP_KINDS};
 pub use layer::{Layer, NormalSpace};
-pub use light::{expand_lights, quadrature_grid, sample_counts, LightSample, SampleKind};
+pub use light::{
+    expand_lights, quadrature_grid, sample_counts, shadow_slots, Cone, LightSample, SampleKind,
+};
 pub use load::LoadedMesh;
 pub use mesh::{FaceGroup, MaterialRun, Mesh, NormalSource, Point, Polygon, RenderMesh, NO_UV};
 pub use mtl::parse as parse_mtl;
@@ -69,6 +71,10 @@ pub struct Scene {
     /// Golden-image thresholds for `sheen test` (`[test]`, an extension).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub test: Option<Thresholds>,
+    /// How the GPU's shadow maps are made (`[shadows]`, an extension); `None` for the
+    /// defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<Shadows>,
     /// A camera path for batch rendering (`[animation]`, an extension).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<Animation>,
@@ -220,6 +226,11 @@ pub enum Light {
         /// `[K_c, K_l, K_q]`.
         #[serde(default = "no_attenuation")]
         attenuation: [f64; 3],
+        /// Whether nearby surfaces block it (an extension, docs/shadows.md): each of its
+        /// point sources lights a point only where the open segment to it meets no
+        /// shadow-casting surface.
+        #[serde(default, skip_serializing_if = "is_false")]
+        shadows: bool,
     },
     /// A parallel source: no position, no attenuation.
     Directional {
@@ -229,6 +240,9 @@ pub enum Light {
         /// `I_p`.
         #[serde(default = "half3")]
         intensity: [f64; 3],
+        /// Whether nearby surfaces block it, as for a point light.
+        #[serde(default, skip_serializing_if = "is_false")]
+        shadows: bool,
     },
     /// A one-sided Lambertian rectangle.
     Rect {
@@ -250,6 +264,9 @@ pub enum Light {
         /// Quadrature points over the area.
         #[serde(default = "default_samples")]
         samples: u32,
+        /// Whether nearby surfaces block it, as for a point light.
+        #[serde(default, skip_serializing_if = "is_false")]
+        shadows: bool,
     },
     /// A line segment (a tube light).
     Tube {
@@ -268,7 +285,168 @@ pub enum Light {
         /// Quadrature points along the length.
         #[serde(default = "default_samples")]
         samples: u32,
+        /// Whether nearby surfaces block it, as for a point light.
+        #[serde(default, skip_serializing_if = "is_false")]
+        shadows: bool,
     },
+    /// A point source with a cone (an extension, docs/shadows.md): glTF
+    /// `KHR_lights_punctual`'s spot, full intensity inside `inner_cone_degrees` of its
+    /// axis, none outside `outer_cone_degrees`, and glTF's smooth falloff between.
+    Spot {
+        /// Where it is.
+        #[serde(default = "default_spot_position")]
+        position: [f64; 3],
+        /// The cone's axis: the direction in which the light travels.
+        #[serde(default = "down")]
+        direction: [f64; 3],
+        /// Half-angle of full intensity, degrees, `0 ..= outer_cone_degrees`.
+        #[serde(default = "default_inner_cone")]
+        inner_cone_degrees: f64,
+        /// Half-angle beyond which nothing is emitted, degrees, below 90.
+        #[serde(default = "default_outer_cone")]
+        outer_cone_degrees: f64,
+        /// `I_p` on the axis.
+        #[serde(default = "one3")]
+        intensity: [f64; 3],
+        /// `[K_c, K_l, K_q]`.
+        #[serde(default = "no_attenuation")]
+        attenuation: [f64; 3],
+        /// Whether nearby surfaces block it, as for a point light.
+        #[serde(default, skip_serializing_if = "is_false")]
+        shadows: bool,
+    },
+}
+
+impl Light {
+    /// Whether it casts shadows (`shadows = true`).
+    pub fn shadows(&self) -> bool {
+        match self {
+            Light::Point { shadows, .. }
+            | Light::Directional { shadows, .. }
+            | Light::Rect { shadows, .. }
+            | Light::Tube { shadows, .. }
+            | Light::Spot { shadows, .. } => *shadows,
+        }
+    }
+
+    /// Its `I_p` (a distributed light's total).
+    pub fn intensity(&self) -> [f64; 3] {
+        match self {
+            Light::Point { intensity, .. }
+            | Light::Directional { intensity, .. }
+            | Light::Rect { intensity, .. }
+            | Light::Tube { intensity, .. }
+            | Light::Spot { intensity, .. } => *intensity,
+        }
+    }
+
+    /// The name of its `type`.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            Light::Point { .. } => "point",
+            Light::Directional { .. } => "directional",
+            Light::Rect { .. } => "rect",
+            Light::Tube { .. } => "tube",
+            Light::Spot { .. } => "spot",
+        }
+    }
+}
+
+/// The most lights of a scene that may cast shadows: flat and Gouraud shading interpolate
+/// each one's share of the light apart (docs/shadows.md), and the `shadow` layer holds one
+/// channel per light in one four-channel attachment.
+pub const MAX_SHADOWED_LIGHTS: usize = 4;
+
+/// The `[shadows]` table (an extension, docs/shadows.md): how the GPU approximates
+/// visibility. The references compute it exactly and ignore it, except the f64 mirror of
+/// the GPU's maps, which follows it.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Shadows {
+    /// Texels per side of each map, or "auto".
+    pub resolution: ShadowResolution,
+    /// How a map is read.
+    pub filter: ShadowFilter,
+}
+
+/// A shadow map's side in texels.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ShadowResolution {
+    /// Chosen from the image size and the light (docs/shadows.md).
+    #[default]
+    Auto,
+    /// This many texels per side.
+    Texels(u32),
+}
+
+impl Serialize for ShadowResolution {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            ShadowResolution::Auto => s.serialize_str("auto"),
+            ShadowResolution::Texels(n) => s.serialize_u32(*n),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for ShadowResolution {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        impl serde::de::Visitor<'_> for Visit {
+            type Value = ShadowResolution;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"auto\" or a number of texels")
+            }
+            fn visit_str<E: serde::de::Error>(
+                self,
+                v: &str,
+            ) -> std::result::Result<Self::Value, E> {
+                if v == "auto" {
+                    Ok(ShadowResolution::Auto)
+                } else {
+                    Err(E::custom(format!(
+                        "unknown resolution {v:?}: \"auto\" or a number of texels"
+                    )))
+                }
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Self::Value, E> {
+                u32::try_from(v).map(ShadowResolution::Texels).map_err(|_| {
+                    E::custom(format!(
+                        "resolution {v} is outside 1 ..= {MAX_SHADOW_RESOLUTION}"
+                    ))
+                })
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Self::Value, E> {
+                self.visit_i64(i64::try_from(v).unwrap_or(-1))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
+/// The largest `[shadows] resolution` a scene may ask for; a device may allow less
+/// (`maxImageDimension2D`), which the GPU checks when it prepares the scene.
+pub const MAX_SHADOW_RESOLUTION: u32 = 16384;
+
+/// How a shadow map is read at a point.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadowFilter {
+    /// One comparison, with the texel the point falls in.
+    Hard,
+    /// Percentage-closer filtering: the comparisons of the 4x4 texels around the point,
+    /// weighted by a bilinear tent over 3x3 taps (docs/shadows.md).
+    #[default]
+    Pcf,
+}
+
+impl ShadowFilter {
+    /// The name used in scene files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadowFilter::Hard => "hard",
+            ShadowFilter::Pcf => "pcf",
+        }
+    }
 }
 
 /// The shading technique of an object.
@@ -401,6 +579,13 @@ pub struct Object {
     /// Where face materials come from: the OBJ's MTL libraries or `material`.
     #[serde(default)]
     pub materials: Materials,
+    /// Whether it blocks the light of lights with shadows (an extension).
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub cast_shadows: bool,
+    /// Whether lights with shadows can be blocked from it (an extension): `false` lights it
+    /// as if nothing stood in the way.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub receive_shadows: bool,
 }
 
 impl Object {
@@ -418,6 +603,8 @@ impl Object {
             scale: one3(),
             material: Material::default(),
             materials: Materials::default(),
+            cast_shadows: true,
+            receive_shadows: true,
         }
     }
 
@@ -526,6 +713,27 @@ fn default_tube_from() -> [f64; 3] {
 }
 fn default_tube_to() -> [f64; 3] {
     [1.0, 4.0, 0.0]
+}
+fn default_spot_position() -> [f64; 3] {
+    [0.0, 4.0, 0.0]
+}
+fn down() -> [f64; 3] {
+    [0.0, -1.0, 0.0]
+}
+fn default_inner_cone() -> f64 {
+    20.0
+}
+fn default_outer_cone() -> f64 {
+    30.0
+}
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+fn is_true(b: &bool) -> bool {
+    *b
+}
+fn yes() -> bool {
+    true
 }
 fn default_samples() -> u32 {
     16

@@ -38,6 +38,29 @@ pub fn scene(s: &Scene) -> Result<()> {
             return fail(format!("light[{i}].{k}"), m);
         }
     }
+    let shadowed: Vec<usize> = (0..s.lights.len())
+        .filter(|&i| s.lights[i].shadows())
+        .collect();
+    if let Some(&i) = shadowed.get(super::MAX_SHADOWED_LIGHTS) {
+        return fail(
+            format!("light[{i}].shadows"),
+            format!(
+                "{} lights have shadows = true; at most {} may (docs/shadows.md)",
+                shadowed.len(),
+                super::MAX_SHADOWED_LIGHTS
+            ),
+        );
+    }
+    if let Some(t) = &s.shadows {
+        if let super::ShadowResolution::Texels(n) = t.resolution {
+            if !(1..=super::MAX_SHADOW_RESOLUTION).contains(&n) {
+                return fail(
+                    "shadows.resolution".into(),
+                    format!("{n} is outside 1 ..= {}", super::MAX_SHADOW_RESOLUTION),
+                );
+            }
+        }
+    }
     for (i, o) in s.objects.iter().enumerate() {
         if let Err((k, m)) = object(o) {
             return fail(format!("object[{i}].{k}"), m);
@@ -252,6 +275,7 @@ fn light(l: &Light) -> Check {
             position,
             intensity,
             attenuation: a,
+            ..
         } => {
             at("position", coord3(position))?;
             at("intensity", nonneg3(intensity))?;
@@ -260,6 +284,7 @@ fn light(l: &Light) -> Check {
         Light::Directional {
             direction,
             intensity,
+            ..
         } => {
             at("direction", nonzero3(direction))?;
             at("intensity", nonneg3(intensity))
@@ -271,6 +296,7 @@ fn light(l: &Light) -> Check {
             intensity,
             attenuation: a,
             samples: n,
+            ..
         } => {
             at("center", coord3(center))?;
             at("edge_u", nonzero3(edge_u))?;
@@ -292,6 +318,7 @@ fn light(l: &Light) -> Check {
             intensity,
             attenuation: a,
             samples: n,
+            ..
         } => {
             at("from", coord3(from))?;
             at("to", coord3(to))?;
@@ -304,6 +331,40 @@ fn light(l: &Light) -> Check {
             at("intensity", nonneg3(intensity))?;
             at("attenuation", attenuation(a))?;
             samples(*n)
+        }
+        Light::Spot {
+            position,
+            direction,
+            inner_cone_degrees: inner,
+            outer_cone_degrees: outer,
+            intensity,
+            attenuation: a,
+            ..
+        } => {
+            at("position", coord3(position))?;
+            at("direction", nonzero3(direction))?;
+            if !(outer.is_finite() && *outer > 0.0 && *outer < 90.0) {
+                return Err((
+                    "outer_cone_degrees".into(),
+                    format!(
+                        "{outer} is outside (0, 90): a spot's cone is narrower than a hemisphere"
+                    ),
+                ));
+            }
+            if !(inner.is_finite() && *inner >= 0.0) {
+                return Err((
+                    "inner_cone_degrees".into(),
+                    format!("{inner} must be a finite number >= 0"),
+                ));
+            }
+            if inner > outer {
+                return Err((
+                    "inner_cone_degrees".into(),
+                    format!("{inner} is greater than outer_cone_degrees ({outer})"),
+                ));
+            }
+            at("intensity", nonneg3(intensity))?;
+            at("attenuation", attenuation(a))
         }
     }
 }

@@ -110,7 +110,8 @@ pub fn specular_term(n: DVec3, l: DVec3, v: DVec3, ndotl: f64, m: &SurfaceMateri
 
 /// Where one light is from `p` (camera-relative) with unit normal `n`: the unit vector
 /// towards it, what its term is divided by (`K_c + K_l d + K_q d^2`, 1 for a directional
-/// light) and how much of it the sample emits towards `p` (a rect sample's cosine, else 1).
+/// light) and how much of it the sample emits towards `p` (a rect sample's cosine, a spot's
+/// cone factor, else 1).
 pub fn light_geometry(p: DVec3, n: DVec3, light: &LightSample) -> (DVec3, f64, f64) {
     match light.kind {
         SampleKind::Directional => (light.position, 1.0, 1.0),
@@ -119,9 +120,10 @@ pub fn light_geometry(p: DVec3, n: DVec3, light: &LightSample) -> (DVec3, f64, f
             let d = to_light.length();
             // A light exactly on the surface has no direction; it is taken as along N.
             let l = if d > 0.0 { to_light / d } else { n };
-            let emit = match light.panel_normal {
-                Some(pn) => pn.dot(-l).max(0.0),
-                None => 1.0,
+            let emit = match (light.panel_normal, light.cone) {
+                (Some(pn), _) => pn.dot(-l).max(0.0),
+                (None, Some(cone)) => cone.factor(-l),
+                (None, None) => 1.0,
             };
             (l, attenuation_denominator(light.attenuation, d), emit)
         }
@@ -178,15 +180,97 @@ pub fn shade(
     ambient: DVec3,
     lights: &[LightSample],
 ) -> DVec3 {
+    shade_visible(p, n, v, m, ambient, lights, &[])
+}
+
+/// [`shade`] with each light sample's term scaled by how much of it reaches the point,
+/// `visibility[k]` for sample `k` (1 where the slice is shorter: no shadows). A factor of
+/// exactly 1 changes no bit, so a point every sample reaches shades as without shadows.
+/// Mirror: `shade` in lighting.glsl's `SHADOWS` build, which scales each term by
+/// `sample_visibility` (shadows.glsl).
+pub fn shade_visible(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    ambient: DVec3,
+    lights: &[LightSample],
+    visibility: &[f64],
+) -> DVec3 {
     if m.constant {
         return m.kd;
     }
     // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     let mut i = m.ka * ambient;
-    for light in lights {
-        i += light_contribution(p, n, v, light, m);
+    for (k, light) in lights.iter().enumerate() {
+        let c = light_contribution(p, n, v, light, m);
+        i += visibility.get(k).map_or(c, |&vis| vis * c);
     }
     i
+}
+
+/// What flat and Gouraud shading (which light a polygon or a vertex) keep per light with
+/// shadows, so that a fragment can take away the light it does not receive: the stored
+/// value `store(I)`, and per shadow slot `k` the share `store(I) - store(I - T_k)` that
+/// light `k`'s term `T_k` (its samples' terms summed) adds to it. A fragment stores
+/// `store(stored - sum_k (1 - V_k) share_k)`, `V_k` the fraction of light `k` it receives:
+/// exact where one light is blocked, and the unshadowed value bit for bit where none is
+/// (docs/shadows.md). Mirror: `shade_shares` in lighting.glsl.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shares {
+    /// `store(I)`, the whole equation stored.
+    pub stored: DVec3,
+    /// Each shadow slot's share of it.
+    pub share: [DVec3; crate::scene::MAX_SHADOWED_LIGHTS],
+}
+
+impl Shares {
+    /// The stored value of a fragment that receives `fractions[k]` of light `k`.
+    pub fn store(&self, fractions: &[f64; crate::scene::MAX_SHADOWED_LIGHTS]) -> DVec3 {
+        let mut i = self.stored;
+        for (share, f) in self.share.iter().zip(fractions) {
+            i -= (1.0 - f) * *share;
+        }
+        store(i)
+    }
+}
+
+/// The terms of each shadow slot's samples, summed: `T_k` of [`Shares`].
+fn slot_terms(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    lights: &[LightSample],
+) -> [DVec3; crate::scene::MAX_SHADOWED_LIGHTS] {
+    let mut terms = [DVec3::ZERO; crate::scene::MAX_SHADOWED_LIGHTS];
+    if m.constant {
+        return terms;
+    }
+    for light in lights {
+        if let Some(k) = light.shadow {
+            terms[k as usize] += light_contribution(p, n, v, light, m);
+        }
+    }
+    terms
+}
+
+/// [`Shares`] at one point.
+pub fn shade_shares(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    ambient: DVec3,
+    lights: &[LightSample],
+) -> Shares {
+    let i = shade(p, n, v, m, ambient, lights);
+    let stored = store(i);
+    let terms = slot_terms(p, n, v, m, lights);
+    Shares {
+        stored,
+        share: terms.map(|t| stored - store(i - t)),
+    }
 }
 
 /// Each light's diffuse and specular terms in [`shade_parts`] are capped here, 2^64,
@@ -271,6 +355,59 @@ pub fn shade_parts(
     out
 }
 
+/// [`Shares`] for the equation in parts: each shadow slot's diffuse and specular terms,
+/// which a fragment takes from [`Parts`]' sums by how much of the light it does not
+/// receive before its maps scale them. The parts are not clamped, so this is exact.
+/// Mirror: `shade_part_shares` in lighting.glsl.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PartShares {
+    /// Per slot, its samples' diffuse terms summed.
+    pub diffuse: [DVec3; crate::scene::MAX_SHADOWED_LIGHTS],
+    /// Per slot, their specular terms summed.
+    pub specular: [DVec3; crate::scene::MAX_SHADOWED_LIGHTS],
+}
+
+impl PartShares {
+    /// `parts` at a fragment that receives `fractions[k]` of light `k`.
+    pub fn apply(
+        &self,
+        parts: &Parts,
+        fractions: &[f64; crate::scene::MAX_SHADOWED_LIGHTS],
+    ) -> Parts {
+        let mut out = *parts;
+        for (k, f) in fractions.iter().enumerate() {
+            out.diffuse -= (1.0 - f) * self.diffuse[k];
+            out.specular -= (1.0 - f) * self.specular[k];
+        }
+        out
+    }
+}
+
+/// [`PartShares`] at one point.
+pub fn shade_part_shares(
+    p: DVec3,
+    n: DVec3,
+    v: DVec3,
+    m: &SurfaceMaterial,
+    lights: &[LightSample],
+) -> PartShares {
+    let mut out = PartShares {
+        diffuse: [DVec3::ZERO; crate::scene::MAX_SHADOWED_LIGHTS],
+        specular: [DVec3::ZERO; crate::scene::MAX_SHADOWED_LIGHTS],
+    };
+    if m.constant {
+        return out;
+    }
+    for light in lights {
+        if let Some(k) = light.shadow {
+            let (d, s) = light_parts(p, n, v, light, m);
+            out.diffuse[k as usize] += d;
+            out.specular[k as usize] += s;
+        }
+    }
+    out
+}
+
 /// A tangent-space normal map's value `c` (linear, in [0, 1]) turned into a world-space unit
 /// normal: `2c - 1` in the frame of the tangent `t` (Gram-Schmidt against the unit normal
 /// `n`), the bitangent `w n x t` and `n`. Where the tangent has no direction, or the result
@@ -325,6 +462,9 @@ mod tests {
             intensity: DVec3::ONE,
             attenuation: att,
             panel_normal: None,
+            cone: None,
+            light: 0,
+            shadow: None,
         }
     }
 
@@ -433,6 +573,9 @@ mod tests {
             intensity: DVec3::splat(0.5),
             attenuation: DVec3::X,
             panel_normal: None,
+            cone: None,
+            light: 0,
+            shadow: None,
         };
         let i = light_contribution(
             DVec3::new(5.0, 1.0, -3.0),

@@ -8,8 +8,10 @@
 
 #![forbid(unsafe_code)]
 
+pub mod bvh;
 pub mod lighting;
 pub mod sampler;
+pub mod visibility;
 
 pub use lighting::SurfaceMaterial;
 pub use sampler::Sampler;
@@ -123,6 +125,10 @@ pub struct PreparedObject {
     pub shading: Shading,
     /// Interpolation of vertex outputs.
     pub interpolation: Interpolation,
+    /// Whether it blocks lights with shadows.
+    pub cast_shadows: bool,
+    /// Whether lights with shadows can be blocked from it.
+    pub receive_shadows: bool,
 }
 
 /// An object's mesh as the GPU reads it ([`PreparedObject::drawn_mesh`]).
@@ -170,6 +176,8 @@ pub struct Prepared {
     pub textures: Vec<Arc<Texture>>,
     /// The scene's lights, kept to re-expand them when the camera moves.
     pub scene_lights: Vec<Light>,
+    /// How the GPU's shadow maps are made (`[shadows]`).
+    pub shadow_settings: crate::scene::Shadows,
     /// What loading the meshes let through (a missing MTL library, an unknown material):
     /// one line each, for the user to hear.
     pub warnings: Vec<String>,
@@ -285,6 +293,8 @@ impl Prepared {
                     parts,
                     shading: shading.unwrap_or(o.shading),
                     interpolation: o.interpolation,
+                    cast_shadows: o.cast_shadows,
+                    receive_shadows: o.receive_shadows,
                 };
                 place(&mut object, mesh);
                 Ok(object)
@@ -302,8 +312,12 @@ impl Prepared {
             objects,
             textures: textures.into_loaded(),
             scene_lights: scene.lights.clone(),
+            shadow_settings: scene.shadows.unwrap_or_default(),
             warnings,
-            notes,
+            notes: {
+                notes.extend(shadow_notes(scene));
+                notes
+            },
             load_ms: t.elapsed().as_secs_f64() * 1e3,
         })
     }
@@ -337,6 +351,23 @@ impl Prepared {
         }
         crate::gpu::host::release_freed_heap();
     }
+}
+
+/// What a scene's shadows do not do that a user may expect them to: a light with shadows
+/// and no intensity (nothing to block), and shadows nothing can cast.
+fn shadow_notes(scene: &Scene) -> Vec<String> {
+    let mut notes = Vec::new();
+    for (i, l) in scene.lights.iter().enumerate() {
+        if l.shadows() && l.intensity() == [0.0; 3] {
+            notes.push(format!(
+                "light[{i}].shadows: the light has zero intensity, so its shadows change nothing"
+            ));
+        }
+    }
+    if scene.lights.iter().any(Light::shadows) && !scene.objects.iter().any(|o| o.cast_shadows) {
+        notes.push("shadows: no object has cast_shadows = true, so nothing is shadowed".into());
+    }
+    notes
 }
 
 /// The scene's textures as its parts bind them: each file read once for each way it is
