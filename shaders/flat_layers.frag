@@ -1,9 +1,13 @@
 #version 450
 // flat.frag with output layers (layers.glsl): the polygon's normal, as flat shading uses it.
+// The _SHADOWED builds take away, per light with shadows, the share of the polygon's light
+// that does not reach the fragment (flat_layers.vert).
 #include "interface.glsl"
 #include "layers.glsl"
-#ifdef TEXTURED
+#if defined(TEXTURED) || defined(SHADOWS)
 #include "lighting.glsl"
+#endif
+#ifdef TEXTURED
 #include "texture.glsl"
 layout(location = 3) flat in vec3 in_ambient;
 layout(location = 4) smooth in vec2 in_uv;
@@ -14,15 +18,37 @@ layout(location = 0) flat in vec3 in_color;
 layout(location = 1) INTERP in vec3 in_position;
 layout(location = 2) flat in vec3 in_normal;
 layout(location = 0) out vec4 out_color;
+#ifdef SHADOWS
+layout(location = 6) flat in vec3 in_share[MAX_SHADOWED_LIGHTS];
+#ifdef TEXTURED
+layout(location = 10) flat in vec3 in_specular_share[MAX_SHADOWED_LIGHTS];
+#endif
+#endif
 
 void main() {
+    vec4 shadow = vec4(1.0);
+#ifdef SHADOWS
+    // The polygon's normal is its geometric one.
+    shadow_normal = in_normal;
+    shadow = light_fractions(in_position);
+#endif
 #ifdef TEXTURED
     vec2 st = map_st(in_uv);
     if (cut_out(st)) discard;
-    out_color = vec4(store(map_rgb(MAP_KA, st) * in_ambient + map_rgb(MAP_KD, st) * in_color
-                           + map_rgb(MAP_KS, st) * in_specular), 1.0);
+    vec3 diffuse = in_color;
+    vec3 specular = in_specular;
+#ifdef SHADOWS
+    for (uint k = 0u; k < SHADOWED_LIGHTS; ++k) {
+        diffuse -= (1.0 - shadow[k]) * in_share[k];
+        specular -= (1.0 - shadow[k]) * in_specular_share[k];
+    }
+#endif
+    out_color = vec4(store(map_rgb(MAP_KA, st) * in_ambient + map_rgb(MAP_KD, st) * diffuse
+                           + map_rgb(MAP_KS, st) * specular), 1.0);
+#elif defined(SHADOWS)
+    out_color = vec4(shared_store(in_color, in_share, shadow), 1.0);
 #else
     out_color = vec4(in_color, 1.0);
 #endif
-    write_layers(in_position, in_normal);
+    write_layers(in_position, in_normal, shadow);
 }

@@ -1,6 +1,9 @@
 #version 450
 // flat.vert for a scene with output layers: the polygon's colour and normal as flat.vert
 // makes them, and the interpolated camera-relative position that depth and position read.
+// The _SHADOWED builds, with layers or without, are every shadowed flat pipeline's: beside
+// the polygon's light, each light with shadows' share of it (lighting.glsl's
+// shade_shares), which the fragment takes away where the light does not reach it.
 #include "interface.glsl"
 #include "lighting.glsl"
 
@@ -17,6 +20,12 @@ layout(location = 3) flat out vec3 out_ambient;
 layout(location = 4) smooth out vec2 out_uv;
 layout(location = 5) flat out vec3 out_specular;
 #endif
+#ifdef SHADOWS
+layout(location = 6) flat out vec3 out_share[MAX_SHADOWED_LIGHTS];
+#ifdef TEXTURED
+layout(location = 10) flat out vec3 out_specular_share[MAX_SHADOWED_LIGHTS];
+#endif
+#endif
 
 void main() {
     Object o = object_data();
@@ -27,6 +36,11 @@ void main() {
 #ifdef TEXTURED
     shade_parts(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_ambient, out_color, out_specular);
     out_uv = in_uv;
+#ifdef SHADOWS
+    shade_part_shares(c, n, view_dir(c), object_material(), out_share, out_specular_share);
+#endif
+#elif defined(SHADOWS)
+    shade_shares(c, n, view_dir(c), object_material(), frame.ambient.rgb, out_color, out_share);
 #else
     out_color = store(shade(c, n, view_dir(c), object_material(), frame.ambient.rgb));
 #endif

@@ -50,8 +50,11 @@ layout(set = 0, binding = BINDING_OBJECTS_UNIFORM, std140) uniform ObjectsUnifor
 // the cheapest memory a shader can read on every device.
 layout(push_constant, std430) uniform Push {
     uint object_index;
-#ifdef LAYER_OUTPUTS
+#if defined(LAYER_OUTPUTS) || defined(SHADOWS)
     uint material_id;   // 1-based (src/layers IdTable); in what was padding before ka
+#endif
+#ifdef SHADOWS
+    uint receive_shadows; // 1 where lights with shadows can be blocked from the object
 #endif
     vec4 ka;
     vec4 kd;

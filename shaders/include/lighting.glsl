@@ -33,6 +33,11 @@ SurfaceMaterial object_material() {
                            constant_material());
 }
 
+// The stored value: clamp(I, 0, 1) per channel; +inf stores 1, NaN stores 0.
+vec3 store(vec3 i) {
+    return mix(clamp(i, 0.0, 1.0), vec3(0.0), isnan(i));
+}
+
 vec3 normalize_or_zero(vec3 v) {
     float l = length(v);
     return l > 0.0 ? v / l : vec3(0.0);
@@ -128,6 +133,17 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
     return attenuated(unattenuated, denominator, 1.0);
 }
 
+#ifdef SHADOWS
+#include "shadows.glsl"
+#endif
+#if defined(SHADOWS) && defined(LIGHT_PER_FRAGMENT)
+// Phong's fragments scale each sample's term by how much of it reaches them (shadows.glsl);
+// a factor of exactly 1 changes no bit. Mirror: `shade_visible` in lighting.rs.
+#define VISIBLE(i, light, term) (sample_visibility(i, light, p) * (term))
+#else
+#define VISIBLE(i, light, term) (term)
+#endif
+
 // Lights are summed in buffer order (points, directionals, rect samples, tube samples, spots), the
 // order of the Rust mirror's sample list, on both paths.
 vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
@@ -137,26 +153,97 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
     vec3 i = m.ka * ambient;
     if (SPECIALIZED) {
         uint base = 0u;
-        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += light_contribution(p, n, v, point_light(base + k, k), m, LIGHT_POINT);
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) {
+            Light l = point_light(base + k, k);
+            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_POINT));
+        }
         base += POINT_LIGHTS;
-        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL);
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) {
+            Light l = directional_light(base + k, k);
+            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_DIRECTIONAL));
+        }
         base += DIRECTIONAL_LIGHTS;
 #ifdef AREA_LIGHTS
         // Only in the build for scenes with area lights (build.rs): elsewhere these loops,
         // whose counts are 0, would still be compiled by the driver before it drops them.
-        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_PANEL);
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + RECT_SAMPLES + k), m, LIGHT_POINT);
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) {
+            Light l = light_sample(base + k);
+            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_PANEL));
+        }
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) {
+            Light l = light_sample(base + RECT_SAMPLES + k);
+            i += VISIBLE(base + RECT_SAMPLES + k, l, light_contribution(p, n, v, l, m, LIGHT_POINT));
+        }
 #endif
         base += RECT_SAMPLES + TUBE_SAMPLES;
-        for (uint k = 0u; k < SPOT_LIGHTS; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_SPOT);
+        for (uint k = 0u; k < SPOT_LIGHTS; ++k) {
+            Light l = light_sample(base + k);
+            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_SPOT));
+        }
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];
-            i += light_contribution(p, n, v, light, m, uint(light.position.w));
+            i += VISIBLE(k, light, light_contribution(p, n, v, light, m, uint(light.position.w)));
         }
     }
     return i;
 }
+
+#ifdef SHADOWS
+// Every light sample in buffer order, however the pipeline is specialized: what the loops
+// over lights with shadows run over (each sample's kind from its buffer entry, so one loop
+// serves every kind).
+uint sample_count() {
+    return SPECIALIZED ? POINT_LIGHTS + DIRECTIONAL_LIGHTS + RECT_SAMPLES + TUBE_SAMPLES + SPOT_LIGHTS
+                       : frame.counts.x;
+}
+
+// The shadow slot of a sample of a light with shadows (its place among them).
+uint shadow_slot(Light l) {
+    return uint(l.attenuation.w) - 1u;
+}
+
+// What flat and Gouraud shading keep per light with shadows: the stored value and each
+// slot's share store(I) - store(I - T_k) of it. Mirror: `shade_shares` in lighting.rs.
+void shade_shares(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient, out vec3 stored,
+                  out vec3 share[MAX_SHADOWED_LIGHTS]) {
+    vec3 i = shade(p, n, v, m, ambient);
+    stored = store(i);
+    vec3 terms[MAX_SHADOWED_LIGHTS];
+    for (uint k = 0u; k < MAX_SHADOWED_LIGHTS; ++k) terms[k] = vec3(0.0);
+    if (!m.constant) {
+        for (uint k = 0u; k < sample_count(); ++k) {
+            Light l = light_sample(k);
+            if (l.attenuation.w == 0.0) continue;
+            terms[shadow_slot(l)] += light_contribution(p, n, v, l, m, uint(l.position.w));
+        }
+    }
+    for (uint k = 0u; k < MAX_SHADOWED_LIGHTS; ++k) share[k] = stored - store(i - terms[k]);
+}
+
+// Per shadow slot, the fraction of its light's samples that reach p (1 for an unused
+// slot). Mirror: `light_fractions` in visibility.rs.
+vec4 light_fractions(vec3 p) {
+    vec4 sum = vec4(0.0);
+    vec4 count = vec4(0.0);
+    for (uint k = 0u; k < sample_count(); ++k) {
+        Light l = light_sample(k);
+        if (l.attenuation.w == 0.0) continue;
+        uint slot = shadow_slot(l);
+        sum[slot] += sample_visibility(k, l, p);
+        count[slot] += 1.0;
+    }
+    return mix(vec4(1.0), sum / max(count, vec4(1.0)), greaterThan(count, vec4(0.0)));
+}
+
+// `stored` less what of each light with shadows the point does not receive.
+// Mirror: `Shares::store`.
+vec3 shared_store(vec3 stored, vec3 share[MAX_SHADOWED_LIGHTS], vec4 fractions) {
+    vec3 i = stored;
+    for (uint k = 0u; k < SHADOWED_LIGHTS; ++k) i -= (1.0 - fractions[k]) * share[k];
+    return store(i);
+}
+#endif
 
 #ifdef TEXTURED
 // Maps that multiply K_a, K_d and K_s after the lighting has run (flat and Gouraud, whose
@@ -214,9 +301,22 @@ void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient,
         }
     }
 }
-#endif
-
-// The stored value: clamp(I, 0, 1) per channel; +inf stores 1, NaN stores 0.
-vec3 store(vec3 i) {
-    return mix(clamp(i, 0.0, 1.0), vec3(0.0), isnan(i));
+#ifdef SHADOWS
+// Each shadow slot's diffuse and specular terms, which a fragment takes from the parts' sums
+// by what of the light it does not receive. Mirror: `shade_part_shares` in lighting.rs.
+void shade_part_shares(vec3 p, vec3 n, vec3 v, SurfaceMaterial m,
+                       out vec3 diffuse[MAX_SHADOWED_LIGHTS], out vec3 specular[MAX_SHADOWED_LIGHTS]) {
+    for (uint k = 0u; k < MAX_SHADOWED_LIGHTS; ++k) {
+        diffuse[k] = vec3(0.0);
+        specular[k] = vec3(0.0);
+    }
+    if (m.constant) return;
+    for (uint k = 0u; k < sample_count(); ++k) {
+        Light l = light_sample(k);
+        if (l.attenuation.w == 0.0) continue;
+        uint slot = shadow_slot(l);
+        light_parts(p, n, v, l, m, uint(l.position.w), diffuse[slot], specular[slot]);
+    }
 }
+#endif
+#endif

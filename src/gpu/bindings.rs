@@ -78,6 +78,30 @@ pub const LAYER_CODE_NORMAL: u32 = 3;
 pub const LAYER_CODE_POSITION: u32 = 4;
 pub const LAYER_CODE_OBJECT_ID: u32 = 5;
 pub const LAYER_CODE_MATERIAL_ID: u32 = 6;
+pub const LAYER_CODE_SHADOW: u32 = 7;
+
+// Shadows (src/gpu/shadow.rs, shaders/include/shadows.glsl): set 2 of a shadowed pipeline.
+/// The most lights with shadows (`scene::MAX_SHADOWED_LIGHTS`, asserted equal).
+pub const MAX_SHADOWED_LIGHTS: u32 = 4;
+/// Set 2's binding of the views buffer: six `ShadowView`s per light sample.
+pub const BINDING_SHADOW_VIEWS: u32 = 0;
+/// Set 2's binding of the lights' shadow maps (a depth array).
+pub const BINDING_SHADOW_MAPS: u32 = 1;
+/// Set 2's binding of the rect and tube quadrature points' maps (a second, smaller array).
+pub const BINDING_SHADOW_SAMPLE_MAPS: u32 = 2;
+/// Specialization constant: `SHADOW_FILTER_HARD` or `SHADOW_FILTER_PCF`.
+pub const SPEC_SHADOW_FILTER: u32 = 80;
+/// Specialization constant: how many lights have shadows (the slots flat and Gouraud
+/// shading take shares of).
+pub const SPEC_SHADOWED_LIGHTS: u32 = 81;
+pub const SHADOW_FILTER_HARD: u32 = 0;
+pub const SHADOW_FILTER_PCF: u32 = 1;
+/// `ShadowView.params.y`: an orthographic view (a directional light's).
+pub const SHADOW_VIEW_ORTHOGRAPHIC: u32 = 0;
+/// A single perspective view.
+pub const SHADOW_VIEW_PERSPECTIVE: u32 = 1;
+/// The first of a cube's six faces (each perspective).
+pub const SHADOW_VIEW_CUBE: u32 = 2;
 
 pub const LIGHT_POINT: u32 = 0;
 /// `Light.position.w` of a directional light.
@@ -156,6 +180,18 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("LAYER_CODE_POSITION", LAYER_CODE_POSITION),
     ("LAYER_CODE_OBJECT_ID", LAYER_CODE_OBJECT_ID),
     ("LAYER_CODE_MATERIAL_ID", LAYER_CODE_MATERIAL_ID),
+    ("LAYER_CODE_SHADOW", LAYER_CODE_SHADOW),
+    ("MAX_SHADOWED_LIGHTS", MAX_SHADOWED_LIGHTS),
+    ("BINDING_SHADOW_VIEWS", BINDING_SHADOW_VIEWS),
+    ("BINDING_SHADOW_MAPS", BINDING_SHADOW_MAPS),
+    ("BINDING_SHADOW_SAMPLE_MAPS", BINDING_SHADOW_SAMPLE_MAPS),
+    ("SPEC_SHADOW_FILTER", SPEC_SHADOW_FILTER),
+    ("SPEC_SHADOWED_LIGHTS", SPEC_SHADOWED_LIGHTS),
+    ("SHADOW_FILTER_HARD", SHADOW_FILTER_HARD),
+    ("SHADOW_FILTER_PCF", SHADOW_FILTER_PCF),
+    ("SHADOW_VIEW_ORTHOGRAPHIC", SHADOW_VIEW_ORTHOGRAPHIC),
+    ("SHADOW_VIEW_PERSPECTIVE", SHADOW_VIEW_PERSPECTIVE),
+    ("SHADOW_VIEW_CUBE", SHADOW_VIEW_CUBE),
     ("LIGHT_POINT", LIGHT_POINT),
     ("LIGHT_DIRECTIONAL", LIGHT_DIRECTIONAL),
     ("LIGHT_PANEL", LIGHT_PANEL),

@@ -139,6 +139,7 @@ impl Target {
             usage: vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
             aspect: vk::ImageAspectFlags::COLOR,
             host_readable: false,
+            array_layers: None,
         };
         let image = Image::new(&ctx.device, "target", desc)?;
         let readback = Buffer::new(
@@ -240,7 +241,7 @@ impl ShaderPipeline {
                 stages: &stages,
                 vertex_input: &vertex_input,
                 samples: vk::SampleCountFlags::TYPE_1,
-                color_format: spec.color_format,
+                color_format: Some(spec.color_format),
                 layer_formats: &[],
                 depth_format: None,
                 layout,
@@ -309,6 +310,7 @@ impl Context {
             readback: Readback::Copy(&target.readback),
             timestamps: None,
             passes: 1,
+            before: None,
         };
         self.one_shots.run(|cb| {
             pass.record(device, cb, |_| {

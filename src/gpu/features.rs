@@ -9,11 +9,13 @@
 #![forbid(unsafe_code)]
 
 use super::bindings::{
-    LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, OBJECT_UNIFORM_CAPACITY, SPECULAR_BLINN,
-    SPECULAR_PER_OBJECT, SPECULAR_PHONG,
+    LIGHT_UNIFORM_CAPACITY, MAX_BAKED_LIGHTS, OBJECT_UNIFORM_CAPACITY, SHADOW_FILTER_HARD,
+    SHADOW_FILTER_PCF, SPECULAR_BLINN, SPECULAR_PER_OBJECT, SPECULAR_PHONG,
 };
 use super::layout::{DrawConstants, GpuLight, Specialization};
-use crate::scene::{sample_counts, shapes, tiling, Interpolation, Light, Shading, SpecularModel};
+use crate::scene::{
+    sample_counts, shapes, tiling, Interpolation, Light, ShadowFilter, Shading, SpecularModel,
+};
 use crate::shading::{DrawnMesh, Prepared, PreparedObject, SurfaceMaterial};
 use serde::Serialize;
 
@@ -28,10 +30,36 @@ pub(crate) struct PipelineKey {
     pub specialization: Specialization,
 }
 
+impl PipelineKey {
+    /// The `_SHADOWED` build of this pipeline for `shadows` (the scene's filter and light
+    /// count), or this one unchanged for `None`.
+    pub fn with_shadows(self, shadows: Option<Shadowing>) -> (PipelineKey, bool) {
+        match shadows {
+            None => (self, false),
+            Some(s) => {
+                let mut key = self;
+                key.specialization.shadow_filter = s.filter;
+                key.specialization.shadowed_lights = s.lights;
+                (key, true)
+            }
+        }
+    }
+}
+
+/// What a shadowed pipeline is specialized on: the filter and how many lights have shadows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Shadowing {
+    pub filter: u32,
+    pub lights: u32,
+}
+
 /// The pipelines and targets a scene needs, with the reasons for what is left out.
 #[derive(Clone, Debug)]
 pub(crate) struct Features {
     pub pipelines: Vec<PipelineKey>,
+    /// Where a light has shadows, what the shadowed builds of the pipelines are
+    /// specialized on; `None` where none has (no shadow pass, map or shadowed build).
+    pub shadows: Option<Shadowing>,
     pub depth: bool,
     pub left_out: Vec<String>,
 }
@@ -237,6 +265,8 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_material_values: baked_material.unwrap_or([0; 10]),
                     maps,
                     spot_lights: spot,
+                    shadow_filter: 0,
+                    shadowed_lights: 0,
                 }
             } else {
                 Specialization {
@@ -258,6 +288,8 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     baked_material_values: [0; 10],
                     maps: if textured { MAP_MASK_ALL } else { 0 },
                     spot_lights: 0,
+                    shadow_filter: 0,
+                    shadowed_lights: 0,
                 }
             };
             PipelineKey {
@@ -304,8 +336,22 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
     if p.msaa == 1 {
         left_out.push("multisampled colour target and resolve: msaa = 1".into());
     }
+    let shadowed = p.scene_lights.iter().filter(|l| l.shadows()).count() as u32;
+    let shadows = (shadowed > 0).then_some(Shadowing {
+        filter: match p.shadow_settings.filter {
+            ShadowFilter::Hard => SHADOW_FILTER_HARD,
+            ShadowFilter::Pcf => SHADOW_FILTER_PCF,
+        },
+        lights: shadowed,
+    });
+    if shadows.is_none() {
+        left_out.push(
+            "shadow maps, the shadow pass and the shadowed pipelines: no light has shadows".into(),
+        );
+    }
     Features {
         pipelines,
+        shadows,
         depth,
         left_out,
     }

@@ -9,6 +9,7 @@ use super::image::{Image, ImageDesc};
 use super::layer_targets::{LayerOutputs, LayerTarget};
 use super::layout::{FrameLayers, FrameUniforms, GpuLight, GpuObject};
 use super::pipeline::{Descriptors, Layout};
+use super::shadow::SlotShadows;
 use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
@@ -64,6 +65,9 @@ fn texel_bytes(f: vk::Format) -> u64 {
 /// submission), then the descriptor set before the buffers it points at.
 pub(crate) struct FrameSlot {
     pub commands: Commands,
+    /// The shadow maps this frame reads, its views and set 2; `None` where no light has
+    /// shadows.
+    pub shadows: Option<SlotShadows>,
     /// The triangles this frame draws of objects whose hidden back faces are left out.
     pub culled: Option<SlotIndices>,
     pub descriptors: Descriptors,
@@ -93,6 +97,7 @@ impl FrameSlot {
         lights: usize,
         objects: usize,
         culling: &Culling,
+        shadows: bool,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
         // The layers' camera follows the frame block only where there are layers.
@@ -167,6 +172,7 @@ impl FrameSlot {
                 usage: color_usage,
                 aspect: vk::ImageAspectFlags::COLOR,
                 host_readable,
+                array_layers: None,
             },
         )?;
         let msaa = if t.samples != vk::SampleCountFlags::TYPE_1 {
@@ -189,6 +195,7 @@ impl FrameSlot {
                     usage: vk::ImageUsageFlags::COLOR_ATTACHMENT,
                     aspect: vk::ImageAspectFlags::COLOR,
                     host_readable: false,
+                    array_layers: None,
                 },
             )?)
         } else {
@@ -209,6 +216,7 @@ impl FrameSlot {
                         usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
                         aspect: vk::ImageAspectFlags::DEPTH,
                         host_readable: false,
+                        array_layers: None,
                     },
                 )?)
             }
@@ -241,8 +249,14 @@ impl FrameSlot {
             .map(|l| LayerTarget::new(device, (t.width, t.height), t.samples, l, resources))
             .collect::<Result<Vec<_>>>()?;
         let culled = SlotIndices::new(device, culling, resources)?;
+        let shadows = if shadows {
+            Some(SlotShadows::new(device, layout, lights, resources)?)
+        } else {
+            None
+        };
         Ok(FrameSlot {
             commands: Commands::new(device)?,
+            shadows,
             culled,
             descriptors,
             frame,

@@ -23,6 +23,9 @@ pub(crate) struct ImageDesc {
     /// Linear tiling in mapped host-visible memory, so the host reads the texels in place
     /// (see [`Device::renders_into_host_memory`]).
     pub host_readable: bool,
+    /// `Some(n)`: an array of `n` layers, its view a 2D array (shadow maps); `None`: one
+    /// layer and a 2D view.
+    pub array_layers: Option<u32>,
 }
 
 /// A `VkImage`, its allocation and a view of the whole image.
@@ -48,7 +51,7 @@ impl Image {
                 depth: 1,
             })
             .mip_levels(desc.mip_levels.max(1))
-            .array_layers(1)
+            .array_layers(desc.array_layers.unwrap_or(1).max(1))
             .samples(desc.samples)
             .tiling(if desc.host_readable {
                 vk::ImageTiling::LINEAR
@@ -121,7 +124,11 @@ impl Image {
         }
         let view_info = vk::ImageViewCreateInfo::default()
             .image(raw)
-            .view_type(vk::ImageViewType::TYPE_2D)
+            .view_type(if desc.array_layers.is_some() {
+                vk::ImageViewType::TYPE_2D_ARRAY
+            } else {
+                vk::ImageViewType::TYPE_2D
+            })
             .format(desc.format)
             .subresource_range(Self::range(&desc));
         device.fault("vkCreateImageView")?;
@@ -132,14 +139,14 @@ impl Image {
         Ok(image)
     }
 
-    /// The whole of an image of `desc`: every mip level of its one layer.
+    /// The whole of an image of `desc`: every mip level of every layer.
     pub fn range(desc: &ImageDesc) -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
             aspect_mask: desc.aspect,
             base_mip_level: 0,
             level_count: desc.mip_levels.max(1),
             base_array_layer: 0,
-            layer_count: 1,
+            layer_count: desc.array_layers.unwrap_or(1).max(1),
         }
     }
 

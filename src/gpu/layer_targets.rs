@@ -167,6 +167,7 @@ impl LayerTarget {
                     usage,
                     aspect: vk::ImageAspectFlags::COLOR,
                     host_readable,
+                    array_layers: None,
                 },
             )
         };

@@ -79,7 +79,7 @@ const _: () = assert!(std::mem::size_of::<GpuLight>() == 64);
 impl GpuLight {
     /// The sample as the shaders read it. A rect sample's panel normal and a spot's axis
     /// share `panel.xyz`; a spot's cone is in `panel.w` (`cos outer`) and `intensity.w`
-    /// (its scale).
+    /// (its scale); `attenuation.w` is a light with shadows' slot plus one, 0 without.
     pub fn new(l: &LightSample) -> Self {
         let kind = match (l.kind, l.panel_normal, l.cone) {
             (SampleKind::Directional, _, _) => LIGHT_DIRECTIONAL,
@@ -92,10 +92,12 @@ impl GpuLight {
             (None, Some(c)) => (v4(c.axis, c.cos_outer as f32), c.scale as f32),
             (None, None) => ([0.0; 4], 0.0),
         };
+        // A sample of a light with shadows carries its shadow slot + 1 (shadows.glsl).
+        let slot = l.shadow.map_or(0.0, |s| (s + 1) as f32);
         GpuLight {
             position: v4(l.position, kind as f32),
             intensity: v4(l.intensity, scale),
-            attenuation: v4(l.attenuation, 0.0),
+            attenuation: v4(l.attenuation, slot),
             panel,
         }
     }
@@ -135,9 +137,13 @@ pub(crate) const OBJECT_UNIFORM_BYTES: u64 =
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub(crate) struct DrawConstants {
     pub object_index: u32,
-    /// Read only by the layer shaders (`material_id` in interface.glsl's `Push`).
+    /// Read only by the layer and shadowed shaders (`material_id` in interface.glsl's
+    /// `Push`).
     pub material_id: u32,
-    pub _pad: [u32; 2],
+    /// 1 where lights with shadows can be blocked from the object (`receive_shadows`),
+    /// read by the shadowed shaders.
+    pub receive_shadows: u32,
+    pub _pad: u32,
     pub ka: [f32; 4],
     pub kd: [f32; 4],
     pub ks: [f32; 4],
@@ -160,7 +166,8 @@ impl DrawConstants {
         DrawConstants {
             object_index,
             material_id,
-            _pad: [0; 2],
+            receive_shadows: 1,
+            _pad: 0,
             ka: v4(m.ka, 0.0),
             kd: v4(m.kd, 0.0),
             ks: v4(m.ks, 0.0),
@@ -175,6 +182,12 @@ impl DrawConstants {
             ],
             uv_transform: [1.0, 1.0, 0.0, 0.0],
         }
+    }
+
+    /// With whether the object receives shadows.
+    pub fn with_receive_shadows(mut self, receives: bool) -> Self {
+        self.receive_shadows = u32::from(receives);
+        self
     }
 
     /// With the mask of `texture`'s maps and the transform of its coordinates, where the
@@ -254,6 +267,10 @@ pub(crate) struct Specialization {
     pub maps: u32,
     /// `SPOT_LIGHTS`.
     pub spot_lights: u32,
+    /// `SHADOW_FILTER` (shadowed builds).
+    pub shadow_filter: u32,
+    /// `SHADOWED_LIGHTS` (shadowed builds).
+    pub shadowed_lights: u32,
 }
 
 const MAX_BAKED: usize = super::bindings::MAX_BAKED_LIGHTS as usize;

@@ -18,6 +18,7 @@
 //! | `pixel_pool` | pixel buffers given back after use, reused by later readbacks |
 //! | `host` | what a CPU device shares with the process: heap policy, thread priority |
 //! | `core` | the public, standalone layer: `Context`, buffers, targets, your own pipelines |
+//! | `shadow` | the shadow pass: depth-only pipelines, each frame slot's shadow maps, their views and set 2 |
 //! | `renderer` | `GpuRenderer` (per device) and `GpuScene` (per scene): record, submit, read back |
 //!
 //! Each wrapper holds its handle privately with an `Arc<Device>`, wraps the handle the moment
@@ -57,6 +58,7 @@ mod pipeline;
 mod pixel_pool;
 mod renderer;
 mod shaders;
+mod shadow;
 mod textures;
 
 pub(crate) use buffer::Buffer;

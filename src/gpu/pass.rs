@@ -59,6 +59,9 @@ pub(crate) struct Pass<'a> {
     pub timestamps: Option<&'a Timestamps>,
     /// The render passes the draws are split over ([`Renderings`]; 0 counts as 1).
     pub passes: u32,
+    /// Work the frame does before its pass, inside its timing: the shadow maps
+    /// ([`super::shadow`]).
+    pub before: Option<&'a dyn Fn(vk::CommandBuffer)>,
 }
 
 /// The render passes of one [`Pass`], recorded one after another: the first clears the
@@ -312,6 +315,9 @@ impl Pass<'_> {
             // it was binned into, and its barriers close a batch, so here the start is taken
             // before the draws' vertex processing and binning rather than after.
             ts.write(cb, vk::PipelineStageFlags2::TOP_OF_PIPE, 0);
+        }
+        if let Some(before) = self.before {
+            before(cb);
         }
         pipeline_barrier(device, cb, &self.barriers(), &[]);
         let mut renderings = Renderings {

@@ -1,13 +1,13 @@
 //! Descriptor set layout, pipeline layout and one graphics pipeline per shading technique.
 
 use super::bindings::{
-    BINDING_FRAME, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_MAPS, BINDING_OBJECTS,
+    BINDING_FRAME, BINDING_SHADOW_MAPS, BINDING_SHADOW_SAMPLE_MAPS, BINDING_SHADOW_VIEWS, BINDING_LIGHTS, BINDING_LIGHTS_UNIFORM, BINDING_MAPS, BINDING_OBJECTS,
     BINDING_OBJECTS_UNIFORM, BINDING_TANGENTS, BINDING_UVS, LOCATION_TANGENT, LOCATION_UV,
     MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS,
     SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT, SPEC_CONSTANT_MATERIAL,
     SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT, SPEC_LIGHTS_UNIFORM, SPEC_MAPS, SPEC_OBJECTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_SPOT_LIGHTS,
-    SPEC_TUBE_SAMPLES,
+    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SHADOWED_LIGHTS, SPEC_SHADOW_FILTER, SPEC_SPECULAR,
+    SPEC_SPECULAR_MODEL, SPEC_SPOT_LIGHTS, SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -47,6 +47,9 @@ pub(crate) struct Layout {
     /// every pipeline, so that set 0 binds once per frame whatever is drawn; an untextured
     /// pipeline declares no set 1 and none is bound for it.
     material_layout: vk::DescriptorSetLayout,
+    /// Set 2: a frame's shadow views and maps (shaders/include/shadows.glsl), likewise in
+    /// every pipeline's layout and declared only by the shadowed builds.
+    shadow_layout: vk::DescriptorSetLayout,
     device: Arc<Device>,
 }
 
@@ -69,6 +72,7 @@ impl Layout {
             pipeline_layout: vk::PipelineLayout::null(),
             set_layout,
             material_layout: vk::DescriptorSetLayout::null(),
+            shadow_layout: vk::DescriptorSetLayout::null(),
             device: device.clone(),
         };
         let map: Vec<_> = (0..crate::scene::MAP_KINDS as u32)
@@ -85,11 +89,33 @@ impl Layout {
         // SAFETY: valid create info; owned by `layout` from here on.
         layout.material_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
             .ctx("vkCreateDescriptorSetLayout")?;
+        let shadow: Vec<_> = [
+            (BINDING_SHADOW_VIEWS, vk::DescriptorType::STORAGE_BUFFER),
+            (BINDING_SHADOW_MAPS, vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            (
+                BINDING_SHADOW_SAMPLE_MAPS,
+                vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            ),
+        ]
+        .iter()
+        .map(|&(binding, ty)| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(binding)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        })
+        .collect();
+        let info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&shadow);
+        device.fault("vkCreateDescriptorSetLayout")?;
+        // SAFETY: valid create info; owned by `layout` from here on.
+        layout.shadow_layout = unsafe { device.raw.create_descriptor_set_layout(&info, None) }
+            .ctx("vkCreateDescriptorSetLayout")?;
         let push = [vk::PushConstantRange::default()
             .stage_flags(stages)
             .offset(0)
             .size(size_of::<DrawConstants>() as u32)];
-        let sets = [set_layout, layout.material_layout];
+        let sets = [set_layout, layout.material_layout, layout.shadow_layout];
         let info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&sets)
             .push_constant_ranges(&push);
@@ -107,6 +133,11 @@ impl Layout {
     /// Set 1's layout: one textured material's maps.
     pub fn material_layout(&self) -> vk::DescriptorSetLayout {
         self.material_layout
+    }
+
+    /// Set 2's layout: a frame's shadow views and maps.
+    pub fn shadow_layout(&self) -> vk::DescriptorSetLayout {
+        self.shadow_layout
     }
 
     pub fn raw(&self) -> vk::PipelineLayout {
@@ -134,13 +165,11 @@ impl Drop for Layout {
                 .raw
                 .destroy_descriptor_set_layout(self.set_layout, None)
         };
-        if self.material_layout != vk::DescriptorSetLayout::null() {
-            // SAFETY: as above.
-            unsafe {
-                self.device
-                    .raw
-                    .destroy_descriptor_set_layout(self.material_layout, None)
-            };
+        for set in [self.material_layout, self.shadow_layout] {
+            if set != vk::DescriptorSetLayout::null() {
+                // SAFETY: as above.
+                unsafe { self.device.raw.destroy_descriptor_set_layout(set, None) };
+            }
         }
     }
 }
@@ -161,6 +190,8 @@ pub(crate) struct PipelineDesc {
     /// The `_TEXTURED` build, for materials with a map: texture coordinates in vertex
     /// binding 1 and the map in set 1.
     pub textured: bool,
+    /// The `_SHADOWED` build, for frames with shadow maps: the views and maps in set 2.
+    pub shadows: bool,
 }
 
 /// A shader module, kept only while pipelines are built from it.
@@ -223,55 +254,6 @@ impl Build {
     }
 }
 
-/// The vertex and fragment SPIR-V of a technique, for its varyings' interpolation and build.
-fn spirv(
-    shading: Shading,
-    interp: Interpolation,
-    build: Build,
-) -> (&'static [u32], &'static [u32]) {
-    use shaders::*;
-    use Build::{Generic as G, Specialized as S, SpecializedArea as A};
-    use Interpolation::{Perspective, Screen};
-    use Shading::{Flat, Gouraud, Phong};
-    // Flat and Gouraud fragment shaders only pass a colour on and have one build; a Phong
-    // vertex shader does not light, and has no area build.
-    match (shading, interp, build) {
-        (Flat, _, G) => (FLAT_VERT_GENERIC, FLAT_FRAG),
-        (Flat, _, S) => (FLAT_VERT_SPECIALIZED, FLAT_FRAG),
-        (Flat, _, A) => (FLAT_VERT_SPECIALIZED_AREA, FLAT_FRAG),
-        (Gouraud, Perspective, G) => (GOURAUD_VERT_PERSPECTIVE_GENERIC, GOURAUD_FRAG_PERSPECTIVE),
-        (Gouraud, Perspective, S) => (
-            GOURAUD_VERT_PERSPECTIVE_SPECIALIZED,
-            GOURAUD_FRAG_PERSPECTIVE,
-        ),
-        (Gouraud, Perspective, A) => (
-            GOURAUD_VERT_PERSPECTIVE_SPECIALIZED_AREA,
-            GOURAUD_FRAG_PERSPECTIVE,
-        ),
-        (Gouraud, Screen, G) => (GOURAUD_VERT_SCREEN_GENERIC, GOURAUD_FRAG_SCREEN),
-        (Gouraud, Screen, S) => (GOURAUD_VERT_SCREEN_SPECIALIZED, GOURAUD_FRAG_SCREEN),
-        (Gouraud, Screen, A) => (GOURAUD_VERT_SCREEN_SPECIALIZED_AREA, GOURAUD_FRAG_SCREEN),
-        (Phong, Perspective, G) => (
-            PHONG_VERT_PERSPECTIVE_GENERIC,
-            PHONG_FRAG_PERSPECTIVE_GENERIC,
-        ),
-        (Phong, Perspective, S) => (
-            PHONG_VERT_PERSPECTIVE_SPECIALIZED,
-            PHONG_FRAG_PERSPECTIVE_SPECIALIZED,
-        ),
-        (Phong, Perspective, A) => (
-            PHONG_VERT_PERSPECTIVE_SPECIALIZED,
-            PHONG_FRAG_PERSPECTIVE_SPECIALIZED_AREA,
-        ),
-        (Phong, Screen, G) => (PHONG_VERT_SCREEN_GENERIC, PHONG_FRAG_SCREEN_GENERIC),
-        (Phong, Screen, S) => (PHONG_VERT_SCREEN_SPECIALIZED, PHONG_FRAG_SCREEN_SPECIALIZED),
-        (Phong, Screen, A) => (
-            PHONG_VERT_SCREEN_SPECIALIZED,
-            PHONG_FRAG_SCREEN_SPECIALIZED_AREA,
-        ),
-    }
-}
-
 /// The parts of a shader's name that build.rs gives its interpolation and its build.
 fn suffixes(interp: Interpolation, build: Build) -> (&'static str, &'static str) {
     let interp_suffix = match interp {
@@ -286,83 +268,55 @@ fn suffixes(interp: Interpolation, build: Build) -> (&'static str, &'static str)
     (interp_suffix, build_suffix)
 }
 
-/// The SPIR-V of a technique that also writes `layers.count` output layers: the
-/// `*_layers` shaders, found by name in the table build.rs writes (Phong's vertex shader
-/// already passes on what the layers read).
-fn layer_spirv(
-    shading: Shading,
-    interp: Interpolation,
-    build: Build,
-    layers: &LayerOutputs,
-) -> Result<(&'static [u32], &'static [u32])> {
-    let (interp_suffix, build_suffix) = suffixes(interp, build);
-    // Shaders that do not light have no area build: theirs is the specialized one.
-    let find = |name: String| {
-        let plain = name.replace("_SPECIALIZED_AREA", "_SPECIALIZED");
-        shaders::LAYER_MODULES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .or_else(|| shaders::LAYER_MODULES.iter().find(|(n, _)| *n == plain))
-            .map(|(_, code)| *code)
-            .ok_or_else(|| crate::Error::Usage(format!("no shader {name} was built")))
+/// The vertex and fragment SPIR-V of the pipeline `desc` (built as `build`), found by name
+/// in the table build.rs writes. A pipeline with output layers or shadows draws with the
+/// technique's `*_layers` shaders (with `_L0` for shadows without layers), Phong's with
+/// phong.vert, which passes everything on; a textured one with the `_TEXTURED` builds, a
+/// shadowed one with the `_SHADOWED` ones. Each name is the most specific that exists, since
+/// a shader that does not interpolate, or does not light, has fewer builds.
+fn modules(desc: &PipelineDesc, build: Build) -> Result<(&'static [u32], &'static [u32])> {
+    let (interp, build_suffix) = suffixes(desc.interpolation, build);
+    let tech = desc.shading.name().to_uppercase();
+    let full = desc.layers.count > 0 || desc.shadows;
+    let layers = if full {
+        format!("_L{}", desc.layers.count)
+    } else {
+        String::new()
     };
-    let tech = shading.name().to_uppercase();
-    let n = layers.count;
-    let fs = find(format!(
-        "{tech}_LAYERS_FRAG{interp_suffix}{build_suffix}_L{n}"
-    ))?;
-    let vs = match shading {
-        Shading::Phong => spirv(shading, interp, build).0,
-        _ => find(format!("{tech}_LAYERS_VERT{interp_suffix}{build_suffix}"))?,
-    };
-    Ok((vs, fs))
-}
-
-/// The `_TEXTURED` build of a technique's shaders (with `layers.count` output layers),
-/// found by name in the table build.rs writes: each name is the most specific one that
-/// exists, since a shader that does not interpolate, or does not light, has fewer builds.
-fn textured_spirv(
-    shading: Shading,
-    interp: Interpolation,
-    build: Build,
-    layers: &LayerOutputs,
-) -> Result<(&'static [u32], &'static [u32])> {
-    let (interp_suffix, build_suffix) = suffixes(interp, build);
-    let find = |base: String, layer_suffix: &str| {
+    let shadowed = if desc.shadows { "_SHADOWED" } else { "" };
+    let tex = if desc.textured { "_TEXTURED" } else { "" };
+    let find = |stem: &str, layers: &str, shadowed: &str| -> Result<&'static [u32]> {
         let builds = [build_suffix, build_suffix.trim_end_matches("_AREA"), ""];
-        let base = base.as_str();
-        [interp_suffix, ""]
+        [interp, ""]
             .iter()
             .flat_map(|i| {
                 builds
                     .iter()
-                    .map(move |b| format!("{base}{i}{b}{layer_suffix}_TEXTURED"))
+                    .map(move |b| format!("{stem}{i}{b}{layers}{shadowed}{tex}"))
             })
             .find_map(|name| {
-                shaders::TEXTURED_MODULES
+                shaders::MODULES
                     .iter()
                     .find(|(n, _)| *n == name)
                     .map(|(_, code)| *code)
             })
-            .ok_or_else(|| crate::Error::Usage(format!("no textured build of {base} was made")))
+            .ok_or_else(|| {
+                crate::Error::Usage(format!(
+                    "no build of {stem}{layers}{shadowed}{tex} was made"
+                ))
+            })
     };
-    let tech = shading.name().to_uppercase();
-    let n = layers.count;
-    let (vs, fs) = if n > 0 {
-        let vs = match shading {
-            Shading::Phong => format!("{tech}_VERT"),
-            _ => format!("{tech}_LAYERS_VERT"),
-        };
-        (vs, format!("{tech}_LAYERS_FRAG"))
+    let vs = match (desc.shading, full) {
+        (Shading::Phong, _) => find("PHONG_VERT", "", "")?,
+        (_, true) => find(&format!("{tech}_LAYERS_VERT"), "", shadowed)?,
+        (_, false) => find(&format!("{tech}_VERT"), "", "")?,
+    };
+    let fs = if full {
+        find(&format!("{tech}_LAYERS_FRAG"), &layers, shadowed)?
     } else {
-        (format!("{tech}_VERT"), format!("{tech}_FRAG"))
+        find(&format!("{tech}_FRAG"), "", "")?
     };
-    let layer_suffix = if n > 0 {
-        format!("_L{n}")
-    } else {
-        String::new()
-    };
-    Ok((find(vs, "")?, find(fs, &layer_suffix)?))
+    Ok((vs, fs))
 }
 
 /// A graphics pipeline for one technique.
@@ -379,14 +333,7 @@ impl Pipeline {
         desc: PipelineDesc,
         cache: vk::PipelineCache,
     ) -> Result<Self> {
-        let build = Build::of(&desc.specialization);
-        let (vs, fs) = if desc.textured {
-            textured_spirv(desc.shading, desc.interpolation, build, &desc.layers)?
-        } else if desc.layers.count > 0 {
-            layer_spirv(desc.shading, desc.interpolation, build, &desc.layers)?
-        } else {
-            spirv(desc.shading, desc.interpolation, build)
-        };
+        let (vs, fs) = modules(&desc, Build::of(&desc.specialization))?;
         let vs = ShaderModule::new(device, vs)?;
         let fs = ShaderModule::new(device, fs)?;
         let entry = |constant_id: u32, offset: usize| vk::SpecializationMapEntry {
@@ -427,6 +374,11 @@ impl Pipeline {
             ),
             entry(SPEC_MAPS, offset_of!(Specialization, maps)),
             entry(SPEC_SPOT_LIGHTS, offset_of!(Specialization, spot_lights)),
+            entry(SPEC_SHADOW_FILTER, offset_of!(Specialization, shadow_filter)),
+            entry(
+                SPEC_SHADOWED_LIGHTS,
+                offset_of!(Specialization, shadowed_lights),
+            ),
         ];
         // The baked values: consecutive IDs over consecutive u32s.
         for (first_id, offset, count) in [
@@ -570,7 +522,7 @@ impl Pipeline {
                 stages: &stages,
                 vertex_input: &vertex_input,
                 samples: desc.samples,
-                color_format: desc.color_format,
+                color_format: Some(desc.color_format),
                 layer_formats: &desc.layers.formats(),
                 depth_format: desc.depth_format,
                 layout: layout.raw(),
@@ -702,7 +654,8 @@ pub(crate) struct GraphicsState<'a> {
     pub stages: &'a [vk::PipelineShaderStageCreateInfo<'a>],
     pub vertex_input: &'a vk::PipelineVertexInputStateCreateInfo<'a>,
     pub samples: vk::SampleCountFlags,
-    pub color_format: vk::Format,
+    /// `None`: no colour attachment at all (the shadow pass renders depth alone).
+    pub color_format: Option<vk::Format>,
     /// The output layers' attachments after the colour one (integer formats, never
     /// blended).
     pub layer_formats: &'a [vk::Format],
@@ -734,17 +687,19 @@ pub(crate) fn create_graphics_pipeline(
         .depth_test_enable(s.depth_format.is_some())
         .depth_write_enable(s.depth_format.is_some())
         .depth_compare_op(vk::CompareOp::GREATER);
+    let color_formats: Vec<vk::Format> = s
+        .color_format
+        .into_iter()
+        .chain(s.layer_formats.iter().copied())
+        .collect();
     let blend_attachments = vec![
         vk::PipelineColorBlendAttachmentState::default()
             .color_write_mask(vk::ColorComponentFlags::RGBA);
-        1 + s.layer_formats.len()
+        color_formats.len()
     ];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let color_formats: Vec<vk::Format> = std::iter::once(s.color_format)
-        .chain(s.layer_formats.iter().copied())
-        .collect();
     let mut rendering = vk::PipelineRenderingCreateInfo::default()
         .color_attachment_formats(&color_formats)
         .depth_attachment_format(s.depth_format.unwrap_or(vk::Format::UNDEFINED));

@@ -15,10 +15,12 @@ use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, LayerPass, Pass, Readback};
 use super::pipeline::{Layout, Pipeline, PipelineDesc};
 use super::pixel_pool::{PixelPool, Rows};
+use super::shadow::ShadowPipelines;
 use super::textures::SceneTextures;
 use crate::image::{Format, Image as OutImage};
 use crate::layers::{LayerSpec, Layers};
 use crate::scene::{Encoding, Shading};
+use crate::shading::shadow_views::{self, Layout as ViewLayout};
 use crate::shading::Prepared;
 use crate::{Error, Result};
 use ash::vk;
@@ -58,6 +60,55 @@ pub struct Plan {
     /// optimal-tiled target copied to a readback buffer) or "host" (written and read in
     /// place in host-visible memory).
     pub memory: &'static str,
+    /// The shadow maps the last frame read, per light with shadows that has any; empty
+    /// where it drew without shadows.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub shadow_maps: Vec<ShadowMapInfo>,
+}
+
+/// The shadow maps of one light in a frame, for `--explain` and the report.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct ShadowMapInfo {
+    /// The light's index in `[[light]]`.
+    pub light: u32,
+    /// How many maps were read (a view each: one per point source, or a cube's faces).
+    pub maps: usize,
+    /// Of its point sources, how many have six cube faces rather than one view.
+    pub cubes: usize,
+    /// Texels per side of its maps.
+    pub resolution: u32,
+}
+
+/// The [`ShadowMapInfo`] of each light in `plan` (of the frame of `p`).
+fn shadow_map_info(p: &Prepared, plan: &shadow_views::Plan) -> Vec<ShadowMapInfo> {
+    let mut out: Vec<ShadowMapInfo> = Vec::new();
+    for s in &plan.samples {
+        let light = p.lights[s.sample].light;
+        let resolution = s.faces.iter().flatten().map(|f| f.view.resolution).max().unwrap_or(0);
+        let cube = usize::from(s.layout == ViewLayout::Cube);
+        match out.iter_mut().find(|i| i.light == light) {
+            Some(i) => {
+                i.maps += s.count();
+                i.cubes += cube;
+                i.resolution = i.resolution.max(resolution);
+            }
+            None => out.push(ShadowMapInfo {
+                light,
+                maps: s.count(),
+                cubes: cube,
+                resolution,
+            }),
+        }
+    }
+    out
+}
+
+/// The shadow views of the frame of `p` with `features`: none where no light has shadows.
+fn shadow_plan(features: &Features, p: &Prepared) -> shadow_views::Plan {
+    match features.shadows {
+        Some(_) => shadow_views::plan(p),
+        None => shadow_views::Plan::default(),
+    }
 }
 
 /// Set-up costs of a scene, in milliseconds.
@@ -307,23 +358,11 @@ impl GpuRenderer {
         features: &Features,
         target: &TargetDesc,
         reuse: bool,
+        shadowed: bool,
     ) -> Result<Built> {
         let device = &self.device;
         let t = Instant::now();
-        let descs: Vec<PipelineDesc> = features
-            .pipelines
-            .iter()
-            .map(|k| PipelineDesc {
-                shading: k.shading,
-                interpolation: k.interpolation,
-                color_format: target.color_format,
-                depth_format: target.depth_format,
-                samples: target.samples,
-                specialization: k.specialization,
-                layers: target.layers,
-                textured: k.textured,
-            })
-            .collect();
+        let descs = pipeline_descs(features, target, shadowed);
         let (pipelines, built) = if reuse {
             self.kept
                 .get_or_build(&descs, |missing| self.build_pipelines(missing))?
@@ -399,7 +438,27 @@ impl GpuRenderer {
             (Format::Png, Encoding::Srgb) => vk::Format::R8G8B8A8_SRGB,
         };
         let features = features::derive(p, specialize);
+        if let crate::scene::ShadowResolution::Texels(n) = p.shadow_settings.resolution {
+            let max = device.properties.limits.max_image_dimension2_d;
+            if features.shadows.is_some() && n > max {
+                return Err(Error::Usage(format!(
+                    "shadows.resolution: {n} exceeds {}'s maxImageDimension2D ({max})",
+                    device.info.name
+                )));
+            }
+        }
+        // The first frame's shadow views choose which builds are made now; a later frame
+        // that needs the others builds them then.
+        let shadow_plan = shadow_plan(&features, p);
+        let shadowed = shadow_plan.view_count() > 0;
         let mut left_out = features.left_out.clone();
+        left_out.extend(shadow_plan.left_out.iter().cloned());
+        if features.shadows.is_some() && !shadowed {
+            left_out.push(
+                "shadow pass and shadowed pipelines: no caster can shadow a receiver the camera sees, so the frame is drawn as without shadows"
+                    .into(),
+            );
+        }
         if format == Format::Png {
             left_out.push("float colour target: the output is PNG".into());
         }
@@ -423,13 +482,15 @@ impl GpuRenderer {
         let mapped = super::host::map_large_blocks();
         let (culling, built) = std::thread::scope(|sc| {
             let culling = sc.spawn(|| Culling::new(p, cull));
-            let built = self.build_and_upload(p, &features, &target, reuse_pipelines);
+            let built = self.build_and_upload(p, &features, &target, reuse_pipelines, shadowed);
             (culling.join(), built)
         });
         let culling = culling.unwrap_or_else(|panic| std::panic::resume_unwind(panic));
         let (pipelines, pipelines_ms, (uploaded, textures), upload_ms) = built?;
         let mut resources = uploaded.describe();
         resources.extend(textures.describe());
+        let shadow_pipelines =
+            ShadowPipelines::new(device, &self.layout, p, features.shadows.is_some())?;
         if device.host_memory {
             left_out.push(
                 "staging buffer and copy for vertices and indices: the host memory path \
@@ -449,6 +510,7 @@ impl GpuRenderer {
                     p.lights.len(),
                     p.objects.len(),
                     &culling,
+                    features.shadows.is_some(),
                     &mut resources,
                 )
             })
@@ -490,11 +552,15 @@ impl GpuRenderer {
                 .map(|path| (path.display().to_string(), self.cache.loaded_bytes)),
             culling: culling_report,
             memory: if device.host_memory { "host" } else { "staged" },
+            shadow_maps: shadow_map_info(p, &shadow_plan),
         };
         Ok(GpuScene {
             slots,
             culling,
             pipelines,
+            alternate: Vec::new(),
+            shadowed,
+            shadow_pipelines,
             uploaded,
             textures,
             features,
@@ -521,6 +587,7 @@ impl GpuRenderer {
                         .map(|part| {
                             DrawConstants::new(i, &part.material, part.material_id)
                                 .with_texture(part.texture.as_ref())
+                                .with_receive_shadows(o.receive_shadows)
                         })
                         .collect()
                 })
@@ -532,6 +599,28 @@ impl GpuRenderer {
             renderer: PhantomData,
         })
     }
+}
+
+/// The pipelines of `features` for `target`: their `_SHADOWED` builds where `shadowed`.
+fn pipeline_descs(features: &Features, target: &TargetDesc, shadowed: bool) -> Vec<PipelineDesc> {
+    features
+        .pipelines
+        .iter()
+        .map(|k| {
+            let (key, shadows) = k.with_shadows(features.shadows.filter(|_| shadowed));
+            PipelineDesc {
+                shading: key.shading,
+                interpolation: key.interpolation,
+                color_format: target.color_format,
+                depth_format: target.depth_format,
+                samples: target.samples,
+                specialization: key.specialization,
+                layers: target.layers,
+                textured: key.textured,
+                shadows,
+            }
+        })
+        .collect()
 }
 
 /// What [`GpuRenderer::build_and_upload`] made: the pipelines and the milliseconds they
@@ -621,7 +710,14 @@ pub struct GpuScene<'r> {
     slots: Vec<FrameSlot>,
     /// Which objects' hidden back faces can be left out, and where their indices go.
     culling: Culling,
+    /// The pipelines frames draw with now: the `_SHADOWED` builds where `shadowed`.
     pipelines: Vec<Arc<Pipeline>>,
+    /// The other builds, once a frame has needed them (empty before).
+    alternate: Vec<Arc<Pipeline>>,
+    /// Whether `pipelines` are the shadowed builds.
+    shadowed: bool,
+    /// The shadow pass's depth-only pipelines (none where no light has shadows).
+    shadow_pipelines: ShadowPipelines,
     uploaded: Uploaded,
     /// The textured parts' maps, samplers and sets (none for an untextured scene).
     textures: SceneTextures,
@@ -663,6 +759,9 @@ impl<'r> GpuScene<'r> {
             slots: self.slots,
             culling: self.culling,
             pipelines: self.pipelines,
+            alternate: self.alternate,
+            shadowed: self.shadowed,
+            shadow_pipelines: self.shadow_pipelines,
             uploaded: self.uploaded,
             textures: self.textures,
             features: self.features,
@@ -705,7 +804,16 @@ impl<'r> GpuScene<'r> {
         .flatten()
         .map(|b| b.len())
         .sum();
-        self.target.slot_bytes() * self.slots.len() as u64 + geometry + self.textures.bytes
+        let shadows: u64 = self
+            .slots
+            .iter()
+            .filter_map(|s| s.shadows.as_ref())
+            .map(|s| s.bytes())
+            .sum();
+        self.target.slot_bytes() * self.slots.len() as u64
+            + geometry
+            + self.textures.bytes
+            + shadows
     }
 }
 
@@ -839,13 +947,46 @@ impl GpuScene<'_> {
         Ok(())
     }
 
+    /// Makes the pipelines frames draw with the shadowed builds (`shadowed`) or the others,
+    /// building those where no frame has needed them yet. Frames in flight keep what they
+    /// bound: both sets stay alive.
+    fn switch_pipelines(&mut self, shadowed: bool) -> Result<()> {
+        if self.alternate.is_empty() {
+            let descs = pipeline_descs(&self.features, &self.target, shadowed);
+            self.alternate = descs
+                .into_iter()
+                .map(|d| {
+                    Pipeline::new(&self.device, &self.layout, d, vk::PipelineCache::null())
+                        .map(Arc::new)
+                })
+                .collect::<Result<_>>()?;
+        }
+        std::mem::swap(&mut self.pipelines, &mut self.alternate);
+        self.shadowed = shadowed;
+        self.first_bound = None;
+        self.pipeline_frames = 0;
+        Ok(())
+    }
+
     fn submit(&mut self, slot: usize, k: usize, p: &Prepared) -> Result<()> {
         let start = Instant::now();
+        // The frame's shadow views: with none (no light has shadows, or none can fall on
+        // what the camera sees), no map is made and the unshadowed builds draw it.
+        let shadow_plan = shadow_plan(&self.features, p);
+        let shadowed = shadow_plan.view_count() > 0;
+        if shadowed != self.shadowed {
+            self.switch_pipelines(shadowed)?;
+        }
+        self.plan.shadow_maps = shadow_map_info(p, &shadow_plan);
         let device = &*self.device;
         let layout = &*self.layout;
         let raw = &device.raw;
         let s = &mut self.slots[slot];
         s.write_uniforms(p)?;
+        let render_maps = match (&mut s.shadows, shadowed) {
+            (Some(maps), true) => maps.update(&self.device, &shadow_plan, p)?,
+            _ => false,
+        };
         if let Some(c) = &mut s.culled {
             c.update(&self.culling, p)?;
         }
@@ -925,7 +1066,16 @@ impl GpuScene<'_> {
                 },
             })
             .collect();
+        let shadow_maps = s.shadows.as_ref();
+        let shadow_set = shadow_maps.filter(|_| shadowed).map(|m| m.set());
+        let shadow_pipelines = &self.shadow_pipelines;
+        let record_maps = |cb: vk::CommandBuffer| {
+            if let Some(maps) = shadow_maps {
+                maps.record(device, cb, layout, shadow_pipelines, uploaded, p);
+            }
+        };
         let pass = Pass {
+            before: render_maps.then_some(&record_maps as &dyn Fn(vk::CommandBuffer)),
             target: &s.target,
             layers: &layer_passes,
             msaa: s.msaa.as_ref(),
@@ -954,6 +1104,20 @@ impl GpuScene<'_> {
                     &[],
                 )
             };
+            if let Some(shadow_set) = shadow_set {
+                // SAFETY: the set matches set 2 of the shared layout; its buffer and maps
+                // live as long as the slot, and the shadow pass left the maps readable.
+                unsafe {
+                    raw.cmd_bind_descriptor_sets(
+                        cb,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        layout.raw(),
+                        2,
+                        &[shadow_set],
+                        &[],
+                    )
+                };
+            }
             // Bindings are command-buffer state: they hold across the render passes.
             let mut bound = None;
             for piece in &pieces {
@@ -1029,6 +1193,9 @@ impl GpuScene<'_> {
             }
         });
         recording.submit()?;
+        if let Some(maps) = &mut s.shadows {
+            maps.submitted();
+        }
         s.in_flight = Some((k, start, timed));
         Ok(())
     }

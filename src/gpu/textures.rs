@@ -240,6 +240,7 @@ impl SceneTextures {
                     aspect: vk::ImageAspectFlags::COLOR,
                     mip_levels: n,
                     host_readable: false,
+                    array_layers: None,
                 },
             )?);
         }

@@ -9,8 +9,11 @@
 #![forbid(unsafe_code)]
 
 pub mod bvh;
+pub mod convex;
 pub mod lighting;
 pub mod sampler;
+pub mod shadow_maps;
+pub mod shadow_views;
 pub mod visibility;
 
 pub use lighting::SurfaceMaterial;
@@ -129,6 +132,9 @@ pub struct PreparedObject {
     pub cast_shadows: bool,
     /// Whether lights with shadows can be blocked from it.
     pub receive_shadows: bool,
+    /// The box of its mesh, object space (what shadow maps are fitted to); kept when the
+    /// mesh is released.
+    pub bounds: bvh::Aabb,
 }
 
 /// An object's mesh as the GPU reads it ([`PreparedObject::drawn_mesh`]).
@@ -282,6 +288,7 @@ impl Prepared {
                     mesh.tangents = mesh.tangents_from_uvs();
                 }
                 let mut object = PreparedObject {
+                    bounds: bvh::Aabb::of(mesh.positions.iter().map(|p| p.to_f64())),
                     triangles: mesh.triangle_count(),
                     mesh: Arc::default(),
                     drawn: Arc::default(),

@@ -1,0 +1,124 @@
+// Shadow maps read back (docs/shadows.md; src/gpu/shadow.rs makes them). Only the
+// _SHADOWED builds of the shaders (build.rs) have this file, so a scene without shadows
+// runs none of it. Mirror: src/shading/shadow_maps.rs (the bias, the filters, the reading)
+// and src/shading/shadow_views.rs (the views and their cube faces).
+//
+// Light sample i has the views shadow_views[6 i .. 6 i + 6]: one (a single view) or six (a
+// cube, marked on the first). A view's depth is stored reversed in one layer of one of two
+// arrays (the lights' maps, and the quadrature points' smaller ones), in its top-left
+// resolution x resolution texels; a view with no map (layer < 0) and a point outside a
+// view's window are lit.
+
+struct ShadowView {
+    mat4 clip;      // camera-relative world -> the map's clip space (reversed depth)
+    vec4 params;    // x: layer (< 0: no map); y: SHADOW_VIEW_*; z: a texel's world size
+                    // (orthographic) or its size per unit of depth (perspective); w: the
+                    // depth format's error in world units (orthographic) or per unit of
+                    // depth (perspective)
+    vec4 info;      // x: resolution; y: which array (0 lights, 1 quadrature points)
+};
+
+layout(set = 2, binding = BINDING_SHADOW_VIEWS, std430) readonly buffer ShadowViews {
+    ShadowView shadow_views[];
+};
+layout(set = 2, binding = BINDING_SHADOW_MAPS) uniform sampler2DArray shadow_maps;
+layout(set = 2, binding = BINDING_SHADOW_SAMPLE_MAPS) uniform sampler2DArray shadow_sample_maps;
+
+layout(constant_id = SPEC_SHADOW_FILTER) const uint SHADOW_FILTER = SHADOW_FILTER_PCF;
+layout(constant_id = SPEC_SHADOWED_LIGHTS) const uint SHADOWED_LIGHTS = 0u;
+
+// The geometric normal the bias moves a point along (set by main, which can take
+// derivatives, before it shades).
+vec3 shadow_normal = vec3(0.0);
+
+// The face 2a + s of direction d: a its largest coordinate's axis (ties to the lower axis),
+// s 1 where that coordinate is negative. Mirror: `cube_face` in shadow_views.rs.
+uint cube_face(vec3 d) {
+    vec3 a = abs(d);
+    uint axis = (a.x >= a.y && a.x >= a.z) ? 0u : (a.y >= a.z ? 1u : 2u);
+    return 2u * axis + (d[axis] < 0.0 ? 1u : 0u);
+}
+
+#ifdef SHEEN_FRAGMENT
+// The unit normal of the triangle at a fragment, from the derivatives of its
+// camera-relative position (exact for a planar triangle: helpers lie on its plane too),
+// turned to the side of the shading normal n; n where the triangle is seen edge-on.
+vec3 geometric_normal(vec3 p, vec3 n) {
+    vec3 g = cross(dFdx(p), dFdy(p));
+    float l = length(g);
+    if (!(l > 0.0)) return n;
+    g /= l;
+    return dot(g, n) < 0.0 ? -g : g;
+}
+#endif
+
+// The footprint's farthest texel centre, in texels: sqrt(2)/2 for hard, 2 sqrt(2) for pcf.
+// Mirror: `footprint`.
+float shadow_footprint() {
+    return SHADOW_FILTER == SHADOW_FILTER_HARD ? 0.70710678 : 2.82842712;
+}
+
+// The distance the point looked up is moved along g (unit, towards the light l) for a
+// texel of `texel` world units and a depth error of e. Mirror: `normal_offset`.
+float normal_offset(vec3 g, vec3 l, float texel, float e) {
+    float c = clamp(dot(g, l), 0.0, 1.0);
+    float s = sqrt(max(1.0 - c * c, 0.0));
+    return texel * (shadow_footprint() + 0.5) * s + 2.0 * e;
+}
+
+// 1 where the texel's stored depth lets the reference through (nothing nearer the light).
+float shadow_compare(uint array, ivec2 t, int layer, int res, float reference) {
+    ivec2 k = clamp(t, ivec2(0), ivec2(res - 1));
+    float stored = array == 0u ? texelFetch(shadow_maps, ivec3(k, layer), 0).r
+                               : texelFetch(shadow_sample_maps, ivec3(k, layer), 0).r;
+    return stored <= reference ? 1.0 : 0.0;
+}
+
+// The 4x4 weights of pcf along one axis for texel coordinate t: texels floor(t - 1/2) - 1
+// + k, weighted (1 - f)/3, 1/3, 1/3, f/3. Mirror: `pcf_weights`.
+void pcf_weights(float t, out int first, out vec4 w) {
+    float s = t - 0.5;
+    float base = floor(s);
+    float f = s - base;
+    first = int(base) - 1;
+    w = vec4((1.0 - f) / 3.0, 1.0 / 3.0, 1.0 / 3.0, f / 3.0);
+}
+
+// How much of light sample i (`light`) reaches camera-relative p, whose geometric normal
+// is shadow_normal: 1 or 0 for hard, the pcf-weighted share of the footprint's texels that
+// let it through for pcf; 1 for a sample without shadows and on an object that does not
+// receive them. Mirror: `MapMirror::visibility`.
+float sample_visibility(uint i, Light light, vec3 p) {
+    if (light.attenuation.w == 0.0 || push.receive_shadows == 0u) return 1.0;
+    ShadowView v = shadow_views[6u * i];
+    if (v.params.y == SHADOW_VIEW_CUBE) v = shadow_views[6u * i + cube_face(p - light.position.xyz)];
+    if (v.params.x < 0.0) return 1.0;
+    vec3 l = uint(light.position.w) == LIGHT_DIRECTIONAL ? light.position.xyz
+                                                         : normalize_or_zero(light.position.xyz - p);
+    vec3 g = dot(shadow_normal, l) < 0.0 ? -shadow_normal : shadow_normal;
+    bool perspective = v.params.y != SHADOW_VIEW_ORTHOGRAPHIC;
+    float z = perspective ? (v.clip * vec4(p, 1.0)).w : 1.0;
+    float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
+    vec4 c = v.clip * vec4(p + g * offset, 1.0);
+    vec3 ndc = c.xyz / c.w;
+    float res = v.info.x;
+    vec2 t = (ndc.xy + 1.0) * 0.5 * res;
+    if (any(lessThan(t, vec2(0.0))) || any(greaterThan(t, vec2(res))) || !(c.w > 0.0)) return 1.0;
+    uint array = uint(v.info.y);
+    int layer = int(v.params.x);
+    int n = int(res);
+    if (SHADOW_FILTER == SHADOW_FILTER_HARD) {
+        return shadow_compare(array, ivec2(floor(t)), layer, n, ndc.z);
+    }
+    int fx, fy;
+    vec4 wx, wy;
+    pcf_weights(t.x, fx, wx);
+    pcf_weights(t.y, fy, wy);
+    float sum = 0.0;
+    for (int j = 0; j < 4; ++j) {
+        for (int k = 0; k < 4; ++k) {
+            sum += wx[k] * wy[j] * shadow_compare(array, ivec2(fx + k, fy + j), layer, n, ndc.z);
+        }
+    }
+    return sum;
+}
