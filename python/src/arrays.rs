@@ -53,7 +53,7 @@ pub fn image<'py>(py: Python<'py>, img: Image, float: bool) -> PyResult<Bound<'p
 /// Layers as a dict of `(H, W)` or `(H, W, 3)` arrays by name: float32, or uint32 for ids.
 pub fn layers<'py>(py: Python<'py>, layers: Layers, into: &Bound<'py, PyDict>) -> PyResult<()> {
     for l in layers.images {
-        let (h, w, c) = (l.height as usize, l.width as usize, l.layer.channels());
+        let (h, w, c) = (l.height as usize, l.width as usize, l.channels());
         let shape: Vec<usize> = if c == 1 { vec![h, w] } else { vec![h, w, c] };
         let a = match l.data {
             LayerData::F32(v) => owned(py, v, &shape)?,

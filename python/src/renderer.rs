@@ -274,7 +274,7 @@ fn copy<T: Copy>(all: &mut [T], i: usize, frame: &[T]) {
 fn stack_layers(stacked: &mut Vec<(Layer, Stack)>, frames: usize, i: usize, layers: &Layers) {
     for (j, l) in layers.images.iter().enumerate() {
         if stacked.len() <= j {
-            let n = l.width as usize * l.height as usize * l.layer.channels();
+            let n = l.width as usize * l.height as usize * l.channels();
             let s = match l.data {
                 LayerData::F32(_) => Stack::F32(vec![0.0; frames * n]),
                 LayerData::U32(_) => Stack::U32(vec![0; frames * n]),

@@ -3,14 +3,18 @@
 // runs none of it. Mirror: src/shading/shadow_maps.rs (the bias, the filters, the reading)
 // and src/shading/shadow_views.rs (the views and their cube faces).
 //
-// Light sample i has the views shadow_views[6 i .. 6 i + 6]: one (a single view) or six (a
-// cube, marked on the first). A view's depth is stored reversed in one layer of one of two
-// arrays (the lights' maps, and the quadrature points' smaller ones), in its top-left
-// resolution x resolution texels; a view with no map (layer < 0) and a point outside a
-// view's window are lit.
+// Light sample i has the entries shadow_views[6 i .. 6 i + 6], of which it reads the first:
+// one view, or a cube's six faces in one entry (the source, the faces' window and each
+// face's layer; every face's axes are fixed, so its projection is worked out here rather
+// than loaded, which would take a fragment-dependent load of a matrix). A view's depth is
+// stored reversed in one layer of one of two arrays (the lights' maps, and the quadrature
+// points' smaller ones), in its top-left resolution x resolution texels; a view with no map
+// (layer < 0) and a point outside a view's window are lit.
 
 struct ShadowView {
-    mat4 clip;      // camera-relative world -> the map's clip space (reversed depth)
+    mat4 clip;      // camera-relative world -> the map's clip space (reversed depth); a cube:
+                    // [0] the source and near, [1].x the faces' window (tangent), [2] and
+                    // [3].xy each face's layer (< 0: none)
     vec4 params;    // x: layer (< 0: no map); y: SHADOW_VIEW_*; z: a texel's world size
                     // (orthographic) or its size per unit of depth (perspective); w: the
                     // depth format's error in world units (orthographic) or per unit of
@@ -26,6 +30,13 @@ layout(set = 2, binding = BINDING_SHADOW_SAMPLE_MAPS) uniform sampler2DArray sha
 
 layout(constant_id = SPEC_SHADOW_FILTER) const uint SHADOW_FILTER = SHADOW_FILTER_PCF;
 layout(constant_id = SPEC_SHADOWED_LIGHTS) const uint SHADOWED_LIGHTS = 0u;
+
+// Each cube face's map axes (right, up) about its forward axis, face 2a + s looking along
+// +axis a (s = 0) or -axis a. Mirror: `frame` in shadow_views.rs, for those six axes.
+const vec3 CUBE_RIGHT[6] = vec3[6](vec3(0, 0, -1), vec3(0, 0, 1), vec3(0, 0, 1), vec3(0, 0, -1),
+                                   vec3(1, 0, 0), vec3(-1, 0, 0));
+const vec3 CUBE_UP[6] = vec3[6](vec3(0, 1, 0), vec3(0, 1, 0), vec3(1, 0, 0), vec3(1, 0, 0),
+                                vec3(0, 1, 0), vec3(0, 1, 0));
 
 // The geometric normal the bias moves a point along (set by main, which can take
 // derivatives, before it shades).
@@ -91,21 +102,40 @@ void pcf_weights(float t, out int first, out vec4 w) {
 float sample_visibility(uint i, Light light, vec3 p) {
     if (light.attenuation.w == 0.0 || push.receive_shadows == 0u) return 1.0;
     ShadowView v = shadow_views[6u * i];
-    if (v.params.y == SHADOW_VIEW_CUBE) v = shadow_views[6u * i + cube_face(p - light.position.xyz)];
     if (v.params.x < 0.0) return 1.0;
     vec3 l = uint(light.position.w) == LIGHT_DIRECTIONAL ? light.position.xyz
                                                          : normalize_or_zero(light.position.xyz - p);
     vec3 g = dot(shadow_normal, l) < 0.0 ? -shadow_normal : shadow_normal;
-    bool perspective = v.params.y != SHADOW_VIEW_ORTHOGRAPHIC;
-    float z = perspective ? (v.clip * vec4(p, 1.0)).w : 1.0;
-    float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
-    vec4 c = v.clip * vec4(p + g * offset, 1.0);
+    float layer_f;
+    vec4 c;
+    if (v.params.y == SHADOW_VIEW_CUBE) {
+        // The face of the point's direction from the source, its axes fixed.
+        vec3 source = v.clip[0].xyz;
+        uint face = cube_face(p - source);
+        layer_f = face < 4u ? v.clip[2][face] : v.clip[3][face - 4u];
+        if (layer_f < 0.0) return 1.0;
+        vec3 forward = vec3(0.0);
+        forward[face / 2u] = (face % 2u) == 0u ? 1.0 : -1.0;
+        float z = dot(p - source, forward);
+        float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
+        vec3 d = p + g * offset - source;
+        float tan_half = v.clip[1].x;
+        c = vec4(dot(d, CUBE_RIGHT[face]) / tan_half, dot(d, CUBE_UP[face]) / tan_half,
+                 v.clip[0].w, dot(d, forward));
+    } else {
+        layer_f = v.params.x;
+        bool perspective = v.params.y != SHADOW_VIEW_ORTHOGRAPHIC;
+        float z = perspective ? (v.clip * vec4(p, 1.0)).w : 1.0;
+        float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
+        c = v.clip * vec4(p + g * offset, 1.0);
+    }
+    if (!(c.w > 0.0)) return 1.0;
     vec3 ndc = c.xyz / c.w;
     float res = v.info.x;
     vec2 t = (ndc.xy + 1.0) * 0.5 * res;
-    if (any(lessThan(t, vec2(0.0))) || any(greaterThan(t, vec2(res))) || !(c.w > 0.0)) return 1.0;
+    if (any(lessThan(t, vec2(0.0))) || any(greaterThan(t, vec2(res)))) return 1.0;
     uint array = uint(v.info.y);
-    int layer = int(v.params.x);
+    int layer = int(layer_f);
     int n = int(res);
     if (SHADOW_FILTER == SHADOW_FILTER_HARD) {
         return shadow_compare(array, ivec2(floor(t)), layer, n, ndc.z);

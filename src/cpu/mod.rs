@@ -20,6 +20,7 @@ use crate::scene::{Interpolation, MapKind, Shading, MAX_SHADOWED_LIGHTS};
 use crate::shading::{lighting, Part, Prepared, PreparedObject, TextureBinding};
 use glam::{DVec2, DVec3, DVec4};
 use raster::{ClipVertex, Fragment, Target, Varyings};
+pub use shadows::Pick;
 use shadows::Shadowing;
 
 /// Per shadow slot, the fraction of a light's samples that reach a point: all of each
@@ -27,16 +28,30 @@ use shadows::Shadowing;
 type Fractions = [f64; MAX_SHADOWED_LIGHTS];
 
 /// What a fragment of object `o` receives of each light with shadows, at camera-relative
-/// `at`.
+/// `at` where its triangle's unit normal is `g`.
 fn fractions_at(
     p: &Prepared,
     o: &PreparedObject,
     shadows: Option<&Shadowing>,
     at: DVec3,
+    g: DVec3,
 ) -> Fractions {
     match shadows {
-        Some(s) => s.fractions(p, at, o.receive_shadows),
+        Some(s) => s.fractions(p, at, g, o.receive_shadows),
         None => [1.0; MAX_SHADOWED_LIGHTS],
+    }
+}
+
+/// The unit normal of the camera-relative triangle `t`, turned to the side of `n` (the
+/// triangle's plane, which a shadow map's bias moves points off).
+fn plane_normal(t: [DVec3; 3], n: DVec3) -> DVec3 {
+    let g = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+    if g == DVec3::ZERO {
+        n
+    } else if g.dot(n) < 0.0 {
+        -g
+    } else {
+        g
     }
 }
 
@@ -55,13 +70,45 @@ pub fn render_layers(prepared: &Prepared, spec: &LayerSpec) -> (Image, Layers) {
     if !spec.is_empty() {
         target = target.with_surfaces();
     }
-    let shadows = Shadowing::new(prepared);
+    let shadows = Shadowing::exact(prepared);
+    draw_all(prepared, spec, shadows.as_ref(), target)
+}
+
+/// [`render_layers`] with each light's shadows read from the f64 mirror of the GPU's shadow
+/// maps (the same views, bias and filter), at `pick` of the interval the GPU's rounding
+/// leaves each comparison in: the `Low` and `High` renders bound the GPU's image and its
+/// `shadow` layer. Without shadows it is [`render_layers`].
+pub fn render_layers_with_shadow_maps(
+    prepared: &Prepared,
+    spec: &LayerSpec,
+    pick: Pick,
+) -> (Image, Layers) {
+    let mut target = Target::new(
+        prepared.width,
+        prepared.height,
+        prepared.msaa,
+        prepared.background,
+    );
+    if !spec.is_empty() {
+        target = target.with_surfaces();
+    }
+    let shadows = Shadowing::maps(prepared, pick);
+    draw_all(prepared, spec, shadows.as_ref(), target)
+}
+
+/// Draws every object of `prepared` into `target` and resolves it and its layers.
+fn draw_all(
+    prepared: &Prepared,
+    spec: &LayerSpec,
+    shadows: Option<&Shadowing>,
+    mut target: Target,
+) -> (Image, Layers) {
     for (index, object) in prepared.objects.iter().enumerate() {
         draw_object(
             prepared,
             object,
             index as u32 + 1,
-            shadows.as_ref(),
+            shadows,
             &mut target,
         );
     }
@@ -161,10 +208,10 @@ fn draw_flat(
                 normal,
                 object_id,
                 material_id: part.material_id,
-                shadow: fractions_at(p, o, shadows, var.first()),
+                shadow: fractions_at(p, o, shadows, var.first(), normal),
             };
             let shaded = |var: &Varyings, d: &[Varyings; 2]| {
-                let f = shadows.map(|_| fractions_at(p, o, shadows, var.first()));
+                let f = shadows.map(|_| fractions_at(p, o, shadows, var.first(), normal));
                 shade.store(p, part, var, d, f.as_ref())
             };
             let frag = Fragment {
@@ -300,7 +347,11 @@ fn draw_gouraud(
                 }
             }
             // The fragment's shares, from its triangle's vertices' by its barycentrics.
-            let fractions = |var: &Varyings| fractions_at(p, o, shadows, var.second());
+            let g = plane_normal(
+                v.map(|c| c.varyings.second()),
+                v.iter().map(|c| c.varyings.third()).sum::<DVec3>(),
+            );
+            let fractions = |var: &Varyings| fractions_at(p, o, shadows, var.second(), g);
             let blend = |var: &Varyings| -> Lit {
                 let b = var.sixth();
                 let mix3 = |f: &dyn Fn(&Lit) -> DVec3| {
@@ -430,8 +481,9 @@ fn draw_phong(
         let color = |var: &Varyings, d: &[Varyings; 2]| {
             let pos = var.first();
             let (m, n) = surface_at(var, d)?;
-            let visibility =
-                shadows.map_or_else(Vec::new, |s| s.samples(p, pos, o.receive_shadows));
+            let visibility = shadows.map_or_else(Vec::new, |s| {
+                s.samples(p, pos, var.sixth().normalize_or_zero(), o.receive_shadows)
+            });
             Some(lighting::store(lighting::shade_visible(
                 pos,
                 n,
@@ -447,7 +499,7 @@ fn draw_phong(
             normal: surface_at(var, d).map_or(DVec3::ZERO, |s| s.1),
             object_id,
             material_id: part.material_id,
-            shadow: fractions_at(p, o, shadows, var.first()),
+            shadow: fractions_at(p, o, shadows, var.first(), var.sixth().normalize_or_zero()),
         };
         let frag = Fragment {
             color: &color,
@@ -455,7 +507,17 @@ fn draw_phong(
             surface: &surface,
         };
         for t in part.triangles.start as usize..part.triangles.end as usize {
-            let v = mesh.triangles[t].map(|i| verts[i as usize]);
+            let mut v = mesh.triangles[t].map(|i| verts[i as usize]);
+            if shadows.is_some() {
+                // The triangle's plane, constant across it, for the maps' bias.
+                let g = plane_normal(
+                    v.map(|c| c.varyings.first()),
+                    v.iter().map(|c| c.varyings.second()).sum::<DVec3>(),
+                );
+                for c in &mut v {
+                    c.varyings = c.varyings.with_sixth(g);
+                }
+            }
             raster::draw_triangle(target, v, o.interpolation, &frag);
         }
     }

@@ -246,7 +246,13 @@ impl FrameSlot {
         let layers = t
             .layers
             .iter()
-            .map(|l| LayerTarget::new(device, (t.width, t.height), t.samples, l, resources))
+            .map(|l| {
+                let channels = match l {
+                    crate::layers::Layer::Shadow => t.layers.shadow_lights as usize,
+                    _ => l.channels(),
+                };
+                LayerTarget::new(device, (t.width, t.height), t.samples, l, channels, resources)
+            })
             .collect::<Result<Vec<_>>>()?;
         let culled = SlotIndices::new(device, culling, resources)?;
         let shadows = if shadows {

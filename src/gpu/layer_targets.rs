@@ -8,7 +8,7 @@
 
 use super::bindings::{
     LAYER_CODE_DEPTH, LAYER_CODE_DISTANCE, LAYER_CODE_MATERIAL_ID, LAYER_CODE_NORMAL,
-    LAYER_CODE_OBJECT_ID, LAYER_CODE_POSITION, MAX_LAYER_OUTPUTS,
+    LAYER_CODE_OBJECT_ID, LAYER_CODE_POSITION, LAYER_CODE_SHADOW, MAX_LAYER_OUTPUTS,
 };
 use super::buffer::Buffer;
 use super::context::Device;
@@ -32,6 +32,8 @@ pub(crate) struct LayerOutputs {
     pub normal_camera: bool,
     /// What `depth` and `distance` are cleared to, as f32 bits.
     pub background_depth_bits: u32,
+    /// How many lights have shadows: the `shadow` layer's channels read back.
+    pub shadow_lights: u32,
 }
 
 impl LayerOutputs {
@@ -52,6 +54,7 @@ impl LayerOutputs {
             layers,
             normal_camera: spec.normal_space == NormalSpace::Camera,
             background_depth_bits: spec.background_depth.to_bits(),
+            shadow_lights: spec.shadow_lights as u32,
         })
     }
 
@@ -92,6 +95,7 @@ fn code(layer: Layer) -> u32 {
         Layer::Position => LAYER_CODE_POSITION,
         Layer::ObjectId => LAYER_CODE_OBJECT_ID,
         Layer::MaterialId => LAYER_CODE_MATERIAL_ID,
+        Layer::Shadow => LAYER_CODE_SHADOW,
         Layer::Color => 0,
     }
 }
@@ -119,6 +123,8 @@ fn texel_bytes(layer: Layer) -> u64 {
 /// Fields drop top to bottom; nothing here depends on another.
 pub(crate) struct LayerTarget {
     pub layer: Layer,
+    /// Values per pixel read back (the `shadow` layer's: one per light with shadows).
+    channels: usize,
     pub target: Image,
     pub msaa: Option<Image>,
     pub readback: Option<Buffer>,
@@ -132,6 +138,7 @@ impl LayerTarget {
         size: (u32, u32),
         samples: vk::SampleCountFlags,
         layer: Layer,
+        channels: usize,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
         let (width, height) = size;
@@ -201,6 +208,7 @@ impl LayerTarget {
         };
         Ok(LayerTarget {
             layer,
+            channels,
             target,
             msaa,
             readback,
@@ -228,7 +236,7 @@ impl LayerTarget {
                 bytes.len()
             )));
         }
-        let channels = self.layer.channels();
+        let channels = self.channels;
         let mut words: Vec<u32> = Vec::with_capacity(width as usize * height as usize * channels);
         for y in 0..height as usize {
             let row = &bytes[y * pitch..y * pitch + row_bytes];

@@ -80,6 +80,26 @@ impl GpuShadowView {
     }
 }
 
+impl GpuShadowView {
+    /// A cube whose faces are `view`'s frustum about the six axes, face `f` in layer
+    /// `layers[f]` (< 0: none) of `array`.
+    fn cube(view: &View, layers: [f32; 6], array: usize) -> Self {
+        let s = view.origin;
+        let tan = view.window[1];
+        let side = 2.0 * tan / f64::from(view.resolution);
+        GpuShadowView {
+            clip: [
+                [s.x as f32, s.y as f32, s.z as f32, view.near as f32],
+                [tan as f32, 0.0, 0.0, 0.0],
+                [layers[0], layers[1], layers[2], layers[3]],
+                [layers[4], layers[5], 0.0, 0.0],
+            ],
+            params: [0.0, SHADOW_VIEW_CUBE as f32, side as f32, DEPTH_ERROR as f32],
+            info: [view.resolution as f32, array as f32, 0.0, 0.0],
+        }
+    }
+}
+
 /// A depth-only pipeline for one vertex stride (the smooth vertices' or flat's), which
 /// reads nothing but each vertex's position.
 pub(crate) struct DepthPipeline {
@@ -564,23 +584,28 @@ impl SlotShadows {
             }
         }
         self.point_set(device);
-        // The views, six per light sample, where they differ from those written.
+        // The views, an entry per light sample (of six), where they differ from those
+        // written: a cube's six faces in its one entry (shadows.glsl).
         let mut views = vec![GpuShadowView::NONE; 6 * p.lights.len()];
         for s in &plan.samples {
-            if s.layout == ViewLayout::Cube {
-                views[6 * s.sample].params[1] = SHADOW_VIEW_CUBE as f32;
-            }
-        }
-        for j in &jobs {
-            let kind = match (
-                plan.of_sample(j.sample).map(|s| s.layout),
-                j.view.projection,
-            ) {
-                (Some(ViewLayout::Cube), _) => SHADOW_VIEW_CUBE,
-                (_, Projection::Orthographic) => SHADOW_VIEW_ORTHOGRAPHIC,
-                (_, Projection::Perspective) => SHADOW_VIEW_PERSPECTIVE,
+            let faces: Vec<&Job> = jobs.iter().filter(|j| j.sample == s.sample).collect();
+            let Some(first) = faces.first() else { continue };
+            views[6 * s.sample] = match s.layout {
+                ViewLayout::Single => {
+                    let kind = match first.view.projection {
+                        Projection::Orthographic => SHADOW_VIEW_ORTHOGRAPHIC,
+                        Projection::Perspective => SHADOW_VIEW_PERSPECTIVE,
+                    };
+                    GpuShadowView::new(&first.view, kind, first.layer, first.array)
+                }
+                ViewLayout::Cube => {
+                    let mut layers = [-1.0f32; 6];
+                    for j in &faces {
+                        layers[j.face] = j.layer as f32;
+                    }
+                    GpuShadowView::cube(&first.view, layers, first.array)
+                }
             };
-            views[6 * j.sample + j.face] = GpuShadowView::new(&j.view, kind, j.layer, j.array);
         }
         let eye = p.camera.eye;
         if self.written.as_ref() != Some(&(eye, views.clone())) {

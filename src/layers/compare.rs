@@ -88,7 +88,7 @@ pub fn compare_layers(a: &LayerImage, b: &LayerImage) -> Result<LayerComparison>
         )));
     }
     let pixels = a.width as usize * a.height as usize;
-    let n = a.layer.channels();
+    let n = a.channels();
     let (mismatch, values) = match (&a.data, &b.data) {
         (LayerData::U32(x), LayerData::U32(y)) => {
             let differ = x

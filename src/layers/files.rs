@@ -306,8 +306,8 @@ fn exr_bytes(color: Option<&Image>, layers: &[&LayerImage]) -> Result<Vec<u8>> {
                 img.height
             )));
         }
-        let n = img.layer.channels();
-        for (k, name) in img.layer.exr_channels().iter().enumerate() {
+        let n = img.channels();
+        for (k, name) in img.layer.exr_channels().iter().take(n).enumerate() {
             let samples = match &img.data {
                 LayerData::F32(v) => {
                     FlatSamples::F32(v.iter().skip(k).step_by(n).copied().collect())
@@ -375,6 +375,37 @@ fn png_bytes(layer: &LayerImage, depth_scale: f64, background: f32) -> Result<Ve
             let buf = image::RgbImage::from_raw(w, h, rgb)
                 .expect("invariant: a layer holds width * height values");
             png_encode(|e| buf.write_with_encoder(e))
+        }
+        (Layer::Shadow, LayerData::F32(v)) => {
+            // 16 bits per light, 65535 lit: grey for one light, grey and alpha for two,
+            // RGB for three, RGBA for four.
+            let counts: Vec<u16> = v
+                .iter()
+                .map(|&f| (f64::from(f).clamp(0.0, 1.0) * PNG16_MAX).round() as u16)
+                .collect();
+            let bad = "invariant: a layer holds width * height values";
+            match layer.channels() {
+                1 => png_encode(|e| {
+                    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(w, h, counts)
+                        .expect(bad)
+                        .write_with_encoder(e)
+                }),
+                2 => png_encode(|e| {
+                    image::ImageBuffer::<image::LumaA<u16>, _>::from_raw(w, h, counts)
+                        .expect(bad)
+                        .write_with_encoder(e)
+                }),
+                3 => png_encode(|e| {
+                    image::ImageBuffer::<image::Rgb<u16>, _>::from_raw(w, h, counts)
+                        .expect(bad)
+                        .write_with_encoder(e)
+                }),
+                _ => png_encode(|e| {
+                    image::ImageBuffer::<image::Rgba<u16>, _>::from_raw(w, h, counts)
+                        .expect(bad)
+                        .write_with_encoder(e)
+                }),
+            }
         }
         (Layer::Position, _) => Err(Error::Usage(
             "the position layer needs EXR (a PNG holds no signed values)".into(),
@@ -456,9 +487,27 @@ pub fn decode_exr(bytes: &[u8], layer: Layer) -> Result<LayerImage> {
     let l = &image.layer_data;
     let (w, h) = (l.size.width(), l.size.height());
     let list = &l.channel_data.list;
-    let n = layer.channels();
+    // The shadow layer has as many channels as its scene has lights with shadows: those of
+    // its names the file holds, in order.
+    let names: Vec<&str> = match layer {
+        Layer::Shadow => {
+            let held: Vec<&str> = layer
+                .exr_channels()
+                .iter()
+                .copied()
+                .take_while(|n| list.iter().any(|c| c.name == **n))
+                .collect();
+            if held.is_empty() {
+                layer.exr_channels()[..1].to_vec()
+            } else {
+                held
+            }
+        }
+        _ => layer.exr_channels().to_vec(),
+    };
+    let n = names.len();
     let mut channels = Vec::with_capacity(n);
-    for name in layer.exr_channels() {
+    for name in &names {
         let c = list.iter().find(|c| c.name == **name).ok_or_else(|| {
             let have: Vec<String> = list.iter().map(|c| c.name.to_string()).collect();
             Error::Usage(format!(
@@ -477,7 +526,7 @@ pub fn decode_exr(bytes: &[u8], layer: Layer) -> Result<LayerImage> {
     let data = if layer.is_id() {
         let mut v = vec![0u32; w * h * n];
         for (k, c) in channels.iter().enumerate() {
-            let name = layer.exr_channels()[k];
+            let name = names[k];
             match c {
                 exr::image::FlatSamples::U32(s) => {
                     for (i, &x) in s.iter().enumerate() {
@@ -572,6 +621,24 @@ pub fn decode_png(bytes: &[u8], layer: Layer, depth_scale: f64) -> Result<LayerI
                     })
                     .collect(),
             )
+        }
+        Layer::Shadow => {
+            let fraction = |c: &u16| (f64::from(*c) / PNG16_MAX) as f32;
+            match &img {
+                image::DynamicImage::ImageLuma16(g) => {
+                    LayerData::F32(g.as_raw().iter().map(fraction).collect())
+                }
+                image::DynamicImage::ImageLumaA16(g) => {
+                    LayerData::F32(g.as_raw().iter().map(fraction).collect())
+                }
+                image::DynamicImage::ImageRgb16(g) => {
+                    LayerData::F32(g.as_raw().iter().map(fraction).collect())
+                }
+                image::DynamicImage::ImageRgba16(g) => {
+                    LayerData::F32(g.as_raw().iter().map(fraction).collect())
+                }
+                _ => return Err(wrong("16-bit grey, grey-alpha, RGB or RGBA")),
+            }
         }
         Layer::Position | Layer::Color => {
             return Err(Error::Usage(format!(

@@ -39,6 +39,8 @@ pub struct LayerSpec {
     pub normal_space: NormalSpace,
     /// What `depth` and `distance` hold where nothing was drawn.
     pub background_depth: f32,
+    /// How many lights have shadows: the `shadow` layer's channels.
+    pub shadow_lights: usize,
 }
 
 impl Default for LayerSpec {
@@ -47,6 +49,7 @@ impl Default for LayerSpec {
             layers: Vec::new(),
             normal_space: NormalSpace::World,
             background_depth: f32::INFINITY,
+            shadow_lights: 0,
         }
     }
 }
@@ -68,6 +71,16 @@ impl LayerSpec {
                 .output
                 .background_depth
                 .map_or(f32::INFINITY, |d| d as f32),
+            shadow_lights: scene.lights.iter().filter(|l| l.shadows()).count(),
+        }
+    }
+
+    /// Values per pixel of `layer` in this render (the `shadow` layer's, one per light
+    /// with shadows).
+    pub fn channels(&self, layer: Layer) -> usize {
+        match layer {
+            Layer::Shadow => self.shadow_lights,
+            _ => layer.channels(),
         }
     }
 
@@ -115,7 +128,7 @@ pub struct LayerImage {
 impl LayerImage {
     /// A layer of `width` x `height` pixels, every channel at `spec`'s background.
     pub fn background(layer: Layer, width: u32, height: u32, spec: &LayerSpec) -> LayerImage {
-        let n = width as usize * height as usize * layer.channels();
+        let n = width as usize * height as usize * spec.channels(layer);
         let data = if layer.is_id() {
             LayerData::U32(vec![0; n])
         } else {
@@ -129,9 +142,23 @@ impl LayerImage {
         }
     }
 
+    /// Values per pixel: the layer's (the `shadow` layer's, one per light with shadows).
+    pub fn channels(&self) -> usize {
+        let pixels = self.width as usize * self.height as usize;
+        let len = match &self.data {
+            LayerData::F32(v) => v.len(),
+            LayerData::U32(v) => v.len(),
+        };
+        if pixels == 0 {
+            self.layer.channels()
+        } else {
+            len / pixels
+        }
+    }
+
     /// The values of pixel `(x, y)` as f64 (ids converted exactly).
     pub fn at(&self, x: u32, y: u32) -> Vec<f64> {
-        let c = self.layer.channels();
+        let c = self.channels();
         let i = (y as usize * self.width as usize + x as usize) * c;
         match &self.data {
             LayerData::F32(v) => v[i..i + c].iter().map(|&x| f64::from(x)).collect(),
@@ -218,7 +245,7 @@ impl Layers {
         spec: &LayerSpec,
     ) {
         for img in &mut self.images {
-            let c = img.layer.channels();
+            let c = img.channels();
             let i = (y as usize * img.width as usize + x as usize) * c;
             match (&mut img.data, img.layer) {
                 (LayerData::F32(v), Layer::Depth) => {
@@ -237,6 +264,11 @@ impl Layers {
                 }
                 (LayerData::U32(v), Layer::ObjectId) => v[i] = s.object_id,
                 (LayerData::U32(v), Layer::MaterialId) => v[i] = s.material_id,
+                (LayerData::F32(v), Layer::Shadow) => {
+                    for k in 0..c {
+                        v[i + k] = s.shadow[k] as f32;
+                    }
+                }
                 _ => {}
             }
         }

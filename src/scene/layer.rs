@@ -23,11 +23,14 @@ pub enum Layer {
     ObjectId,
     /// 1-based index of the material in the scene's `crate::layers::IdTable` (0: background).
     MaterialId,
+    /// Per light with shadows (in scene order), the fraction of its point sources that
+    /// reach the surface: 1 lit, 0 umbra (0 on the background).
+    Shadow,
 }
 
 impl Layer {
     /// Every layer, in the order the docs list them.
-    pub const ALL: [Layer; 7] = [
+    pub const ALL: [Layer; 8] = [
         Layer::Color,
         Layer::Depth,
         Layer::Distance,
@@ -35,6 +38,7 @@ impl Layer {
         Layer::Position,
         Layer::ObjectId,
         Layer::MaterialId,
+        Layer::Shadow,
     ];
 
     /// The name in scene files, on the command line and in reports.
@@ -47,6 +51,7 @@ impl Layer {
             Layer::Position => "position",
             Layer::ObjectId => "object_id",
             Layer::MaterialId => "material_id",
+            Layer::Shadow => "shadow",
         }
     }
 
@@ -55,10 +60,11 @@ impl Layer {
         Layer::ALL.into_iter().find(|l| l.name() == s)
     }
 
-    /// Values per pixel.
+    /// Values per pixel; for `shadow` the most, one per light with shadows (an image of
+    /// it has as many as the scene has such lights: `LayerImage::channels`).
     pub fn channels(self) -> usize {
         match self {
-            Layer::Color => 4,
+            Layer::Color | Layer::Shadow => 4,
             Layer::Normal | Layer::Position => 3,
             Layer::Depth | Layer::Distance | Layer::ObjectId | Layer::MaterialId => 1,
         }
@@ -79,6 +85,8 @@ impl Layer {
             Layer::Position => &["P.X", "P.Y", "P.Z"],
             Layer::ObjectId => &["object_id"],
             Layer::MaterialId => &["material_id"],
+            // Channel k is the k-th light with shadows, in scene order.
+            Layer::Shadow => &["shadow.0", "shadow.1", "shadow.2", "shadow.3"],
         }
     }
 

@@ -425,7 +425,7 @@ impl<'de> Deserialize<'de> for ShadowResolution {
 
 /// The largest `[shadows] resolution` a scene may ask for; a device may allow less
 /// (`maxImageDimension2D`), which the GPU checks when it prepares the scene.
-pub const MAX_SHADOW_RESOLUTION: u32 = 16384;
+pub const MAX_SHADOW_RESOLUTION: u32 = 65536;
 
 /// How a shadow map is read at a point.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq, Hash)]

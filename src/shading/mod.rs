@@ -288,7 +288,13 @@ impl Prepared {
                     mesh.tangents = mesh.tangents_from_uvs();
                 }
                 let mut object = PreparedObject {
-                    bounds: bvh::Aabb::of(mesh.positions.iter().map(|p| p.to_f64())),
+                    // From the positions as the GPU reads them, so that the f64 and f32
+                    // resolutions of a scene fit their shadow maps alike to the bit.
+                    bounds: bvh::Aabb::of(
+                        mesh.positions
+                            .iter()
+                            .map(|p| glam::Vec3::from(p.to_f32()).as_dvec3()),
+                    ),
                     triangles: mesh.triangle_count(),
                     mesh: Arc::default(),
                     drawn: Arc::default(),

@@ -295,7 +295,7 @@ fn value_range(images: &[&LayerImage]) -> (f32, f32) {
 fn layer_picture(l: &LayerImage, range: (f32, f32)) -> Image {
     let (lo, hi) = range;
     let span = if hi > lo { hi - lo } else { 1.0 };
-    let c = l.layer.channels();
+    let c = l.channels();
     let n = l.width as usize * l.height as usize;
     let mut px = Vec::with_capacity(n * 4);
     for i in 0..n {
