@@ -69,30 +69,34 @@ float shadow_footprint() {
     return SHADOW_FILTER == SHADOW_FILTER_HARD ? 0.70710678 : 2.82842712;
 }
 
-// The distance the point looked up is moved along g (unit, towards the light l) for a
-// texel of `texel` world units and a depth error of e. Mirror: `normal_offset`.
-float normal_offset(vec3 g, vec3 l, float texel, float e) {
-    float c = clamp(dot(g, l), 0.0, 1.0);
+// The distance the point looked up is moved along g (unit) in a map of axis `axis` (unit)
+// for a texel of `texel` world units, a depth error of e and a ray at cos_ray to the axis.
+// Mirror: `normal_offset`.
+float normal_offset(vec3 g, vec3 axis, float texel, float e, float cos_ray) {
+    float c = min(abs(dot(g, axis)), 1.0);
     float s = sqrt(max(1.0 - c * c, 0.0));
-    return texel * (shadow_footprint() + 0.5) * s + 2.0 * e;
+    return texel * (shadow_footprint() + 0.5) * s + 2.0 * e / max(cos_ray, 0.25);
 }
 
-// 1 where the texel's stored depth lets the reference through (nothing nearer the light).
+// 1 where the texel's stored depth lets the reference through (nothing nearer the light);
+// a texel past the map's edge holds nothing (every caster that matters projects inside it).
 float shadow_compare(uint array, ivec2 t, int layer, int res, float reference) {
-    ivec2 k = clamp(t, ivec2(0), ivec2(res - 1));
-    float stored = array == 0u ? texelFetch(shadow_maps, ivec3(k, layer), 0).r
-                               : texelFetch(shadow_sample_maps, ivec3(k, layer), 0).r;
+    if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(res)))) return 1.0;
+    float stored = array == 0u ? texelFetch(shadow_maps, ivec3(t, layer), 0).r
+                               : texelFetch(shadow_sample_maps, ivec3(t, layer), 0).r;
     return stored <= reference ? 1.0 : 0.0;
 }
 
 // The 4x4 weights of pcf along one axis for texel coordinate t: texels floor(t - 1/2) - 1
-// + k, weighted (1 - f)/3, 1/3, 1/3, f/3. Mirror: `pcf_weights`.
+// + k, weighted 1 - f, 1, 1, f (of 3), f the fraction of t - 1/2 to 1/256 of a texel as a
+// sampler's bilinear weights are, so every product and sum of them is exact and a footprint
+// that lets the point through everywhere gives exactly 1. Mirror: `pcf_weights`.
 void pcf_weights(float t, out int first, out vec4 w) {
     float s = t - 0.5;
     float base = floor(s);
-    float f = s - base;
+    float f = round((s - base) * 256.0) / 256.0;
     first = int(base) - 1;
-    w = vec4((1.0 - f) / 3.0, 1.0 / 3.0, 1.0 / 3.0, f / 3.0);
+    w = vec4(1.0 - f, 1.0, 1.0, f);
 }
 
 // How much of light sample i (`light`) reaches camera-relative p, whose geometric normal
@@ -117,7 +121,8 @@ float sample_visibility(uint i, Light light, vec3 p) {
         vec3 forward = vec3(0.0);
         forward[face / 2u] = (face % 2u) == 0u ? 1.0 : -1.0;
         float z = dot(p - source, forward);
-        float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
+        float cos_ray = z / max(length(p - source), FLT_MIN);
+        float offset = normal_offset(g, forward, v.params.z * z, v.params.w * z, cos_ray);
         vec3 d = p + g * offset - source;
         float tan_half = v.clip[1].x;
         c = vec4(dot(d, CUBE_RIGHT[face]) / tan_half, dot(d, CUBE_UP[face]) / tan_half,
@@ -125,8 +130,13 @@ float sample_visibility(uint i, Light light, vec3 p) {
     } else {
         layer_f = v.params.x;
         bool perspective = v.params.y != SHADOW_VIEW_ORTHOGRAPHIC;
+        // The map's axis: a perspective clip matrix's w row, an orthographic one's z row
+        // (reversed, and scaled by the depth range).
+        vec3 axis = perspective ? vec3(v.clip[0][3], v.clip[1][3], v.clip[2][3])
+                                : -normalize(vec3(v.clip[0][2], v.clip[1][2], v.clip[2][2]));
         float z = perspective ? (v.clip * vec4(p, 1.0)).w : 1.0;
-        float offset = normal_offset(g, l, v.params.z * z, v.params.w * z);
+        float cos_ray = perspective ? z / max(length(p - light.position.xyz), FLT_MIN) : 1.0;
+        float offset = normal_offset(g, axis, v.params.z * z, v.params.w * z, cos_ray);
         c = v.clip * vec4(p + g * offset, 1.0);
     }
     if (!(c.w > 0.0)) return 1.0;
@@ -144,11 +154,13 @@ float sample_visibility(uint i, Light light, vec3 p) {
     vec4 wx, wy;
     pcf_weights(t.x, fx, wx);
     pcf_weights(t.y, fy, wy);
-    float sum = 0.0;
+    // The lit taps' share of the weight (9 in all): exact sums, so 1 where every tap lets
+    // the point through and 0 where none does.
+    float lit = 0.0;
     for (int j = 0; j < 4; ++j) {
         for (int k = 0; k < 4; ++k) {
-            sum += wx[k] * wy[j] * shadow_compare(array, ivec2(fx + k, fy + j), layer, n, ndc.z);
+            lit += wx[k] * wy[j] * shadow_compare(array, ivec2(fx + k, fy + j), layer, n, ndc.z);
         }
     }
-    return sum;
+    return lit / 9.0;
 }

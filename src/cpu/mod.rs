@@ -104,13 +104,7 @@ fn draw_all(
     mut target: Target,
 ) -> (Image, Layers) {
     for (index, object) in prepared.objects.iter().enumerate() {
-        draw_object(
-            prepared,
-            object,
-            index as u32 + 1,
-            shadows,
-            &mut target,
-        );
+        draw_object(prepared, object, index as u32 + 1, shadows, &mut target);
     }
     let pixels = target.resolve();
     let layers = layers_of(&target, prepared, spec);

@@ -43,16 +43,16 @@ impl Shadowing {
         if !p.lights.iter().any(|l| l.shadow.is_some()) {
             return None;
         }
-        let triangles = p
-            .objects
-            .iter()
-            .filter(|o| o.cast_shadows)
-            .flat_map(|o| {
-                o.mesh.triangles.iter().map(move |t| {
-                    t.map(|i| o.model.transform_point3(o.mesh.positions[i as usize]))
+        let triangles =
+            p.objects
+                .iter()
+                .filter(|o| o.cast_shadows)
+                .flat_map(|o| {
+                    o.mesh.triangles.iter().map(move |t| {
+                        t.map(|i| o.model.transform_point3(o.mesh.positions[i as usize]))
+                    })
                 })
-            })
-            .collect();
+                .collect();
         Some(Shadowing::Exact(Bvh::new(triangles)))
     }
 

@@ -14,7 +14,7 @@ use super::bindings::{
 };
 use super::layout::{DrawConstants, GpuLight, Specialization};
 use crate::scene::{
-    sample_counts, shapes, tiling, Interpolation, Light, ShadowFilter, Shading, SpecularModel,
+    sample_counts, shapes, tiling, Interpolation, Light, Shading, ShadowFilter, SpecularModel,
 };
 use crate::shading::{DrawnMesh, Prepared, PreparedObject, SurfaceMaterial};
 use serde::Serialize;

@@ -90,6 +90,7 @@ pub(crate) struct FrameSlot {
 }
 
 impl FrameSlot {
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         device: &Arc<Device>,
         layout: &Layout,
@@ -251,7 +252,14 @@ impl FrameSlot {
                     crate::layers::Layer::Shadow => t.layers.shadow_lights as usize,
                     _ => l.channels(),
                 };
-                LayerTarget::new(device, (t.width, t.height), t.samples, l, channels, resources)
+                LayerTarget::new(
+                    device,
+                    (t.width, t.height),
+                    t.samples,
+                    l,
+                    channels,
+                    resources,
+                )
             })
             .collect::<Result<Vec<_>>>()?;
         let culled = SlotIndices::new(device, culling, resources)?;

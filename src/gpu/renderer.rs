@@ -84,7 +84,13 @@ fn shadow_map_info(p: &Prepared, plan: &shadow_views::Plan) -> Vec<ShadowMapInfo
     let mut out: Vec<ShadowMapInfo> = Vec::new();
     for s in &plan.samples {
         let light = p.lights[s.sample].light;
-        let resolution = s.faces.iter().flatten().map(|f| f.view.resolution).max().unwrap_or(0);
+        let resolution = s
+            .faces
+            .iter()
+            .flatten()
+            .map(|f| f.view.resolution)
+            .max()
+            .unwrap_or(0);
         let cube = usize::from(s.layout == ViewLayout::Cube);
         match out.iter_mut().find(|i| i.light == light) {
             Some(i) => {
@@ -984,7 +990,13 @@ impl GpuScene<'_> {
         let s = &mut self.slots[slot];
         s.write_uniforms(p)?;
         let render_maps = match (&mut s.shadows, shadowed) {
-            (Some(maps), true) => maps.update(&self.device, &shadow_plan, p)?,
+            (Some(maps), true) => {
+                let render = maps.update(&self.device, &shadow_plan, p)?;
+                // The maps as this frame has them, for --explain and the report.
+                self.plan.resources.retain(|r| r.name != "shadow maps");
+                self.plan.resources.extend(maps.describe());
+                render
+            }
             _ => false,
         };
         if let Some(c) = &mut s.culled {

@@ -52,9 +52,8 @@ pub(crate) struct GpuShadowView {
     pub info: [f32; 4],
 }
 const _: () = assert!(std::mem::size_of::<GpuShadowView>() == 96);
-const _: () = assert!(
-    super::bindings::MAX_SHADOWED_LIGHTS as usize == crate::scene::MAX_SHADOWED_LIGHTS
-);
+const _: () =
+    assert!(super::bindings::MAX_SHADOWED_LIGHTS as usize == crate::scene::MAX_SHADOWED_LIGHTS);
 
 impl GpuShadowView {
     /// A view with no map: whatever reads it is lit.
@@ -94,7 +93,12 @@ impl GpuShadowView {
                 [layers[0], layers[1], layers[2], layers[3]],
                 [layers[4], layers[5], 0.0, 0.0],
             ],
-            params: [0.0, SHADOW_VIEW_CUBE as f32, side as f32, DEPTH_ERROR as f32],
+            params: [
+                0.0,
+                SHADOW_VIEW_CUBE as f32,
+                side as f32,
+                DEPTH_ERROR as f32,
+            ],
             info: [view.resolution as f32, array as f32, 0.0, 0.0],
         }
     }
@@ -235,8 +239,7 @@ impl DepthArray {
                 height: side,
                 format: DEPTH_FORMAT,
                 samples: vk::SampleCountFlags::TYPE_1,
-                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::SAMPLED,
+                usage: vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
                 aspect: vk::ImageAspectFlags::DEPTH,
                 mip_levels: 1,
                 host_readable: false,
@@ -722,12 +725,24 @@ impl SlotShadows {
             view.origin -= p.camera.eye;
             let clip = view.clip();
             let mut bound: Option<vk::Pipeline> = None;
-            for draw in uploaded.draws.iter().filter(|d| job.casters.contains(&(d.object as usize))) {
+            for draw in uploaded
+                .draws
+                .iter()
+                .filter(|d| job.casters.contains(&(d.object as usize)))
+            {
                 let flat = draw.shading == Shading::Flat;
                 let (pipeline, vertices, indices) = if flat {
-                    (&pipelines.flat, &uploaded.flat_vertices, &uploaded.flat_indices)
+                    (
+                        &pipelines.flat,
+                        &uploaded.flat_vertices,
+                        &uploaded.flat_indices,
+                    )
                 } else {
-                    (&pipelines.smooth, &uploaded.smooth_vertices, &uploaded.smooth_indices)
+                    (
+                        &pipelines.smooth,
+                        &uploaded.smooth_vertices,
+                        &uploaded.smooth_indices,
+                    )
                 };
                 let (Some(pipeline), Some(vertices), Some(indices)) = (pipeline, vertices, indices)
                 else {
@@ -736,7 +751,9 @@ impl SlotShadows {
                 if bound != Some(pipeline.raw) {
                     // SAFETY: the pipeline is compatible with the shared layout and a
                     // depth-only rendering of this format.
-                    unsafe { raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.raw) };
+                    unsafe {
+                        raw.cmd_bind_pipeline(cb, vk::PipelineBindPoint::GRAPHICS, pipeline.raw)
+                    };
                     bound = Some(pipeline.raw);
                 }
                 let m = (clip * p.objects[draw.object as usize].model).as_mat4();

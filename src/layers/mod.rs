@@ -149,11 +149,7 @@ impl LayerImage {
             LayerData::F32(v) => v.len(),
             LayerData::U32(v) => v.len(),
         };
-        if pixels == 0 {
-            self.layer.channels()
-        } else {
-            len / pixels
-        }
+        len.checked_div(pixels).unwrap_or(self.layer.channels())
     }
 
     /// The values of pixel `(x, y)` as f64 (ids converted exactly).

@@ -102,12 +102,19 @@ impl Polytope {
         if cut.len() >= 3 {
             let c = cut.iter().copied().sum::<DVec3>() / cut.len() as f64;
             let n = plane.n.normalize_or_zero();
-            let u = (cut.iter().find(|p| (**p - c).length() > 0.0).copied().unwrap_or(c) - c)
+            let u = (cut
+                .iter()
+                .find(|p| (**p - c).length() > 0.0)
+                .copied()
+                .unwrap_or(c)
+                - c)
                 .normalize_or_zero();
             let w = n.cross(u);
             cut.sort_by(|a, b| {
                 let (pa, pb) = (*a - c, *b - c);
-                pa.dot(w).atan2(pa.dot(u)).total_cmp(&pb.dot(w).atan2(pb.dot(u)))
+                pa.dot(w)
+                    .atan2(pa.dot(u))
+                    .total_cmp(&pb.dot(w).atan2(pb.dot(u)))
             });
             cut.dedup_by(|a, b| (*a - *b).length() <= 1e-12 * (1.0 + a.length()));
             if cut.len() >= 3 {
@@ -153,7 +160,9 @@ mod tests {
         // A corner cut off: a triangle cap, seven faces.
         let corner = unit_cube().clip(&Plane::through(DVec3::splat(0.5), -DVec3::ONE));
         assert_eq!(corner.faces.len(), 7);
-        assert!(unit_cube().clip(&Plane::through(DVec3::splat(2.0), DVec3::X)).is_empty());
+        assert!(unit_cube()
+            .clip(&Plane::through(DVec3::splat(2.0), DVec3::X))
+            .is_empty());
     }
 
     #[test]
@@ -168,7 +177,13 @@ mod tests {
             &DMat4::IDENTITY,
         );
         let b = Aabb::of(big.clip_all(&planes).vertices());
-        assert!((b.min - DVec3::new(-2.0, -1.0, -3.0)).length() < 1e-12, "{b:?}");
-        assert!((b.max - DVec3::new(2.0, 1.0, -1.0)).length() < 1e-12, "{b:?}");
+        assert!(
+            (b.min - DVec3::new(-2.0, -1.0, -3.0)).length() < 1e-12,
+            "{b:?}"
+        );
+        assert!(
+            (b.max - DVec3::new(2.0, 1.0, -1.0)).length() < 1e-12,
+            "{b:?}"
+        );
     }
 }

@@ -3,23 +3,27 @@
 //! each texel's centre and reads them by the same rules, so that a disagreement between the
 //! two is a bug rather than the method's error (docs/shadows.md).
 //!
-//! **The bias.** A map stores, per texel, the depth of the nearest caster along the ray
-//! through the texel's centre; a receiver at `P` is compared with the texels of its
-//! filter's footprint, whose centres lie up to `r` texels (`w` world units each at `P`)
-//! from `P`'s own ray. On a receiver tilted by `θ` from the light (the angle between its
-//! geometric normal `g` and the direction `L` towards the light), the surface under a texel
-//! centre `r w` away can be `r w tan θ` nearer the light than `P`, which is acne. sheen
-//! moves the point it looks up along `g` (turned towards the light) by
+//! **The bias.** A map stores, per texel, the depth along its axis (`z`, the view's
+//! forward direction) of the nearest caster on the ray through the texel's centre; a
+//! receiver at `P` is compared with the texels of its filter's footprint, whose centres lie
+//! up to `r` texels from `P`'s own ray (`w` world units each at `P`'s depth). Where the
+//! receiver's plane is tilted by `β` from the map's axis (the angle between its geometric
+//! normal `g` and the axis), its depth under a texel centre `r w` across can be
+//! `r w tan β` nearer (in `z`) than under `P`, which is acne. sheen moves the point it looks
+//! up along `g` (turned towards the light) by
 //!
-//! `o = w (r + 1/2) sin θ + 2 e`
+//! `o = w (r + 1/2) sin β + 2 e / cos φ`
 //!
 //! where `e` is the depth format's error at `P` (32-bit float depth: `2^-20` of the
-//! orthographic depth range, or of the distance along the view for a perspective view,
-//! whose depth is stored as `near / z`). Moved by `o`, the point is `o / cos θ` nearer
-//! the light than the receiver's plane beneath it, which beats the `r w tan θ` of the
-//! farthest tap by `w sin θ / 2 + 2 e / cos θ`: a planar receiver never shadows itself, at
-//! any angle and map size, and no number is left for the user to tune. `r` is `√2 / 2` for
-//! `hard` (the nearest texel's centre) and `2√2` for `pcf` (its 4x4 footprint).
+//! orthographic depth range, or of `z` for a perspective view, whose depth is stored as
+//! `near / z`) and `φ` the angle between `P`'s ray and the axis (0 for orthographic). Along
+//! its ray, moved by `o`, the point is `o cos φ / cos θ` nearer in `z` than the receiver's
+//! plane (`θ` the angle between `g` and the ray), while the plane under the farthest tap is
+//! at most `r w sin β cos φ / cos θ` nearer than under `P`: the move beats it by
+//! `(w sin β / 2) cos φ / cos θ + 2 e / cos θ`. So a planar receiver never shadows itself,
+//! at any angle and map size, and no number is left for the user to tune. `r` is `√2 / 2`
+//! for `hard` (the nearest texel's centre) and `2√2` for `pcf` (its 4x4 footprint). For an
+//! orthographic map the rays are the axis: `β = θ`, `φ = 0`.
 
 #![forbid(unsafe_code)]
 
@@ -44,14 +48,21 @@ pub fn footprint(filter: ShadowFilter) -> f64 {
     }
 }
 
-/// The normal offset `o` of the module's rule for a point of geometric normal `g` (unit,
-/// turned towards the light) lit along `l` (unit, towards the light), where a texel is
-/// `texel` world units and the depth format's error is `e` world units.
-/// Mirror: `normal_offset` in shadows.glsl.
-pub fn normal_offset(g: DVec3, l: DVec3, texel: f64, e: f64, filter: ShadowFilter) -> f64 {
-    let cos = g.dot(l).clamp(0.0, 1.0);
+/// The normal offset `o` of the module's rule for a point of geometric normal `g` (unit)
+/// in a map whose axis is `axis` (unit), where a texel is `texel` world units, the depth
+/// format's error is `e` world units and `cos_ray` is the cosine of the angle between the
+/// point's ray and the axis. Mirror: `normal_offset` in shadows.glsl.
+pub fn normal_offset(
+    g: DVec3,
+    axis: DVec3,
+    texel: f64,
+    e: f64,
+    cos_ray: f64,
+    filter: ShadowFilter,
+) -> f64 {
+    let cos = g.dot(axis).abs().min(1.0);
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
-    texel * (footprint(filter) + 0.5) * sin + 2.0 * e
+    texel * (footprint(filter) + 0.5) * sin + 2.0 * e / cos_ray.max(0.25)
 }
 
 /// The depth error of a view at a point `z` along it: what [`DEPTH_ERROR`] is in world
@@ -65,17 +76,16 @@ pub fn depth_error(view: &View, z: f64) -> f64 {
 
 /// The 4x4 texel weights of `pcf` along one axis, for a point whose texel coordinate (in
 /// texel units, centres at half-integers) is `t`: texels `floor(t - 1/2) - 1 + k` for
-/// `k = 0..4`, weighted `(1 - f)/3, 1/3, 1/3, f/3` with `f` the fraction of `t - 1/2`. The
-/// average of three bilinear taps one texel apart: a tent over three texels.
-/// Mirror: `pcf_weights` in shadows.glsl.
+/// `k = 0..4`, weighted `1 - f, 1, 1, f` (of 3) with `f` the fraction of `t - 1/2` taken
+/// to 1/256 of a texel, as a sampler's bilinear weights are. The sum of three bilinear taps
+/// one texel apart: a tent over three texels. The quantized weights make every product and
+/// sum exact in f32 too, so a footprint that lets the point through everywhere is exactly
+/// 1 on the GPU. Mirror: `pcf_weights` in shadows.glsl.
 pub fn pcf_weights(t: f64) -> (i64, [f64; 4]) {
     let s = t - 0.5;
     let base = s.floor();
-    let f = s - base;
-    (
-        base as i64 - 1,
-        [(1.0 - f) / 3.0, 1.0 / 3.0, 1.0 / 3.0, f / 3.0],
-    )
+    let f = ((s - base) * 256.0).round() / 256.0;
+    (base as i64 - 1, [1.0 - f, 1.0, 1.0, f])
 }
 
 /// The direction towards `sample` from `p`, unit.
@@ -141,7 +151,9 @@ impl MapMirror {
                             .flat_map(|&i| {
                                 let o = &p.objects[i];
                                 o.mesh.triangles.iter().map(move |t| {
-                                    t.map(|k| o.model.transform_point3(o.mesh.positions[k as usize]))
+                                    t.map(|k| {
+                                        o.model.transform_point3(o.mesh.positions[k as usize])
+                                    })
                                 })
                             })
                             .collect();
@@ -180,7 +192,18 @@ impl MapMirror {
         let g = if g.dot(l) < 0.0 { -g } else { g };
         let view = &mv.view;
         let z = view.local(p).z;
-        let offset = normal_offset(g, l, view.texel_size(p), depth_error(view, z), self.filter);
+        let cos_ray = match view.projection {
+            Projection::Orthographic => 1.0,
+            Projection::Perspective => z / (p - view.origin).length().max(f64::MIN_POSITIVE),
+        };
+        let offset = normal_offset(
+            g,
+            view.forward,
+            view.texel_size(p),
+            depth_error(view, z),
+            cos_ray,
+            self.filter,
+        );
         let q = p + g * offset;
         let c = view.clip().project_point3(q);
         let res = f64::from(view.resolution);
@@ -234,42 +257,48 @@ impl MapMirror {
                 let mut options = vec![(tx, ty)];
                 for (dx, dy) in [(CHOICE, 0.0), (-CHOICE, 0.0), (0.0, CHOICE), (0.0, -CHOICE)] {
                     let (a, b) = (tx + dx, ty + dy);
-                    if pcf_weights(a).0 != pcf_weights(tx).0 || pcf_weights(b).0 != pcf_weights(ty).0 {
+                    if pcf_weights(a).0 != pcf_weights(tx).0
+                        || pcf_weights(b).0 != pcf_weights(ty).0
+                    {
                         options.push((a, b));
                     }
                 }
                 let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
                 for (ax, ay) in options {
                     let ((bx, wx), (by, wy)) = (pcf_weights(ax), pcf_weights(ay));
+                    // The lit taps' share of the weight, 9 in all.
                     let (mut a, mut b) = (0.0, 0.0);
-                    for (i, wxi) in wx.iter().enumerate() {
-                        for (j, wyj) in wy.iter().enumerate() {
+                    for (j, wyj) in wy.iter().enumerate() {
+                        for (i, wxi) in wx.iter().enumerate() {
                             let (c0, c1) = compare(bx + i as i64, by + j as i64);
                             a += wxi * wyj * c0;
                             b += wxi * wyj * c1;
                         }
                     }
-                    lo = lo.min(a);
-                    hi = hi.max(b);
+                    lo = lo.min(a / 9.0);
+                    hi = hi.max(b / 9.0);
                 }
-                // The f32 weights' own rounding.
-                Bounds {
-                    lo: (lo - 1e-5).max(0.0),
-                    hi: (hi + 1e-5).min(1.0),
-                }
+                Bounds { lo, hi }
             }
         }
     }
 }
 
 impl MirrorView {
-    /// The depth interval at texel `(x, y)` (clamped to the map, as the GPU's fetches
-    /// are): the nearest caster along the rays through its centre and four points 1/64
-    /// texel from it, so a centre the rasterizer's snapped edges may cover or not has both.
+    /// The depth interval at texel `(x, y)`: the nearest caster along the rays through its
+    /// centre and four points 1/64 texel from it, so a centre the rasterizer's snapped edges
+    /// may cover or not has both; nothing (0) past the map's edge, as the GPU reads it.
     fn depth(&self, x: i64, y: i64) -> (f64, f64) {
         let n = i64::from(self.view.resolution);
-        let (x, y) = (x.clamp(0, n - 1), y.clamp(0, n - 1));
-        if let Some(d) = self.texels.lock().ok().and_then(|t| t.get(&(x, y)).copied()) {
+        if !(0..n).contains(&x) || !(0..n).contains(&y) {
+            return (0.0, 0.0);
+        }
+        if let Some(d) = self
+            .texels
+            .lock()
+            .ok()
+            .and_then(|t| t.get(&(x, y)).copied())
+        {
             return d;
         }
         let res = f64::from(self.view.resolution);
@@ -293,7 +322,10 @@ impl MirrorView {
     fn ray_depth(&self, u: f64, v: f64) -> f64 {
         let w = &self.view;
         let [x0, x1, y0, y1] = w.window;
-        let (x, y) = (x0 + (u + 1.0) * 0.5 * (x1 - x0), y0 + (v + 1.0) * 0.5 * (y1 - y0));
+        let (x, y) = (
+            x0 + (u + 1.0) * 0.5 * (x1 - x0),
+            y0 + (v + 1.0) * 0.5 * (y1 - y0),
+        );
         match w.projection {
             Projection::Orthographic => {
                 let o = w.origin + w.right * x + w.up * y;

@@ -252,7 +252,12 @@ fn frame(forward: DVec3) -> (DVec3, DVec3, DVec3) {
 
 /// The 2D box `[x0, x1, y0, y1]` of points.
 fn rect_of(points: impl Iterator<Item = (f64, f64)>) -> Option<[f64; 4]> {
-    let mut r = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    let mut r = [
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for (x, y) in points {
         r = [r[0].min(x), r[1].max(x), r[2].min(y), r[3].max(y)];
     }
@@ -260,21 +265,33 @@ fn rect_of(points: impl Iterator<Item = (f64, f64)>) -> Option<[f64; 4]> {
 }
 
 fn overlap(a: &[f64; 4], b: &[f64; 4]) -> Option<[f64; 4]> {
-    let r = [a[0].max(b[0]), a[1].min(b[1]), a[2].max(b[2]), a[3].min(b[3])];
+    let r = [
+        a[0].max(b[0]),
+        a[1].min(b[1]),
+        a[2].max(b[2]),
+        a[3].min(b[3]),
+    ];
     (r[0] <= r[1] && r[2] <= r[3]).then_some(r)
 }
 
 fn union(a: Option<[f64; 4]>, b: [f64; 4]) -> [f64; 4] {
     match a {
         None => b,
-        Some(a) => [a[0].min(b[0]), a[1].max(b[1]), a[2].min(b[2]), a[3].max(b[3])],
+        Some(a) => [
+            a[0].min(b[0]),
+            a[1].max(b[1]),
+            a[2].min(b[2]),
+            a[3].max(b[3]),
+        ],
     }
 }
 
 /// `window` widened by [`MARGIN_TEXELS`] of a map of `resolution` texels, which the
 /// widened window spans; at least a tiny extent, so a flat receiver still has one.
 fn widen(window: [f64; 4], resolution: u32, floor: f64) -> [f64; 4] {
-    let side = (window[1] - window[0]).max(window[3] - window[2]).max(floor);
+    let side = (window[1] - window[0])
+        .max(window[3] - window[2])
+        .max(floor);
     let res = f64::from(resolution);
     let texel = side / (res - 2.0 * MARGIN_TEXELS).max(1.0);
     let m = MARGIN_TEXELS * texel;
@@ -354,7 +371,11 @@ pub fn plan(p: &Prepared) -> Plan {
         }
     }
     for light in skipped {
-        if !out.samples.iter().any(|s| p.lights[s.sample].light == light) {
+        if !out
+            .samples
+            .iter()
+            .any(|s| p.lights[s.sample].light == light)
+        {
             out.left_out.push(format!(
                 "light[{light}]'s shadow maps: no caster can shadow a receiver the camera sees"
             ));
@@ -559,7 +580,9 @@ fn point_like(
             .collect();
         let drawn: Vec<usize> = casters
             .iter()
-            .filter(|c| seen.iter().any(|&r| c.may_reach(r)) && !c.shape.clip_all(&walls).is_empty())
+            .filter(|c| {
+                seen.iter().any(|&r| c.may_reach(r)) && !c.shape.clip_all(&walls).is_empty()
+            })
             .map(|c| c.index)
             .collect();
         if drawn.is_empty() {
