@@ -25,7 +25,8 @@ enum Command {
     /// Measure where a frame's time goes: specialized vs generic pipelines, one frame at a
     /// time vs two in flight, cold vs cached pipelines.
     Bench(cli::bench::BenchArgs),
-    /// Compare two images: max abs error, RMSE and PSNR, all and interior pixels.
+    /// Compare image A with the reference B: max abs error, RMSE, PSNR and FLIP over all
+    /// pixels and over B's interior, and the pixels covered in one image only.
     Compare(cli::compare::CompareArgs),
     /// Render every DIR/*.toml and compare it with its golden image (DIR/NAME.png or .exr).
     Test(cli::test::TestArgs),

@@ -63,10 +63,14 @@ pub struct ErrorReport {
     pub mean_abs: f64,
     /// Mean FLIP over all pixels, the reference as FLIP's reference (extension).
     pub flip_mean: f64,
-    /// The same over interior pixels (3x3 neighbourhood covered in both).
+    /// The same over the reference's interior pixels (3x3 neighbourhood covered in the
+    /// reference), pixels the render leaves empty there included.
     pub interior: Stats,
     /// Pixels covered in one image only.
     pub coverage_mismatch: usize,
+    /// Of those, the ones in the reference's interior: pixels the render leaves empty where
+    /// the reference covers a whole 3x3 neighbourhood (extension).
+    pub coverage_mismatch_interior: usize,
 }
 
 /// The whole report.

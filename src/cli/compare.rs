@@ -9,9 +9,10 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub struct CompareArgs {
-    /// First image (.png or .exr).
+    /// The image to judge (.png or .exr).
     a: PathBuf,
-    /// Second image (.png or .exr).
+    /// The reference (.png or .exr): FLIP's reference, and the image whose coverage decides
+    /// which pixels are interior.
     b: PathBuf,
     /// Write a heatmap of the per-pixel error here (.png).
     #[arg(long, value_name = "HEATMAP")]
@@ -65,7 +66,8 @@ struct ThresholdArgs {
     /// P:T — fail if the P-th percentile of FLIP exceeds T (e.g. 99:0.1).
     #[arg(long, value_name = "P:T")]
     flip_percentile: Option<String>,
-    /// Leave out silhouette pixels (not covered in a whole 3x3 neighbourhood in both).
+    /// Leave out the reference's silhouette: pixels whose 3x3 neighbourhood B does not
+    /// cover (a pixel A leaves empty inside B's interior still counts).
     #[arg(long)]
     ignore_edges: bool,
     /// A pixel passes if a pixel of the other image within R pixels matches.

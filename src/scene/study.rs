@@ -47,7 +47,8 @@ pub enum Metric {
     /// RMSE over all pixels and channels (silhouettes included).
     #[default]
     Rmse,
-    /// RMSE over interior pixels (3x3 neighbourhood covered in both): the shading error.
+    /// RMSE over the ground truth's interior pixels (3x3 neighbourhood covered there): the
+    /// shading error and the silhouette the approximation misses there.
     InteriorRmse,
     /// PSNR over all pixels, dB.
     Psnr,

@@ -2,9 +2,13 @@
 //! mean FLIP ([`crate::flip`]) on what a display would show.
 //!
 //! Errors are over the RGB channels (alpha is coverage, not colour) of all pixels, and again
-//! over interior pixels: those whose 3x3 neighbourhood is covered (alpha > 0) in both
-//! images, so silhouettes — where rasterizers may legitimately disagree by a pixel — are
-//! measured apart from shading.
+//! over the reference's interior: the pixels whose 3x3 neighbourhood the reference (the
+//! second image: the ground truth, the golden) covers (alpha > 0). The approximation's own
+//! coverage is not consulted, so a pixel it leaves empty there counts with its full error
+//! (the background against the surface): a coarse tessellation's missing silhouette is
+//! measured, not dropped, while the reference's own rim, where a rasterizer may
+//! legitimately place a pixel on either side, stays out. Pixels covered in one image only
+//! are counted beside the errors, over all pixels and over that interior.
 
 #![forbid(unsafe_code)]
 
@@ -17,16 +21,23 @@ use std::path::{Path, PathBuf};
 use crate::report::ErrorReport;
 pub use crate::report::Stats;
 
-/// The comparison of two images.
+/// What "interior" means, as the caches and shard manifests that hold measured errors are
+/// keyed: a calibration or a shard's verdicts measured under another definition are
+/// measured again rather than read as if they were comparable.
+pub const INTERIOR_DEFINITION: &str = "interior: 3x3 neighbourhood covered in the reference";
+
+/// The comparison of an image with its reference.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Comparison {
     /// Over every pixel.
     pub all: Stats,
-    /// Over interior pixels.
+    /// Over the reference's interior pixels ([`interior_mask`] of the reference), whatever
+    /// the other image covers there.
     pub interior: Stats,
     /// Pixels covered in one image and not the other.
     pub coverage_mismatch: usize,
-    /// Coverage mismatches at interior pixels of the first image (away from silhouettes).
+    /// Coverage mismatches at the reference's interior pixels: there the reference covers
+    /// every pixel, so these are pixels the other image leaves empty.
     pub coverage_mismatch_interior: usize,
 }
 
@@ -95,7 +106,8 @@ pub fn interior_mask(img: &[f32], width: u32, height: u32) -> Vec<bool> {
     out
 }
 
-/// Compares `a` with `b`, which must have the same size.
+/// Compares `a` with the reference `b`, which must have the same size. `b` is FLIP's
+/// reference too, and its coverage alone decides which pixels are interior.
 pub fn compare(a: &Image, b: &Image) -> Result<Comparison> {
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::Usage(format!(
@@ -104,22 +116,19 @@ pub fn compare(a: &Image, b: &Image) -> Result<Comparison> {
         )));
     }
     let (la, lb) = (a.linear(), b.linear());
-    let (ia, ib) = (
-        interior_mask(&la, a.width, a.height),
-        interior_mask(&lb, b.width, b.height),
-    );
+    let interior_of_reference = interior_mask(&lb, b.width, b.height);
     let flip = crate::flip::flip_map(b, a)?;
     let (mut all, mut interior) = (Acc::default(), Acc::default());
     let (mut mismatch, mut mismatch_interior) = (0, 0);
     for i in 0..a.len() {
         let (pa, pb) = (&la[i * 4..i * 4 + 4], &lb[i * 4..i * 4 + 4]);
         all.add(pa, pb, flip[i]);
-        if ia[i] && ib[i] {
+        if interior_of_reference[i] {
             interior.add(pa, pb, flip[i]);
         }
         if (pa[3] > 0.0) != (pb[3] > 0.0) {
             mismatch += 1;
-            if ia[i] {
+            if interior_of_reference[i] {
                 mismatch_interior += 1;
             }
         }
@@ -178,6 +187,7 @@ impl ErrorReport {
             flip_mean: c.all.flip_mean,
             interior: c.interior,
             coverage_mismatch: c.coverage_mismatch,
+            coverage_mismatch_interior: c.coverage_mismatch_interior,
         }
     }
 }
@@ -188,7 +198,7 @@ impl Comparison {
         let psnr = |p: Option<f64>| p.map_or("inf".to_string(), |v| format!("{v:.2}"));
         let (a, i) = (&self.all, &self.interior);
         format!(
-            "vs {reference}: all: max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | interior ({} px): max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | coverage mismatch {} px",
+            "vs {reference}: all: max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | interior ({} px): max_abs {:.6} mean_abs {:.6} rmse {:.6} psnr {} dB flip {:.4} | coverage mismatch {} px ({} in the interior)",
             a.max_abs,
             a.mean_abs,
             a.rmse,
@@ -200,7 +210,8 @@ impl Comparison {
             i.rmse,
             psnr(i.psnr_db),
             i.flip_mean,
-            self.coverage_mismatch
+            self.coverage_mismatch,
+            self.coverage_mismatch_interior
         )
     }
 }
@@ -249,8 +260,8 @@ impl Reference {
     }
 }
 
-/// The JSON `sheen compare --report` writes: both paths, both metric blocks, the coverage
-/// mismatch and the verdict of the thresholds (a [`golden::Verdict`](crate::golden::Verdict)),
+/// The JSON `sheen compare --report` writes: both paths (`b` the reference), both metric
+/// blocks, the coverage mismatch over all pixels and over the interior, and the verdict of the thresholds (a [`golden::Verdict`](crate::golden::Verdict)),
 /// if any were given. Any serializable verdict is taken, so that this module, which
 /// `golden` builds on, does not depend on `golden`.
 pub fn comparison_json(
@@ -261,7 +272,8 @@ pub fn comparison_json(
 ) -> serde_json::Value {
     serde_json::json!({
         "a": a, "b": b, "all": c.all, "interior": c.interior,
-        "coverage_mismatch": c.coverage_mismatch, "verdict": verdict,
+        "coverage_mismatch": c.coverage_mismatch,
+        "coverage_mismatch_interior": c.coverage_mismatch_interior, "verdict": verdict,
     })
 }
 
@@ -292,5 +304,51 @@ mod tests {
         assert!((c.interior.mean_abs - 0.1).abs() < 1e-7);
         assert!(c.all.flip_mean > 0.0 && c.interior.flip_mean > c.all.flip_mean);
         assert_eq!(c.coverage_mismatch, 0);
+    }
+
+    /// An 8x8 image covering the square `lo..=hi` in grey 0.6, background black elsewhere.
+    fn square(lo: u32, hi: u32) -> Image {
+        let mut px = Vec::new();
+        for y in 0..8 {
+            for x in 0..8 {
+                let inside = (lo..=hi).contains(&x) && (lo..=hi).contains(&y);
+                px.extend_from_slice(&if inside {
+                    [0.6, 0.6, 0.6, 1.0]
+                } else {
+                    [0.0, 0.0, 0.0, 0.0]
+                });
+            }
+        }
+        Image::from_f32(8, 8, px, Encoding::Linear)
+    }
+
+    #[test]
+    fn the_interior_is_the_references_and_what_the_other_leaves_empty_counts() {
+        // The reference covers 6x6 (interior 4x4); the approximation falls one pixel short
+        // all round, as a coarse silhouette does, covering just the reference's interior.
+        // Interior to both images would be the approximation's inner 2x2 only.
+        let (reference, short) = (square(1, 6), square(2, 5));
+        let c = compare(&short, &reference).unwrap();
+        assert_eq!(c.interior.pixels, 16);
+        // The approximation covers the whole interior: no error there, nothing missing.
+        assert_eq!((c.interior.max_abs, c.coverage_mismatch_interior), (0.0, 0));
+        assert_eq!(c.coverage_mismatch, 36 - 16);
+        // The other way round: the reference is the 4x4 square, interior 2x2; the larger
+        // image's extra ring is outside it, counted in the all-pixel figures only.
+        let c = compare(&reference, &short).unwrap();
+        assert_eq!((c.interior.pixels, c.interior.max_abs), (4, 0.0));
+        assert_eq!((c.coverage_mismatch, c.coverage_mismatch_interior), (20, 0));
+        // One pixel short of the 4x4 again: against the 6x6 reference the approximation
+        // leaves 16 - 4 = 12 interior pixels empty, each with its full error 0.6.
+        let shorter = square(3, 4);
+        let c = compare(&shorter, &reference).unwrap();
+        assert_eq!(c.interior.pixels, 16);
+        assert_eq!(c.coverage_mismatch_interior, 12);
+        assert!((c.interior.max_abs - 0.6).abs() < 1e-6);
+        let mse = 12.0 * 0.36 / 16.0;
+        assert!((c.interior.rmse - f64::sqrt(mse)).abs() < 1e-6, "{c:?}");
+        assert!((c.interior.mean_abs - 12.0 * 0.6 / 16.0).abs() < 1e-6);
+        assert!(c.interior.flip_mean > 0.0);
+        assert_eq!(c.coverage_mismatch, 36 - 4);
     }
 }

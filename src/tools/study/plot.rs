@@ -42,12 +42,12 @@ pub struct Labels<'a> {
 fn y_label(m: Metric) -> &'static str {
     match m {
         Metric::Rmse => "RMSE vs analytic ground truth (linear intensity, all pixels)",
-        Metric::InteriorRmse => "RMSE vs analytic ground truth (interior pixels)",
+        Metric::InteriorRmse => "RMSE vs analytic ground truth (its interior pixels)",
         Metric::Psnr => "PSNR vs analytic ground truth (dB, all pixels)",
-        Metric::InteriorPsnr => "PSNR vs analytic ground truth (dB, interior pixels)",
+        Metric::InteriorPsnr => "PSNR vs analytic ground truth (dB, its interior pixels)",
         Metric::MaxAbs => "largest error vs analytic ground truth (any channel)",
         Metric::Flip => "mean FLIP vs analytic ground truth (all pixels)",
-        Metric::InteriorFlip => "mean FLIP vs analytic ground truth (interior pixels)",
+        Metric::InteriorFlip => "mean FLIP vs analytic ground truth (its interior pixels)",
     }
 }
 

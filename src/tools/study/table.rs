@@ -218,12 +218,12 @@ pub fn csv(rows: &[Row]) -> String {
         "shading,subdivisions,samples,msaa,filter,triangles,gpu_ms,gpu_ms_lo,gpu_ms_hi,wall_ms,\
          wall_ms_lo,wall_ms_hi,interval_coverage,pipelines_ms,upload_ms,\
          rmse,psnr_db,max_abs,mean_abs,flip,interior_rmse,interior_psnr_db,interior_max_abs,\
-         interior_mean_abs,interior_flip,coverage_mismatch,pareto,image\n",
+         interior_mean_abs,interior_flip,coverage_mismatch,coverage_mismatch_interior,pareto,image\n",
     );
     for r in rows {
         let (a, i) = (&r.error.all, &r.error.interior);
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.config.shading.name(),
             r.config.subdivisions,
             r.config.samples.map_or(String::new(), |n| n.to_string()),
@@ -250,6 +250,7 @@ pub fn csv(rows: &[Row]) -> String {
             i.mean_abs,
             i.flip_mean,
             r.error.coverage_mismatch,
+            r.error.coverage_mismatch_interior,
             r.pareto,
             r.image
         );
