@@ -18,7 +18,8 @@ pub struct Thresholds {
     pub flip_mean: Option<f64>,
     /// `[P, T]`: the P-th percentile of FLIP must be at most T.
     pub flip_percentile: Option<[f64; 2]>,
-    /// Leave out pixels that are not interior (3x3 neighbourhood covered) in both images.
+    /// Leave out pixels that are not interior to the expected image (its 3x3 neighbourhood
+    /// covered there); a pixel the render leaves empty inside that interior is compared.
     pub ignore_edges: bool,
     /// A pixel passes if a pixel of the other image within this many pixels matches.
     pub tolerance_px: u32,

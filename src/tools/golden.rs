@@ -39,6 +39,13 @@ pub struct Measured {
     pub flip_mean: Option<f64>,
     /// The asked FLIP percentile, when asked for.
     pub flip_percentile: Option<f64>,
+    /// Pixels covered in one image only, over every pixel.
+    #[serde(default)]
+    pub coverage_mismatch: usize,
+    /// Of those, the ones in the expected image's interior (its 3x3 neighbourhood covered
+    /// there): pixels the render leaves empty where the golden has surface all around.
+    #[serde(default)]
+    pub coverage_mismatch_interior: usize,
 }
 
 /// A verdict: pass, or the thresholds that failed and by how much.
@@ -59,8 +66,8 @@ impl Verdict {
         let psnr = m.psnr_db.map_or("inf".to_string(), |p| format!("{p:.2}"));
         if self.pass {
             format!(
-                "pass: max_abs {:.6} rmse {:.6} psnr {psnr} dB over {} px",
-                m.max_abs, m.rmse, m.pixels
+                "pass: max_abs {:.6} rmse {:.6} psnr {psnr} dB over {} px, coverage mismatch {} px ({} in the interior)",
+                m.max_abs, m.rmse, m.pixels, m.coverage_mismatch, m.coverage_mismatch_interior
             )
         } else {
             format!("FAIL: {}", self.failures.join("; "))
@@ -68,7 +75,10 @@ impl Verdict {
     }
 }
 
-/// Compares `actual` with `expected` under `t`.
+/// Compares `actual` with `expected` under `t`. `ignore_edges` leaves out the pixels that
+/// are not interior to the expected image ([`interior_mask`]): the choice is made on the
+/// golden alone, so a pixel the render leaves empty (or fills) where the golden has surface
+/// all around is compared, and fails by its error, rather than dropping out.
 pub fn evaluate(actual: &Image, expected: &Image, t: &Thresholds) -> Result<Verdict> {
     if (actual.width, actual.height) != (expected.width, expected.height) {
         return Ok(Verdict {
@@ -82,12 +92,9 @@ pub fn evaluate(actual: &Image, expected: &Image, t: &Thresholds) -> Result<Verd
     }
     let (a, e) = (actual.linear(), expected.linear());
     let (w, h) = (actual.width as i64, actual.height as i64);
+    let interior = interior_mask(&e, expected.width, expected.height);
     let counted: Vec<bool> = if t.ignore_edges {
-        let (ia, ie) = (
-            interior_mask(&a, actual.width, actual.height),
-            interior_mask(&e, expected.width, expected.height),
-        );
-        ia.iter().zip(&ie).map(|(x, y)| *x && *y).collect()
+        interior.clone()
     } else {
         vec![true; (w * h) as usize]
     };
@@ -104,6 +111,12 @@ pub fn evaluate(actual: &Image, expected: &Image, t: &Thresholds) -> Result<Verd
         (max, sq)
     };
     let mut m = Measured::default();
+    for (i, inside) in interior.iter().enumerate() {
+        if (a[i * 4 + 3] > 0.0) != (e[i * 4 + 3] > 0.0) {
+            m.coverage_mismatch += 1;
+            m.coverage_mismatch_interior += usize::from(*inside);
+        }
+    }
     let mut sum_sq = 0.0;
     for y in 0..h {
         for x in 0..w {
@@ -906,6 +919,64 @@ mod tests {
         )
         .unwrap();
         assert!(v.pass && v.measured.pixels == 4, "{v:?}");
+        assert_eq!(
+            (
+                v.measured.coverage_mismatch,
+                v.measured.coverage_mismatch_interior
+            ),
+            (20, 0)
+        );
+    }
+
+    #[test]
+    fn ignore_edges_is_decided_on_the_golden_alone() {
+        // The golden covers all of a 7x7 image in grey; its interior is the inner 5x5.
+        let golden = img(7, 7, |_, _| [0.2, 0.2, 0.2, 1.0]);
+        let t = Thresholds {
+            max_abs: Some(1e-6),
+            ignore_edges: true,
+            ..Default::default()
+        };
+        // A render that leaves the centre pixel empty (background black): under the old
+        // rule, interior to both images, the hole and its 8 neighbours dropped out and the
+        // verdict passed; decided on the golden, the hole counts with its full error 0.2.
+        let holed = img(7, 7, |x, y| {
+            if (x, y) == (3, 3) {
+                [0.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.2, 0.2, 0.2, 1.0]
+            }
+        });
+        let v = evaluate(&holed, &golden, &t).unwrap();
+        assert!(!v.pass, "{v:?}");
+        assert_eq!(v.measured.pixels, 25);
+        assert!((v.measured.max_abs - 0.2).abs() < 1e-6, "{v:?}");
+        let rmse = (0.04f64 / 25.0).sqrt();
+        assert!((v.measured.rmse - rmse).abs() < 1e-7, "{v:?}");
+        assert_eq!(
+            (
+                v.measured.coverage_mismatch,
+                v.measured.coverage_mismatch_interior
+            ),
+            (1, 1)
+        );
+        // A render whose own rim is empty where the golden's is full: its rim is outside the
+        // golden's interior, so the interior stays the golden's 5x5 and the verdict passes.
+        let rimless = img(7, 7, |x, y| {
+            if x == 0 || y == 0 || x == 6 || y == 6 {
+                [0.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.2, 0.2, 0.2, 1.0]
+            }
+        });
+        let v = evaluate(&rimless, &golden, &t).unwrap();
+        assert!(v.pass && v.measured.pixels == 25, "{v:?}");
+        assert_eq!(v.measured.coverage_mismatch, 24);
+        assert_eq!(v.measured.coverage_mismatch_interior, 0);
+        // The other way round the golden's interior is 3x3 and the render's extra ring, which
+        // the golden has as background, lies outside it.
+        let v = evaluate(&golden, &rimless, &t).unwrap();
+        assert!(v.pass && v.measured.pixels == 9, "{v:?}");
     }
 
     fn depth(w: u32, h: u32, v: Vec<f32>) -> LayerImage {

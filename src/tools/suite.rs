@@ -520,8 +520,8 @@ mod tests {
         assert!(plain.passed() && plain.status() == "pass");
         assert_eq!(
             plain.line(),
-            "pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px",
-            "a case without layers reads as before"
+            "pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px, coverage mismatch 0 px (0 in the interior)",
+            "a case without layers reads as colour's verdict alone"
         );
         let c = case(vec![
             LayerCheck {
@@ -543,7 +543,8 @@ mod tests {
         let line = c.line();
         assert_eq!(
             line,
-            "color pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px \
+            "color pass: max_abs 0.000000 rmse 0.000000 psnr inf dB over 12 px, \
+             coverage mismatch 0 px (0 in the interior) \
              | depth FAIL: max_rel 2.000e-3 exceeds 0.0001 by 1.900e-3 (artifacts: a/c.depth-actual.exr) \
              | object_id FAIL: golden s/c.object_id.exr is missing (run with --bless to write it)"
         );
