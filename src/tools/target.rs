@@ -8,7 +8,8 @@
 //!    of built-in shapes, else a converged render (Phong, 1024 samples per distributed light,
 //!    the largest MSAA up to 8). Each point is timed over 6 frames (the median with its 96.9%
 //!    interval, see [`crate::study::spread`]). The calibration is cached per scene, size,
-//!    metric and device, like the pipeline cache.
+//!    metric, device and definition of the interior
+//!    ([`crate::compare::INTERIOR_DEFINITION`]), like the pipeline cache.
 //! 2. **Fit.** Per technique and MSAA, error as power laws in subdivisions and samples,
 //!    `e = c + a·s^(−p) + b·n^(−q)` (least squares on relative error, exponents by grid
 //!    search); PSNRs are modelled as the RMSE they stand for. Per technique, time as a
@@ -23,7 +24,7 @@
 //!    A target no setting within the limits is predicted to meet fails with one line naming
 //!    the best reachable value.
 
-use crate::compare::compare;
+use crate::compare::{compare, INTERIOR_DEFINITION};
 use crate::image::{Format, Image};
 use crate::report::Report;
 use crate::scene::{fnv1a, Light, Metric, Scene, Shading};
@@ -167,6 +168,10 @@ pub struct Calibration {
     pub reference: String,
     /// The metric.
     pub metric: Metric,
+    /// Which pixels the interior metrics counted ([`crate::compare::INTERIOR_DEFINITION`]);
+    /// empty in a file written before the definition was recorded, which is then not used.
+    #[serde(default)]
+    pub interior: String,
     /// The device.
     pub device: String,
     /// The points.
@@ -275,6 +280,7 @@ fn cache_path(scene: &Scene, metric: Metric, device: &str) -> Option<PathBuf> {
     h = fnv1a(metric.name().as_bytes(), h);
     h = fnv1a(device.as_bytes(), h);
     h = fnv1a(env!("CARGO_PKG_VERSION").as_bytes(), h);
+    h = fnv1a(INTERIOR_DEFINITION.as_bytes(), h);
     crate::gpu::cache_dir().map(|d| d.join(format!("calibration-{h:016x}.json")))
 }
 
@@ -789,7 +795,12 @@ pub fn render(
         .as_ref()
         .and_then(|p| std::fs::read(p).ok())
         .and_then(|b| serde_json::from_slice(&b).ok())
-        .filter(|c: &Calibration| c.metric == metric && c.device == device && !c.points.is_empty());
+        .filter(|c: &Calibration| {
+            c.metric == metric
+                && c.device == device
+                && c.interior == INTERIOR_DEFINITION
+                && !c.points.is_empty()
+        });
     let mut cal = match cached {
         Some(mut c) => {
             c.cached = true;
@@ -815,6 +826,7 @@ pub fn render(
             let mut c = Calibration {
                 reference: reference_name.clone(),
                 metric,
+                interior: INTERIOR_DEFINITION.into(),
                 device: device.clone(),
                 points,
                 error_models: Vec::new(),

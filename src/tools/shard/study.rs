@@ -58,10 +58,12 @@ pub fn run(
     let labels: Vec<String> = points.iter().map(sweep::Config::label).collect();
     let mut bare = scene.clone();
     bare.study = None;
+    // The interior's definition too: rows measured under another one are measured again.
     let hash = hash_parts(&[
         env!("CARGO_PKG_VERSION").as_bytes(),
         hex(bare.content_hash()).as_bytes(),
         sweep_key(study).as_bytes(),
+        crate::compare::INTERIOR_DEFINITION.as_bytes(),
     ]);
     let costs: Vec<u128> = points
         .iter()

@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// The hash of a case: its scene (as loaded, or its bytes where it does not load), its
-/// golden's bytes, the options and whether blessing is on.
+/// golden's bytes, the options, whether blessing is on and the interior's definition.
 fn case_hash(scene: &Path, options: &RenderOptions, bless: BlessMode) -> String {
     let loaded = Scene::load(scene);
     let scene_part = match &loaded {
@@ -38,12 +38,15 @@ fn case_hash(scene: &Path, options: &RenderOptions, bless: BlessMode) -> String 
         .map(|l| std::fs::read(layer_golden_path(scene, l)).unwrap_or_default())
         .collect();
     let (key, bless) = (options_key(options), [bless.hash_byte()]);
+    // The interior's definition too: `ignore_edges` verdicts reached under another one
+    // are judged again.
     let mut parts: Vec<&[u8]> = vec![
         env!("CARGO_PKG_VERSION").as_bytes(),
         scene_part.as_bytes(),
         &golden,
         key.as_bytes(),
         &bless,
+        crate::compare::INTERIOR_DEFINITION.as_bytes(),
     ];
     parts.extend(layers.iter().map(Vec::as_slice));
     hash_parts(&parts)
