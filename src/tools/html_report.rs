@@ -114,22 +114,6 @@ impl Tally {
     }
 }
 
-/// `s` with `&`, `<`, `>`, `"` and `'` escaped, for HTML text and attribute values.
-pub fn escape(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for ch in s.chars() {
-        match ch {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
 /// One of the largest per-pixel differences.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WorstPixel {
@@ -380,7 +364,7 @@ struct Section {
     expected: Picture,
     actual: Picture,
     diff: Picture,
-    metrics: Vec<[String; 4]>,
+    metrics: Vec<Measure>,
     failures: Vec<String>,
     worst: Vec<WorstPixel>,
 }
@@ -392,16 +376,16 @@ struct Section {
 /// Returns the path of `index.html`.
 pub fn write_html(cases: &[Case], out_dir: &Path, artifacts: &Path) -> Result<PathBuf> {
     std::fs::create_dir_all(out_dir).map_err(|e| Error::io(out_dir, e))?;
-    let mut cards = String::new();
     // Failing cases first, as in the step summary; the file names keep the suite's order.
     let mut order: Vec<(usize, &Case)> = cases.iter().enumerate().collect();
     order.sort_by_key(|(_, c)| c.passed());
+    let mut drawn = Vec::with_capacity(order.len());
     for (i, case) in order {
         let prefix = format!("{i:02}-{}", file_safe(&case.name));
-        let sections = sections(case, &prefix, out_dir, artifacts)?;
-        cards += &card(case, &sections);
+        drawn.push((case, sections(case, &prefix, out_dir, artifacts)?));
     }
-    let html = page(&tally(cases), &cards);
+    let cards = drawn.iter().map(|(c, s)| card_view(c, s)).collect();
+    let html = page(&tally(cases), cards)?;
     let index = out_dir.join("index.html");
     write_atomic(&index, html.as_bytes())?;
     Ok(index)
@@ -531,6 +515,18 @@ fn colour_section(
                 Some(l),
             ));
         }
+        // No limit of its own: a pixel covered in one image only is in the measures above
+        // with its whole error wherever it is compared (inside the golden's interior, or
+        // anywhere without ignore_edges).
+        metrics.push(row(
+            "coverage mismatch",
+            format!(
+                "{} px ({} interior)",
+                m.coverage_mismatch, m.coverage_mismatch_interior
+            ),
+            "—".into(),
+            "",
+        ));
         let how = format!(
             "ignore_edges {}, tolerance_px {}",
             t.ignore_edges, t.tolerance_px
@@ -556,12 +552,33 @@ fn colour_section(
     })
 }
 
-fn row(name: &str, measured: String, limit: String, result: &str) -> [String; 4] {
-    [name.to_string(), measured, limit, result.to_string()]
+/// One row of a section's table of measures.
+struct Measure {
+    name: String,
+    measured: String,
+    limit: String,
+    /// `ok`, `FAIL`, `—` (no limit) or empty.
+    result: String,
+}
+
+impl Measure {
+    /// Whether the row is a failed limit (the template marks it).
+    fn failed(&self) -> bool {
+        self.result == "FAIL"
+    }
+}
+
+fn row(name: &str, measured: String, limit: String, result: &str) -> Measure {
+    Measure {
+        name: name.to_string(),
+        measured,
+        limit,
+        result: result.to_string(),
+    }
 }
 
 /// A measure that must stay at or under `limit` (when there is one): its row, judged.
-fn at_most(name: &str, measured: String, value: f64, limit: Option<f64>) -> [String; 4] {
+fn at_most(name: &str, measured: String, value: f64, limit: Option<f64>) -> Measure {
     let judged = limit.map_or("—", |l| if value <= l { "ok" } else { "FAIL" });
     let limit = limit.map_or("—".to_string(), |l| format!("≤ {l}"));
     row(name, measured, limit, judged)
@@ -657,7 +674,7 @@ fn layer_section(
     })
 }
 
-fn layer_metrics(c: &LayerComparison, t: Option<&LayerThresholds>) -> Vec<[String; 4]> {
+fn layer_metrics(c: &LayerComparison, t: Option<&LayerThresholds>) -> Vec<Measure> {
     let t = t.cloned().unwrap_or_default();
     let mut rows = Vec::new();
     if let Some(v) = &c.values {
@@ -695,103 +712,134 @@ fn layer_metrics(c: &LayerComparison, t: Option<&LayerThresholds>) -> Vec<[Strin
     rows
 }
 
-fn figure(title: &str, p: &Picture) -> String {
-    match p {
-        Picture::File(src, w, h) => format!(
-            "<figure><figcaption>{}</figcaption><img src=\"{}\" width=\"{w}\" height=\"{h}\" alt=\"{}\"></figure>",
-            escape(title),
-            escape(src),
-            escape(title)
-        ),
-        Picture::None(why) => format!(
-            "<figure><figcaption>{}</figcaption><div class=\"none\">{}</div></figure>",
-            escape(title),
-            escape(why)
-        ),
-    }
+/// One picture of a section, as the template shows it.
+struct Figure<'a> {
+    title: &'static str,
+    picture: &'a Picture,
 }
 
-fn overlay(s: &Section) -> String {
-    let (Picture::File(e, w, h), Picture::File(a, aw, ah)) = (&s.expected, &s.actual) else {
-        return String::new();
-    };
-    if (w, h) != (aw, ah) {
-        return String::new();
-    }
-    format!(
-        "<figure><figcaption>slider: actual | expected</figcaption>\
-         <div class=\"overlay\"><img class=\"under\" src=\"{}\" width=\"{w}\" height=\"{h}\" alt=\"expected\">\
-         <img class=\"over\" src=\"{}\" width=\"{w}\" height=\"{h}\" alt=\"actual\"></div>\
-         <input class=\"slider\" type=\"range\" min=\"0\" max=\"100\" value=\"50\" aria-label=\"actual over expected\"></figure>",
-        escape(e),
-        escape(a)
-    )
+/// The slider overlay of a section whose expected and actual pictures have one size.
+struct Overlay<'a> {
+    expected: &'a str,
+    actual: &'a str,
+    width: u32,
+    height: u32,
 }
+
+/// One of a section's worst pixels, as text.
+struct WorstRow {
+    x: u32,
+    y: u32,
+    expected: String,
+    actual: String,
+    error: String,
+}
+
+/// A section as `templates/html_report/card.html` shows it.
+struct SectionView<'a> {
+    name: &'a str,
+    status: &'a str,
+    badge: &'static str,
+    figures: [Figure<'a>; 3],
+    overlay: Option<Overlay<'a>>,
+    failures: &'a [String],
+    metrics: &'a [Measure],
+    worst: Vec<WorstRow>,
+    /// A diff was drawn and no pixel differs.
+    identical: bool,
+}
+
+/// A case's card as the template shows it.
+struct CardView<'a> {
+    id: String,
+    state: &'static str,
+    badge: &'static str,
+    status: &'static str,
+    name: &'a str,
+    ms: String,
+    line: String,
+    sections: Vec<SectionView<'a>>,
+}
+
+/// The whole page: `templates/html_report/page.html`, which includes the card template
+/// once per case. The style sheet and the script are inserted as they are, never parsed as
+/// template text.
+#[derive(askama::Template)]
+#[template(path = "html_report/page.html")]
+struct Page<'a> {
+    tally: &'a Tally,
+    seconds: String,
+    slowest: String,
+    style: &'static str,
+    script: &'static str,
+    cards: Vec<CardView<'a>>,
+}
+
+/// One card alone, from the template the page includes.
+#[cfg(test)]
+#[derive(askama::Template)]
+#[template(path = "html_report/card.html")]
+struct CardPage<'a> {
+    card: CardView<'a>,
+}
+
+const STYLE: &str = include_str!("../../templates/html_report/style.css");
+const SCRIPT: &str = include_str!("../../templates/html_report/script.js");
 
 fn values(v: &[f64]) -> String {
     let parts: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
     parts.join(", ")
 }
 
-fn section_html(s: &Section) -> String {
-    let mut h = format!(
-        "<div class=\"layer\"><h3>{} <span class=\"badge {}\">{}</span></h3><div class=\"row\">",
-        escape(&s.name),
-        badge_class(s.status),
-        escape(s.status)
-    );
-    h += &figure("expected", &s.expected);
-    h += &figure("actual", &s.actual);
-    h += &figure("diff", &s.diff);
-    h += &overlay(s);
-    h += "</div>";
-    if !s.failures.is_empty() {
-        h += "<ul class=\"failures\">";
-        for f in &s.failures {
-            let _ = write!(h, "<li>{}</li>", escape(f));
-        }
-        h += "</ul>";
-    }
-    h += "<div class=\"tables\">";
-    if !s.metrics.is_empty() {
-        h += "<table><tr><th>measure</th><th>measured</th><th>limit</th><th></th></tr>";
-        for [name, measured, limit, result] in &s.metrics {
-            let _ = write!(
-                h,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"{}\">{}</td></tr>",
-                escape(name),
-                escape(measured),
-                escape(limit),
-                if result == "FAIL" { "bad" } else { "" },
-                escape(result)
-            );
-        }
-        h += "</table>";
-    }
-    if !s.worst.is_empty() {
-        h += "<table><tr><th colspan=\"5\">worst pixels (every pixel, before ignore_edges and tolerance_px)</th></tr><tr><th>x</th><th>y</th><th>expected</th><th>actual</th><th>error</th></tr>";
-        for p in &s.worst {
-            let err = if p.error.is_infinite() {
+fn section_view(s: &Section) -> SectionView<'_> {
+    let overlay = match (&s.expected, &s.actual) {
+        (Picture::File(e, w, h), Picture::File(a, aw, ah)) if (w, h) == (aw, ah) => Some(Overlay {
+            expected: e,
+            actual: a,
+            width: *w,
+            height: *h,
+        }),
+        _ => None,
+    };
+    let worst = s
+        .worst
+        .iter()
+        .map(|p| WorstRow {
+            x: p.x,
+            y: p.y,
+            expected: values(&p.expected),
+            actual: values(&p.actual),
+            error: if p.error.is_infinite() {
                 "surface in one only".to_string()
             } else {
                 format!("{:.4e}", p.error)
-            };
-            let _ = write!(
-                h,
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-                p.x,
-                p.y,
-                escape(&values(&p.expected)),
-                escape(&values(&p.actual)),
-                escape(&err)
-            );
-        }
-        h += "</table>";
-    } else if matches!(s.diff, Picture::File(..)) {
-        h += "<p class=\"same\">identical pixels</p>";
+            },
+        })
+        .collect();
+    SectionView {
+        name: &s.name,
+        status: s.status,
+        badge: badge_class(s.status),
+        figures: [
+            Figure {
+                title: "expected",
+                picture: &s.expected,
+            },
+            Figure {
+                title: "actual",
+                picture: &s.actual,
+            },
+            Figure {
+                title: "diff",
+                picture: &s.diff,
+            },
+        ],
+        overlay,
+        failures: &s.failures,
+        metrics: &s.metrics,
+        worst,
+        identical: matches!(s.diff, Picture::File(..)),
     }
-    h += "</div></div>";
-    h
 }
 
 fn badge_class(status: &str) -> &'static str {
@@ -802,106 +850,43 @@ fn badge_class(status: &str) -> &'static str {
     }
 }
 
-fn card(case: &Case, sections: &[Section]) -> String {
+fn card_view<'a>(case: &'a Case, sections: &'a [Section]) -> CardView<'a> {
     let status = case.status();
-    let state = if case.passed() { "ok" } else { "failing" };
-    let mut h = format!(
-        "<section class=\"card {state}\" id=\"case-{}\"><h2><span class=\"badge {}\">{}</span> {} <span class=\"ms\">{:.1} ms</span></h2><p class=\"line\">{}</p>",
-        escape(&file_safe(&case.name)),
-        badge_class(status),
-        escape(status),
-        escape(&case.name),
-        case.ms,
-        escape(&case.line())
-    );
-    for s in sections {
-        h += &section_html(s);
+    CardView {
+        id: file_safe(&case.name),
+        state: if case.passed() { "ok" } else { "failing" },
+        badge: badge_class(status),
+        status,
+        name: &case.name,
+        ms: format!("{:.1}", case.ms),
+        line: case.line(),
+        sections: sections.iter().map(section_view).collect(),
     }
-    h += "</section>\n";
-    h
 }
 
-const STYLE: &str = "
-body{font:14px/1.4 system-ui,sans-serif;margin:0;background:#f4f5f7;color:#1d2026}
-header{background:#20242c;color:#fff;padding:12px 20px;position:sticky;top:0;z-index:2}
-header h1{font-size:18px;margin:0 0 6px}
-.counts span{margin-right:14px}.counts b{font-size:16px}
-.filter{margin-top:6px}.filter label{margin-right:12px;cursor:pointer}
-main{padding:12px 20px}
-.card{background:#fff;border-radius:6px;box-shadow:0 1px 3px #0002;margin:0 0 14px;padding:10px 14px;border-left:5px solid #2e7d32}
-.card.failing{border-left-color:#c62828}
-.failing-only .card.ok{display:none}
-h2{font-size:16px;margin:4px 0}h3{font-size:14px;margin:10px 0 4px}
-.ms{color:#777;font-weight:normal;font-size:13px}
-.line{font-family:ui-monospace,monospace;font-size:12px;color:#444;word-break:break-all;margin:2px 0 6px}
-.badge{display:inline-block;padding:1px 7px;border-radius:9px;font-size:12px;color:#fff;background:#2e7d32}
-.badge.fail{background:#c62828}.badge.new{background:#1565c0}
-.row{display:flex;flex-wrap:wrap;gap:10px}
-figure{margin:0;width:240px}figcaption{font-size:12px;color:#555}
-figure img{width:100%;height:auto;image-rendering:pixelated;background:#000;display:block}
-.none{height:80px;background:#eee;color:#777;font-size:12px;padding:6px;box-sizing:border-box}
-.overlay{position:relative}.overlay .over{position:absolute;top:0;left:0}
-.slider{width:100%;margin:4px 0 0}
-.failures{color:#b71c1c;margin:6px 0;padding-left:18px;font-family:ui-monospace,monospace;font-size:12px}
-.tables{display:flex;flex-wrap:wrap;gap:16px;align-items:flex-start}
-table{border-collapse:collapse;font-size:12px;margin-top:6px}
-td,th{border:1px solid #ddd;padding:2px 6px;text-align:left}th{background:#f0f0f0}
-td.bad{color:#c62828;font-weight:bold}.same{color:#777;font-size:12px}
-#selftest{background:#fffde7;margin:0;padding:6px 20px}
-";
-
-const SCRIPT: &str = r#"
-function clip(s){var o=s.parentNode.querySelector('img.over');o.style.clipPath='inset(0 '+(100-s.value)+'% 0 0)';}
-var sliders=Array.prototype.slice.call(document.querySelectorAll('input.slider'));
-sliders.forEach(function(s){s.addEventListener('input',function(){clip(s);});clip(s);});
-function filter(v){document.body.classList.toggle('failing-only',v==='failing');}
-document.querySelectorAll('input[name=filter]').forEach(function(r){r.addEventListener('change',function(){filter(r.value);});});
-if(location.hash==='#failing'){document.querySelector('input[value=failing]').checked=true;filter('failing');}
-function selftest(){
-  var imgs=Array.prototype.slice.call(document.images);
-  var loaded=imgs.filter(function(i){return i.complete&&i.naturalWidth>0;}).length;
-  var moved=sliders.filter(function(s){
-    var o=s.parentNode.querySelector('img.over');
-    s.value=20;s.dispatchEvent(new Event('input'));var a=getComputedStyle(o).clipPath;
-    s.value=90;s.dispatchEvent(new Event('input'));var b=getComputedStyle(o).clipPath;
-    s.value=50;s.dispatchEvent(new Event('input'));
-    return a!==b&&a.indexOf('80%')>=0&&b.indexOf('10%')>=0;}).length;
-  var cards=Array.prototype.slice.call(document.querySelectorAll('.card'));
-  var failing=cards.filter(function(c){return c.classList.contains('failing');}).length;
-  filter('failing');
-  var shown=cards.filter(function(c){return getComputedStyle(c).display!=='none';}).length;
-  filter('all');
-  var p=document.createElement('pre');p.id='selftest';
-  p.textContent='images '+loaded+'/'+imgs.length+(loaded===imgs.length?' ok':' FAIL')+
-    '; sliders '+moved+'/'+sliders.length+(moved===sliders.length?' ok':' FAIL')+
-    '; filter '+shown+'/'+cards.length+(shown===failing?' ok':' FAIL');
-  document.body.insertBefore(p,document.body.firstChild);
+/// The card of `case` alone, as the page shows it.
+#[cfg(test)]
+fn card(case: &Case, sections: &[Section]) -> String {
+    use askama::Template as _;
+    CardPage {
+        card: card_view(case, sections),
+    }
+    .render()
+    .expect("invariant: the card template writes only to a String")
 }
-if(location.search.indexOf('selftest')>=0){window.addEventListener('load',selftest);}
-"#;
 
-fn page(t: &Tally, cards: &str) -> String {
-    format!(
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
-         <meta name=\"viewport\" content=\"width=device-width,initial-scale=1\">\
-         <title>sheen test: {line}</title><style>{STYLE}</style></head><body>\
-         <header><h1>sheen test</h1><div class=\"counts\">\
-         <span><b>{total}</b> cases</span><span><b>{passed}</b> passed</span>\
-         <span><b>{failed}</b> failed</span><span><b>{new}</b> new</span>\
-         <span><b>{errors}</b> errors</span><span><b>{secs:.2}</b> s total</span>\
-         <span>slowest <b>{slowest:.1}</b> ms</span></div>\
-         <div class=\"filter\"><label><input type=\"radio\" name=\"filter\" value=\"all\" checked> all cases</label>\
-         <label><input type=\"radio\" name=\"filter\" value=\"failing\"> failing only</label></div></header>\
-         <main>\n{cards}</main><script>{SCRIPT}</script></body></html>\n",
-        line = escape(&t.line()),
-        total = t.total,
-        passed = t.passed,
-        failed = t.failed,
-        new = t.new,
-        errors = t.errors,
-        secs = t.ms / 1e3,
-        slowest = t.slowest_ms,
-    )
+fn page(t: &Tally, cards: Vec<CardView<'_>>) -> Result<String> {
+    use askama::Template as _;
+    Page {
+        tally: t,
+        seconds: format!("{:.2}", t.ms / 1e3),
+        slowest: format!("{:.1}", t.slowest_ms),
+        style: STYLE,
+        script: SCRIPT,
+        cards,
+    }
+    .render()
+    .map_err(|e| Error::Usage(format!("the HTML report's template: {e}")))
 }
 
 /// `s` for a Markdown table cell: `|` escaped, HTML's `<`, `>` and `&` as entities, line
@@ -1050,17 +1035,37 @@ mod tests {
     }
 
     #[test]
-    fn escaping_covers_text_and_attributes() {
-        assert_eq!(
-            escape(r#"<a href="x">Tom & 'Jerry'</a>"#),
-            "&lt;a href=&quot;x&quot;&gt;Tom &amp; &#39;Jerry&#39;&lt;/a&gt;"
-        );
-        assert_eq!(escape("plain"), "plain");
+    fn the_templates_escape_text_and_attributes() {
         assert_eq!(file_safe("a b/c<d>.x"), "a_b_c_d_.x");
         let c = card(&suite()[1], &[]);
-        assert!(c.contains("a|b&lt;c&gt;") && !c.contains("a|b<c>"), "{c}");
+        // Askama writes the entities by number.
+        assert!(c.contains("a|b&#60;c&#62;") && !c.contains("a|b<c>"), "{c}");
+        assert!(c.contains("id=\"case-a_b_c_\""), "{c}");
         let e = card(&suite()[4], &[]);
-        assert!(e.contains("bad &lt;key&gt;"), "{e}");
+        assert!(e.contains("bad &#60;key&#62;"), "{e}");
+        // A reason with quotes and an ampersand, in text, and a picture name in attributes.
+        let section = Section {
+            name: "color".into(),
+            status: "FAIL",
+            expected: Picture::None(r#"golden "x" & 'y' missing"#.into()),
+            actual: Picture::File("a\"b.png".into(), 4, 3),
+            diff: Picture::None("needs both images".into()),
+            metrics: vec![at_most("max_abs", "0.5".into(), 0.5, Some(0.1))],
+            failures: vec!["max_abs 0.5 exceeds 0.1 <by> 0.4".into()],
+            worst: Vec::new(),
+        };
+        let c = card(&suite()[1], std::slice::from_ref(&section));
+        assert!(
+            c.contains("golden &#34;x&#34; &#38; &#39;y&#39; missing"),
+            "{c}"
+        );
+        assert!(c.contains(r#"src="a&#34;b.png""#), "{c}");
+        assert!(c.contains("0.5 exceeds 0.1 &#60;by&#62; 0.4"), "{c}");
+        assert!(c.contains(r#"<td class="bad">FAIL</td>"#), "{c}");
+        assert!(
+            !c.contains("class=\"overlay\""),
+            "one picture only: no slider"
+        );
     }
 
     #[test]
