@@ -261,9 +261,10 @@ impl Reference {
 }
 
 /// The JSON `sheen compare --report` writes: both paths (`b` the reference), both metric
-/// blocks, the coverage mismatch over all pixels and over the interior, and the verdict of the thresholds (a [`golden::Verdict`](crate::golden::Verdict)),
-/// if any were given. Any serializable verdict is taken, so that this module, which
-/// `golden` builds on, does not depend on `golden`.
+/// blocks, the coverage mismatch over all pixels and over the interior, and the verdict of
+/// the thresholds (a [`golden::Verdict`](crate::golden::Verdict)), if any were given. Any
+/// serializable verdict is taken, so that this module, which `golden` builds on, does not
+/// depend on `golden`.
 pub fn comparison_json(
     a: &Path,
     b: &Path,

@@ -77,8 +77,8 @@ impl Verdict {
 
 /// Compares `actual` with `expected` under `t`. `ignore_edges` leaves out the pixels that
 /// are not interior to the expected image ([`interior_mask`]): the choice is made on the
-/// golden alone, so a pixel the render leaves empty (or fills) where the golden has surface
-/// all around is compared, and fails by its error, rather than dropping out.
+/// golden alone, so a pixel the render leaves empty where the golden has surface all round
+/// is compared, and fails by its error, rather than dropping out.
 pub fn evaluate(actual: &Image, expected: &Image, t: &Thresholds) -> Result<Verdict> {
     if (actual.width, actual.height) != (expected.width, expected.height) {
         return Ok(Verdict {
