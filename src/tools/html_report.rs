@@ -15,7 +15,15 @@
 //! and actual (near is bright), normals as `n / 2 + 0.5`, positions scaled to their range and
 //! ids in a palette (background black). Diffs are [`crate::heatmap`]'s: the colour error, the
 //! relative error of depth and distance, the absolute error of normals and positions, and
-//! the pixels whose ids differ.
+//! the pixels whose ids differ. Colour's measures include the coverage mismatch, over all
+//! pixels and over the golden's interior.
+//!
+//! The markup is in `templates/html_report/` (`page.html`, which includes `card.html` per
+//! case, and `style.css` and `script.js`, inserted as they are). They are askama templates,
+//! compiled into sheen: a field the Rust side does not have, or a value of the wrong type,
+//! fails the build rather than a user's report, and every value is HTML-escaped. This file
+//! computes what a card shows (its pictures, written beside the page, and its rows of text);
+//! the templates only lay it out.
 //!
 //! A passing case has no failure artifacts, so its actual images come from
 //! [`crate::suite::run_keeping`], which keeps every render in the artifacts folder; without
