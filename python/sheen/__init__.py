@@ -51,6 +51,7 @@ LAYERS: Tuple[str, ...] = (
     "position",
     "object_id",
     "material_id",
+    "shadow",
 )
 
 ArrayLike = Any
@@ -404,7 +405,9 @@ class Renderer:
         ``np.float32`` the linear values it writes to EXR. With ``layers`` (any of
         ``sheen.LAYERS``) the result is a dict: ``"color"`` and each layer (``depth`` and
         ``distance`` ``(H, W)`` float32, ``normal`` and ``position`` ``(H, W, 3)`` float32,
-        ``object_id`` and ``material_id`` ``(H, W)`` uint32). With ``report=True`` the
+        ``object_id`` and ``material_id`` ``(H, W)`` uint32, ``shadow`` ``(H, W, K)``
+        float32, per light with shadows the fraction of it that reaches the pixel's
+        surface, 1 lit, 0 umbra). With ``report=True`` the
         result is ``(image_or_dict, report)``, the report being ``sheen render``'s JSON
         report as a dict. The arrays own the rendered buffers: nothing is copied.
         """

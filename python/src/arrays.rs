@@ -50,11 +50,12 @@ pub fn image<'py>(py: Python<'py>, img: Image, float: bool) -> PyResult<Bound<'p
     }
 }
 
-/// Layers as a dict of `(H, W)` or `(H, W, 3)` arrays by name: float32, or uint32 for ids.
+/// Layers as a dict of `(H, W)` or `(H, W, 3)` arrays by name (the shadow layer
+/// `(H, W, K)`, one channel per light with shadows): float32, or uint32 for ids.
 pub fn layers<'py>(py: Python<'py>, layers: Layers, into: &Bound<'py, PyDict>) -> PyResult<()> {
     for l in layers.images {
         let (h, w, c) = (l.height as usize, l.width as usize, l.channels());
-        let shape: Vec<usize> = if c == 1 { vec![h, w] } else { vec![h, w, c] };
+        let shape = layer_shape(l.layer, &[h, w], c);
         let a = match l.data {
             LayerData::F32(v) => owned(py, v, &shape)?,
             LayerData::U32(v) => owned(py, v, &shape)?,
@@ -62,6 +63,17 @@ pub fn layers<'py>(py: Python<'py>, layers: Layers, into: &Bound<'py, PyDict>) -
         into.set_item(l.layer.name(), a)?;
     }
     Ok(())
+}
+
+/// The shape of a layer of `c` channels over `dims` (`[H, W]`, or `[K, H, W]` for a
+/// sequence): one channel drops its axis, except the shadow layer's, which always has one
+/// per light with shadows.
+pub fn layer_shape(layer: sheen::Layer, dims: &[usize], c: usize) -> Vec<usize> {
+    let mut shape = dims.to_vec();
+    if c != 1 || layer == sheen::Layer::Shadow {
+        shape.push(c);
+    }
+    shape
 }
 
 /// An `(H, W, 4)` array as an image: uint8 as stored in `encoding`, float32 linear.

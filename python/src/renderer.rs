@@ -135,7 +135,7 @@ impl Renderer {
         let (frames, stacked) = py.detach(|| {
             guarded(|| {
                 let mut frames = Stack::new(cameras.len(), w * h * 4, float);
-                let mut stacked: Vec<(Layer, Stack)> = Vec::new();
+                let mut stacked: Vec<(Layer, Stack, usize)> = Vec::new();
                 self.inner.render_cameras_with_layers(
                     &scene,
                     &cameras,
@@ -160,13 +160,8 @@ impl Renderer {
         let k = cameras.len();
         let images = frames.into_array(py, &[k, h, w, 4])?;
         let dict = PyDict::new(py);
-        for (layer, s) in stacked {
-            let c = layer.channels();
-            let shape: Vec<usize> = if c == 1 {
-                vec![k, h, w]
-            } else {
-                vec![k, h, w, c]
-            };
+        for (layer, s, c) in stacked {
+            let shape = crate::arrays::layer_shape(layer, &[k, h, w], c);
             dict.set_item(layer.name(), s.into_array(py, &shape)?)?;
         }
         Ok((images, dict))
@@ -271,7 +266,12 @@ fn copy<T: Copy>(all: &mut [T], i: usize, frame: &[T]) {
     all[i * frame.len()..(i + 1) * frame.len()].copy_from_slice(frame);
 }
 
-fn stack_layers(stacked: &mut Vec<(Layer, Stack)>, frames: usize, i: usize, layers: &Layers) {
+fn stack_layers(
+    stacked: &mut Vec<(Layer, Stack, usize)>,
+    frames: usize,
+    i: usize,
+    layers: &Layers,
+) {
     for (j, l) in layers.images.iter().enumerate() {
         if stacked.len() <= j {
             let n = l.width as usize * l.height as usize * l.channels();
@@ -279,7 +279,7 @@ fn stack_layers(stacked: &mut Vec<(Layer, Stack)>, frames: usize, i: usize, laye
                 LayerData::F32(_) => Stack::F32(vec![0.0; frames * n]),
                 LayerData::U32(_) => Stack::U32(vec![0; frames * n]),
             };
-            stacked.push((l.layer, s));
+            stacked.push((l.layer, s, l.channels()));
         }
         match (&mut stacked[j].1, &l.data) {
             (Stack::F32(v), LayerData::F32(d)) => copy(v, i, d),

@@ -75,6 +75,18 @@ impl LayerSpec {
         }
     }
 
+    /// Refuses what cannot be rendered: the `shadow` layer of a scene where no light has
+    /// shadows (it would have no channel).
+    pub fn check(&self) -> crate::Result<()> {
+        if self.has(Layer::Shadow) && self.shadow_lights == 0 {
+            return Err(crate::Error::Usage(
+                "layers: shadow: no light has shadows = true, so the layer has no channel; set shadows = true on a [[light]] or leave the layer out"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
     /// Values per pixel of `layer` in this render (the `shadow` layer's, one per light
     /// with shadows).
     pub fn channels(&self, layer: Layer) -> usize {

@@ -40,8 +40,10 @@ impl Renderer {
         sink: &mut dyn FnMut(usize, Image, Layers) -> Result<()>,
     ) -> Result<Run> {
         let scene = self.sized(scene);
+        let spec = self.layer_spec(&scene);
+        spec.check()?;
         let job = Job {
-            spec: self.layer_spec(&scene),
+            spec,
             scene,
             format,
             frames,

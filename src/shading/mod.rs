@@ -326,11 +326,11 @@ impl Prepared {
             textures: textures.into_loaded(),
             scene_lights: scene.lights.clone(),
             shadow_settings: scene.shadows.unwrap_or_default(),
-            warnings,
-            notes: {
-                notes.extend(shadow_notes(scene));
-                notes
+            warnings: {
+                warnings.extend(shadow_notes(scene));
+                warnings
             },
+            notes,
             load_ms: t.elapsed().as_secs_f64() * 1e3,
         })
     }
@@ -366,8 +366,9 @@ impl Prepared {
     }
 }
 
-/// What a scene's shadows do not do that a user may expect them to: a light with shadows
-/// and no intensity (nothing to block), and shadows nothing can cast.
+/// What a scene's shadows do not do that a user may expect them to, said beside the render
+/// (not an error): a light with shadows and no intensity (nothing to block), and shadows
+/// nothing can cast.
 fn shadow_notes(scene: &Scene) -> Vec<String> {
     let mut notes = Vec::new();
     for (i, l) in scene.lights.iter().enumerate() {
