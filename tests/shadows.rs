@@ -338,3 +338,65 @@ scale = [0.4, 0.4, 0.4]
     );
     assert!(rmse <= 0.02, "{rmse}");
 }
+
+#[test]
+fn target_chooses_the_cheapest_shadow_maps_that_meet_it() {
+    // A ball over a floor under a sun with shadows: --target picks the technique and
+    // tessellation with fine maps, then the cheapest shadow maps whose measured error
+    // meets the target; what it renders achieves the target against the ground truth.
+    let s = scene(
+        r#"
+[output]
+width = 64
+height = 48
+[camera]
+position = [0.0, 2.5, 3.5]
+look_at = [0.0, 0.3, 0.0]
+[[light]]
+type = "directional"
+direction = [0.4, -1.0, -0.3]
+intensity = [0.8, 0.8, 0.8]
+shadows = true
+[[object]]
+mesh = "plane"
+scale = [2.0, 1.0, 2.0]
+[[object]]
+mesh = "sphere"
+translate = [0.0, 0.6, 0.0]
+scale = [0.5, 0.5, 0.5]
+"#,
+    );
+    let r = Renderer::new(&RenderOptions {
+        no_cache: true,
+        ..common::gpu_options()
+    })
+    .unwrap();
+    let target = sheen::target::Target::parse("interior_psnr=28").unwrap();
+    let (rendered, choice, _) = sheen::target::render(&r, &s, target, Format::Exr).unwrap();
+    let (resolution, _) = choice
+        .shadows
+        .expect("the scene has shadows: a shadow setting is chosen");
+    assert!(sheen::target::SHADOW_LADDER
+        .iter()
+        .any(|r| r.0 == resolution));
+    let achieved = choice
+        .achieved
+        .expect("built-in shapes: measured against the truth");
+    assert!(achieved >= 28.0, "{achieved}");
+    // The rendered image is what was measured.
+    let exact = Renderer::new(&RenderOptions {
+        backend: Backend::Analytic,
+        supersample: 4,
+        ..RenderOptions::default()
+    })
+    .unwrap()
+    .render(&s, Format::Exr)
+    .unwrap()
+    .image;
+    let c = sheen::compare::compare(&rendered.image, &exact).unwrap();
+    assert!(
+        c.interior.psnr_db.unwrap() >= 28.0,
+        "{:?}",
+        c.interior.psnr_db
+    );
+}

@@ -2,7 +2,8 @@
 //!
 //! Every key has a default, so an empty `[study]` (or none) sweeps the full grid: the three
 //! techniques, subdivisions doubling from 8 to 128, distributed-light samples 1 to 256 (by
-//! factors of 4), and MSAA 1 and 4, timing 15 frames per point after 3 warm-up frames
+//! factors of 4), MSAA 1 and 4, and for a scene with shadows shadow maps of 256 to 2048
+//! texels, hard and pcf, timing 15 frames per point after 3 warm-up frames
 //! (enough for a 96.5% interval of each median; see `tools::study::spread`).
 
 use super::Shading;
@@ -23,6 +24,11 @@ pub struct Study {
     /// Filters of every map (`kd_texture`, `ks_texture`, `normal_texture`); ignored when no
     /// object has one.
     pub texture_filter: Vec<super::Filter>,
+    /// Shadow map resolutions (`[shadows] resolution`, 1 ..= 65536 each); ignored when no
+    /// light has shadows.
+    pub shadow_resolution: Vec<u32>,
+    /// Shadow map filters (`[shadows] filter`); ignored when no light has shadows.
+    pub shadow_filter: Vec<super::ShadowFilter>,
     /// Timed frames per point; the median and its interval are reported (1 ..= 1000).
     pub frames: u32,
     /// Untimed frames before them (0 ..= 100).
@@ -122,6 +128,8 @@ impl Default for Study {
                 super::Filter::Bilinear,
                 super::Filter::Trilinear,
             ],
+            shadow_resolution: vec![256, 512, 1024, 2048],
+            shadow_filter: vec![super::ShadowFilter::Hard, super::ShadowFilter::Pcf],
             frames: 15,
             warmup: 3,
             ss: 4,
@@ -165,6 +173,22 @@ impl Study {
         }
         if self.texture_filter.is_empty() {
             return fail("texture_filter", "must list at least one filter".into());
+        }
+        if self.shadow_filter.is_empty() {
+            return fail("shadow_filter", "must list at least one filter".into());
+        }
+        if self.shadow_resolution.is_empty() {
+            return fail("shadow_resolution", "must list at least one value".into());
+        }
+        if let Some(v) = self
+            .shadow_resolution
+            .iter()
+            .find(|v| !(1..=super::MAX_SHADOW_RESOLUTION).contains(*v))
+        {
+            return fail(
+                "shadow_resolution",
+                format!("{v} is out of range 1 ..= {}", super::MAX_SHADOW_RESOLUTION),
+            );
         }
         if !(1..=1000).contains(&self.frames) {
             return fail(

@@ -23,13 +23,20 @@
 //!    and chooses again (at most four rounds), so a stated target is met, not only predicted.
 //!    A target no setting within the limits is predicted to meet fails with one line naming
 //!    the best reachable value.
+//! 4. **Shadows.** In a scene with shadows, steps 1 to 3 run with the shadow maps at
+//!    [`CALIBRATION_SHADOWS`] (so the models see the rest of the error), and the shadow
+//!    settings are then chosen for the chosen setting by measurement: each rung of
+//!    [`SHADOW_LADDER`] (resolutions 256 to 4096, hard and pcf) is timed over 3 frames and
+//!    measured against the reference, and the cheapest whose error meets the target is
+//!    rendered (docs/shadows.md). The report's choice names it.
 
 use crate::compare::{compare, INTERIOR_DEFINITION};
 use crate::image::{Format, Image};
 use crate::report::Report;
 use crate::scene::{fnv1a, Light, Metric, Scene, Shading};
+use crate::scene::{ShadowFilter, ShadowResolution, Shadows};
 use crate::study::spread::{median_interval, Interval};
-use crate::study::sweep::{has_distributed, Config};
+use crate::study::sweep::{has_distributed, has_shadows, Config};
 use crate::study::table::metric_value;
 use crate::{analytic, Backend, Error, RenderOptions, Renderer, Result};
 use serde::{Deserialize, Serialize};
@@ -226,6 +233,71 @@ pub struct Choice {
     pub rounds: usize,
     /// Whether the calibration came from the cache.
     pub calibration_cached: bool,
+    /// The shadow maps' resolution and filter chosen (`null` without shadows).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shadows: Option<(u32, ShadowFilter)>,
+}
+
+/// The shadow maps the calibration and the model's choice are made with: fine enough that
+/// the map is not most of the error the models fit.
+pub const CALIBRATION_SHADOWS: (u32, ShadowFilter) = (2048, ShadowFilter::Pcf);
+
+/// The shadow settings `--target` tries for its choice, from the cheapest.
+pub const SHADOW_LADDER: [(u32, ShadowFilter); 10] = [
+    (256, ShadowFilter::Hard),
+    (256, ShadowFilter::Pcf),
+    (512, ShadowFilter::Hard),
+    (512, ShadowFilter::Pcf),
+    (1024, ShadowFilter::Hard),
+    (1024, ShadowFilter::Pcf),
+    (2048, ShadowFilter::Hard),
+    (2048, ShadowFilter::Pcf),
+    (4096, ShadowFilter::Hard),
+    (4096, ShadowFilter::Pcf),
+];
+
+/// `scene` with every shadow map at `resolution` texels, read with `filter`.
+fn with_shadows(scene: &Scene, (resolution, filter): (u32, ShadowFilter)) -> Scene {
+    let mut s = scene.clone();
+    s.shadows = Some(Shadows {
+        resolution: ShadowResolution::Texels(resolution),
+        filter,
+    });
+    s
+}
+
+/// The cheapest rung of [`SHADOW_LADDER`] whose error on `scene` (the chosen setting
+/// applied) meets `goal` against `truth`, by measured GPU time; the most accurate where
+/// none does. Returns the rung and its measured error.
+fn choose_shadows(
+    gpu: &Renderer,
+    scene: &Scene,
+    truth: &Image,
+    metric: Metric,
+    goal: f64,
+) -> Result<((u32, ShadowFilter), f64)> {
+    let mut tried: Vec<((u32, ShadowFilter), f64, f64)> = Vec::new();
+    for rung in SHADOW_LADDER {
+        let sc = with_shadows(scene, rung);
+        gpu.render(&sc, Format::Exr)?;
+        let mut times = Vec::new();
+        let mut last = None;
+        for _ in 0..3 {
+            let r = gpu.render(&sc, Format::Exr)?;
+            times.push(r.report.timings_ms.gpu.unwrap_or(r.report.timings_ms.draw));
+            last = Some(r.image);
+        }
+        let image = last.ok_or_else(|| Error::Usage("no frame was rendered".into()))?;
+        let error = to_error(metric, metric_value(metric, &compare(&image, truth)?));
+        tried.push((rung, error, median_interval(&times).median));
+    }
+    let best = tried
+        .iter()
+        .filter(|t| t.1 <= goal)
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+        .or_else(|| tried.iter().min_by(|a, b| a.1.total_cmp(&b.1)))
+        .ok_or_else(|| Error::Usage("no shadow setting was measured".into()))?;
+    Ok((best.0, best.1))
 }
 
 /// The largest subdivisions and samples the choice considers.
@@ -248,6 +320,8 @@ fn apply(scene: &Scene, shading: Shading, s: u32, n: u32, msaa: u32) -> Scene {
         samples: (n > 0).then_some(n),
         msaa,
         filter: None,
+        shadow_resolution: None,
+        shadow_filter: None,
     }
     .apply(scene)
 }
@@ -772,8 +846,14 @@ pub fn render(
     if let Some(h) = renderer.options().height {
         scene.output.height = h;
     }
-    let scene = &scene;
     scene.validate()?;
+    // With shadows, everything up to the shadow settings is chosen with fine maps.
+    let shadowed = has_shadows(&scene);
+    let original = scene.clone();
+    if shadowed {
+        scene = with_shadows(&scene, CALIBRATION_SHADOWS);
+    }
+    let scene = &scene;
     let supported: Vec<u32> = gpu
         .supported_msaa()
         .into_iter()
@@ -874,7 +954,15 @@ pub fn render(
                 metric.name()
             )));
         };
-        let sc = apply(scene, best.shading, best.s, best.n, best.msaa);
+        let mut sc = apply(scene, best.shading, best.s, best.n, best.msaa);
+        let shadows = if shadowed {
+            let chosen = apply(&original, best.shading, best.s, best.n, best.msaa);
+            let (rung, _) = choose_shadows(renderer, &chosen, &truth, metric, goal)?;
+            sc = with_shadows(&chosen, rung);
+            Some(rung)
+        } else {
+            None
+        };
         let rendered = renderer.render(&sc, format)?;
         let achieved = if exact {
             let measured = if format == Format::Exr {
@@ -915,6 +1003,7 @@ pub fn render(
                 exact_reference: exact,
                 rounds,
                 calibration_cached: cal.cached,
+                shadows,
             };
             if exact && !met {
                 return Err(Error::Usage(format!(
@@ -963,13 +1052,17 @@ pub fn attach(report: &mut Report, choice: &Choice) {
 
 /// `scene` with the choice's settings applied, as it was rendered.
 pub fn applied(scene: &Scene, c: &Choice) -> Scene {
-    apply(
+    let s = apply(
         scene,
         c.shading,
         c.subdivisions.unwrap_or(0),
         c.samples.unwrap_or(0),
         c.msaa,
-    )
+    );
+    match c.shadows {
+        Some(rung) => with_shadows(&s, rung),
+        None => s,
+    }
 }
 
 /// The line `sheen render --target` prints.
@@ -982,8 +1075,11 @@ pub fn line(c: &Choice) -> String {
             c.reference
         ),
     };
+    let shadows = c.shadows.map_or(String::new(), |(r, f)| {
+        format!(" shadow maps {r} {}", f.name())
+    });
     format!(
-        "sheen: --target {}: {} subdivisions {} samples {} msaa {}; predicted {} ({} to {}), {:.3} ms ({:.3}-{:.3}); {achieved}; {} round(s), calibration {}",
+        "sheen: --target {}: {} subdivisions {} samples {} msaa {}{shadows}; predicted {} ({} to {}), {:.3} ms ({:.3}-{:.3}); {achieved}; {} round(s), calibration {}",
         c.target,
         c.shading.name(),
         opt(c.subdivisions),

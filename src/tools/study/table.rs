@@ -215,7 +215,7 @@ pub fn summary_text(rows: &[Summary], metric: Metric, target: f64, budget_ms: f6
 pub fn csv(rows: &[Row]) -> String {
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     let mut s = String::from(
-        "shading,subdivisions,samples,msaa,filter,triangles,gpu_ms,gpu_ms_lo,gpu_ms_hi,wall_ms,\
+        "shading,subdivisions,samples,msaa,filter,shadow_resolution,shadow_filter,triangles,gpu_ms,gpu_ms_lo,gpu_ms_hi,wall_ms,\
          wall_ms_lo,wall_ms_hi,interval_coverage,pipelines_ms,upload_ms,\
          rmse,psnr_db,max_abs,mean_abs,flip,interior_rmse,interior_psnr_db,interior_max_abs,\
          interior_mean_abs,interior_flip,coverage_mismatch,coverage_mismatch_interior,pareto,image\n",
@@ -223,12 +223,16 @@ pub fn csv(rows: &[Row]) -> String {
     for r in rows {
         let (a, i) = (&r.error.all, &r.error.interior);
         s += &format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.config.shading.name(),
             r.config.subdivisions,
             r.config.samples.map_or(String::new(), |n| n.to_string()),
             r.config.msaa,
             r.config.filter.map_or("", |f| f.name()),
+            r.config
+                .shadow_resolution
+                .map_or(String::new(), |n| n.to_string()),
+            r.config.shadow_filter.map_or("", |f| f.name()),
             r.triangles,
             opt(r.gpu_ms),
             opt(r.gpu_interval.map(|i| i.lo)),
@@ -284,6 +288,8 @@ mod tests {
                 samples: None,
                 msaa: 1,
                 filter: None,
+                shadow_resolution: None,
+                shadow_filter: None,
             },
             triangles: 0,
             gpu_ms: Some(cost),
