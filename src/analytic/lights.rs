@@ -175,15 +175,18 @@ impl Distributed {
             } => {
                 let scale = intensity.max_element() * m.kd.max(m.ks).max_element();
                 let tol = SHADOWED_TOLERANCE / scale.max(1e-300);
-                let [d, s, area] = across(&mut |t| {
-                    let at = |s: f64| corner + s * u + t * v;
-                    let (terms, len) = visible_line(
-                        &mut |s| visible(at(s)),
-                        &mut |s| point_terms(p, n, view, at(s), Some(normal), k, m),
-                        tol,
-                    );
-                    [terms[0], terms[1], len]
-                });
+                let [d, s, area] = across(
+                    &mut |t| {
+                        let at = |s: f64| corner + s * u + t * v;
+                        let (terms, len) = visible_line(
+                            &mut |s| visible(at(s)),
+                            &mut |s| point_terms(p, n, view, at(s), Some(normal), k, m),
+                            0.1 * tol,
+                        );
+                        [terms[0], terms[1], len]
+                    },
+                    tol,
+                );
                 (intensity * (m.kd * d + m.ks * s), area)
             }
             Distributed::Tube {

@@ -6,11 +6,12 @@
 //! the source whose visible stretches are found first: along each line, visibility is cast
 //! at [`LINE_SAMPLES`] midpoints, every change between neighbours is located by bisection to
 //! 2^-40 of the line, and the smooth integrand is integrated over each visible stretch to
-//! the tolerance (adaptive G7/K15). A rect's lines are then integrated across with a
-//! composite 5-point Gauss–Legendre rule of [`PANELS`] panels, whose integrand is
-//! continuous (stretches grow and shrink with the line) and only kinked where a stretch
-//! appears or vanishes. What this can miss is a shadow feature narrower than a
-//! [`LINE_SAMPLES`]th of the source seen from the point (docs/shadows.md).
+//! the tolerance (adaptive G7/K15). A rect's lines are then integrated across by the same
+//! adaptive quadrature: the integrand is continuous (stretches grow and shrink with the
+//! line) but not smooth where a stretch appears or vanishes (a round occluder's stretch
+//! grows as a square root there), which adaptivity resolves to the tolerance. What this
+//! can miss is a shadow feature narrower than a [`LINE_SAMPLES`]th of the source seen from
+//! the point (docs/shadows.md).
 
 #![forbid(unsafe_code)]
 
@@ -19,20 +20,8 @@ use super::quadrature::integrate;
 /// Visibility casts along each line of a source before its changes are located.
 pub const LINE_SAMPLES: usize = 48;
 
-/// Panels of the composite Gauss–Legendre rule across a rect's lines.
-pub const PANELS: usize = 24;
-
 /// Bisections that locate a change of visibility between two samples.
 const BISECTIONS: u32 = 40;
-
-/// The 5-point Gauss–Legendre rule on [-1, 1]: nodes and weights.
-const GL5: [(f64, f64); 5] = [
-    (0.0, 0.568_888_888_888_888_9),
-    (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-    (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
-    (0.906_179_845_938_664, 0.236_926_885_056_189_1),
-    (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
-];
 
 /// `∫_0^1 f(s) ds` over the `s` where `visible(s)`, to `tol` per component, and the
 /// visible length.
@@ -82,20 +71,9 @@ pub fn visible_line<const N: usize>(
     (sum, length)
 }
 
-/// `∫_0^1 g(t) dt` by the composite 5-point Gauss–Legendre rule over [`PANELS`] panels.
-pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> [f64; N]) -> [f64; N] {
-    let mut sum = [0.0; N];
-    let h = 1.0 / PANELS as f64;
-    for k in 0..PANELS {
-        let c = (k as f64 + 0.5) * h;
-        for (x, w) in GL5 {
-            let v = g(c + 0.5 * h * x);
-            for j in 0..N {
-                sum[j] += 0.5 * h * w * v[j];
-            }
-        }
-    }
-    sum
+/// `∫_0^1 g(t) dt` to `tol` per component, adaptively.
+pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> [f64; N], tol: f64) -> [f64; N] {
+    integrate(g, 0.0, 1.0, tol)
 }
 
 #[cfg(test)]
@@ -123,14 +101,17 @@ mod tests {
         // The square minus a disc of radius 0.3 at its centre: area 1 - 0.09 pi. The
         // kinks where the disc's lines begin and end are what the outer rule meets.
         let r2 = 0.09;
-        let area = across(&mut |t| {
-            let (_, len) = visible_line(
-                &mut |s| (s - 0.5).powi(2) + (t - 0.5).powi(2) > r2,
-                &mut |_| [0.0],
-                1e-12,
-            );
-            [len]
-        });
+        let area = across(
+            &mut |t| {
+                let (_, len) = visible_line(
+                    &mut |s| (s - 0.5).powi(2) + (t - 0.5).powi(2) > r2,
+                    &mut |_| [0.0],
+                    1e-12,
+                );
+                [len]
+            },
+            1e-6,
+        );
         let exact = 1.0 - r2 * std::f64::consts::PI;
         assert!((area[0] - exact).abs() < 2e-5, "{} vs {exact}", area[0]);
     }

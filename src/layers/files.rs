@@ -702,6 +702,8 @@ mod tests {
             height: H,
             data: LayerData::U32((0..px as u32).map(|i| (i * 7 * k) % 11).collect()),
         };
+        // Two lights with shadows: two channels.
+        let shadow: Vec<f32> = (0..px * 2).map(|i| (i % 9) as f32 / 8.0).collect();
         Layers {
             images: vec![
                 f(Layer::Depth, depth),
@@ -710,6 +712,7 @@ mod tests {
                 f(Layer::Position, position),
                 id(1),
                 id(2),
+                f(Layer::Shadow, shadow),
             ],
         }
     }
@@ -757,8 +760,11 @@ mod tests {
             .iter()
             .map(|c| (c.name.to_string(), c.sample_type))
             .collect();
-        for l in Layer::ALL {
-            for name in l.exr_channels() {
+        let images = layers();
+        let color_layer = [(Layer::Color, 4)];
+        let held = images.images.iter().map(|i| (i.layer, i.channels()));
+        for (l, n) in color_layer.into_iter().chain(held) {
+            for name in l.exr_channels().iter().take(n) {
                 let (_, t) = list
                     .iter()
                     .find(|(n, _)| n == name)
@@ -794,6 +800,7 @@ mod tests {
             }
             let tol = match img.layer {
                 Layer::Normal => 0.5 / 127.5 + 1e-6,
+                Layer::Shadow => 0.5 / 65535.0 + 1e-6,
                 _ => 0.5 / DEFAULT_DEPTH_SCALE + 1e-6,
             };
             let (a, b) = (img.f32s().unwrap(), back.f32s().unwrap());
@@ -933,7 +940,8 @@ mod tests {
             &LayerFiles::default(),
         )
         .unwrap();
-        assert_eq!(written.len(), 6);
+        // Colour and every layer but position (no PNG holds it), shadow's included.
+        assert_eq!(written.len(), 7);
         for p in &written {
             assert!(p.is_file(), "{}", p.display());
         }

@@ -81,13 +81,22 @@ impl Aabb {
         d.x * d.y + d.y * d.z + d.z * d.x
     }
 
-    /// The parameter interval of `o + t d` inside the box, clipped to `[t0, t1]`.
+    /// The parameter interval of `o + t d` inside the box (faces included), clipped to
+    /// `[t0, t1]`; `inv` is `1 / d`.
     fn slab(&self, o: DVec3, inv: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        let a = (self.min - o) * inv;
-        let b = (self.max - o) * inv;
-        // NaN (0 * inf, a ray in a slab's plane) is taken as "inside" by max/min's rules.
-        let near = a.min(b).max_element().max(t0);
-        let far = a.max(b).min_element().min(t1);
+        let (mut near, mut far) = (t0, t1);
+        for k in 0..3 {
+            if inv[k].is_infinite() {
+                // Parallel to this slab: inside it or never.
+                if o[k] < self.min[k] || o[k] > self.max[k] {
+                    return None;
+                }
+                continue;
+            }
+            let (a, b) = ((self.min[k] - o[k]) * inv[k], (self.max[k] - o[k]) * inv[k]);
+            near = near.max(a.min(b));
+            far = far.min(a.max(b));
+        }
         (near <= far).then_some((near, far))
     }
 }
