@@ -22,15 +22,22 @@ fn renderer(backend: Backend) -> Renderer {
     }
 }
 
-/// `scene` by `backend` to EXR, with the shadow and object-id layers.
+/// `scene` by `backend` to EXR, with the shadow layer (where a light has shadows: a scene
+/// without any refuses it) and the object-id layer.
 fn render(backend: Backend, scene: &Scene) -> (Image, LayerImage, Vec<u32>) {
     let mut s = scene.clone();
-    s.output.layers = vec![Layer::Shadow, Layer::ObjectId];
+    let shadowed = s.lights.iter().any(|l| l.shadows());
+    s.output.layers = if shadowed {
+        vec![Layer::Shadow, Layer::ObjectId]
+    } else {
+        vec![Layer::ObjectId]
+    };
     let out = renderer(backend)
         .render(&s, Format::Exr)
         .unwrap_or_else(|e| panic!("{backend:?} render failed: {e}"));
-    let ids = out.layers.images[1].u32s().unwrap().to_vec();
-    (out.image, out.layers.images[0].clone(), ids)
+    let images = &out.layers.images;
+    let ids = images[images.len() - 1].u32s().unwrap().to_vec();
+    (out.image, images[0].clone(), ids)
 }
 
 /// The scene with every light's shadows off.

@@ -137,53 +137,69 @@ vec3 light_contribution(vec3 p, vec3 n, vec3 v, Light light, SurfaceMaterial m, 
 #include "shadows.glsl"
 #endif
 #if defined(SHADOWS) && defined(LIGHT_PER_FRAGMENT)
-// Phong's fragments scale each sample's term by how much of it reaches them (shadows.glsl);
-// a factor of exactly 1 changes no bit. Mirror: `shade_visible` in lighting.rs.
-#define VISIBLE(i, light, term) (sample_visibility(i, light, p) * (term))
-#else
-#define VISIBLE(i, light, term) (term)
+// Phong's fragments scale each sample's term by how much of it reaches them
+// (shadows.glsl). Specialized, one loop per kind as in `shade`, so each light is baked and
+// its kind's branches fold away (a kind with no lights costs compile time only, and the
+// area kinds are only in the build with area lights); generic, one loop over every sample,
+// each one's kind from its buffer entry. Mirror: `shade_visible` in lighting.rs.
+uint sample_count();
+vec3 visible_term(uint k, vec3 p, vec3 n, vec3 v, Light l, SurfaceMaterial m, uint kind) {
+    vec3 term = light_contribution(p, n, v, l, m, kind);
+    return all(equal(term, vec3(0.0))) ? term : sample_visibility(k, l, p) * term;
+}
+vec3 shade_visible(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
+    if (m.constant) return m.kd;
+    vec3 i = m.ka * ambient;
+    if (SPECIALIZED) {
+        uint base = 0u;
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += visible_term(base + k, p, n, v, point_light(base + k, k), m, LIGHT_POINT);
+        base += POINT_LIGHTS;
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += visible_term(base + k, p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL);
+        base += DIRECTIONAL_LIGHTS;
+#ifdef AREA_LIGHTS
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += visible_term(base + k, p, n, v, light_sample(base + k), m, LIGHT_PANEL);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += visible_term(base + RECT_SAMPLES + k, p, n, v, light_sample(base + RECT_SAMPLES + k), m, LIGHT_POINT);
+#endif
+        base += RECT_SAMPLES + TUBE_SAMPLES;
+        for (uint k = 0u; k < SPOT_LIGHTS; ++k) i += visible_term(base + k, p, n, v, light_sample(base + k), m, LIGHT_SPOT);
+    } else {
+        for (uint k = 0u; k < sample_count(); ++k) {
+            Light l = light_sample(k);
+            i += visible_term(k, p, n, v, l, m, uint(l.position.w));
+        }
+    }
+    return i;
+}
 #endif
 
 // Lights are summed in buffer order (points, directionals, rect samples, tube samples, spots), the
 // order of the Rust mirror's sample list, on both paths.
 vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
+#if defined(SHADOWS) && defined(LIGHT_PER_FRAGMENT)
+    return shade_visible(p, n, v, m, ambient);
+#endif
     // A constant colour (MTL illum 0) is K_d, unlit.
     if (m.constant) return m.kd;
     // K_a <= 1 and I_a <= FLT_MAX (validated), so the ambient term is finite.
     vec3 i = m.ka * ambient;
     if (SPECIALIZED) {
         uint base = 0u;
-        for (uint k = 0u; k < POINT_LIGHTS; ++k) {
-            Light l = point_light(base + k, k);
-            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_POINT));
-        }
+        for (uint k = 0u; k < POINT_LIGHTS; ++k) i += light_contribution(p, n, v, point_light(base + k, k), m, LIGHT_POINT);
         base += POINT_LIGHTS;
-        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) {
-            Light l = directional_light(base + k, k);
-            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_DIRECTIONAL));
-        }
+        for (uint k = 0u; k < DIRECTIONAL_LIGHTS; ++k) i += light_contribution(p, n, v, directional_light(base + k, k), m, LIGHT_DIRECTIONAL);
         base += DIRECTIONAL_LIGHTS;
 #ifdef AREA_LIGHTS
         // Only in the build for scenes with area lights (build.rs): elsewhere these loops,
         // whose counts are 0, would still be compiled by the driver before it drops them.
-        for (uint k = 0u; k < RECT_SAMPLES; ++k) {
-            Light l = light_sample(base + k);
-            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_PANEL));
-        }
-        for (uint k = 0u; k < TUBE_SAMPLES; ++k) {
-            Light l = light_sample(base + RECT_SAMPLES + k);
-            i += VISIBLE(base + RECT_SAMPLES + k, l, light_contribution(p, n, v, l, m, LIGHT_POINT));
-        }
+        for (uint k = 0u; k < RECT_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_PANEL);
+        for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + RECT_SAMPLES + k), m, LIGHT_POINT);
 #endif
         base += RECT_SAMPLES + TUBE_SAMPLES;
-        for (uint k = 0u; k < SPOT_LIGHTS; ++k) {
-            Light l = light_sample(base + k);
-            i += VISIBLE(base + k, l, light_contribution(p, n, v, l, m, LIGHT_SPOT));
-        }
+        for (uint k = 0u; k < SPOT_LIGHTS; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_SPOT);
     } else {
         for (uint k = 0u; k < frame.counts.x; ++k) {
             Light light = lights[k];
-            i += VISIBLE(k, light, light_contribution(p, n, v, light, m, uint(light.position.w)));
+            i += light_contribution(p, n, v, light, m, uint(light.position.w));
         }
     }
     return i;

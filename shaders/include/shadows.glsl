@@ -3,10 +3,11 @@
 // runs none of it. Mirror: src/shading/shadow_maps.rs (the bias, the filters, the reading)
 // and src/shading/shadow_views.rs (the views and their cube faces).
 //
-// Light sample i has the entries shadow_views[6 i .. 6 i + 6], of which it reads the first:
-// one view, or a cube's six faces in one entry (the source, the faces' window and each
-// face's layer; every face's axes are fixed, so its projection is worked out here rather
-// than loaded, which would take a fragment-dependent load of a matrix). A view's depth is
+// Light sample i has the entry shadow_view(i): one view, or a cube's six faces in one entry
+// (the source, the faces' window and each face's layer; every face's axes are fixed, so its
+// projection is worked out here rather than loaded, which would take a fragment-dependent
+// load of a matrix). The entries are read from a uniform block where they fit, as the
+// lights are: lavapipe loads uniforms far faster than storage buffers. A view's depth is
 // stored reversed in one layer of one of two arrays (the lights' maps, and the quadrature
 // points' smaller ones), in its top-left resolution x resolution texels; a view with no map
 // (layer < 0) and a point outside a view's window are lit.
@@ -25,11 +26,21 @@ struct ShadowView {
 layout(set = 2, binding = BINDING_SHADOW_VIEWS, std430) readonly buffer ShadowViews {
     ShadowView shadow_views[];
 };
+layout(set = 2, binding = BINDING_SHADOW_VIEWS_UNIFORM, std140) uniform ShadowViewsUniform {
+    ShadowView shadow_views_uniform[SHADOW_VIEW_UNIFORM_CAPACITY];
+};
+layout(constant_id = SPEC_SHADOW_VIEWS_UNIFORM) const bool SHADOW_VIEWS_UNIFORM = false;
+
+ShadowView shadow_view(uint i) {
+    if (SHADOW_VIEWS_UNIFORM) return shadow_views_uniform[i];
+    return shadow_views[i];
+}
 layout(set = 2, binding = BINDING_SHADOW_MAPS) uniform sampler2DArray shadow_maps;
 layout(set = 2, binding = BINDING_SHADOW_SAMPLE_MAPS) uniform sampler2DArray shadow_sample_maps;
 
 layout(constant_id = SPEC_SHADOW_FILTER) const uint SHADOW_FILTER = SHADOW_FILTER_PCF;
 layout(constant_id = SPEC_SHADOWED_LIGHTS) const uint SHADOWED_LIGHTS = 0u;
+layout(constant_id = SPEC_SHADOW_ARRAYS) const uint SHADOW_ARRAYS = 3u;
 
 // Each cube face's map axes (right, up) about its forward axis, face 2a + s looking along
 // +axis a (s = 0) or -axis a. Mirror: `frame` in shadow_views.rs, for those six axes.
@@ -78,15 +89,6 @@ float normal_offset(vec3 g, vec3 axis, float texel, float e, float cos_ray) {
     return texel * (shadow_footprint() + 0.5) * s + 2.0 * e / max(cos_ray, 0.25);
 }
 
-// 1 where the texel's stored depth lets the reference through (nothing nearer the light);
-// a texel past the map's edge holds nothing (every caster that matters projects inside it).
-float shadow_compare(uint array, ivec2 t, int layer, int res, float reference) {
-    if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(res)))) return 1.0;
-    float stored = array == 0u ? texelFetch(shadow_maps, ivec3(t, layer), 0).r
-                               : texelFetch(shadow_sample_maps, ivec3(t, layer), 0).r;
-    return stored <= reference ? 1.0 : 0.0;
-}
-
 // The 4x4 weights of pcf along one axis for texel coordinate t: texels floor(t - 1/2) - 1
 // + k, weighted 1 - f, 1, 1, f (of 3), f the fraction of t - 1/2 to 1/256 of a texel as a
 // sampler's bilinear weights are, so every product and sum of them is exact and a footprint
@@ -99,13 +101,28 @@ void pcf_weights(float t, out int first, out vec4 w) {
     w = vec4(1.0 - f, 1.0, 1.0, f);
 }
 
+// The stored depth of texel t of a layer of one of the two arrays. Where the scene has maps
+// in one array only (SHADOW_ARRAYS), that one is read unconditionally.
+float shadow_texel(uint array, ivec3 t) {
+    if (SHADOW_ARRAYS == 1u) return texelFetch(shadow_maps, t, 0).r;
+    if (SHADOW_ARRAYS == 2u) return texelFetch(shadow_sample_maps, t, 0).r;
+    return array == 0u ? texelFetch(shadow_maps, t, 0).r : texelFetch(shadow_sample_maps, t, 0).r;
+}
+
+// 1 where the texel's stored depth lets the reference through (nothing nearer the light);
+// a texel past the map's edge holds nothing (every caster that matters projects inside it).
+float shadow_compare(uint array, ivec2 t, int layer, int res, float reference) {
+    if (any(lessThan(t, ivec2(0))) || any(greaterThanEqual(t, ivec2(res)))) return 1.0;
+    return shadow_texel(array, ivec3(t, layer)) <= reference ? 1.0 : 0.0;
+}
+
 // How much of light sample i (`light`) reaches camera-relative p, whose geometric normal
 // is shadow_normal: 1 or 0 for hard, the pcf-weighted share of the footprint's texels that
 // let it through for pcf; 1 for a sample without shadows and on an object that does not
 // receive them. Mirror: `MapMirror::visibility`.
 float sample_visibility(uint i, Light light, vec3 p) {
     if (light.attenuation.w == 0.0 || push.receive_shadows == 0u) return 1.0;
-    ShadowView v = shadow_views[6u * i];
+    ShadowView v = shadow_view(i);
     if (v.params.x < 0.0) return 1.0;
     vec3 l = uint(light.position.w) == LIGHT_DIRECTIONAL ? light.position.xyz
                                                          : normalize_or_zero(light.position.xyz - p);

@@ -89,6 +89,16 @@ pub const BINDING_SHADOW_VIEWS: u32 = 0;
 pub const BINDING_SHADOW_MAPS: u32 = 1;
 /// Set 2's binding of the rect and tube quadrature points' maps (a second, smaller array).
 pub const BINDING_SHADOW_SAMPLE_MAPS: u32 = 2;
+/// Set 2's binding of the same views as a uniform block (its first
+/// `SHADOW_VIEW_UNIFORM_CAPACITY`), read where they fit.
+pub const BINDING_SHADOW_VIEWS_UNIFORM: u32 = 3;
+/// Views the uniform block holds: 170 x 96 bytes, within the guaranteed 16 KiB.
+pub const SHADOW_VIEW_UNIFORM_CAPACITY: u32 = 170;
+/// Specialization constant: 1 if the views are read from their uniform block.
+pub const SPEC_SHADOW_VIEWS_UNIFORM: u32 = 82;
+/// Specialization constant: which map arrays hold maps (1 the lights', 2 the quadrature
+/// points').
+pub const SPEC_SHADOW_ARRAYS: u32 = 83;
 /// Specialization constant: `SHADOW_FILTER_HARD` or `SHADOW_FILTER_PCF`.
 pub const SPEC_SHADOW_FILTER: u32 = 80;
 /// Specialization constant: how many lights have shadows (the slots flat and Gouraud
@@ -186,6 +196,10 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("BINDING_SHADOW_MAPS", BINDING_SHADOW_MAPS),
     ("BINDING_SHADOW_SAMPLE_MAPS", BINDING_SHADOW_SAMPLE_MAPS),
     ("SPEC_SHADOW_FILTER", SPEC_SHADOW_FILTER),
+    ("BINDING_SHADOW_VIEWS_UNIFORM", BINDING_SHADOW_VIEWS_UNIFORM),
+    ("SHADOW_VIEW_UNIFORM_CAPACITY", SHADOW_VIEW_UNIFORM_CAPACITY),
+    ("SPEC_SHADOW_VIEWS_UNIFORM", SPEC_SHADOW_VIEWS_UNIFORM),
+    ("SPEC_SHADOW_ARRAYS", SPEC_SHADOW_ARRAYS),
     ("SPEC_SHADOWED_LIGHTS", SPEC_SHADOWED_LIGHTS),
     ("SHADOW_FILTER_HARD", SHADOW_FILTER_HARD),
     ("SHADOW_FILTER_PCF", SHADOW_FILTER_PCF),

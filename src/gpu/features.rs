@@ -40,6 +40,8 @@ impl PipelineKey {
                 let mut key = self;
                 key.specialization.shadow_filter = s.filter;
                 key.specialization.shadowed_lights = s.lights;
+                key.specialization.shadow_views_uniform = u32::from(s.views_uniform);
+                key.specialization.shadow_arrays = s.arrays;
                 (key, true)
             }
         }
@@ -51,6 +53,10 @@ impl PipelineKey {
 pub(crate) struct Shadowing {
     pub filter: u32,
     pub lights: u32,
+    /// Whether the views fit the uniform block (one per light sample).
+    pub views_uniform: bool,
+    /// Which of the two map arrays hold maps: 1 the lights', 2 the quadrature points'.
+    pub arrays: u32,
 }
 
 /// The pipelines and targets a scene needs, with the reasons for what is left out.
@@ -267,6 +273,8 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     spot_lights: spot,
                     shadow_filter: 0,
                     shadowed_lights: 0,
+                    shadow_views_uniform: 0,
+                    shadow_arrays: 0,
                 }
             } else {
                 Specialization {
@@ -290,6 +298,8 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
                     spot_lights: 0,
                     shadow_filter: 0,
                     shadowed_lights: 0,
+                    shadow_views_uniform: 0,
+                    shadow_arrays: 0,
                 }
             };
             PipelineKey {
@@ -337,12 +347,23 @@ pub(crate) fn derive(p: &Prepared, specialize: bool) -> Features {
         left_out.push("multisampled colour target and resolve: msaa = 1".into());
     }
     let shadowed = p.scene_lights.iter().filter(|l| l.shadows()).count() as u32;
+    let arrays = p
+        .scene_lights
+        .iter()
+        .filter(|l| l.shadows())
+        .map(|l| match l {
+            Light::Rect { .. } | Light::Tube { .. } => 2,
+            _ => 1,
+        })
+        .fold(0, |a, b| a | b);
     let shadows = (shadowed > 0).then_some(Shadowing {
         filter: match p.shadow_settings.filter {
             ShadowFilter::Hard => SHADOW_FILTER_HARD,
             ShadowFilter::Pcf => SHADOW_FILTER_PCF,
         },
         lights: shadowed,
+        views_uniform: p.lights.len() <= super::bindings::SHADOW_VIEW_UNIFORM_CAPACITY as usize,
+        arrays,
     });
     if shadows.is_none() {
         left_out.push(

@@ -271,6 +271,11 @@ pub(crate) struct Specialization {
     pub shadow_filter: u32,
     /// `SHADOWED_LIGHTS` (shadowed builds).
     pub shadowed_lights: u32,
+    /// `SHADOW_VIEWS_UNIFORM` (shadowed builds).
+    pub shadow_views_uniform: u32,
+    /// `SHADOW_ARRAYS` (shadowed builds): 1 if a point, directional or spot light has
+    /// shadows, plus 2 if a rect or tube has, so a tap fetches from the one array there is.
+    pub shadow_arrays: u32,
 }
 
 const MAX_BAKED: usize = super::bindings::MAX_BAKED_LIGHTS as usize;

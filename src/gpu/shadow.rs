@@ -18,8 +18,9 @@
 
 use super::barrier::{image_barrier, pipeline_barrier};
 use super::bindings::{
-    BINDING_SHADOW_MAPS, BINDING_SHADOW_SAMPLE_MAPS, BINDING_SHADOW_VIEWS, SHADOW_VIEW_CUBE,
-    SHADOW_VIEW_ORTHOGRAPHIC, SHADOW_VIEW_PERSPECTIVE,
+    BINDING_SHADOW_MAPS, BINDING_SHADOW_SAMPLE_MAPS, BINDING_SHADOW_VIEWS,
+    BINDING_SHADOW_VIEWS_UNIFORM, SHADOW_VIEW_CUBE, SHADOW_VIEW_ORTHOGRAPHIC,
+    SHADOW_VIEW_PERSPECTIVE,
 };
 use super::buffer::Buffer;
 use super::context::Device;
@@ -338,6 +339,10 @@ impl ShadowSet {
                 descriptor_count: 1,
             },
             vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
                 ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                 descriptor_count: 2,
             },
@@ -426,7 +431,8 @@ impl SlotShadows {
         samples: usize,
         resources: &mut Vec<ResourceInfo>,
     ) -> Result<Self> {
-        let bytes = (6 * samples.max(1) * std::mem::size_of::<GpuShadowView>()) as u64;
+        // One view per light sample (the uniform block's binding covers what it holds).
+        let bytes = (samples.max(1) * std::mem::size_of::<GpuShadowView>()) as u64;
         resources.push(ResourceInfo {
             kind: "buffer",
             name: "shadow views".into(),
@@ -436,7 +442,7 @@ impl SlotShadows {
             device,
             "shadow views",
             bytes,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
         let placeholder = DepthArray::new(device, "shadow map placeholder", 1, 1)?;
@@ -482,6 +488,14 @@ impl SlotShadows {
             offset: 0,
             range: vk::WHOLE_SIZE,
         }];
+        let block = (u64::from(super::bindings::SHADOW_VIEW_UNIFORM_CAPACITY)
+            * std::mem::size_of::<GpuShadowView>() as u64)
+            .min(self.views.len());
+        let uniform = [vk::DescriptorBufferInfo {
+            buffer: self.views.raw(),
+            offset: 0,
+            range: block,
+        }];
         let images = views.map(|view| {
             [vk::DescriptorImageInfo {
                 sampler: self.sampler.raw,
@@ -495,6 +509,11 @@ impl SlotShadows {
                 .dst_binding(BINDING_SHADOW_VIEWS)
                 .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
                 .buffer_info(&buffer),
+            vk::WriteDescriptorSet::default()
+                .dst_set(self.set.set)
+                .dst_binding(BINDING_SHADOW_VIEWS_UNIFORM)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .buffer_info(&uniform),
             vk::WriteDescriptorSet::default()
                 .dst_set(self.set.set)
                 .dst_binding(BINDING_SHADOW_MAPS)
@@ -587,13 +606,13 @@ impl SlotShadows {
             }
         }
         self.point_set(device);
-        // The views, an entry per light sample (of six), where they differ from those
-        // written: a cube's six faces in its one entry (shadows.glsl).
-        let mut views = vec![GpuShadowView::NONE; 6 * p.lights.len()];
+        // The views, an entry per light sample, where they differ from those written: a
+        // cube's six faces in its one entry (shadows.glsl).
+        let mut views = vec![GpuShadowView::NONE; p.lights.len()];
         for s in &plan.samples {
             let faces: Vec<&Job> = jobs.iter().filter(|j| j.sample == s.sample).collect();
             let Some(first) = faces.first() else { continue };
-            views[6 * s.sample] = match s.layout {
+            views[s.sample] = match s.layout {
                 ViewLayout::Single => {
                     let kind = match first.view.projection {
                         Projection::Orthographic => SHADOW_VIEW_ORTHOGRAPHIC,

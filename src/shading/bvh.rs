@@ -2,7 +2,7 @@
 //! shadow rays against, and what the f64 mirror of the GPU's shadow maps reads depths from.
 //!
 //! Built once per render by binned surface-area splits over triangle centroids (16 bins a
-//! node, leaves of at most [`LEAF`] triangles), so that a 500k-triangle mesh builds in a
+//! node, leaves of at most `LEAF` triangles), so that a 500k-triangle mesh builds in a
 //! fraction of a second and a ray visits a few dozen nodes. Triangles are tested with the
 //! Möller–Trumbore form in f64 with barycentric edges taken inclusively (a relative slack
 //! of [`EDGE_SLACK`]): a ray through the edge two triangles share meets at least one of
