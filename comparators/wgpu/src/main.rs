@@ -2,9 +2,15 @@
 //! comparator that sheen's performance figures are quoted against. Not part of sheen.
 //!
 //!   wgpu-sheen SCENE -o OUT.png                        one image; time from start to PNG on disk
-//!   wgpu-sheen bench SCENE [--frames N] [--report FILE]  JSON: frame_ms_median, first_image_ms, ...
+//!   wgpu-sheen bench SCENE [--frames N] [--report FILE] [--keep-maps]
+//!                                                      JSON: frame_ms_median, first_image_ms, ...
+//!
+//! It draws sheen's built-in shapes with Phong shading, point and directional lights, and
+//! shadow maps as wgpu's shadow example makes them (shadows.rs); see README.md.
 
 mod scene;
+mod shadows;
+mod shapes;
 
 use bytemuck::{Pod, Zeroable};
 use scene::{Light, Scene};
@@ -12,6 +18,8 @@ use std::time::Instant;
 use wgpu::util::DeviceExt;
 
 pub const MAX_LIGHTS: usize = 8;
+pub const MAX_OBJECTS: usize = 16;
+pub const MAX_SHADOWED_LIGHTS: usize = 4;
 const WARMUP: usize = 3;
 const COLOR: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -22,75 +30,108 @@ struct LightU {
     position: [f32; 4],
     intensity: [f32; 4],
     attenuation: [f32; 4],
+    shadow: [i32; 4],
 }
 
-/// The uniform block of phong.wgsl.
+/// The frame's uniform block of phong.wgsl.
 #[repr(C)]
 #[derive(Clone, Copy, Pod, Zeroable)]
 struct FrameU {
     view_proj: [[f32; 4]; 4],
+    ambient: [f32; 4],
+    counts: [u32; 4],
+    lights: [LightU; MAX_LIGHTS],
+    shadow_views: [[[f32; 4]; 4]; shadows::MAX_VIEWS],
+}
+
+/// An object's uniform block of phong.wgsl.
+#[repr(C)]
+#[derive(Clone, Copy, Pod, Zeroable)]
+struct ObjectU {
     model: [[f32; 4]; 4],
     normal_matrix: [[f32; 4]; 4],
-    ambient: [f32; 4],
     ka: [f32; 4],
     kd: [f32; 4],
     ks: [f32; 4],
-    counts: [u32; 4],
-    lights: [LightU; MAX_LIGHTS],
+    flags: [u32; 4],
 }
 
 fn v4(v: [f64; 3], w: f64) -> [f32; 4] {
     [v[0] as f32, v[1] as f32, v[2] as f32, w as f32]
 }
 
+/// The lights in sheen's order of summation: point lights first, then directional ones.
+fn ordered_lights(s: &Scene) -> Vec<&Light> {
+    let points = s.lights.iter().filter(|l| matches!(l, Light::Point { .. }));
+    let directionals = s
+        .lights
+        .iter()
+        .filter(|l| matches!(l, Light::Directional { .. }));
+    points.chain(directionals).collect()
+}
+
 impl FrameU {
-    fn new(s: &Scene) -> Self {
+    fn new(s: &Scene, plan: &shadows::Plan) -> Self {
         let eye = s.eye();
-        let model = s.model();
-        let normal = glam::DMat4::from_mat3(glam::DMat3::from_mat4(model).inverse().transpose());
-        let m = &s.objects[0].material;
+        let (points, directionals) = light_counts(s);
         let mut u = FrameU {
             view_proj: s.view_proj().as_mat4().to_cols_array_2d(),
-            model: model.as_mat4().to_cols_array_2d(),
-            normal_matrix: normal.as_mat4().to_cols_array_2d(),
             ambient: v4(s.ambient.intensity, 0.0),
-            ka: v4(m.ka, 0.0),
-            kd: v4(m.kd, 0.0),
-            ks: v4(m.ks, m.shininess),
-            counts: [0, 0, u32::from(m.specular == "blinn"), 0],
+            counts: [points, directionals, u32::from(!plan.views.is_empty()), 0],
             lights: [LightU::zeroed(); MAX_LIGHTS],
+            shadow_views: [[[0.0; 4]; 4]; shadows::MAX_VIEWS],
         };
-        // Point lights first, then directional ones: sheen's order of summation.
-        let (points, directionals) = light_counts(s);
-        u.counts[0] = points;
-        u.counts[1] = directionals;
-        let points = s.lights.iter().filter(|l| matches!(l, Light::Point { .. }));
-        let directionals = s
-            .lights
-            .iter()
-            .filter(|l| matches!(l, Light::Directional { .. }));
-        for (slot, light) in u.lights.iter_mut().zip(points.chain(directionals)) {
-            *slot = match *light {
+        for (k, light) in ordered_lights(s).into_iter().enumerate() {
+            let shadow = [plan.first_view[k], 0, 0, 0];
+            u.lights[k] = match *light {
                 Light::Point {
                     position,
                     intensity,
                     attenuation,
+                    ..
                 } => LightU {
                     position: v4((glam::DVec3::from(position) - eye).into(), 0.0),
                     intensity: v4(intensity, 0.0),
                     attenuation: v4(attenuation, 0.0),
+                    shadow,
                 },
                 Light::Directional {
                     direction,
                     intensity,
+                    ..
                 } => LightU {
                     position: v4((-glam::DVec3::from(direction).normalize()).into(), 1.0),
                     intensity: v4(intensity, 0.0),
                     attenuation: [1.0, 0.0, 0.0, 0.0],
+                    shadow,
                 },
             };
         }
+        for (slot, view) in u.shadow_views.iter_mut().zip(&plan.views) {
+            *slot = view.as_mat4().to_cols_array_2d();
+        }
         u
+    }
+}
+
+impl ObjectU {
+    fn new(s: &Scene, o: &scene::Object) -> Self {
+        let model = s.model(o);
+        let normal = glam::DMat4::from_mat3(glam::DMat3::from_mat4(model).inverse().transpose());
+        let m = &o.material;
+        ObjectU {
+            model: model.as_mat4().to_cols_array_2d(),
+            normal_matrix: normal.as_mat4().to_cols_array_2d(),
+            ka: v4(m.ka, 0.0),
+            kd: v4(m.kd, 0.0),
+            ks: v4(m.ks, m.shininess),
+            flags: [
+                u32::from(m.specular == "blinn"),
+                u32::from(o.receive_shadows),
+                0,
+                0,
+            ],
+        }
     }
 }
 
@@ -117,19 +158,23 @@ fn textured_source() -> String {
         plain.to_string(),
         "    @location(1) normal: vec3<f32>,\n};",
         "    @location(1) normal: vec3<f32>,\n    @location(2) uv: vec2<f32>,\n};\n\n\
-         @group(0) @binding(1) var kd_map: texture_2d<f32>;\n\
-         @group(0) @binding(2) var kd_sampler: sampler;",
+         @group(1) @binding(1) var kd_map: texture_2d<f32>;\n\
+         @group(1) @binding(2) var kd_sampler: sampler;",
     );
     let s = replace(
         s,
         "fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>) -> Varyings {",
         "fn vs_main(@location(0) position: vec3<f32>, @location(1) normal: vec3<f32>, @location(2) uv: vec2<f32>) -> Varyings {",
     );
-    let s = replace(s, "    return out;\n}", "    out.uv = uv;\n    return out;\n}");
+    let s = replace(
+        s,
+        "    return out;\n}",
+        "    out.uv = uv;\n    return out;\n}",
+    );
     replace(
         s,
-        "    return frame.kd.rgb;\n}",
-        "    return frame.kd.rgb * textureSample(kd_map, kd_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y)).rgb;\n}",
+        "    return object.kd.rgb;\n}",
+        "    return object.kd.rgb * textureSample(kd_map, kd_sampler, vec2<f32>(in.uv.x, 1.0 - in.uv.y)).rgb;\n}",
     )
 }
 
@@ -160,7 +205,14 @@ fn mip_chain(path: &std::path::Path) -> Result<(u32, u32, Vec<Vec<u8>>), String>
     };
     let mut linear: Vec<[f64; 4]> = img
         .pixels()
-        .map(|p| [decode(p[0]), decode(p[1]), decode(p[2]), f64::from(p[3]) / 255.0])
+        .map(|p| {
+            [
+                decode(p[0]),
+                decode(p[1]),
+                decode(p[2]),
+                f64::from(p[3]) / 255.0,
+            ]
+        })
         .collect();
     let (mut lw, mut lh) = (w, h);
     let mut levels = Vec::new();
@@ -168,7 +220,14 @@ fn mip_chain(path: &std::path::Path) -> Result<(u32, u32, Vec<Vec<u8>>), String>
         levels.push(
             linear
                 .iter()
-                .flat_map(|t| [encode(t[0]), encode(t[1]), encode(t[2]), (t[3] * 255.0).round() as u8])
+                .flat_map(|t| {
+                    [
+                        encode(t[0]),
+                        encode(t[1]),
+                        encode(t[2]),
+                        (t[3] * 255.0).round() as u8,
+                    ]
+                })
                 .collect(),
         );
         if lw == 1 && lh == 1 {
@@ -179,8 +238,16 @@ fn mip_chain(path: &std::path::Path) -> Result<(u32, u32, Vec<Vec<u8>>), String>
         let mut next = Vec::with_capacity((nw * nh) as usize);
         for y in 0..nh {
             for x in 0..nw {
-                let xs = if lw == 1 { vec![0] } else { vec![2 * x, 2 * x + 1] };
-                let ys = if lh == 1 { vec![0] } else { vec![2 * y, 2 * y + 1] };
+                let xs = if lw == 1 {
+                    vec![0]
+                } else {
+                    vec![2 * x, 2 * x + 1]
+                };
+                let ys = if lh == 1 {
+                    vec![0]
+                } else {
+                    vec![2 * y, 2 * y + 1]
+                };
                 let mut sum = [0.0; 4];
                 for &yy in &ys {
                     for &xx in &xs {
@@ -198,6 +265,17 @@ fn mip_chain(path: &std::path::Path) -> Result<(u32, u32, Vec<Vec<u8>>), String>
     }
 }
 
+/// One object on the device: its uniform block's bind group (and map, if textured) and its
+/// mesh.
+pub struct Drawn {
+    bind_group: wgpu::BindGroup,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+    /// Whether the shadow pass draws it (`cast_shadows`).
+    casts: bool,
+}
+
 struct Renderer {
     device_name: String,
     device: wgpu::Device,
@@ -209,10 +287,9 @@ struct Renderer {
     textured: bool,
     /// Building `pipeline`, ms.
     pipeline_ms: f64,
-    bind_group: wgpu::BindGroup,
-    vertices: wgpu::Buffer,
-    indices: wgpu::Buffer,
-    index_count: u32,
+    frame_group: wgpu::BindGroup,
+    objects: Vec<Drawn>,
+    shadow_maps: shadows::ShadowMaps,
     color: wgpu::Texture,
     color_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
@@ -223,6 +300,96 @@ struct Renderer {
     background: wgpu::Color,
     /// The last frame, tightly packed RGBA8, row 0 at the top; reused between frames.
     pixels: Vec<u8>,
+    /// Whether the shadow maps are rendered in the first frame only (`--keep-maps`): the
+    /// scene does not move, so later frames could read them as they are, as sheen does.
+    keep_maps: bool,
+    /// Whether a frame has rendered them.
+    maps_rendered: bool,
+}
+
+fn uniform_entry(binding: u32) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+/// A textured sphere's map and its sampler, its mip chain made once and uploaded level by
+/// level.
+fn kd_map(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    s: &Scene,
+    material: &scene::Material,
+    file: &str,
+) -> Result<(wgpu::TextureView, wgpu::Sampler), String> {
+    let (w, h, levels) = mip_chain(&s.dir.join(file))?;
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("kd map"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    for (k, texels) in levels.iter().enumerate() {
+        let (lw, lh) = ((w >> k).max(1), (h >> k).max(1));
+        queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: k as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            texels,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * lw),
+                rows_per_image: Some(lh),
+            },
+            wgpu::Extent3d {
+                width: lw,
+                height: lh,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    let filter = |f: &str| match f {
+        "nearest" => wgpu::FilterMode::Nearest,
+        _ => wgpu::FilterMode::Linear,
+    };
+    let address = match material.texture_wrap.as_str() {
+        "clamp" => wgpu::AddressMode::ClampToEdge,
+        _ => wgpu::AddressMode::Repeat,
+    };
+    let trilinear = material.texture_filter == "trilinear";
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        address_mode_u: address,
+        address_mode_v: address,
+        address_mode_w: address,
+        mag_filter: filter(&material.texture_filter),
+        min_filter: filter(&material.texture_filter),
+        mipmap_filter: if trilinear {
+            wgpu::MipmapFilterMode::Linear
+        } else {
+            wgpu::MipmapFilterMode::Nearest
+        },
+        lod_max_clamp: if trilinear { 32.0 } else { 0.0 },
+        ..Default::default()
+    });
+    Ok((texture.create_view(&Default::default()), sampler))
 }
 
 impl Renderer {
@@ -242,146 +409,135 @@ impl Renderer {
         }))
         .map_err(|e| format!("no device: {e}"))?;
 
-        let material = &s.objects[0].material;
-        let textured = material.kd_texture.is_some();
-        let subdivisions = s.objects[0].subdivisions;
-        let (vertex_bytes, index_data): (Vec<u8>, Vec<u32>) = if textured {
-            let (v, i) = scene::textured_sphere(subdivisions);
-            (bytemuck::cast_slice(&v).to_vec(), i)
-        } else {
-            let (v, i) = scene::sphere(subdivisions);
-            (bytemuck::cast_slice(&v).to_vec(), i)
-        };
-        let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("vertices"),
-            contents: &vertex_bytes,
-            usage: wgpu::BufferUsages::VERTEX,
+        let lights = ordered_lights(s);
+        let plan = shadows::Plan::new(s, &lights, device.limits().max_texture_dimension_2d)?;
+        // Only a scene of one sphere may be textured (Scene::load).
+        let textured = s.objects[0].material.kd_texture.is_some();
+        let mut object_entries = vec![uniform_entry(0)];
+        if textured {
+            object_entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            });
+            object_entries.push(wgpu::BindGroupLayoutEntry {
+                binding: 2,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                count: None,
+            });
+        }
+        let object_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("object"),
+            entries: &object_entries,
         });
-        let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("indices"),
-            contents: bytemuck::cast_slice(&index_data),
-            usage: wgpu::BufferUsages::INDEX,
-        });
-        let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        let stride: u64 = if textured { 32 } else { 24 };
+        let mut objects = Vec::with_capacity(s.objects.len());
+        for o in &s.objects {
+            let (vertex_bytes, index_data): (Vec<u8>, Vec<u32>) = if textured {
+                let (v, i) = shapes::textured_sphere(o.subdivisions);
+                (bytemuck::cast_slice(&v).to_vec(), i)
+            } else {
+                let (v, i) = shapes::mesh(&o.mesh, o.subdivisions);
+                (bytemuck::cast_slice(&v).to_vec(), i)
+            };
+            let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vertices"),
+                contents: &vertex_bytes,
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let indices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("indices"),
+                contents: bytemuck::cast_slice(&index_data),
+                usage: wgpu::BufferUsages::INDEX,
+            });
+            let uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("object"),
+                contents: bytemuck::bytes_of(&ObjectU::new(s, o)),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+            let map = match &o.material.kd_texture {
+                Some(file) => Some(kd_map(&device, &queue, s, &o.material, file)?),
+                None => None,
+            };
+            let mut entries = vec![wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }];
+            if let Some((view, sampler)) = &map {
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(view),
+                });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(sampler),
+                });
+            }
+            objects.push(Drawn {
+                bind_group: device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("object"),
+                    layout: &object_layout,
+                    entries: &entries,
+                }),
+                vertices,
+                indices,
+                index_count: index_data.len() as u32,
+                casts: o.cast_shadows,
+            });
+        }
+
+        let shadow_maps =
+            shadows::ShadowMaps::new(&device, &plan, s.shadows.filter, &object_layout, stride);
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("frame"),
-            contents: bytemuck::bytes_of(&FrameU::new(s)),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let mut layout_entries = vec![wgpu::BindGroupLayoutEntry {
-            binding: 0,
-            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-            ty: wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                has_dynamic_offset: false,
-                min_binding_size: None,
-            },
-            count: None,
-        }];
-        // A textured sphere's map: its mip chain made once, uploaded level by level.
-        let map = match &material.kd_texture {
-            Some(file) => {
-                let (w, h, levels) = mip_chain(&s.dir.join(file))?;
-                let texture = device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("kd map"),
-                    size: wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: levels.len() as u32,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba8UnormSrgb,
-                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-                    view_formats: &[],
-                });
-                for (k, texels) in levels.iter().enumerate() {
-                    let (lw, lh) = ((w >> k).max(1), (h >> k).max(1));
-                    queue.write_texture(
-                        wgpu::TexelCopyTextureInfo {
-                            texture: &texture,
-                            mip_level: k as u32,
-                            origin: wgpu::Origin3d::ZERO,
-                            aspect: wgpu::TextureAspect::All,
-                        },
-                        texels,
-                        wgpu::TexelCopyBufferLayout {
-                            offset: 0,
-                            bytes_per_row: Some(4 * lw),
-                            rows_per_image: Some(lh),
-                        },
-                        wgpu::Extent3d {
-                            width: lw,
-                            height: lh,
-                            depth_or_array_layers: 1,
-                        },
-                    );
-                }
-                let filter = |f: &str| match f {
-                    "nearest" => wgpu::FilterMode::Nearest,
-                    _ => wgpu::FilterMode::Linear,
-                };
-                let address = match material.texture_wrap.as_str() {
-                    "clamp" => wgpu::AddressMode::ClampToEdge,
-                    _ => wgpu::AddressMode::Repeat,
-                };
-                let trilinear = material.texture_filter == "trilinear";
-                let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-                    address_mode_u: address,
-                    address_mode_v: address,
-                    address_mode_w: address,
-                    mag_filter: filter(&material.texture_filter),
-                    min_filter: filter(&material.texture_filter),
-                    mipmap_filter: if trilinear {
-                        wgpu::MipmapFilterMode::Linear
-                    } else {
-                        wgpu::MipmapFilterMode::Nearest
-                    },
-                    lod_max_clamp: if trilinear { 32.0 } else { 0.0 },
-                    ..Default::default()
-                });
-                layout_entries.push(wgpu::BindGroupLayoutEntry {
+            entries: &[
+                uniform_entry(0),
+                wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Texture {
-                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                        view_dimension: wgpu::TextureViewDimension::D2,
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
                         multisampled: false,
                     },
                     count: None,
-                });
-                layout_entries.push(wgpu::BindGroupLayoutEntry {
+                },
+                wgpu::BindGroupLayoutEntry {
                     binding: 2,
                     visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
                     count: None,
-                });
-                Some((texture.create_view(&Default::default()), sampler))
-            }
-            None => None,
-        };
-        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: None,
-            entries: &layout_entries,
+                },
+            ],
         });
-        let mut entries = vec![wgpu::BindGroupEntry {
-            binding: 0,
-            resource: uniforms.as_entire_binding(),
-        }];
-        if let Some((view, sampler)) = &map {
-            entries.push(wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(view),
-            });
-            entries.push(wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::Sampler(sampler),
-            });
-        }
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &layout,
-            entries: &entries,
+        let frame_uniforms = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("frame"),
+            contents: bytemuck::bytes_of(&FrameU::new(s, &plan)),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let frame_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("frame"),
+            layout: &frame_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: frame_uniforms.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&shadow_maps.sampled),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&shadow_maps.sampler),
+                },
+            ],
         });
         let source = if textured {
             textured_source()
@@ -394,7 +550,7 @@ impl Renderer {
         });
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: None,
-            bind_group_layouts: &[Some(&layout)],
+            bind_group_layouts: &[Some(&frame_layout), Some(&object_layout)],
             immediate_size: 0,
         });
         let (width, height) = (s.output.width, s.output.height);
@@ -428,12 +584,13 @@ impl Renderer {
             mapped_at_creation: false,
         });
         let [r, g, b] = s.output.background;
+        let shadowed = !plan.views.is_empty();
         let t = Instant::now();
         let pipeline = build_pipeline(
             &device,
             &pipeline_layout,
             &shader,
-            Some(light_counts(s)),
+            Some((light_counts(s), shadowed)),
             textured,
         );
         let pipeline_ms = ms(t);
@@ -449,10 +606,9 @@ impl Renderer {
             pipeline,
             textured,
             pipeline_ms,
-            bind_group,
-            vertices,
-            indices,
-            index_count: index_data.len() as u32,
+            frame_group,
+            objects,
+            shadow_maps,
             readback,
             padded_row,
             width,
@@ -460,7 +616,13 @@ impl Renderer {
             // Alpha 0 where nothing is drawn, as sheen's clear.
             background: wgpu::Color { r, g, b, a: 0.0 },
             pixels: vec![0; (4 * width * height) as usize],
+            keep_maps: false,
+            maps_rendered: false,
         })
+    }
+
+    fn triangles(&self) -> u32 {
+        self.objects.iter().map(|o| o.index_count / 3).sum()
     }
 
     /// Switches to the generic pipeline (light counts read at run time).
@@ -476,9 +638,14 @@ impl Renderer {
         self.pipeline_ms = ms(t);
     }
 
-    /// One frame: record, submit, wait, pixels into `self.pixels`.
+    /// One frame: record (the shadow maps, unless kept, then the image), submit, wait,
+    /// pixels into `self.pixels`.
     fn frame(&mut self) -> Result<(), String> {
         let mut encoder = self.device.create_command_encoder(&Default::default());
+        if !(self.keep_maps && self.maps_rendered) {
+            self.shadow_maps.record(&mut encoder, &self.objects);
+            self.maps_rendered = true;
+        }
         {
             let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -501,10 +668,13 @@ impl Renderer {
                 ..Default::default()
             });
             pass.set_pipeline(&self.pipeline);
-            pass.set_bind_group(0, &self.bind_group, &[]);
-            pass.set_vertex_buffer(0, self.vertices.slice(..));
-            pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..self.index_count, 0, 0..1);
+            pass.set_bind_group(0, &self.frame_group, &[]);
+            for o in &self.objects {
+                pass.set_bind_group(1, &o.bind_group, &[]);
+                pass.set_vertex_buffer(0, o.vertices.slice(..));
+                pass.set_index_buffer(o.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..o.index_count, 0, 0..1);
+            }
         }
         encoder.copy_texture_to_buffer(
             self.color.as_image_copy(),
@@ -588,22 +758,24 @@ impl Renderer {
     }
 }
 
-/// The Phong pipeline: with `lights = Some((points, directionals))` the counts are override
-/// constants (specialized), with `None` they are read from the uniform block (generic).
+/// The Phong pipeline: with `lights = Some(((points, directionals), shadows))` the counts
+/// and whether a light has shadows are override constants (specialized), with `None` they
+/// are read from the uniform block (generic).
 fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     shader: &wgpu::ShaderModule,
-    lights: Option<(u32, u32)>,
+    lights: Option<((u32, u32), bool)>,
     textured: bool,
 ) -> wgpu::RenderPipeline {
-    let (points, directionals) = lights.unwrap_or_default();
+    let ((points, directionals), shadows) = lights.unwrap_or_default();
     let plain = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3];
     let with_uv = wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2];
     let constants = [
         ("SPECIALIZED", f64::from(u8::from(lights.is_some()))),
         ("POINT_LIGHTS", f64::from(points)),
         ("DIRECTIONAL_LIGHTS", f64::from(directionals)),
+        ("SHADOWS", f64::from(u8::from(shadows))),
     ];
     let options = wgpu::PipelineCompilationOptions {
         constants: &constants,
@@ -675,8 +847,8 @@ fn peak_rss_kib() -> u64 {
         .unwrap_or(0)
 }
 
-const USAGE: &str =
-    "usage: wgpu-sheen SCENE -o OUT.png | wgpu-sheen bench SCENE [--frames N] [--report FILE]";
+const USAGE: &str = "usage: wgpu-sheen SCENE -o OUT.png | \
+     wgpu-sheen bench SCENE [--frames N] [--report FILE] [--keep-maps]";
 
 fn render(start: Instant, scene_path: &str, out: &str) -> Result<(), String> {
     let s = Scene::load(scene_path)?;
@@ -685,10 +857,12 @@ fn render(start: Instant, scene_path: &str, out: &str) -> Result<(), String> {
     r.write_png(std::path::Path::new(out))?;
     let total = ms(start);
     println!(
-        "wgpu-sheen: {out}: {}x{}, {} triangles on {}: {total:.1} ms from start to PNG on disk, peak RSS {} KiB",
+        "wgpu-sheen: {out}: {}x{}, {} triangles, {} shadow maps of {}² on {}: {total:.1} ms from start to PNG on disk, peak RSS {} KiB",
         r.width,
         r.height,
-        r.index_count / 3,
+        r.triangles(),
+        r.shadow_maps.count(),
+        r.shadow_maps.resolution,
         r.device_name,
         peak_rss_kib()
     );
@@ -714,10 +888,12 @@ fn bench(
     scene_path: &str,
     frames: usize,
     report: Option<&str>,
+    keep_maps: bool,
 ) -> Result<(), String> {
     let s = Scene::load(scene_path)?;
     let t = Instant::now();
     let mut r = Renderer::new(&s)?;
+    r.keep_maps = keep_maps;
     let setup_ms = ms(t);
     r.frame()?;
     let first_image_ms = ms(start);
@@ -735,7 +911,10 @@ fn bench(
         "backend": "wgpu-vulkan",
         "width": r.width,
         "height": r.height,
-        "triangles": r.index_count / 3,
+        "triangles": r.triangles(),
+        "shadow_maps": r.shadow_maps.count(),
+        "shadow_resolution": r.shadow_maps.resolution,
+        "maps_every_frame": !keep_maps,
         "frames": frames,
         "warmup": WARMUP,
         "setup_ms": setup_ms,
@@ -780,7 +959,8 @@ fn run(start: Instant) -> Result<(), String> {
         };
         let frames = usize::max(frames, 1);
         let report = value("--report").transpose()?;
-        bench(start, scene, frames, report.as_deref())
+        let keep_maps = args.iter().any(|a| a == "--keep-maps");
+        bench(start, scene, frames, report.as_deref(), keep_maps)
     } else {
         let scene = args.first().filter(|a| !a.starts_with('-')).ok_or(USAGE)?;
         let out = value("-o").ok_or(USAGE)??;

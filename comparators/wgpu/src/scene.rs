@@ -2,9 +2,9 @@
 //! benchmark scenes use, with sheen's defaults. Anything else is an error, never ignored:
 //! a key this comparator does not know would otherwise be drawn differently from sheen.
 
+use crate::shapes::SHAPES;
 use glam::{DMat4, DQuat, DVec3, EulerRot};
 use serde::Deserialize;
-use std::f64::consts::{PI, TAU};
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -22,6 +22,56 @@ pub struct Scene {
     pub lights: Vec<Light>,
     #[serde(default, rename = "object")]
     pub objects: Vec<Object>,
+    #[serde(default)]
+    pub shadows: Shadows,
+}
+
+/// The `[shadows]` table (sheen's extension): the maps' size and how they are read.
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Shadows {
+    pub resolution: Resolution,
+    pub filter: Filter,
+}
+
+/// `resolution = N | "auto"`.
+#[derive(Deserialize, Default, Clone, Copy)]
+#[serde(try_from = "RawResolution")]
+pub enum Resolution {
+    Texels(u32),
+    #[default]
+    Auto,
+}
+
+#[derive(Deserialize)]
+#[serde(untagged)]
+enum RawResolution {
+    Texels(u32),
+    Name(String),
+}
+
+impl TryFrom<RawResolution> for Resolution {
+    type Error = String;
+    fn try_from(r: RawResolution) -> Result<Self, String> {
+        match r {
+            RawResolution::Texels(n) => Ok(Resolution::Texels(n)),
+            RawResolution::Name(v) if v == "auto" => Ok(Resolution::Auto),
+            RawResolution::Name(v) => {
+                Err(format!("unknown resolution {v:?}: \"auto\" or a number"))
+            }
+        }
+    }
+}
+
+/// `filter = "hard" | "pcf"`: read as one comparison of the nearest texel, or as the
+/// comparison sampler's bilinear blend of the four around the point (what wgpu's shadow
+/// example does), not sheen's 4x4 tent.
+#[derive(Deserialize, Default, Clone, Copy, PartialEq)]
+#[serde(rename_all = "lowercase")]
+pub enum Filter {
+    Hard,
+    #[default]
+    Pcf,
 }
 
 #[derive(Deserialize)]
@@ -97,13 +147,26 @@ pub enum Light {
         intensity: [f64; 3],
         #[serde(default = "no_attenuation")]
         attenuation: [f64; 3],
+        #[serde(default)]
+        shadows: bool,
     },
     Directional {
         #[serde(default = "light_direction")]
         direction: [f64; 3],
         #[serde(default = "half3")]
         intensity: [f64; 3],
+        #[serde(default)]
+        shadows: bool,
     },
+}
+
+impl Light {
+    /// Whether it casts shadows (`shadows = true`).
+    pub fn shadowed(&self) -> bool {
+        match *self {
+            Light::Point { shadows, .. } | Light::Directional { shadows, .. } => shadows,
+        }
+    }
 }
 
 #[derive(Deserialize)]
@@ -126,6 +189,10 @@ pub struct Object {
     pub scale: [f64; 3],
     #[serde(default)]
     pub material: Material,
+    #[serde(default = "yes")]
+    pub cast_shadows: bool,
+    #[serde(default = "yes")]
+    pub receive_shadows: bool,
 }
 
 #[derive(Deserialize)]
@@ -157,6 +224,9 @@ impl Default for Material {
     }
 }
 
+fn yes() -> bool {
+    true
+}
 fn one3() -> [f64; 3] {
     [1.0; 3]
 }
@@ -211,31 +281,49 @@ impl Scene {
         if s.camera.projection != "perspective" {
             return unsupported("camera.projection other than \"perspective\"");
         }
-        if s.objects.len() != 1 {
-            return unsupported("a scene without exactly one object");
+        if s.objects.is_empty() || s.objects.len() > crate::MAX_OBJECTS {
+            return unsupported("a scene without 1 ..= 16 objects");
         }
-        let ob = &s.objects[0];
-        if ob.mesh != "sphere" || !(3..=4096).contains(&ob.subdivisions) {
-            return unsupported("a mesh other than \"sphere\" with subdivisions 3..=4096");
-        }
-        if ob.shading != "phong"
-            || !matches!(ob.normals.as_str(), "auto" | "analytic")
-            || ob.interpolation != "perspective"
-        {
-            return unsupported(
-                "shading other than phong with analytic normals, perspective interpolation",
-            );
-        }
-        if !matches!(ob.material.specular.as_str(), "phong" | "blinn") {
-            return unsupported("material.specular other than \"phong\" or \"blinn\"");
-        }
-        if !matches!(ob.material.texture_filter.as_str(), "nearest" | "bilinear" | "trilinear")
-            || !matches!(ob.material.texture_wrap.as_str(), "repeat" | "clamp")
-        {
-            return unsupported("a texture_filter or texture_wrap sheen does not name");
+        for ob in &s.objects {
+            if !SHAPES.contains(&ob.mesh.as_str()) || !(3..=4096).contains(&ob.subdivisions) {
+                return unsupported(
+                    "a mesh other than \"sphere\", \"plane\", \"cube\" or \"torus\" with subdivisions 3..=4096",
+                );
+            }
+            if ob.shading != "phong"
+                || !matches!(ob.normals.as_str(), "auto" | "analytic")
+                || ob.interpolation != "perspective"
+            {
+                return unsupported(
+                    "shading other than phong with analytic normals, perspective interpolation",
+                );
+            }
+            if !matches!(ob.material.specular.as_str(), "phong" | "blinn") {
+                return unsupported("material.specular other than \"phong\" or \"blinn\"");
+            }
+            if !matches!(
+                ob.material.texture_filter.as_str(),
+                "nearest" | "bilinear" | "trilinear"
+            ) || !matches!(ob.material.texture_wrap.as_str(), "repeat" | "clamp")
+            {
+                return unsupported("a texture_filter or texture_wrap sheen does not name");
+            }
+            if ob.material.kd_texture.is_some() && (s.objects.len() != 1 || ob.mesh != "sphere") {
+                return unsupported("a kd_texture other than on the only object, a sphere");
+            }
         }
         if s.lights.len() > crate::MAX_LIGHTS {
             return unsupported("more than 8 lights");
+        }
+        if s.lights.iter().filter(|l| l.shadowed()).count() > crate::MAX_SHADOWED_LIGHTS {
+            return unsupported("more than 4 lights with shadows");
+        }
+        if let Resolution::Texels(n) = s.shadows.resolution {
+            if !(1..=16384).contains(&n) {
+                return Err(format!(
+                    "{path}: shadows.resolution {n} is outside 1 ..= 16384"
+                ));
+            }
         }
         Ok(s)
     }
@@ -255,9 +343,8 @@ impl Scene {
         DMat4::perspective_rh(c.fov_y_degrees.to_radians(), aspect, c.far, c.near) * view
     }
 
-    /// Object to camera-relative world: `T(translate - eye) * Rz * Ry * Rx * S`.
-    pub fn model(&self) -> DMat4 {
-        let o = &self.objects[0];
+    /// Object `o` to camera-relative world: `T(translate - eye) * Rz * Ry * Rx * S`.
+    pub fn model(&self, o: &Object) -> DMat4 {
         let [rx, ry, rz] = o.rotate_degrees.map(f64::to_radians);
         let rotation = DQuat::from_euler(EulerRot::ZYX, rz, ry, rx);
         DMat4::from_scale_rotation_translation(
@@ -266,113 +353,4 @@ impl Scene {
             DVec3::from(o.translate) - self.eye(),
         )
     }
-}
-
-/// [`sphere`] with sheen's texture coordinates (docs/textures.md): `u = phi / 2 pi`,
-/// `v = 1 - theta / pi`, a pole's corner in segment j at `u = (j + 1/2) / s`. The seam and
-/// poles split the vertices, so the vertex order differs from [`sphere`]'s; the triangles
-/// are the same, in the same order. Vertices: position, normal, (u, v).
-pub fn textured_sphere(s: u32) -> (Vec<[f32; 8]>, Vec<u32>) {
-    let rings = s.div_ceil(2);
-    let point = |i: u32, j: u32| {
-        let (theta, phi) = (
-            PI * f64::from(i) / f64::from(rings),
-            TAU * f64::from(j % s) / f64::from(s),
-        );
-        if i == 0 {
-            DVec3::Y
-        } else if i == rings {
-            -DVec3::Y
-        } else {
-            DVec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos())
-        }
-    };
-    let mut vertices: Vec<[f32; 8]> = Vec::new();
-    let mut index: std::collections::HashMap<(u32, u32, bool), u32> = Default::default();
-    let mut vertex = |i: u32, j: u32, pole: bool| -> u32 {
-        *index.entry((i, j, pole)).or_insert_with(|| {
-            let p = point(i, j);
-            let u = if pole {
-                (f64::from(j) + 0.5) / f64::from(s)
-            } else {
-                f64::from(j) / f64::from(s)
-            };
-            let v = 1.0 - f64::from(i) / f64::from(rings);
-            let (x, y, z) = (p.x as f32, p.y as f32, p.z as f32);
-            vertices.push([x, y, z, x, y, z, u as f32, v as f32]);
-            (vertices.len() - 1) as u32
-        })
-    };
-    let mut indices = Vec::with_capacity(6 * (s * rings) as usize);
-    for i in 0..rings {
-        for j in 0..s {
-            if i == 0 {
-                let t = [vertex(0, j, true), vertex(1, j, false), vertex(1, j + 1, false)];
-                indices.extend_from_slice(&t);
-            } else if i + 1 == rings {
-                let t = [vertex(i, j, false), vertex(rings, j, true), vertex(i, j + 1, false)];
-                indices.extend_from_slice(&t);
-            } else {
-                let (a, b, c, d) = (
-                    vertex(i, j, false),
-                    vertex(i + 1, j, false),
-                    vertex(i + 1, j + 1, false),
-                    vertex(i, j + 1, false),
-                );
-                indices.extend_from_slice(&[a, b, c, a, c, d]);
-            }
-        }
-    }
-    (vertices, indices)
-}
-
-/// sheen's UV sphere: `s` segments around y, `ceil(s/2)` rings from pole to pole, welded
-/// (one vertex per pole), triangles at the poles and quads elsewhere, each quad drawn as the
-/// fan (a, b, c), (a, c, d) from its first corner, counter-clockwise from outside. Vertices
-/// are interleaved position and normal (the exact normal equals the position). That makes
-/// 2 s (ceil(s/2) - 1) triangles.
-pub fn sphere(s: u32) -> (Vec<[f32; 6]>, Vec<u32>) {
-    let rings = s.div_ceil(2);
-    let point = |theta: f64, phi: f64| {
-        DVec3::new(
-            theta.sin() * phi.sin(),
-            theta.cos(),
-            theta.sin() * phi.cos(),
-        )
-    };
-    let mut positions = vec![DVec3::Y];
-    for i in 1..rings {
-        let theta = PI * f64::from(i) / f64::from(rings);
-        for j in 0..s {
-            positions.push(point(theta, TAU * f64::from(j) / f64::from(s)));
-        }
-    }
-    positions.push(-DVec3::Y);
-    let south = (positions.len() - 1) as u32;
-    let at = |i: u32, j: u32| match i {
-        0 => 0,
-        i if i == rings => south,
-        i => 1 + (i - 1) * s + j % s,
-    };
-    let mut indices = Vec::with_capacity(6 * (s * rings) as usize);
-    for i in 0..rings {
-        for j in 0..s {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            if i == 0 {
-                indices.extend_from_slice(&[a, b, c]);
-            } else if i + 1 == rings {
-                indices.extend_from_slice(&[a, b, d]);
-            } else {
-                indices.extend_from_slice(&[a, b, c, a, c, d]);
-            }
-        }
-    }
-    let vertices = positions
-        .iter()
-        .map(|p| {
-            let (x, y, z) = (p.x as f32, p.y as f32, p.z as f32);
-            [x, y, z, x, y, z]
-        })
-        .collect();
-    (vertices, indices)
 }
