@@ -2,6 +2,8 @@
 
     PYOPENGL_PLATFORM=egl python comparators/python/bench.py [--scene examples/bench/sphere_2k.toml]
         [--frames 50] [--poses 100] [--json out.json]
+    PYOPENGL_PLATFORM=egl python comparators/python/bench.py --shadows
+        [--scene examples/shadows/bench/directional.toml] [--frames 30] [--json out.json]
 
 Each peer runs in a process of its own, so that "first image" is timed from the process's
 first line (the import included) and peak memory is the peer's alone:
@@ -16,6 +18,14 @@ The peers draw the same triangles (sheen's own tessellation of the scene's spher
 over as arrays) at the same size with a point and a directional light; their shading models
 differ (pyrender's is metallic-roughness), which changes nothing measured here. Figures are
 medians; the table's ratios are the peer's figure over sheen's, from this run only.
+
+With --shadows the peers draw the scene as its file has it instead: every object (sheen's
+triangles of each, placed as the file places it, with its kd), the file's camera, ambient,
+point and directional lights. sheen renders the file, and the file with `shadows = true`
+replaced by `shadows = false`; pyrender renders with `RenderFlags.SHADOWS_DIRECTIONAL` (its
+2048² orthographic map per directional light; pyrender has no point-light shadows) and
+without. The two variants alternate frame by frame in each process, and the table gives both
+per-frame medians, shadowed over unshadowed, and each peer's shadowed frame over sheen's.
 """
 
 import argparse
@@ -28,6 +38,8 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 T0 = time.perf_counter()
+DEFAULT_SCENE = os.path.join(REPO, "examples", "bench", "sphere_2k.toml")
+DEFAULT_PEERS = "sheen,sheen-cpu,pyrender,moderngl"
 
 
 def orbit(np, k, radius=5.0):
@@ -126,6 +138,190 @@ def sphere_arrays(args):
     w, h, obj = geometry(args.scene)
     v, f = sheen.Mesh.builtin(obj["mesh"], obj.get("subdivisions", 32)).triangles()
     return w, h, np.asarray(v, np.float32), np.asarray(f, np.uint32)
+
+
+def model_matrix(np, obj):
+    """sheen's object transform: T * Rz * Ry * Rx * S (rotations about X, then Y, then Z)."""
+    rx, ry, rz = np.radians(obj.get("rotate_degrees", [0.0, 0.0, 0.0]))
+
+    def rot(a, i, j):
+        r = np.eye(4)
+        r[i, i], r[i, j], r[j, i], r[j, j] = np.cos(a), -np.sin(a), np.sin(a), np.cos(a)
+        return r
+
+    t = np.eye(4)
+    t[:3, 3] = obj.get("translate", [0.0, 0.0, 0.0])
+    return t @ rot(rz, 0, 1) @ rot(ry, 2, 0) @ rot(rx, 1, 2) @ np.diag(list(obj.get("scale", [1.0, 1.0, 1.0])) + [1.0])
+
+
+def stage_arrays(args):
+    """Every object of the scene as sheen tessellates it, in world space, and what else a
+    peer needs to draw the file (--shadows): size, camera, ambient, lights, each object's kd."""
+    import tomllib
+
+    import numpy as np
+
+    import sheen  # only for the meshes, as in sphere_arrays
+
+    with open(args.scene, "rb") as fh:
+        table = tomllib.load(fh)
+    out = table.get("output", {})
+    arrays, objects = {}, []
+    for k, obj in enumerate(table["object"]):
+        v, f = sheen.Mesh.builtin(obj["mesh"], obj.get("subdivisions", 32)).triangles()
+        v = np.asarray(v, np.float64)
+        v = (np.c_[v, np.ones(len(v))] @ model_matrix(np, obj).T)[:, :3]
+        arrays[f"v{k}"], arrays[f"f{k}"] = v.astype(np.float32), np.asarray(f, np.uint32)
+        # Smooth normals for the curved shapes, a face's own for the flat ones.
+        objects.append({"kd": obj.get("material", {}).get("kd", [0.8, 0.2, 0.2]), "smooth": obj["mesh"] in ("sphere", "torus")})
+    cam = table.get("camera", {})
+    meta = {
+        "width": out.get("width", 640),
+        "height": out.get("height", 480),
+        "background": out.get("background", [0.0, 0.0, 0.0]),
+        "camera": {
+            "position": cam.get("position", [0.0, 0.0, 5.0]),
+            "look_at": cam.get("look_at", [0.0, 0.0, 0.0]),
+            "up": cam.get("up", [0.0, 1.0, 0.0]),
+            "fov_y_degrees": cam.get("fov_y_degrees", 45.0),
+            "near": cam.get("near", 0.1),
+            "far": cam.get("far", 100.0),
+        },
+        "ambient": table.get("ambient", {}).get("intensity", [0.1, 0.1, 0.1]),
+        "lights": table.get("light", []),
+        "objects": objects,
+    }
+    triangles = sum(len(arrays[f"f{k}"]) for k in range(len(objects)))
+    return meta, arrays, triangles
+
+
+def look_pose(np, eye, forward, up):
+    """A camera-to-world pose looking along `forward` (OpenGL: the camera looks down -z)."""
+    z = -np.asarray(forward, float) / np.linalg.norm(forward)
+    x = np.cross(up, z)
+    if np.linalg.norm(x) < 1e-9:  # forward along up: any perpendicular will do
+        x = np.cross([1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 0.0, 1.0], z)
+    x /= np.linalg.norm(x)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = x, np.cross(z, x), z, eye
+    return m
+
+
+def timed_pair(f, g, frames):
+    """Medians of f's and g's wall times, ms, the two alternating frame by frame after warm-up."""
+    for _ in range(3):
+        f()
+        g()
+    a, b = [], []
+    for _ in range(frames):
+        for fn, out in ((f, a), (g, b)):
+            t = time.perf_counter()
+            fn()
+            out.append((time.perf_counter() - t) * 1e3)
+    return median(a), median(b)
+
+
+def run_sheen_shadows(args):
+    import sheen
+
+    r = sheen.Renderer("gpu")
+    on = sheen.Scene.load(args.scene)
+    with open(args.scene) as fh:
+        text = fh.read()
+    off = sheen.Scene.from_toml(text.replace("shadows = true", "shadows = false"), base_dir=os.path.dirname(os.path.abspath(args.scene)))
+    img = r.render(on)
+    first = (time.perf_counter() - T0) * 1e3
+    frame_on, frame_off = timed_pair(lambda: r.render(on), lambda: r.render(off), args.frames)
+    _, report = r.render(on, report=True)
+    assert img[:, :, 3].any()
+    return {"device": r.device, "first_image_ms": first, "frame_ms": frame_on, "frame_ms_unshadowed": frame_off, "triangles": report["triangles"]}
+
+
+def run_pyrender_shadows(args, meta, arrays):
+    import numpy as np
+
+    # pyrender 0.1.45 still names np.infty, which NumPy 2 removed (mmatl/pyrender#288): its
+    # scene bounds, which directional shadows need, read it.
+    np.infty = np.inf
+    import pyrender
+    import trimesh
+
+    w, h = meta["width"], meta["height"]
+    scene = pyrender.Scene(ambient_light=meta["ambient"], bg_color=list(meta["background"]) + [0.0])
+    for k, o in enumerate(meta["objects"]):
+        tm = trimesh.Trimesh(arrays[f"v{k}"], arrays[f"f{k}"], process=False)
+        material = pyrender.MetallicRoughnessMaterial(baseColorFactor=list(o["kd"]) + [1.0], metallicFactor=0.0, roughnessFactor=0.6)
+        scene.add(pyrender.Mesh.from_trimesh(tm, material=material, smooth=o["smooth"]))
+    c = meta["camera"]
+    eye = np.asarray(c["position"], float)
+    camera = pyrender.PerspectiveCamera(yfov=np.radians(c["fov_y_degrees"]), aspectRatio=w / h, znear=c["near"], zfar=c["far"])
+    scene.add(camera, pose=look_pose(np, eye, np.asarray(c["look_at"]) - eye, c["up"]))
+    for light in meta["lights"]:
+        rgb = light.get("intensity", [1.0, 1.0, 1.0])
+        if light["type"] == "directional":
+            pose = look_pose(np, np.zeros(3), light.get("direction", [-1.0, -1.0, -1.0]), [0.0, 1.0, 0.0])
+            scene.add(pyrender.DirectionalLight(color=rgb, intensity=3.0), pose=pose)
+        elif light["type"] == "point":
+            pose = np.eye(4)
+            pose[:3, 3] = light.get("position", [2.0, 3.0, 4.0])
+            scene.add(pyrender.PointLight(color=rgb, intensity=20.0), pose=pose)
+        else:
+            raise SystemExit(f"pyrender: a {light['type']} light is not drawn here")
+    r = pyrender.OffscreenRenderer(w, h)
+    shadowed = any(light.get("shadows", False) and light["type"] == "directional" for light in meta["lights"])
+    on = pyrender.RenderFlags.RGBA | (pyrender.RenderFlags.SHADOWS_DIRECTIONAL if shadowed else 0)
+    off = pyrender.RenderFlags.RGBA
+    color, _ = r.render(scene, flags=on)
+    first = (time.perf_counter() - T0) * 1e3
+    frame_on, frame_off = timed_pair(lambda: r.render(scene, flags=on), lambda: r.render(scene, flags=off), args.frames)
+    assert color[:, :, 3].any()
+    if args.save:
+        from PIL import Image
+
+        Image.fromarray(color).save(args.save)
+    return {"device": "OpenGL (EGL)", "first_image_ms": first, "frame_ms": frame_on, "frame_ms_unshadowed": frame_off, "shadow_map": pyrender.constants.SHADOW_TEX_SZ if shadowed else 0}
+
+
+def shadows_main(args):
+    """--shadows: the scene's shadowed and unshadowed frames, sheen against pyrender."""
+    import tempfile
+
+    import numpy as np
+
+    meta, arrays, triangles = stage_arrays(args)
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        mesh_file = os.path.join(tmp, "stage.npz")
+        np.savez(mesh_file, meta=json.dumps(meta), **arrays)
+        env = dict(os.environ, PYOPENGL_PLATFORM=os.environ.get("PYOPENGL_PLATFORM", "egl"))
+        peers = args.peers if args.peers != DEFAULT_PEERS else "sheen,pyrender"
+        for peer in peers.split(","):
+            cmd = [sys.executable, __file__, "--shadows", "--peer", peer, "--mesh-file", mesh_file, "--scene", args.scene, "--frames", str(args.frames)]
+            if args.save:
+                cmd += ["--save", os.path.abspath(args.save)]
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env)
+            if p.returncode != 0:
+                last = (p.stderr.strip().splitlines() or ["no output"])[-1]
+                results[peer] = {"error": last}
+                print(f"{peer}: failed: {last}", file=sys.stderr)
+                continue
+            results[peer] = json.loads(p.stdout.strip().splitlines()[-1])
+    base = results.get("sheen", {})
+    print(f"{os.path.relpath(args.scene, REPO)}: {triangles} triangles at {meta['width']}x{meta['height']}; {args.frames} frames of each variant, alternating; medians, this run only\n")
+    print("| renderer | device | per frame, shadows off | per frame, shadows on | on / off | on, over sheen's | first image from import |")
+    print("|---|---|---:|---:|---:|---:|---:|")
+    for peer, r in results.items():
+        if "error" in r:
+            print(f"| {peer} | failed: {r['error']} | | | | | |")
+            continue
+        over = f"{r['frame_ms'] / base['frame_ms']:.1f}x" if peer != "sheen" and "frame_ms" in base else ""
+        print(
+            f"| {peer} | {r['device']} | {r['frame_ms_unshadowed']:.2f} ms | {r['frame_ms']:.2f} ms | {r['frame_ms'] / r['frame_ms_unshadowed']:.2f}x "
+            f"| {over} | {r['first_image_ms']:.0f} ms |"
+        )
+    if args.json:
+        with open(args.json, "w") as fjs:
+            json.dump({"scene": args.scene, "triangles": triangles, "width": meta["width"], "height": meta["height"], "results": results}, fjs, indent=2)
 
 
 def run_pyrender(args, v, f, w, h):
@@ -248,7 +444,18 @@ def python_overhead(args, env):
 
 
 def child(args):
-    if args.peer in ("sheen", "sheen-cpu"):
+    if args.shadows:
+        if args.peer == "sheen":
+            result = run_sheen_shadows(args)
+        elif args.peer == "pyrender":
+            import numpy as np
+
+            data = np.load(args.mesh_file)
+            arrays = {k: data[k] for k in data.files if k != "meta"}
+            result = run_pyrender_shadows(args, json.loads(str(data["meta"])), arrays)
+        else:
+            raise SystemExit(f"--shadows: no peer {args.peer!r} (sheen, pyrender)")
+    elif args.peer in ("sheen", "sheen-cpu"):
         result = run_sheen(args, "gpu" if args.peer == "sheen" else "cpu")
     else:
         # The mesh comes from a file the parent wrote, so that this process imports only
@@ -264,10 +471,12 @@ def child(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scene", default=os.path.join(REPO, "examples", "bench", "sphere_2k.toml"))
+    ap.add_argument("--scene", default=DEFAULT_SCENE)
     ap.add_argument("--frames", type=int, default=50)
     ap.add_argument("--poses", type=int, default=100)
-    ap.add_argument("--peers", default="sheen,sheen-cpu,pyrender,moderngl")
+    ap.add_argument("--peers", default=DEFAULT_PEERS, help=f"default {DEFAULT_PEERS}; with --shadows sheen,pyrender")
+    ap.add_argument("--shadows", action="store_true", help="draw the scene file whole, shadows on against off (see above)")
+    ap.add_argument("--save", help="--shadows: pyrender's shadowed image to this PNG")
     ap.add_argument("--json", help="write the results here too")
     ap.add_argument("--rounds", type=int, default=3, help="rounds of the Python-layer overhead measurement")
     ap.add_argument("--peer", help=argparse.SUPPRESS)
@@ -275,6 +484,10 @@ def main():
     args = ap.parse_args()
     if args.peer:
         return child(args)
+    if args.shadows:
+        if args.scene == DEFAULT_SCENE:
+            args.scene = os.path.join(REPO, "examples", "shadows", "bench", "directional.toml")
+        return shadows_main(args)
 
     import tempfile
 
