@@ -4,7 +4,7 @@
 mod common;
 
 use common::{gpu_renderer, scene};
-use sheen::gpu::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
+use sheen::gpu::KEPT_PIPELINES;
 use sheen::image::Format;
 use sheen::Renderer;
 
@@ -45,19 +45,27 @@ fn a_second_render_builds_nothing_and_draws_the_same_bytes() {
 }
 
 #[test]
-fn a_pipeline_used_up_is_built_afresh_and_draws_the_same() {
-    let r = gpu_renderer();
+fn kept_pipelines_serve_every_later_render_and_draw_the_same() {
+    // No kept pipeline is ever rebuilt for having served many renders: the same two serve
+    // them all (as fresh scenes, so each render takes them from the pool).
+    let r = Renderer::new(&sheen::RenderOptions {
+        keep_scenes: Some(0),
+        ..common::gpu_options()
+    })
+    .unwrap();
     let s = scene(SCENE);
-    let first = r.render(&s, Format::Png).unwrap().image;
-    for i in 0..KEPT_PIPELINE_USES + 2 {
-        let img = r.render(&s, Format::Png).unwrap().image;
-        assert_eq!(img, first, "render {i}");
+    let first = r.render(&s, Format::Png).unwrap();
+    for i in 0..200 {
+        let again = r.render(&s, Format::Png).unwrap();
+        assert_eq!(again.image, first.image, "render {i}");
+        assert_eq!(kept(&r), 2, "render {i}");
         assert_eq!(
-            kept(&r),
+            again.report.pipelines.len(),
             2,
-            "render {i}: a rebuilt pipeline replaces the used-up one"
+            "render {i}: the scene's two pipelines"
         );
     }
+    assert_eq!(r.gpu().unwrap().live_objects().pipelines, 2);
 }
 
 #[test]

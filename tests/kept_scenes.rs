@@ -219,9 +219,9 @@ fn threads_rendering_one_scene_at_once_each_get_its_bytes_and_one_copy_is_kept()
     assert_eq!(r.kept_scenes().0, 1);
 }
 
-/// A flat sphere, a Gouraud torus and a Phong cube: three pipelines, the first-bound one
-/// renewed every `PIPELINE_LIFE` frames (lavapipe's heap per frame of such a scene goes
-/// with it).
+/// A flat sphere, a Gouraud torus and a Phong cube: three pipelines, the flat one bound
+/// first in every frame (where lavapipe compiled its vertex shader anew each frame until
+/// the shaders hid their uniform branches from it: src/gpu/quirks.rs).
 const THREE: &str = "[output]\nwidth = 40\nheight = 30\n\
     [[light]]\ntype = \"point\"\nposition = [2.0, 3.0, 4.0]\n\
     [[object]]\nmesh = \"sphere\"\nshading = \"flat\"\nsubdivisions = 12\ntranslate = [-1.6, 0.0, 0.0]\n\
@@ -229,11 +229,11 @@ const THREE: &str = "[output]\nwidth = 40\nheight = 30\n\
     [[object]]\nmesh = \"cube\"\nshading = \"phong\"\ntranslate = [1.6, 0.0, 0.0]\nscale = [0.6, 0.6, 0.6]\n";
 
 #[test]
-fn renewed_pipelines_draw_the_same_bytes_in_renders_and_in_sequences() {
+fn a_kept_three_pipeline_scene_draws_the_same_bytes_in_renders_and_in_sequences() {
     let scene = Scene::from_toml(THREE, None).unwrap();
     let r = keeping(None);
     let first = r.render(&scene, Format::Png).unwrap().image;
-    let frames = 3 * sheen::gpu::PIPELINE_LIFE as usize;
+    let frames = 200;
     for i in 0..frames {
         let again = r.render(&scene, Format::Png).unwrap();
         assert!(again.image == first, "render {i} differs");
@@ -254,11 +254,10 @@ fn renewed_pipelines_draw_the_same_bytes_in_renders_and_in_sequences() {
 #[test]
 fn textured_renders_again_and_again_leave_every_count_flat() {
     // Alternating renders of a kept textured scene (a built-in sphere's kd_texture and
-    // normal_texture) and one that is never kept (an OBJ whose MTL names a map). Once the
-    // kept pipelines have served KEPT_PIPELINE_USES scenes and been built afresh (the kept
-    // scene holds its own until it goes, one pipeline more), every live Vulkan object and
-    // allocator byte is the same after each of 150 more pairs: neither the kept scene nor
-    // the scenes made and freed each render leave anything behind.
+    // normal_texture) and one that is never kept (an OBJ whose MTL names a map). After a
+    // few pairs every live Vulkan object and allocator byte is the same after each of 150
+    // more: neither the kept scene nor the scenes made and freed each render leave anything
+    // behind.
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut kept = small(Scene::default_scene());
     kept.base_dir = data.join("examples/textures");
@@ -277,7 +276,7 @@ fn textured_renders_again_and_again_leave_every_count_flat() {
         (a.image, b.image)
     };
     let first = pair();
-    for _ in 0..sheen::gpu::KEPT_PIPELINE_USES + 4 {
+    for _ in 0..4 {
         assert!(pair() == first);
     }
     let live = r.gpu().unwrap().live_objects();

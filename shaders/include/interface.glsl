@@ -64,6 +64,27 @@ layout(push_constant, std430) uniform Push {
 } push;
 #define SHEEN_INTERFACE 1
 
+// A branch (an if or a loop bound) on values read from a uniform block reads them through
+// opaque(). lavapipe compiles a new variant of a stage for the values of such a branch at
+// draws, keeping every one until the pipeline goes (src/gpu/quirks.rs); where the device is
+// lavapipe, OPAQUE_UNIFORMS is true and opaque() passes the value through a comparison with
+// the light buffer's length, which no compiler can trace to a uniform block, and which is
+// never true. Elsewhere it is the value itself, folded away with the constant.
+layout(constant_id = SPEC_OPAQUE_UNIFORMS) const bool OPAQUE_UNIFORMS = false;
+
+bool never() {
+    // No buffer holds 2^32 - 1 light samples.
+    return OPAQUE_UNIFORMS && uint(lights.length()) == 0xffffffffu;
+}
+
+uint opaque(uint u) {
+    return never() ? 0u : u;
+}
+
+float opaque(float f) {
+    return never() ? 0.0 : f;
+}
+
 // Scene-driven specialization (src/gpu/features.rs decides the values). With SPECIALIZED
 // false the pipeline is the generic one: counts and light kinds are read at run time and
 // every term is evaluated, which is what `--no-specialize` measures against. SPECIALIZED is

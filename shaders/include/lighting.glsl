@@ -40,7 +40,7 @@ vec3 normalize_or_zero(vec3 v) {
 
 // V at a camera-relative point: towards the eye at the origin, or constant (orthographic).
 vec3 view_dir(vec3 p) {
-    return frame.view_dir.w > 0.5 ? frame.view_dir.xyz : normalize_or_zero(-p);
+    return opaque(frame.view_dir.w) > 0.5 ? frame.view_dir.xyz : normalize_or_zero(-p);
 }
 
 const float FLT_MIN = 1.17549435e-38;
@@ -141,7 +141,7 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
         for (uint k = 0u; k < TUBE_SAMPLES; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_POINT);
 #endif
     } else {
-        for (uint k = 0u; k < frame.counts.x; ++k) {
+        for (uint k = 0u; k < opaque(frame.counts.x); ++k) {
             Light light = lights[k];
             i += light_contribution(p, n, v, light, m, uint(light.position.w));
         }
@@ -198,7 +198,7 @@ void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient,
         for (uint k = 0u; k < TUBE_SAMPLES; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_POINT, diffuse, specular);
 #endif
     } else {
-        for (uint k = 0u; k < frame.counts.x; ++k) {
+        for (uint k = 0u; k < opaque(frame.counts.x); ++k) {
             Light light = lights[k];
             light_parts(p, n, v, light, m, uint(light.position.w), diffuse, specular);
         }

@@ -103,6 +103,10 @@ pub const MAP_NORMAL: u32 = 5;
 /// Specialization constant of textured pipelines: the mask of map kinds any of their parts
 /// has (the others are folded away).
 pub const SPEC_MAPS: u32 = 13;
+/// Specialization constant: whether shaders read the values their branches test from
+/// uniform blocks through `opaque()` (interface.glsl), for a driver that would otherwise
+/// compile a variant of the stage per draw (`quirks.rs`).
+pub const SPEC_OPAQUE_UNIFORMS: u32 = 80;
 /// Byte offset of `params.w`, the part's mask of maps, in the push constants.
 pub const PUSH_MAP_MASK_OFFSET: u32 = 76;
 /// Vertex binding of the tangents of a textured Phong pipeline (normal maps).
@@ -166,6 +170,7 @@ pub const SHADER_DEFINES: &[(&str, u32)] = &[
     ("MAP_D", MAP_D),
     ("MAP_NORMAL", MAP_NORMAL),
     ("SPEC_MAPS", SPEC_MAPS),
+    ("SPEC_OPAQUE_UNIFORMS", SPEC_OPAQUE_UNIFORMS),
     ("PUSH_MAP_MASK_OFFSET", PUSH_MAP_MASK_OFFSET),
     ("PUSH_UV_TRANSFORM_OFFSET", PUSH_UV_TRANSFORM_OFFSET),
 ];

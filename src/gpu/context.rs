@@ -296,6 +296,9 @@ pub(crate) struct Device {
     pub timestamps: bool,
     /// Whether anisotropic filtering is enabled (the device has `samplerAnisotropy`).
     pub anisotropy: bool,
+    /// Whether shaders hide uniform values from the driver's branch inlining
+    /// (`super::quirks::hides_uniform_branches`).
+    pub opaque_uniforms: bool,
     physical: vk::PhysicalDevice,
     // Declared last: the instance must outlive the device.
     pub instance: Arc<Instance>,
@@ -347,6 +350,17 @@ impl Device {
         };
         // SAFETY: physical came from this instance.
         let properties = unsafe { instance.raw.get_physical_device_properties(physical) };
+        // Which driver it is, for what sheen does differently on one (`super::quirks`).
+        let mut driver = vk::PhysicalDeviceDriverProperties::default();
+        let mut properties2 = vk::PhysicalDeviceProperties2::default().push_next(&mut driver);
+        // SAFETY: as above; the chain points at a local that outlives the call (Vulkan 1.2
+        // core, and the device has 1.3).
+        unsafe {
+            instance
+                .raw
+                .get_physical_device_properties2(physical, &mut properties2)
+        };
+        let opaque_uniforms = super::quirks::hides_uniform_branches(driver.driver_id);
         // SAFETY: as above.
         let families = unsafe {
             instance
@@ -434,6 +448,7 @@ impl Device {
             memory_bytes,
             timestamps,
             anisotropy,
+            opaque_uniforms,
             physical,
             instance,
         }))

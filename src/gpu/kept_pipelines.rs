@@ -6,16 +6,11 @@
 //! one anew. What makes two pipelines differ is all in their [`PipelineDesc`] (technique,
 //! formats, samples, specialization constants, layers), so that is the key.
 //!
-//! Two bounds, both stated in the docs (docs/performance.md):
-//! - at most [`KEPT_PIPELINES`] are kept, the least recently used let go first, so a
-//!   million distinct scenes cannot grow the pool;
-//! - each serves at most [`KEPT_PIPELINE_USES`] scenes and is then built afresh. Mesa
-//!   22.3's lavapipe holds about 60 KiB of heap per draw made with a pipeline that has
-//!   served an earlier scene, until the pipeline is destroyed (heaptrack puts it on
-//!   lavapipe's queue thread; the same growth is reported against wgpu, which also keeps
-//!   pipelines): a pipeline kept forever would grow memory by that much a render.
-//!   Rebuilding after a bounded number of uses caps what any one pipeline holds, at a
-//!   rebuild's cost shared among the scenes it served.
+//! The bound, stated in the docs (docs/performance.md): at most [`KEPT_PIPELINES`] are
+//! kept, the least recently used let go first, so that a million distinct scenes cannot
+//! grow the pool. However many frames a kept pipeline draws, it holds no more on any
+//! driver: on lavapipe that rests on the shaders hiding their uniform branches from it
+//! (`super::quirks`).
 
 #![forbid(unsafe_code)]
 
@@ -28,27 +23,16 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 /// interpolations), and a few hundred KiB each on lavapipe.
 pub const KEPT_PIPELINES: usize = 64;
 
-/// The most scenes one kept pipeline serves before it is built afresh.
-pub const KEPT_PIPELINE_USES: u32 = 64;
-
-/// A kept pipeline and the scenes it has served.
-struct Kept {
-    pipeline: Arc<Pipeline>,
-    uses: u32,
-}
-
 /// Kept pipelines, most recently used last.
 pub(crate) struct KeptPipelines {
     bound: usize,
-    uses: u32,
-    kept: Mutex<VecDeque<Kept>>,
+    kept: Mutex<VecDeque<Arc<Pipeline>>>,
 }
 
 impl KeptPipelines {
-    pub fn new(bound: usize, uses: u32) -> Self {
+    pub fn new(bound: usize) -> Self {
         KeptPipelines {
             bound,
-            uses,
             kept: Mutex::new(VecDeque::new()),
         }
     }
@@ -58,25 +42,22 @@ impl KeptPipelines {
         self.lock().len()
     }
 
-    fn lock(&self) -> MutexGuard<'_, VecDeque<Kept>> {
+    fn lock(&self) -> MutexGuard<'_, VecDeque<Arc<Pipeline>>> {
         self.kept.lock().unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// The pipelines of `descs`, in order: those kept (and not yet used up), and those
-    /// `build` makes from the other descriptions, in order, which are kept from then on.
-    /// The second value is how many were built. The lock is not held while building, so
-    /// two threads that miss the same description both build it; the last one is kept.
+    /// The pipelines of `descs`, in order: those kept, and those `build` makes from the
+    /// other descriptions, in order, which are kept from then on. The second value is how
+    /// many were built. The lock is not held while building, so two threads that miss the
+    /// same description both build it; the last one is kept.
     pub fn get_or_build(
         &self,
         descs: &[PipelineDesc],
         build: impl FnOnce(Vec<PipelineDesc>) -> Result<Vec<Pipeline>>,
     ) -> Result<(Vec<Arc<Pipeline>>, usize)> {
-        let mut found: Vec<Option<Kept>> = {
+        let mut found: Vec<Option<Arc<Pipeline>>> = {
             let mut kept = self.lock();
-            descs
-                .iter()
-                .map(|d| take(&mut kept, d).filter(|k| k.uses < self.uses))
-                .collect()
+            descs.iter().map(|d| take(&mut kept, d)).collect()
         };
         let missing: Vec<PipelineDesc> = descs
             .iter()
@@ -87,31 +68,28 @@ impl KeptPipelines {
         let built = missing.len();
         let mut fresh = build(missing)?.into_iter();
         for slot in found.iter_mut().filter(|f| f.is_none()) {
-            *slot = fresh.next().map(|p| Kept {
-                pipeline: Arc::new(p),
-                uses: 0,
-            });
+            *slot = fresh.next().map(Arc::new);
         }
         let mut kept = self.lock();
         let mut out = Vec::with_capacity(descs.len());
         for k in found {
             let k = k.expect("invariant: build returns one pipeline per description");
-            out.push(k.pipeline.clone());
-            take(&mut kept, &k.pipeline.desc);
-            kept.push_back(Kept {
-                pipeline: k.pipeline,
-                uses: k.uses + 1,
-            });
+            take(&mut kept, &k.desc);
+            kept.push_back(k.clone());
+            out.push(k);
         }
-        while kept.len() > self.bound {
-            kept.pop_front();
-        }
+        let evicted: Vec<_> = {
+            let n = kept.len().saturating_sub(self.bound);
+            kept.drain(..n).collect()
+        };
+        drop(kept);
+        drop(evicted);
         Ok((out, built))
     }
 }
 
 /// The kept pipeline of `desc`, taken out of `kept` (the caller puts it back, last).
-fn take(kept: &mut VecDeque<Kept>, desc: &PipelineDesc) -> Option<Kept> {
-    let i = kept.iter().position(|k| k.pipeline.desc == *desc)?;
+fn take(kept: &mut VecDeque<Arc<Pipeline>>, desc: &PipelineDesc) -> Option<Arc<Pipeline>> {
+    let i = kept.iter().position(|k| k.desc == *desc)?;
     kept.remove(i)
 }

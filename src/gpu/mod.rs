@@ -17,6 +17,7 @@
 //! | `layout` | `#[repr(C)]` structs the shaders read |
 //! | `pixel_pool` | pixel buffers given back after use, reused by later readbacks |
 //! | `host` | what a CPU device shares with the process: heap policy, thread priority |
+//! | `quirks` | what sheen does differently on one driver (by `VkDriverId`), and why |
 //! | `core` | the public, standalone layer: `Context`, buffers, targets, your own pipelines |
 //! | `renderer` | `GpuRenderer` (per device) and `GpuScene` (per scene): record, submit, read back |
 //!
@@ -55,6 +56,7 @@ mod live;
 mod pass;
 mod pipeline;
 mod pixel_pool;
+mod quirks;
 mod renderer;
 mod shaders;
 mod textures;
@@ -65,10 +67,9 @@ pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath, DEFAULT_
 pub use culling::ObjectCulling;
 pub use fault::FaultKind;
 pub use features::ResourceInfo;
-pub use kept_pipelines::{KEPT_PIPELINES, KEPT_PIPELINE_USES};
+pub use kept_pipelines::KEPT_PIPELINES;
 pub use live::LiveObjects;
 pub use pixel_pool::PixelPool;
 pub use renderer::{
-    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions,
-    SceneTimings, PIPELINE_LIFE,
+    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,
 };

@@ -6,7 +6,8 @@ use super::bindings::{
     MAX_BAKED_LIGHTS, SPEC_ATTENUATION, SPEC_BAKED_DIRECTIONAL, SPEC_BAKED_LIGHTS,
     SPEC_BAKED_MATERIAL, SPEC_BAKED_MATERIAL_VALUES, SPEC_BAKED_POINT, SPEC_CONSTANT_MATERIAL,
     SPEC_DIRECTIONAL_LIGHTS, SPEC_LAYER_AT, SPEC_LIGHTS_UNIFORM, SPEC_MAPS, SPEC_OBJECTS_UNIFORM,
-    SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL, SPEC_TUBE_SAMPLES,
+    SPEC_OPAQUE_UNIFORMS, SPEC_POINT_LIGHTS, SPEC_RECT_SAMPLES, SPEC_SPECULAR, SPEC_SPECULAR_MODEL,
+    SPEC_TUBE_SAMPLES,
 };
 use super::context::Device;
 use super::error::VkResultExt;
@@ -448,7 +449,9 @@ impl Pipeline {
                 entries.push(entry(first_id + i, offset + 4 * i as usize));
             }
         }
-        // The layer constants follow the scene's, where there are layers.
+        // The layer constants follow the scene's, where there are layers, and the device's
+        // own follows those: it is the same for every pipeline of the device, so it is no
+        // part of the description that kept pipelines are found by.
         let mut spec_data = bytemuck::bytes_of(&desc.specialization).to_vec();
         if desc.layers.count > 0 {
             let mut layer_words = desc.layers.codes().to_vec();
@@ -458,6 +461,8 @@ impl Pipeline {
                 spec_data.extend_from_slice(&word.to_ne_bytes());
             }
         }
+        entries.push(entry(SPEC_OPAQUE_UNIFORMS, spec_data.len()));
+        spec_data.extend_from_slice(&u32::from(device.opaque_uniforms).to_ne_bytes());
         let spec = vk::SpecializationInfo::default()
             .map_entries(&entries)
             .data(&spec_data);

@@ -9,7 +9,7 @@ use super::culling::{Culling, ObjectCulling};
 use super::features::{self, specialization_json, Features, ResourceInfo};
 use super::frame::{FrameSlot, TargetDesc};
 use super::geometry::{Draw, Geometry, Uploaded};
-use super::kept_pipelines::{KeptPipelines, KEPT_PIPELINES, KEPT_PIPELINE_USES};
+use super::kept_pipelines::{KeptPipelines, KEPT_PIPELINES};
 use super::layer_targets::LayerOutputs;
 use super::layout::{DrawConstants, GpuLight, GpuObject};
 use super::pass::{split_draws, LayerPass, Pass, Readback};
@@ -145,7 +145,7 @@ impl GpuRenderer {
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let device = Device::new(options)?;
         let renderer = GpuRenderer {
-            kept: KeptPipelines::new(KEPT_PIPELINES, KEPT_PIPELINE_USES),
+            kept: KeptPipelines::new(KEPT_PIPELINES),
             cache: PipelineCache::new(&device, options.pipeline_cache)?,
             one_shots: OneShots::new(&device),
             layout: Arc::new(Layout::new(&device)?),
@@ -509,8 +509,6 @@ impl GpuRenderer {
             next: 0,
             timing: true,
             splitting: Splitting::First(passes_for(device, p.triangle_count())),
-            pipeline_frames: 0,
-            first_bound: None,
             draw_constants: p
                 .objects
                 .iter()
@@ -537,18 +535,6 @@ impl GpuRenderer {
 /// What [`GpuRenderer::build_and_upload`] made: the pipelines and the milliseconds they
 /// took, the geometry and textures and the milliseconds their upload took.
 type Built = (Vec<Arc<Pipeline>>, f64, (Uploaded, SceneTextures), f64);
-
-/// Frames a scene that binds several pipelines draws before it builds the first-bound one
-/// anew ([`GpuScene`] renews it between frames). lavapipe (Mesa 22.3.6) keeps heap for
-/// some sequences of pipelines within a frame — a flat or Gouraud object first, then two
-/// whose techniques differ from its: 225 KiB a frame for the three-technique test scene,
-/// whose frames are also 6x slower — and gives most of it back when the first-bound
-/// pipeline is destroyed. Measured over 5,000 renders of that scene (docs/reliability.md):
-/// +225 KiB a render never renewed, +3.9 KiB a render renewed every 64 or 256 frames; a
-/// two-pipeline scene that lavapipe does not grow on pays +0.4 KiB a render for the
-/// renewals (about 25 KiB per pipeline built), one of one pipeline nothing, as it is never
-/// renewed. One pipeline build (about 5 ms here) per 64 frames.
-pub const PIPELINE_LIFE: u32 = 64;
 
 /// Triangles a render pass of a frame on a CPU device, where it pays to split one: at
 /// 500k triangles and 1920x1080, frames took 128 ms in one pass, 108 in 8, 98 in 16 and
@@ -641,10 +627,6 @@ pub struct GpuScene<'r> {
     timing: bool,
     /// How the next frames' draws are split over render passes.
     splitting: Splitting,
-    /// Frames drawn with the pipelines as they are ([`PIPELINE_LIFE`]).
-    pipeline_frames: u32,
-    /// Which pipeline the last frame bound first.
-    first_bound: Option<usize>,
     // Last: what the slots, pipelines and buffers above were made on.
     layout: Arc<Layout>,
     device: Arc<Device>,
@@ -675,8 +657,6 @@ impl<'r> GpuScene<'r> {
             pool: self.pool,
             timing: self.timing,
             splitting: self.splitting,
-            pipeline_frames: self.pipeline_frames,
-            first_bound: self.first_bound,
             layout: self.layout,
             device: self.device,
             validate: self.validate,
@@ -744,8 +724,7 @@ impl GpuScene<'_> {
         let slot = self.next % self.slots.len();
         self.next += 1;
         let result = self
-            .renew_pipelines_when_due()
-            .and_then(|_| self.harvest(slot))
+            .harvest(slot)
             .and_then(|_| self.submit(slot, 0, p))
             .and_then(|_| self.harvest(slot));
         check_validation(&self.device, self.validate)?;
@@ -773,17 +752,6 @@ impl GpuScene<'_> {
     ) -> Result<()> {
         let result = (|| {
             for k in 0..count {
-                if self.renewal_due() {
-                    // The frames in flight draw with the old pipelines: finish them first.
-                    let n = self.slots.len();
-                    for i in 0..n {
-                        let slot = (self.next + i) % n;
-                        if let Some(done) = self.harvest(slot)? {
-                            sink(done.0, done.1)?;
-                        }
-                    }
-                }
-                self.renew_pipelines_when_due()?;
                 let slot = self.next % self.slots.len();
                 self.next += 1;
                 if let Some(done) = self.harvest(slot)? {
@@ -813,30 +781,6 @@ impl GpuScene<'_> {
         }
         check_validation(&self.device, self.validate)?;
         result
-    }
-
-    /// Whether the pipelines have drawn [`PIPELINE_LIFE`] frames and there are several.
-    fn renewal_due(&self) -> bool {
-        self.pipelines.len() > 1 && self.pipeline_frames >= PIPELINE_LIFE
-    }
-
-    /// Builds anew, where [`GpuScene::renewal_due`] (no frame may be in flight), the
-    /// pipeline that the frames bind first: what lavapipe holds is the first-bound
-    /// pipeline's (renewing it alone held the three-technique scene flat; renewing either
-    /// other did not), and it goes with it. The images are the same: the same description
-    /// builds the same pipeline.
-    fn renew_pipelines_when_due(&mut self) -> Result<()> {
-        if !self.renewal_due() {
-            self.pipeline_frames += 1;
-            return Ok(());
-        }
-        if let Some(i) = self.first_bound {
-            let desc = self.pipelines[i].desc;
-            let fresh = Pipeline::new(&self.device, &self.layout, desc, vk::PipelineCache::null())?;
-            self.pipelines[i] = Arc::new(fresh);
-        }
-        self.pipeline_frames = 1;
-        Ok(())
     }
 
     fn submit(&mut self, slot: usize, k: usize, p: &Prepared) -> Result<()> {
@@ -902,7 +846,6 @@ impl GpuScene<'_> {
                 })
             })
             .collect();
-        self.first_bound = chosen.first().map(|c| c.pipeline);
         let triangles: Vec<u32> = chosen.iter().map(|c| c.index_count / 3).collect();
         let passes = match self.splitting {
             Splitting::Every(n) => n,
