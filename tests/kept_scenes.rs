@@ -113,7 +113,7 @@ fn with_mesh(mesh: Arc<Mesh>) -> Scene {
 }
 
 #[test]
-fn in_memory_meshes_are_kept_by_identity_and_mesh_files_never() {
+fn in_memory_meshes_are_kept_by_identity() {
     let r = keeping(None);
     let mesh = Arc::new(quad(0.0));
     let s = with_mesh(mesh.clone());
@@ -125,17 +125,78 @@ fn in_memory_meshes_are_kept_by_identity_and_mesh_files_never() {
     let other = r.render(&moved, Format::Png).unwrap();
     assert!(!was_kept(&other));
     assert!(other.image == fresh(&moved) && other.image != again.image);
+}
 
-    let mut file = small(Scene::default_scene());
-    file.objects.truncate(1);
-    file.objects[0].mesh = "box.obj".into();
-    file.base_dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let before = r.kept_scenes().0;
-    for _ in 0..2 {
-        let from_file = r.render(&file, Format::Png).unwrap();
-        assert!(!was_kept(&from_file), "a mesh file is read on every render");
+#[test]
+fn a_mesh_file_is_kept_until_it_its_mtl_or_its_map_changes() {
+    // An OBJ whose MTL names a map: kept while the three files are as they were, read
+    // again (with the new bytes drawn) when any one is written anew.
+    let dir =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/test-artifacts/kept-files");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let obj = |z: f64| {
+        format!(
+            "mtllib m.mtl\nv -1 -1 {z}\nv 1 -1 {z}\nv 1 1 {z}\nv -1 1 {z}\n\
+             vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nusemtl a\nf 1/1 2/2 3/3 4/4\n"
+        )
+    };
+    let mtl = |kd: f64| format!("newmtl a\nKd {kd} {kd} {kd}\nmap_Kd t.png\n");
+    let map = |c: u8, size: u32| {
+        image::RgbImage::from_pixel(size, size, image::Rgb([c, 255 - c, 90]))
+            .save(dir.join("t.png"))
+            .unwrap()
+    };
+    std::fs::write(dir.join("q.obj"), obj(0.0)).unwrap();
+    std::fs::write(dir.join("m.mtl"), mtl(0.9)).unwrap();
+    map(200, 4);
+    let mut scene = small(Scene::default_scene());
+    scene.objects.truncate(1);
+    scene.objects[0].mesh = "q.obj".into();
+    scene.base_dir = dir.clone();
+    let r = keeping(None);
+    let first = r.render(&scene, Format::Png).unwrap();
+    let again = r.render(&scene, Format::Png).unwrap();
+    assert!(
+        !was_kept(&first) && was_kept(&again),
+        "the same files are the same scene"
+    );
+    assert_eq!(again.image, fresh(&scene));
+    assert_eq!(r.kept_scenes().0, 1);
+    let mut seen = vec![again.image];
+    // Each file written anew, one after another: the next render reads it and draws it.
+    let steps: [(&str, Box<dyn Fn()>); 3] = [
+        (
+            "the OBJ",
+            Box::new(|| std::fs::write(dir.join("q.obj"), obj(0.5)).unwrap()),
+        ),
+        (
+            "its MTL",
+            Box::new(|| std::fs::write(dir.join("m.mtl"), mtl(0.45)).unwrap()),
+        ),
+        ("the MTL's map", Box::new(|| map(30, 8))),
+    ];
+    for (what, write) in &steps {
+        write();
+        let changed = r.render(&scene, Format::Png).unwrap();
+        assert!(!was_kept(&changed), "{what} written anew is read anew");
+        assert_eq!(changed.image, fresh(&scene), "{what}");
+        assert!(
+            !seen.contains(&changed.image),
+            "{what}: the old bytes were drawn"
+        );
+        let kept = r.render(&scene, Format::Png).unwrap();
+        assert!(was_kept(&kept), "{what}: kept again once read");
+        seen.push(changed.image);
     }
-    assert_eq!(r.kept_scenes().0, before);
+    assert_eq!(r.kept_scenes().0, 1, "the stale copies were let go");
+    // A mesh file that is gone keeps nothing: the render fails, naming it.
+    std::fs::remove_file(dir.join("q.obj")).unwrap();
+    let e = match r.render(&scene, Format::Png) {
+        Ok(_) => panic!("a missing mesh rendered"),
+        Err(e) => e.to_string(),
+    };
+    assert!(e.contains("q.obj"), "{e}");
 }
 
 #[test]
@@ -253,11 +314,10 @@ fn a_kept_three_pipeline_scene_draws_the_same_bytes_in_renders_and_in_sequences(
 
 #[test]
 fn textured_renders_again_and_again_leave_every_count_flat() {
-    // Alternating renders of a kept textured scene (a built-in sphere's kd_texture and
-    // normal_texture) and one that is never kept (an OBJ whose MTL names a map). After a
-    // few pairs every live Vulkan object and allocator byte is the same after each of 150
-    // more: neither the kept scene nor the scenes made and freed each render leave anything
-    // behind.
+    // Alternating renders of two kept textured scenes: a built-in sphere's kd_texture and
+    // normal_texture, and an OBJ whose MTL names a map. After a few pairs every live
+    // Vulkan object and allocator byte is the same after each of 150 more: neither scene
+    // leaves anything behind, rendered again and again.
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut kept = small(Scene::default_scene());
     kept.base_dir = data.join("examples/textures");
@@ -286,9 +346,5 @@ fn textured_renders_again_and_again_leave_every_count_flat() {
         assert_eq!(r.gpu().unwrap().live_objects(), live, "after pair {k}");
         assert!(images == first, "pair {k} drew other bytes");
     }
-    assert_eq!(
-        r.kept_scenes().0,
-        1,
-        "the kept scene once, the OBJ scene never"
-    );
+    assert_eq!(r.kept_scenes().0, 2, "each scene kept once");
 }

@@ -10,11 +10,15 @@
 //! renders would turn into gigabytes.
 //!
 //! A scene is kept under a key of everything it is prepared from except its camera: the
-//! scene's serialized tables with the camera left out, the output format, the layers, and
-//! the identity of each in-memory mesh it draws (the entry holds that mesh, so its address
-//! names it until the entry goes), and the size and modification time of each map the
-//! scene's materials name. A scene that reads a mesh file is never kept: the file may
-//! change between renders, and reading it to find out is most of preparing it.
+//! scene's serialized tables with the camera left out, the output format, the layers, the
+//! identity of each in-memory mesh it draws (the entry holds that mesh, so its address
+//! names it until the entry goes), and the path, size and modification time of each mesh
+//! file and each map the scene's materials name, taken before they are read. What those
+//! files name in turn (an OBJ's MTL libraries, the maps in them) is known only once they
+//! are read, so the entry holds their sizes and modification times too, taken after its
+//! first render. A later render takes the entry only if every file is as it was, and
+//! otherwise prepares the scene afresh in its place: a file written anew is read anew. A
+//! render of a kept scene reads no file; it asks the file system for one `stat` a file.
 //!
 //! The bound is [`KEPT_SCENES`] scenes and [`KEPT_SCENE_BYTES`] of their device memory,
 //! the least recently used let go first; a scene larger than the whole budget is rendered
@@ -27,6 +31,7 @@ use crate::image::Format;
 use crate::layers::LayerSpec;
 use crate::scene::{Camera, Mesh, Scene};
 use crate::shading::Prepared;
+use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
 /// At most this many scenes are kept: the soak run's cycle of 72 kinds of scene and its
@@ -39,40 +44,48 @@ pub const KEPT_SCENES: usize = 128;
 /// nothing.
 pub const KEPT_SCENE_BYTES: u64 = 64 << 20;
 
-/// What a kept scene is found by: its key, and the in-memory meshes whose addresses are in
-/// it, held so that the addresses cannot be reused while the entry lives.
+/// What a kept scene is found by: its key, the in-memory meshes whose addresses are in it
+/// (held so that the addresses cannot be reused while the entry lives), and the stamps of
+/// the files it names.
 pub(super) struct SceneKey {
     text: String,
     pins: Vec<Arc<Mesh>>,
+    files: Vec<(PathBuf, Stamp)>,
 }
 
+/// A file's size and modification time (nanoseconds since the epoch).
+type Stamp = (u64, u128);
+
 impl SceneKey {
-    /// The key of `scene` rendered for `format` with `spec`, or `None` where the scene
-    /// reads a mesh file (which may change between renders, and reading it to find out is
-    /// most of preparing it). The scene's own maps (`kd_texture`, ...) are image files too,
-    /// but a dataset renders one textured asset again and again: each is keyed by its
-    /// size and modification time, a `stat` a render, so a file written anew is read anew;
-    /// one that cannot be read is never kept.
+    /// The key of `scene` rendered for `format` with `spec`, or `None` where a file it
+    /// names cannot be found (its render fails or warns as it would unkept). The mesh
+    /// files and the scene's own maps (`kd_texture`, ...) are keyed by path, size and
+    /// modification time, a `stat` each, so that a dataset that renders one asset again
+    /// and again reads it once, and a file written anew is read anew.
     pub(super) fn of(scene: &Scene, format: Format, spec: &LayerSpec) -> Option<SceneKey> {
         let mut pins = Vec::new();
+        let mut files = Vec::new();
         let mut meshes = String::new();
+        let mut file = |path: std::path::PathBuf| -> Option<()> {
+            let stamp = stamp(&path)?;
+            files.push((path, stamp));
+            Some(())
+        };
         for o in &scene.objects {
             for (_, map) in o.material.maps() {
-                let Some(file) = map else { continue };
-                let meta = std::fs::metadata(scene.base_dir.join(file)).ok()?;
-                let modified = meta
-                    .modified()
-                    .ok()?
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .ok()?;
-                meshes.push_str(&format!("{file}#{}#{};", meta.len(), modified.as_nanos()));
+                let Some(name) = map else { continue };
+                file(scene.base_dir.join(name))?;
             }
             if crate::scene::is_builtin(&o.mesh) {
                 continue;
             }
-            let mesh = scene.meshes.get(&o.mesh)?;
-            meshes.push_str(&format!("{}@{:p};", o.mesh, Arc::as_ptr(mesh)));
-            pins.push(mesh.clone());
+            match scene.meshes.get(&o.mesh) {
+                Some(mesh) => {
+                    meshes.push_str(&format!("{}@{:p};", o.mesh, Arc::as_ptr(mesh)));
+                    pins.push(mesh.clone());
+                }
+                None => file(scene.base_dir.join(&o.mesh))?,
+            }
         }
         let tables = serde_json::to_string(&Scene {
             camera: Camera::default(),
@@ -83,8 +96,20 @@ impl SceneKey {
         Some(SceneKey {
             text: format!("{format:?}|{spec:?}|{meshes}|{tables}"),
             pins,
+            files,
         })
     }
+}
+
+/// A file's [`Stamp`], or `None` where it cannot be read.
+fn stamp(path: &Path) -> Option<Stamp> {
+    let meta = std::fs::metadata(path).ok()?;
+    let modified = meta
+        .modified()
+        .ok()?
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?;
+    Some((meta.len(), modified.as_nanos()))
 }
 
 /// A scene kept between renders: resolved (its meshes let go) and prepared on the device.
@@ -93,18 +118,40 @@ pub(super) struct Kept {
     pub scene: GpuScene<'static>,
     pub prepared: Prepared,
     key: SceneKey,
+    /// The files the scene's files named (MTL libraries, their maps) with their stamps
+    /// (`None`: absent), as they were after the render that prepared it.
+    named: Vec<(PathBuf, Option<Stamp>)>,
     bytes: u64,
 }
 
 impl Kept {
     pub(super) fn new(key: SceneKey, prepared: Prepared, scene: GpuScene<'static>) -> Kept {
         let pinned: u64 = key.pins.iter().map(|m| m.heap_bytes() as u64).sum();
+        let mut named: Vec<(PathBuf, Option<Stamp>)> = Vec::new();
+        for path in prepared
+            .sources
+            .iter()
+            .chain(prepared.textures.iter().map(|t| &t.path))
+        {
+            let known =
+                key.files.iter().any(|(p, _)| p == path) || named.iter().any(|(p, _)| p == path);
+            if !known {
+                named.push((path.clone(), stamp(path)));
+            }
+        }
         Kept {
             bytes: scene.device_bytes() + pinned,
             scene,
             prepared,
             key,
+            named,
         }
+    }
+
+    /// Whether every file the scene was read from is as it was: the files `key` names as
+    /// `key` found them, and the others as they are now.
+    fn unchanged(&self, key: &SceneKey) -> bool {
+        self.key.files == key.files && self.named.iter().all(|(path, then)| stamp(path) == *then)
     }
 }
 
@@ -134,9 +181,14 @@ impl KeptScenes {
     /// [`KeptScenes::keep`]t again (of two threads rendering one scene at once, one finds
     /// it and the other prepares its own).
     pub(super) fn take(&self, key: &SceneKey) -> Option<Kept> {
-        let mut entries = self.lock();
-        let i = entries.iter().rposition(|k| k.key.text == key.text)?;
-        Some(entries.remove(i))
+        let kept = {
+            let mut entries = self.lock();
+            let i = entries.iter().rposition(|k| k.key.text == key.text)?;
+            entries.remove(i)
+        };
+        // A file it was read from has changed since: it is prepared afresh (and this one
+        // let go, outside the lock, as dropping a scene frees device objects).
+        kept.unchanged(key).then_some(kept)
     }
 
     /// Keeps `kept` as the most recently used, letting the least recently used go beyond

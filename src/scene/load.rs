@@ -21,6 +21,10 @@ pub struct LoadedMesh<P = DVec3> {
     /// What was changed or ignored (clamped values, MTL keys outside the model), for
     /// `--explain` and the report.
     pub notes: Vec<String>,
+    /// The files it was read from: a mesh file and the MTL libraries it names (missing
+    /// ones too), none for a built-in or in-memory mesh. The maps its materials name are
+    /// the textures' own ([`super::Texture::path`]).
+    pub files: Vec<std::path::PathBuf>,
 }
 
 /// The mesh formats a path may name, by its extension.
@@ -50,6 +54,7 @@ pub fn load_object_mesh<P: Point>(
 ) -> Result<LoadedMesh<P>> {
     let key = |k: &str| format!("object[{index}].{k}");
     let mut loaded = obj::Loaded::default();
+    let mut files = Vec::new();
     let in_memory = scene.meshes.get(&object.mesh);
     let builtin = match shapes::builtin(&object.mesh, object.subdivisions) {
         _ if in_memory.is_some() => {
@@ -84,6 +89,8 @@ pub fn load_object_mesh<P: Point>(
                 }
                 Format::Ply => loaded.mesh = ply::load(&path)?,
             }
+            files.push(path);
+            files.append(&mut loaded.libraries);
             false
         }
     };
@@ -164,5 +171,6 @@ pub fn load_object_mesh<P: Point>(
         mesh: mesh.resolve_as(source),
         warnings,
         notes,
+        files,
     })
 }

@@ -20,7 +20,7 @@ use crate::{Error, Result};
 use glam::{DVec2, DVec3};
 use std::collections::HashMap;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The largest OBJ (or PLY) file sheen reads. The reader keeps the whole file's numbers in
 /// memory and the mesh and its triangles take a few times that again, so the bound keeps a stray
@@ -44,6 +44,9 @@ pub(super) struct Loaded {
     pub warnings: Vec<String>,
     /// Values sheen changed or ignored (for `--explain` and the report).
     pub notes: Vec<String>,
+    /// The MTL libraries it named, read or missing: what else a cache of the loaded mesh
+    /// must watch besides the OBJ itself.
+    pub libraries: Vec<PathBuf>,
 }
 
 /// Opens `path` after checking its size against [`MAX_OBJ_BYTES`].
@@ -75,9 +78,13 @@ pub(super) fn load_with_materials(path: &Path, mode: Materials) -> Result<Loaded
     }
     let dir = path.parent().unwrap_or(Path::new(""));
     let mut out = Loaded::default();
+    let libraries = std::cell::RefCell::new(Vec::new());
     resolve_materials(&mut mesh, &refs, path, mode, &mut out, |file| {
-        mtl::load(&dir.join(file))
+        let library = dir.join(file);
+        libraries.borrow_mut().push(library.clone());
+        mtl::load(&library)
     })?;
+    out.libraries = libraries.into_inner();
     out.mesh = mesh;
     Ok(out)
 }

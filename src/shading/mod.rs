@@ -177,6 +177,9 @@ pub struct Prepared {
     pub notes: Vec<String>,
     /// Milliseconds spent loading and resolving the meshes.
     pub load_ms: f64,
+    /// The files the meshes were read from (mesh files and their MTL libraries, missing
+    /// ones too); the maps are the textures' paths. What a cache of this must watch.
+    pub sources: Vec<std::path::PathBuf>,
 }
 
 impl Prepared {
@@ -210,6 +213,7 @@ impl Prepared {
         let mut material_ids: std::collections::HashMap<(Option<usize>, String, String), u32> =
             std::collections::HashMap::new();
         let mut textures = Textures::default();
+        let mut sources = Vec::new();
         let objects = scene
             .objects
             .iter()
@@ -218,6 +222,7 @@ impl Prepared {
             .map(|(index, (o, loaded))| {
                 warnings.extend(loaded.warnings);
                 notes.extend(loaded.notes);
+                sources.extend(loaded.files);
                 let mut mesh = loaded.mesh;
                 let world = model_matrix(o.translate, o.rotate_degrees, o.scale, DVec3::ZERO);
                 let model = relative_to(world, camera.eye);
@@ -305,6 +310,7 @@ impl Prepared {
             warnings,
             notes,
             load_ms: t.elapsed().as_secs_f64() * 1e3,
+            sources,
         })
     }
 
