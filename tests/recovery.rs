@@ -204,5 +204,23 @@ fn a_lost_device_in_the_command_line_is_one_line_exit_1_and_no_file_touched() {
         lines[0].contains("SHEEN_FAULT=\"lost@vkQueueSubmit\""),
         "{lines:?}"
     );
+    // A step that matches nothing (a typo) injects nothing: it is refused, naming the
+    // steps there are, rather than let a fault test pass without its fault.
+    let out = sheen(
+        &["render", "-o", out_png.to_str().unwrap()],
+        "device_lost@vkQueueSubmitt",
+    );
+    assert_eq!(out.status.code(), Some(1));
+    let lines = sheen_lines(&out);
+    assert_eq!(lines.len(), 1, "{lines:?}");
+    assert!(
+        lines[0].contains("no step is named \"vkQueueSubmitt\"; the steps are ")
+            && sheen::gpu::FAULT_STEPS.iter().all(|s| lines[0].contains(s)),
+        "{lines:?}"
+    );
+    assert_eq!(
+        std::fs::read(&out_png).unwrap(),
+        b"the user's earlier image"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

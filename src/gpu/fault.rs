@@ -57,6 +57,36 @@ impl FaultKind {
     }
 }
 
+/// Every failure point's step name, the names `SHEEN_FAULT` and
+/// [`super::GpuRenderer::arm_fault`] take: the Vulkan calls that can fail and the two
+/// allocations. A test holds it to the calls in the source, so a step added there and not
+/// here fails it.
+pub const STEPS: [&str; 23] = [
+    "allocate buffer memory",
+    "allocate image memory",
+    "vkAllocateCommandBuffers",
+    "vkAllocateDescriptorSets",
+    "vkBeginCommandBuffer",
+    "vkBindBufferMemory",
+    "vkBindImageMemory",
+    "vkCreateBuffer",
+    "vkCreateCommandPool",
+    "vkCreateDescriptorPool",
+    "vkCreateDescriptorSetLayout",
+    "vkCreateFence",
+    "vkCreateGraphicsPipelines",
+    "vkCreateImage",
+    "vkCreateImageView",
+    "vkCreatePipelineCache",
+    "vkCreatePipelineLayout",
+    "vkCreateQueryPool",
+    "vkCreateSampler",
+    "vkCreateShaderModule",
+    "vkEndCommandBuffer",
+    "vkQueueSubmit",
+    "vkWaitForFences",
+];
+
 /// A failure armed for one device: its kind, the steps it counts, and the steps left.
 pub(crate) struct Faults {
     armed: AtomicBool,
@@ -83,19 +113,15 @@ static ENV_TAKEN: AtomicBool = AtomicBool::new(false);
 
 impl Faults {
     /// A device's failure points: armed from `SHEEN_FAULT` if this is the process's first
-    /// device and it is set; a value that does not parse is an error naming it.
+    /// device and it is set; a value that does not parse, or names a step there is none
+    /// of, is an error naming it (a fault test with a typo would otherwise pass without
+    /// injecting anything).
     pub fn from_env() -> Result<Self> {
         let faults = Faults::default();
         let Some(value) = std::env::var("SHEEN_FAULT").ok().filter(|v| !v.is_empty()) else {
             return Ok(faults);
         };
-        let (kind, step, n) = parse(&value).ok_or_else(|| {
-            let kinds: Vec<&str> = FaultKind::ALL.iter().map(|(n, _)| *n).collect();
-            Error::Usage(format!(
-                "SHEEN_FAULT={value:?}: expected KIND@STEP or KIND@STEP#N, KIND one of {}",
-                kinds.join(", ")
-            ))
-        })?;
+        let (kind, step, n) = parse(&value).map_err(Error::Usage)?;
         if !ENV_TAKEN.swap(true, Ordering::SeqCst) {
             faults.arm_at(kind, Some(step), n);
         }
@@ -155,18 +181,39 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// `KIND@STEP` or `KIND@STEP#N`.
-fn parse(value: &str) -> Option<(FaultKind, String, i64)> {
-    let (kind, rest) = value.split_once('@')?;
+/// `KIND@STEP` or `KIND@STEP#N`, STEP one of [`STEPS`]; else the one line saying what is
+/// wrong.
+fn parse(value: &str) -> std::result::Result<(FaultKind, String, i64), String> {
+    let form = || {
+        let kinds: Vec<&str> = FaultKind::ALL.iter().map(|(n, _)| *n).collect();
+        format!(
+            "SHEEN_FAULT={value:?}: expected KIND@STEP or KIND@STEP#N, KIND one of {}",
+            kinds.join(", ")
+        )
+    };
+    let (kind, rest) = value.split_once('@').ok_or_else(form)?;
     let kind = FaultKind::ALL
         .iter()
         .find(|(name, _)| *name == kind)
-        .map(|(_, k)| *k)?;
+        .map(|(_, k)| *k)
+        .ok_or_else(form)?;
     let (step, n) = match rest.rsplit_once('#') {
-        Some((step, n)) => (step, n.parse().ok().filter(|n: &i64| *n >= 0)?),
+        Some((step, n)) => (
+            step,
+            n.parse().ok().filter(|n: &i64| *n >= 0).ok_or_else(form)?,
+        ),
         None => (rest, 0),
     };
-    (!step.is_empty()).then(|| (kind, step.to_string(), n))
+    if step.is_empty() {
+        return Err(form());
+    }
+    if !STEPS.contains(&step) {
+        return Err(format!(
+            "SHEEN_FAULT={value:?}: no step is named {step:?}; the steps are {}",
+            STEPS.join(", ")
+        ));
+    }
+    Ok((kind, step.to_string(), n))
 }
 
 #[cfg(test)]
@@ -177,11 +224,11 @@ mod tests {
     fn the_variable_names_a_kind_a_step_and_which_of_them() {
         assert_eq!(
             parse("device_lost@vkQueueSubmit"),
-            Some((FaultKind::DeviceLost, "vkQueueSubmit".into(), 0))
+            Ok((FaultKind::DeviceLost, "vkQueueSubmit".into(), 0))
         );
         assert_eq!(
             parse("out_of_device_memory@allocate buffer memory#3"),
-            Some((
+            Ok((
                 FaultKind::OutOfDeviceMemory,
                 "allocate buffer memory".into(),
                 3
@@ -195,8 +242,46 @@ mod tests {
             "timeout@vkWaitForFences#-1",
             "timeout@vkWaitForFences#x",
         ] {
-            assert_eq!(parse(bad), None, "{bad}");
+            let e = parse(bad).unwrap_err();
+            assert!(e.contains("expected KIND@STEP"), "{bad}: {e}");
         }
+        let e = parse("device_lost@vkQueueSubmitt#2").unwrap_err();
+        assert!(
+            e.starts_with("SHEEN_FAULT=\"device_lost@vkQueueSubmitt#2\": no step is named \"vkQueueSubmitt\"; the steps are allocate buffer memory, "),
+            "{e}"
+        );
+        assert!(!e.contains('\n') && e.contains("vkWaitForFences"), "{e}");
+    }
+
+    #[test]
+    fn the_steps_are_exactly_the_failure_points_in_the_source() {
+        // Every name the Vulkan layer passes to a failure point (the device's `fault` and
+        // its faults' `check`, each called with the step's name), read from the source.
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/gpu");
+        let mut found = std::collections::BTreeSet::new();
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let text = std::fs::read_to_string(entry.unwrap().path()).unwrap();
+            for call in ["fault(\"", "check(\""] {
+                for piece in text.split(call).skip(1) {
+                    let name = piece.split('"').next().unwrap();
+                    if !name.contains('{') && !name.is_empty() {
+                        found.insert(name.to_string());
+                    }
+                }
+            }
+        }
+        let listed: std::collections::BTreeSet<String> =
+            STEPS.iter().map(|s| s.to_string()).collect();
+        let missing: Vec<_> = found.difference(&listed).collect();
+        assert!(
+            missing.is_empty(),
+            "failure points missing from STEPS: {missing:?}"
+        );
+        let unused: Vec<_> = listed.difference(&found).collect();
+        assert!(
+            unused.is_empty(),
+            "STEPS names no failure point: {unused:?}"
+        );
     }
 
     #[test]

@@ -65,7 +65,7 @@ pub(crate) use buffer::Buffer;
 pub(crate) use cache::cache_dir;
 pub use context::{list_devices, ContextOptions, DeviceInfo, MemoryPath, DEFAULT_GPU_TIMEOUT};
 pub use culling::ObjectCulling;
-pub use fault::FaultKind;
+pub use fault::{FaultKind, STEPS as FAULT_STEPS};
 pub use features::ResourceInfo;
 pub use kept_pipelines::KEPT_PIPELINES;
 pub use live::LiveObjects;
