@@ -63,6 +63,30 @@ fn bless_modes_write_only_what_they_cover() {
         "{}",
         text(&o)
     );
+    // The mode after a space, as most command lines take a value: after the folder or
+    // before it; a word that is neither a mode nor wanted as the folder is refused.
+    std::fs::remove_file(&golden).unwrap();
+    let o = with(&["--bless", "missing"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("sheen: wrote 1 golden: suite/spheres.png"),
+        "{}",
+        text(&o)
+    );
+    let o = sheen(&d, &["test", "--bless", "changed", "suite", "--cpu"]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    assert!(!text(&o).contains("sheen: wrote"), "{}", text(&o));
+    let o = with(&["--bless", "sometimes"]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    let lines: Vec<String> = String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .filter(|l| l.starts_with("sheen: "))
+        .map(str::to_string)
+        .collect();
+    assert_eq!(
+        lines,
+        ["sheen: --bless \"sometimes\": MODE is one of missing, changed, all"]
+    );
     // SHEEN_BLESS takes the same words.
     std::fs::remove_file(&golden).unwrap();
     let o = Command::new(env!("CARGO_BIN_EXE_sheen"))

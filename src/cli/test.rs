@@ -2,7 +2,7 @@
 
 use super::{Failed, MemoryArg, ShardArgs};
 use anyhow::{anyhow, Context as _, Result};
-use clap::{Subcommand, ValueEnum};
+use clap::Subcommand;
 use sheen::golden::BlessMode;
 use sheen::image::{check_writable, write_atomic};
 use sheen::suite::Case;
@@ -16,13 +16,14 @@ pub struct TestArgs {
     #[command(subcommand)]
     action: Option<TestAction>,
     /// The suite's folder.
-    #[arg(required = true)]
     dir: Option<PathBuf>,
     /// Write missing or changed goldens instead of failing (also SHEEN_BLESS=1); MODE
     /// `missing` writes only absent goldens, `changed` rewrites only failing ones, `all`
-    /// rewrites every one (SHEEN_BLESS takes the same words).
-    #[arg(long, value_name = "MODE", value_enum, num_args = 0..=1, require_equals = true)]
-    bless: Option<Option<BlessArg>>,
+    /// rewrites every one (SHEEN_BLESS takes the same words). `--bless=MODE` and
+    /// `--bless MODE` both work; a word after a bare `--bless` that is no mode is the
+    /// folder (`--bless suite`).
+    #[arg(long, value_name = "MODE", num_args = 0..=1)]
+    bless: Option<Option<String>>,
     /// Write a JUnit XML report here.
     #[arg(long, value_name = "FILE")]
     junit: Option<PathBuf>,
@@ -49,27 +50,35 @@ pub struct TestArgs {
     shard: ShardArgs,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum BlessArg {
-    /// Write only goldens that are absent.
-    Missing,
-    /// Rewrite only goldens that fail; never create one.
-    Changed,
-    /// Rewrite every golden and write the absent ones.
-    All,
-}
+/// `--bless`'s modes, by the words it takes.
+const BLESS_MODES: [(&str, BlessMode); 3] = [
+    ("missing", BlessMode::Missing),
+    ("changed", BlessMode::Changed),
+    ("all", BlessMode::All),
+];
 
 impl TestArgs {
-    /// The flag's mode, joined with `SHEEN_BLESS`'s.
-    fn bless(&self) -> BlessMode {
-        let flag = match self.bless {
-            None => BlessMode::Off,
-            Some(None) => BlessMode::MissingAndChanged,
-            Some(Some(BlessArg::Missing)) => BlessMode::Missing,
-            Some(Some(BlessArg::Changed)) => BlessMode::Changed,
-            Some(Some(BlessArg::All)) => BlessMode::All,
+    /// The flag's mode, joined with `SHEEN_BLESS`'s, and the suite's folder: a word after
+    /// `--bless` that is no mode is the folder where none was given, as `--bless DIR` was
+    /// written before the flag took modes.
+    fn bless_and_dir(&self) -> Result<(BlessMode, PathBuf)> {
+        let words = || {
+            let names: Vec<&str> = BLESS_MODES.iter().map(|(w, _)| *w).collect();
+            names.join(", ")
         };
-        flag.or(BlessMode::from_env())
+        let (flag, dir) = match &self.bless {
+            None => (BlessMode::Off, self.dir.clone()),
+            Some(None) => (BlessMode::MissingAndChanged, self.dir.clone()),
+            Some(Some(word)) => match BLESS_MODES.iter().find(|(w, _)| w == word) {
+                Some((_, mode)) => (*mode, self.dir.clone()),
+                None if self.dir.is_none() => {
+                    (BlessMode::MissingAndChanged, Some(PathBuf::from(word)))
+                }
+                None => return Err(anyhow!("--bless {word:?}: MODE is one of {}", words())),
+            },
+        };
+        let dir = dir.ok_or_else(|| anyhow!("sheen test: the suite's folder DIR is missing"))?;
+        Ok((flag.or(BlessMode::from_env()), dir))
     }
 }
 
@@ -90,10 +99,8 @@ pub fn exec(args: TestArgs) -> Result<()> {
     if let Some(TestAction::Merge { dirs, junit }) = &args.action {
         return merge(dirs, junit.as_deref());
     }
-    let dir = args
-        .dir
-        .as_deref()
-        .ok_or_else(|| anyhow!("sheen test: the suite's folder DIR is missing"))?;
+    let (bless, dir) = args.bless_and_dir()?;
+    let dir = dir.as_path();
     let sharded = args.shard.get()?;
     let artifacts = &args.artifacts;
     // A shard writes its own JUnit file, by default beside its manifest.
@@ -115,7 +122,6 @@ pub fn exec(args: TestArgs) -> Result<()> {
         gpu_timeout: args.gpu_timeout,
         ..RenderOptions::default()
     };
-    let bless = args.bless();
     let progress = |c: &Case| eprintln!("sheen: {}: {}", c.name, c.line());
     let cases = match sharded {
         Some(s) => {
