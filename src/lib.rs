@@ -37,7 +37,8 @@ pub use error::{Error, Result, VkCode};
 pub use gpu::MemoryPath;
 pub use layers::{Layer, LayerSpec, Layers};
 pub use render::{
-    Backend, RenderOptions, Rendered, Renderer, CPU_MEMORY_LIMIT, KEPT_SCENES, KEPT_SCENE_BYTES,
+    Backend, RenderOptions, Rendered, Renderer, RendererStats, CPU_MEMORY_LIMIT, KEPT_SCENES,
+    KEPT_SCENE_BYTES,
 };
 pub use scene::Scene;
 pub use tools::{

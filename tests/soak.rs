@@ -1,41 +1,117 @@
-//! The soak run's short form: one renderer, varied scenes (more kinds of pipeline than are
-//! kept) from several threads. With scenes kept (the default), 10,000 renders: every probe
-//! identical, the device's live objects, allocator bytes and kept scenes the same after
-//! every block, and resident memory over the second half of the run grown by less than
-//! 1 MiB. Without them, every render prepares its scene afresh and frees it: nothing is
-//! left on the device after a block but the kept pipelines. (lavapipe keeps a few KiB a
-//! prepared scene of its own, so resident memory is judged only where scenes are kept:
-//! docs/reliability.md.)
+//! The soak's short forms: every pattern of the loops people write ([`Pattern`]), each long
+//! enough after its warm-up that the growth a driver quirk once caused fails its judgement
+//! ([`sheen::soak::SoakReport::check`]: probes identical, every live count flat, no
+//! pipeline built again where every scene stays kept, memory within 2 MiB), with the
+//! validation layer on; the evicting patterns' memory is judged in a run without it, whose
+//! own state grows with every object made. Each short form fails on the build before the
+//! shaders hid their uniform branches from lavapipe. The long form is one command
+//! (docs/reliability.md).
 
 mod common;
 
-use sheen::soak::{run, SoakOptions, CYCLE};
+use sheen::soak::{run, Pattern, SoakOptions, SoakReport};
 use sheen::{RenderOptions, Renderer};
 use std::process::Command;
 
-#[test]
-fn ten_thousand_renders_from_four_threads_keep_memory_and_objects_flat() {
+/// `pattern` for `renders` renders in blocks of `block`, judged; the report, or the
+/// judgement's failure with every block's figures.
+fn soak(pattern: Pattern, renders: u64, block: u64) -> SoakReport {
     let r = common::gpu_renderer();
     let o = SoakOptions {
-        renders: 10_000,
-        threads: 4,
-        block: 1_000,
+        pattern,
+        renders,
+        threads: None,
+        block,
+        warmup: None,
     };
     let report = run(&r, &o, |_| {}).unwrap();
-    assert_eq!(report.blocks.len(), 10);
-    report.check().unwrap();
-    let (half, last) = (&report.blocks[4], report.blocks.last().unwrap());
-    // Every kind of the cycle is kept (the probe is one of them), within the bounds.
-    let (scenes, bytes) = last.kept_scenes.unwrap();
-    assert_eq!(scenes as u64, CYCLE);
-    assert!(scenes <= sheen::KEPT_SCENES && bytes <= sheen::KEPT_SCENE_BYTES);
-    let grown = last.resident_kib.unwrap() as i64 - half.resident_kib.unwrap() as i64;
+    assert_eq!(report.blocks.len() as u64, renders.div_ceil(block));
+    if let Err(e) = report.check() {
+        let blocks: Vec<String> = report
+            .blocks
+            .iter()
+            .map(|b| format!("{}: {:?}", b.renders, b.stats))
+            .collect();
+        panic!("{}: {e}\n{}", pattern.name(), blocks.join("\n"));
+    }
+    report
+}
+
+#[test]
+fn one_scene_from_one_thread() {
+    // A flat sphere: the stage lavapipe once compiled anew every frame, 160 KiB a render.
+    let report = soak(Pattern::One, 2_000, 250);
+    let last = &report.blocks.last().unwrap().stats;
+    assert_eq!((last.kept_scenes, last.pipelines_built), (1, Some(1)));
+    assert_eq!(last.hides_uniform_branches, Some(true), "lavapipe");
+}
+
+#[test]
+fn sixty_variants_all_kept() {
+    let report = soak(Pattern::Kept, 2_400, 300);
+    let last = &report.blocks.last().unwrap().stats;
+    assert_eq!(last.kept_scenes, 60, "every variant kept, none evicted");
+    assert!(last.kept_pipelines < Some(sheen::gpu::KEPT_PIPELINES));
+}
+
+#[test]
+fn more_variants_than_are_kept() {
+    let report = soak(Pattern::Evicted, 1_200, 150);
+    let last = &report.blocks.last().unwrap().stats;
+    assert_eq!(last.kept_scenes, sheen::KEPT_SCENES, "the bound, reached");
+    assert_eq!(last.kept_pipelines, Some(sheen::gpu::KEPT_PIPELINES));
     assert!(
-        grown < 1024,
-        "resident memory grew by {grown} KiB from {} to {} renders",
-        half.renders,
-        last.renders
+        last.pipelines_built > Some(1_000),
+        "evicted pipelines are built again: {:?}",
+        last.pipelines_built
     );
+}
+
+#[test]
+fn textured_and_layered_variants() {
+    let report = soak(Pattern::Textured, 1_600, 200);
+    let last = &report.blocks.last().unwrap().stats;
+    assert_eq!(
+        last.kept_scenes, 24,
+        "the OBJ's scenes kept by its files' stamps too"
+    );
+    assert!(last.live.unwrap().samplers > 0 && last.live.unwrap().images > 0);
+}
+
+#[test]
+fn four_threads_mixing_every_pattern() {
+    let report = soak(Pattern::Mixed, 3_200, 400);
+    assert_eq!(report.threads, 4);
+}
+
+#[test]
+fn the_evicting_patterns_hold_the_heap_flat_without_the_validation_layer() {
+    // The validation layer's own state grows with every object made (the evicting
+    // patterns make and destroy scenes and pipelines by design), so their memory is judged
+    // in a run without it: `sheen soak` in a process of its own, exit status 0 only if its
+    // judgement passed. The runs above judge the same patterns' counts under validation.
+    for (pattern, renders, block) in [("evicted", "1200", "150"), ("mixed", "3200", "400")] {
+        let out = Command::new(env!("CARGO_BIN_EXE_sheen"))
+            .args([
+                "soak",
+                "--pattern",
+                pattern,
+                "--renders",
+                renders,
+                "--block",
+                block,
+            ])
+            .env_remove("SHEEN_VALIDATE")
+            .env("NODEVICE_SELECT", "1")
+            .output()
+            .expect("the sheen binary runs");
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && stdout.contains(&format!("{pattern}: passed")),
+            "{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
 }
 
 #[test]
@@ -46,15 +122,17 @@ fn without_kept_scenes_every_render_frees_what_it_made() {
     })
     .unwrap();
     let o = SoakOptions {
+        pattern: Pattern::Kept,
         renders: 240,
-        threads: 3,
+        threads: Some(3),
         block: 80,
+        warmup: None,
     };
     let mut seen = 0;
     let report = run(&r, &o, |_| seen += 1).unwrap();
     assert_eq!((seen, report.blocks.len()), (3, 3));
     report.check().unwrap();
-    let last = report.blocks.last().unwrap();
+    let last = &report.blocks.last().unwrap().stats;
     let live = last.live.expect("the GPU backend counts its objects");
     assert_eq!(
         (
@@ -65,13 +143,11 @@ fn without_kept_scenes_every_render_frees_what_it_made() {
         ),
         (0, 0, 0, 0)
     );
-    assert_eq!(last.kept_scenes, Some((0, 0)));
-    // The cycle needs more pipelines than are kept: the bound holds, and is reached.
-    assert_eq!(last.kept_pipelines, Some(sheen::gpu::KEPT_PIPELINES));
-    assert!(last.median_ms > 0.0 && last.resident_kib.is_some());
+    assert_eq!((last.kept_scenes, last.kept_scene_bytes), (0, 0));
+    assert!(last.resident_kib.is_some() && last.heap_kib.is_some());
 }
 
-fn soak(args: &[&str]) -> std::process::Output {
+fn sheen_soak(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_sheen"))
         .arg("soak")
         .args(args)
@@ -82,18 +158,18 @@ fn soak(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn the_command_prints_every_block_and_writes_its_report() {
+fn the_command_prints_every_block_and_writes_its_report_and_plot() {
     let dir = std::env::temp_dir().join(format!("sheen-soak-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let report = dir.join("soak.json");
     let plot = dir.join("soak.png");
-    let out = soak(&[
+    let out = sheen_soak(&[
+        "--pattern",
+        "one",
         "--renders",
         "30",
         "--block",
         "10",
-        "--threads",
-        "2",
         "--report",
         report.to_str().unwrap(),
         "--plot",
@@ -106,11 +182,17 @@ fn the_command_prints_every_block_and_writes_its_report() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert_eq!(stdout.matches("probe identical").count(), 3, "{stdout}");
+    assert!(
+        stdout.contains("1 scenes kept") && stdout.contains("one: passed"),
+        "{stdout}"
+    );
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
-    assert_eq!(json["blocks"].as_array().unwrap().len(), 3);
-    assert_eq!(json["blocks"][2]["renders"], 30);
+    assert_eq!(json[0]["pattern"], "one");
+    assert_eq!(json[0]["blocks"].as_array().unwrap().len(), 3);
+    assert_eq!(json[0]["blocks"][2]["renders"], 30);
+    assert_eq!(json[0]["blocks"][2]["stats"]["kept_scenes"], 1);
     let png = image::open(&plot).expect("the plot is a PNG").to_rgb8();
-    assert_eq!(png.dimensions(), (900, 640));
+    assert_eq!(png.dimensions(), sheen::tools::soak_plot::SIZE);
     // Drawn on: not one colour.
     assert!(png.pixels().any(|p| p != png.get_pixel(0, 0)));
     let _ = std::fs::remove_dir_all(&dir);
@@ -118,7 +200,7 @@ fn the_command_prints_every_block_and_writes_its_report() {
 
 #[test]
 fn no_renders_is_one_line_and_exit_1() {
-    let out = soak(&["--renders", "0"]);
+    let out = sheen_soak(&["--renders", "0"]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     let lines: Vec<&str> = stderr

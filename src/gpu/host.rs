@@ -130,6 +130,22 @@ pub fn yield_to_rendering() {
     }
 }
 
+/// The heap the process's allocations hold now, KiB: glibc's bytes in use in every arena
+/// and in blocks mapped apart (`mallinfo2`'s `uordblks` and `hblkhd`); `None` elsewhere.
+/// Resident memory also counts freed heap kept mapped for reuse ([`keep_freed_heap`]), so
+/// it moves with fragmentation where allocations of many sizes come and go; this does not,
+/// and what accumulates shows in it alone.
+pub fn heap_in_use_kib() -> Option<u64> {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        // SAFETY: mallinfo2 only reads the allocator's statistics, under each arena's lock.
+        let info = unsafe { libc::mallinfo2() };
+        Some(((info.uordblks + info.hblkhd) / 1024) as u64)
+    }
+    #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+    None
+}
+
 /// The machine's physical memory (`MemTotal` of `/proc/meminfo`), bytes; `None` where
 /// there is no such file.
 pub fn physical_memory_bytes() -> Option<u64> {

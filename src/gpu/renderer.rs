@@ -131,6 +131,9 @@ pub struct GpuRenderer {
     /// ([`GpuScene::detach`]).
     layout: Arc<Layout>,
     validate: bool,
+    /// Pipelines built on this device so far, for a long run to see that none is built
+    /// again once every kind of scene was rendered ([`GpuRenderer::pipelines_built`]).
+    built: std::sync::atomic::AtomicU64,
     device: Arc<Device>,
 }
 
@@ -150,6 +153,7 @@ impl GpuRenderer {
             one_shots: OneShots::new(&device),
             layout: Arc::new(Layout::new(&device)?),
             validate: options.validate,
+            built: Default::default(),
             device,
         };
         renderer.check_validation()?;
@@ -213,6 +217,17 @@ impl GpuRenderer {
         self.kept.len()
     }
 
+    /// How many pipelines this device has built, kept or not.
+    pub fn pipelines_built(&self) -> u64 {
+        self.built.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
+    /// Whether this device's pipelines hide their uniform branches from the driver
+    /// (lavapipe: `gpu::quirks`).
+    pub fn hides_uniform_branches(&self) -> bool {
+        self.device.opaque_uniforms
+    }
+
     /// `(subTexelPrecisionBits, mipmapPrecisionBits)`: how finely the device's sampler
     /// weighs texels and mip levels, from which the bound of its agreement with the f64
     /// sampler follows ([`crate::shading::sampler::subtexel_bound`]).
@@ -248,6 +263,8 @@ impl GpuRenderer {
     /// synchronized. The default scene's three pipelines took 19-20 ms one after another on
     /// lavapipe and 11-16 ms this way on two cores.
     fn build_pipelines(&self, descs: Vec<PipelineDesc>) -> Result<Vec<Pipeline>> {
+        self.built
+            .fetch_add(descs.len() as u64, std::sync::atomic::Ordering::Relaxed);
         let device = &self.device;
         let build = |desc| Pipeline::new(device, &self.layout, desc, self.cache.raw());
         if descs.len() < 2 {

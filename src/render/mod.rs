@@ -11,7 +11,8 @@
 //! One responsibility per file: `options` says how to render ([`RenderOptions`],
 //! [`Backend`]); this file opens the backend and answers the public calls; `dispatch` runs
 //! one render on the backend chosen; `preload` loads a scene beside the device's start
-//! ([`Renderer::with_scene`]) and hands it to the first render.
+//! ([`Renderer::with_scene`]) and hands it to the first render; `stats` says what a renderer
+//! holds ([`Renderer::stats`]).
 
 #![forbid(unsafe_code)]
 
@@ -19,10 +20,12 @@ mod dispatch;
 mod kept_scenes;
 mod options;
 mod preload;
+mod stats;
 
 pub use kept_scenes::{KEPT_SCENES, KEPT_SCENE_BYTES};
 pub use options::{parse_seconds, seconds, Backend, RenderOptions, CPU_MEMORY_LIMIT};
 pub(crate) use preload::{load_beside, Reader};
+pub use stats::RendererStats;
 
 use crate::gpu::{self, PixelPool};
 use crate::image::{Format, Image};

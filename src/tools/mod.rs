@@ -14,8 +14,9 @@
 //! | `writer` | encoding and writing on an idle-priority thread |
 //! | `shard` | `--shard I/N`: units split over cluster tasks, manifests, resumption, merges |
 //! | `single` | one scene to one image: render or `--target`, reference, outputs, report |
-//! | `soak` | `sheen soak`: one renderer, many varied renders, what must stay flat, block by block |
-//! | `soak_plot` | `sheen soak --plot`: memory and time against renders, as a picture |
+//! | `soak` | `sheen soak`: one renderer, the loops people write, what must stay flat, block by block |
+//! | `soak_scenes` | the soak's patterns and their scene variants |
+//! | `soak_plot` | `sheen soak --plot`: memory, live objects and kept counts against renders |
 //! | `stop` | stopping a long job between units on SIGINT or SIGTERM |
 
 #![forbid(unsafe_code)]
@@ -31,6 +32,7 @@ pub mod shard;
 pub mod single;
 pub mod soak;
 pub mod soak_plot;
+mod soak_scenes;
 pub mod stop;
 pub mod study;
 pub mod suite;

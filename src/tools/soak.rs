@@ -1,45 +1,81 @@
-//! `sheen soak`: one `Renderer`, many renders of varied scenes from several threads, and,
-//! block by block, what a long run must keep flat: resident memory, the device's live
-//! Vulkan objects and allocator bytes, the kept pipelines, the time per render, and the
-//! bytes of one probe scene rendered again at every block.
+//! `sheen soak`: one `Renderer`, many renders of one of the loops people write
+//! ([`Pattern`]: one scene, a set of variants that stays kept, more variants than are kept,
+//! textured and layered variants, all of them mixed from four threads), and, block by
+//! block, what a long run must keep flat: the renderer's holdings
+//! ([`crate::Renderer::stats`]: resident memory, the device's live Vulkan objects and
+//! allocator bytes, the kept scenes and pipelines, the pipelines built), the time per
+//! render, and the bytes of one probe scene rendered again at every block.
 //!
-//! The scenes vary in size, technique, lights, MSAA, output format and layers, in a fixed
-//! cycle of 108 kinds ([`variant`]) that needs more distinct pipelines than the renderer
-//! keeps, so the kept pipelines' bound is exercised too. The renderer keeps every kind
-//! prepared ([`crate::Renderer::kept_scenes`]), so after the first cycle a render creates
-//! nothing on the device; a renderer made with `keep_scenes: Some(0)` prepares every
-//! render afresh instead, which exercises creation and destruction on every render.
-//! [`SoakReport::check`] judges a run: every probe identical, and after every block the
-//! same live objects and kept scenes as after the first (without kept scenes, the pipelines
-//! alive being exactly the kept ones). Resident memory is reported, and judged by the
-//! caller: the driver's own allocations are in it (see docs/reliability.md).
+//! [`SoakReport::check`] judges a run, and can fail on each thing it looks for: a probe
+//! that changed, kept scenes beyond their bounds, a count of live objects that grew after
+//! the warm-up, pipelines built again where every scene stays kept, memory grown by more
+//! than 1 MiB per 100,000 renders after the warm-up, and anything but the kept pipelines
+//! alive once the kept scenes are let go.
+//!
+//! Memory is judged in two figures. Resident memory counts the freed heap that glibc keeps
+//! mapped for reuse, which under sheen's heap policy (`gpu::host`) is every page the heap
+//! ever reached; where allocations of many sizes come and go for good (a pattern that lets
+//! scenes and pipelines go, and builds them again), fragmentation raises that high-water
+//! mark slowly with no allocation outliving its use. The heap in use (`mallinfo2`) has no
+//! such share: what accumulates shows in it. So a pattern that keeps every scene is judged
+//! on both, resident memory and heap from the steady block to the last; a pattern that
+//! evicts, on the heap's highest figure over the second half of the steady blocks against
+//! the first (its figures move with which scenes are kept), with resident memory reported
+//! beside it. Under the validation layer an evicting pattern's memory is not judged at
+//! all: the layer's own state grows with every object made and destroyed (about 5 KiB a
+//! render of the `evicted` pattern here, where the same run without it holds the heap
+//! flat), so only the counts, the probes and what outlives the run are.
 
 #![forbid(unsafe_code)]
 
 use crate::bench::median;
-use crate::gpu::host::resident_kib;
 use crate::gpu::LiveObjects;
-use crate::image::{Format, Image};
-use crate::{Error, Renderer, Result, Scene};
+use crate::image::Image;
+use crate::render::RendererStats;
+use crate::{Error, Renderer, Result};
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// How much the allocator's bytes may grow from the steady state: a scene prepared again
-/// (two threads rendering the same kind at once, the copy that was kept let go) lands at
-/// other offsets, so its padding differs by a few bytes; growth is what must not happen.
+pub use super::soak_scenes::{Pattern, SoakFiles};
+
+/// How much the allocator's bytes may grow from the warm-up: a scene prepared again (two
+/// threads rendering the same kind at once, the copy that was kept let go) lands at other
+/// offsets, so its padding differs by a few bytes; growth is what must not happen.
 const ALLOCATOR_GROWTH: u64 = 1 << 20;
+
+/// How much memory may grow after the warm-up, KiB per 100,000 renders: the target of
+/// docs/reliability.md.
+pub const RESIDENT_GROWTH_KIB: u64 = 1024;
+
+/// What a run of fewer than 100,000 judged renders may grow by, KiB: glibc grows a heap a
+/// mebibyte at a time, so a short run may meet one such step without any growth per render.
+pub const SHORT_RUN_GROWTH_KIB: u64 = 2048;
 
 /// How long and how wide a soak run is.
 #[derive(Clone, Debug)]
 pub struct SoakOptions {
+    /// The loop rendered.
+    pub pattern: Pattern,
     /// Renders in all.
     pub renders: u64,
-    /// Threads rendering at once, sharing the one renderer.
-    pub threads: usize,
+    /// Threads rendering at once, sharing the one renderer (`None`: the pattern's own).
+    pub threads: Option<usize>,
     /// Renders per block; the figures are taken between blocks.
     pub block: u64,
+    /// Renders before the steady state that later blocks are judged against (`None`:
+    /// [`SoakOptions::default_warmup`]).
+    pub warmup: Option<u64>,
+}
+
+impl SoakOptions {
+    /// Two of the pattern's cycles or a tenth of the run, whichever is longer: by then
+    /// every variant was rendered twice, and the malloc arenas of the threads and the
+    /// driver's first-frame storage have reached their size.
+    pub fn default_warmup(&self) -> u64 {
+        (2 * self.pattern.cycle()).max(self.renders / 10)
+    }
 }
 
 /// The figures taken after one block.
@@ -47,14 +83,8 @@ pub struct SoakOptions {
 pub struct SoakBlock {
     /// Renders done so far.
     pub renders: u64,
-    /// The process's resident memory, KiB (`None` where `/proc` is not there).
-    pub resident_kib: Option<u64>,
-    /// The device's live objects and allocator bytes (`None` for the CPU backends).
-    pub live: Option<LiveObjects>,
-    /// Pipelines kept for later renders.
-    pub kept_pipelines: Option<usize>,
-    /// Scenes kept prepared for their next render, and the bytes they hold.
-    pub kept_scenes: Option<(usize, u64)>,
+    /// What the renderer holds after the block.
+    pub stats: RendererStats,
     /// The median time of one render in this block, ms.
     pub median_ms: f64,
     /// Whether the probe scene's bytes equal those of the first probe.
@@ -66,8 +96,15 @@ pub struct SoakBlock {
 pub struct SoakReport {
     /// The device that rendered.
     pub device: String,
+    /// The loop rendered.
+    #[serde(serialize_with = "pattern_name")]
+    pub pattern: Pattern,
     /// Threads that rendered.
     pub threads: usize,
+    /// Renders before the steady state.
+    pub warmup: u64,
+    /// Whether the renderer ran under the Vulkan validation layer.
+    pub validated: bool,
     /// One entry per block.
     pub blocks: Vec<SoakBlock>,
     /// The renderer's bounds on kept scenes: how many, and their bytes.
@@ -77,41 +114,56 @@ pub struct SoakReport {
     pub released: Option<LiveObjects>,
 }
 
+fn pattern_name<S: serde::Serializer>(p: &Pattern, s: S) -> std::result::Result<S::Ok, S::Error> {
+    s.serialize_str(p.name())
+}
+
+/// The live counts that must not grow, by name: every kind of object, pipelines included
+/// (the kept ones and those kept scenes hold), the idle one-off command buffers left out of
+/// the pools and fences (as many as threads uploaded at once, at most 4).
+fn counts(l: &LiveObjects) -> [(&'static str, i64); 10] {
+    [
+        ("buffers", l.buffers),
+        ("images", l.images),
+        ("image views", l.image_views),
+        ("pipelines", l.pipelines),
+        ("shader modules", l.shader_modules),
+        ("descriptor pools", l.descriptor_pools),
+        ("command pools", l.command_pools - l.idle_commands),
+        ("fences", l.fences - l.idle_commands),
+        ("query pools", l.query_pools),
+        ("samplers", l.samplers),
+    ]
+}
+
 impl SoakReport {
+    /// The block the run is judged from: the first at or after the warm-up (the last, in
+    /// a run no longer than it).
+    pub fn steady(&self) -> Option<&SoakBlock> {
+        self.blocks
+            .iter()
+            .find(|b| b.renders >= self.warmup)
+            .or(self.blocks.last())
+    }
+
     /// Judges the run; the first failure otherwise:
     /// - every probe identical;
     /// - the kept scenes within their bounds after every block;
-    /// - from the first block by which every kind of the cycle was rendered (the steady
-    ///   state; the last block if the run is shorter), the same kept scenes and the same
-    ///   live objects other than pipelines after every block, and the allocator's bytes
-    ///   grown by less than 1 MiB; where no scene is kept, the live pipelines exactly the
-    ///   kept ones;
+    /// - after the warm-up, no count of live objects, kept scenes or kept pipelines above
+    ///   where it was: for a pattern that keeps every scene, the same counts and kept
+    ///   scenes after every block as at the steady block and no pipeline built again; for
+    ///   one that evicts by design, where the counts move with the threads' order, none of
+    ///   them higher over the second half of the steady blocks than over the first half;
+    /// - the allocator's bytes grown by less than 1 MiB, and memory by at most
+    ///   [`RESIDENT_GROWTH_KIB`] per 100,000 renders (at least that much): resident memory
+    ///   and the heap in use for a pattern that keeps every scene, the heap's highest
+    ///   figure for one that evicts (see the module's docs);
     /// - once the kept scenes are let go at the end, nothing alive on the device but the
     ///   kept pipelines: nothing outside the two bounded caches outlived its render.
-    ///
-    /// Pipelines alive beside the kept ones, held by kept scenes, are not compared block to
-    /// block: which pipeline a scene holds depends on which kept pipeline it found, and so
-    /// on the threads' order.
     pub fn check(&self) -> std::result::Result<(), String> {
         let last = self.blocks.last().ok_or("no block was rendered")?;
-        let steady = self
-            .blocks
-            .iter()
-            .find(|b| b.renders >= CYCLE)
-            .unwrap_or(last);
+        let steady = self.steady().ok_or("no block was rendered")?;
         let (max_scenes, max_bytes) = self.kept_scene_bounds;
-        // What must hold steady: the counts without the pipelines (compared apart), the
-        // allocator's bytes (compared within a bound) and the idle one-off command buffers
-        // (as many as threads uploaded at once, at most 4).
-        let bare = |l: LiveObjects| LiveObjects {
-            pipelines: 0,
-            allocated_bytes: 0,
-            device_memory_bytes: 0,
-            command_pools: l.command_pools - l.idle_commands,
-            fences: l.fences - l.idle_commands,
-            idle_commands: 0,
-            ..l
-        };
         for b in &self.blocks {
             if !b.probe_identical {
                 return Err(format!(
@@ -119,64 +171,69 @@ impl SoakReport {
                     b.renders
                 ));
             }
-            if let Some((n, bytes)) = b.kept_scenes {
-                if n > max_scenes || bytes > max_bytes {
-                    return Err(format!(
-                        "after {} renders {n} scenes of {bytes} bytes are kept, beyond the bounds of {max_scenes} and {max_bytes}",
-                        b.renders
-                    ));
-                }
-            }
-            if b.renders < steady.renders {
-                continue;
-            }
-            if b.kept_scenes != steady.kept_scenes {
+            let s = &b.stats;
+            if s.kept_scenes > max_scenes || s.kept_scene_bytes > max_bytes {
                 return Err(format!(
-                    "after {} renders {:?} scenes (and bytes) are kept, after {} there were {:?}",
-                    b.renders, b.kept_scenes, steady.renders, steady.kept_scenes
+                    "after {} renders {} scenes of {} bytes are kept, beyond the bounds of {max_scenes} and {max_bytes}",
+                    b.renders, s.kept_scenes, s.kept_scene_bytes
                 ));
-            }
-            let Some(live) = b.live else { continue };
-            let none_kept = b.kept_scenes.is_none_or(|(n, _)| n == 0);
-            if let (Some(kept), true) = (b.kept_pipelines, none_kept) {
-                if live.pipelines != kept as i64 {
-                    return Err(format!(
-                        "after {} renders {} pipelines are alive but {kept} are kept",
-                        b.renders, live.pipelines
-                    ));
-                }
-            }
-            if Some(bare(live)) != steady.live.map(bare) {
-                return Err(format!(
-                    "after {} renders the live objects are {live:?}, after {} they were {:?}",
-                    b.renders, steady.renders, steady.live
-                ));
-            }
-            if let Some(s) = steady.live {
-                let grown = |now: u64, then: u64| now.saturating_sub(then) >= ALLOCATOR_GROWTH;
-                if grown(live.allocated_bytes, s.allocated_bytes)
-                    || grown(live.device_memory_bytes, s.device_memory_bytes)
-                {
-                    return Err(format!(
-                        "after {} renders the allocator holds {} bytes and has handed out {}, after {} it held {} and had handed out {}: 1 MiB or more of growth",
-                        b.renders,
-                        live.device_memory_bytes,
-                        live.allocated_bytes,
-                        steady.renders,
-                        s.device_memory_bytes,
-                        s.allocated_bytes
-                    ));
-                }
             }
         }
-        if let (Some(live), Some(kept)) = (self.released, last.kept_pipelines) {
-            if bare(live)
-                != (LiveObjects {
-                    device_memory_bytes: 0,
-                    ..LiveObjects::default()
-                })
-                || live.pipelines != kept as i64
-            {
+        let after: Vec<&SoakBlock> = self
+            .blocks
+            .iter()
+            .filter(|b| b.renders >= steady.renders)
+            .collect();
+        if self.pattern.evicts() {
+            self.check_within(&after)?;
+        } else {
+            self.check_same(steady, &after)?;
+        }
+        let span = last.renders - steady.renders;
+        let allowed = if span < 100_000 {
+            SHORT_RUN_GROWTH_KIB
+        } else {
+            RESIDENT_GROWTH_KIB * span / 100_000
+        };
+        let memory: [(&str, fn(&RendererStats) -> Option<u64>); 2] = [
+            ("resident memory", |s| s.resident_kib),
+            ("the heap in use", |s| s.heap_kib),
+        ];
+        for (name, figure) in memory {
+            let grown = if self.pattern.evicts() {
+                if name == "resident memory" || self.validated {
+                    continue;
+                }
+                let (first, second) = after.split_at(after.len().div_ceil(2));
+                let high = |b: &[&SoakBlock]| b.iter().filter_map(|b| figure(&b.stats)).max();
+                match (high(first), high(second)) {
+                    (Some(a), Some(b)) => b.saturating_sub(a),
+                    _ => 0,
+                }
+            } else {
+                match (figure(&last.stats), figure(&steady.stats)) {
+                    (Some(now), Some(then)) => now.saturating_sub(then),
+                    _ => 0,
+                }
+            };
+            if grown > allowed {
+                return Err(format!(
+                    "{name} grew by {:.1} MiB from {} to {} renders, beyond the {:.1} MiB allowed ({:.1} KiB a render)",
+                    grown as f64 / 1024.0,
+                    steady.renders,
+                    last.renders,
+                    allowed as f64 / 1024.0,
+                    grown as f64 / span.max(1) as f64
+                ));
+            }
+        }
+        if let (Some(live), Some(kept)) = (self.released, last.stats.kept_pipelines) {
+            let alive: Vec<String> = counts(&live)
+                .into_iter()
+                .filter(|&(name, n)| n != 0 && name != "pipelines")
+                .map(|(name, n)| format!("{n} {name}"))
+                .collect();
+            if !alive.is_empty() || live.pipelines != kept as i64 {
                 return Err(format!(
                     "with the kept scenes let go, {live:?} are alive; only the {kept} kept pipelines should be"
                 ));
@@ -185,48 +242,112 @@ impl SoakReport {
         Ok(())
     }
 
-    /// Resident memory after the last block against after the first, KiB.
+    /// A pattern whose every scene stays kept: the same counts after every steady block.
+    fn check_same(
+        &self,
+        steady: &SoakBlock,
+        after: &[&SoakBlock],
+    ) -> std::result::Result<(), String> {
+        let s = &steady.stats;
+        for b in after {
+            let t = &b.stats;
+            if (t.kept_scenes, t.kept_scene_bytes) != (s.kept_scenes, s.kept_scene_bytes) {
+                return Err(format!(
+                    "after {} renders {} scenes ({} bytes) are kept, after {} there were {} ({} bytes)",
+                    b.renders, t.kept_scenes, t.kept_scene_bytes, steady.renders, s.kept_scenes, s.kept_scene_bytes
+                ));
+            }
+            if t.pipelines_built != s.pipelines_built || t.kept_pipelines != s.kept_pipelines {
+                return Err(format!(
+                    "after {} renders {:?} pipelines were built and {:?} are kept, after {} {:?} and {:?}: a pipeline was built again",
+                    b.renders, t.pipelines_built, t.kept_pipelines, steady.renders, s.pipelines_built, s.kept_pipelines
+                ));
+            }
+            let (Some(live), Some(then)) = (t.live, s.live) else {
+                continue;
+            };
+            if counts(&live) != counts(&then) {
+                return Err(format!(
+                    "after {} renders the live objects are {live:?}, after {} they were {then:?}",
+                    b.renders, steady.renders
+                ));
+            }
+            allocator_flat(b, &live, steady, &then)?;
+        }
+        Ok(())
+    }
+
+    /// A pattern that evicts: no count higher over the second half of the steady blocks
+    /// than over the first.
+    fn check_within(&self, after: &[&SoakBlock]) -> std::result::Result<(), String> {
+        let (first, second) = after.split_at(after.len().div_ceil(2));
+        let high = |blocks: &[&SoakBlock], f: &dyn Fn(&RendererStats) -> Option<i64>| {
+            blocks.iter().filter_map(|b| f(&b.stats)).max()
+        };
+        let mut figures: Vec<(String, Box<dyn Fn(&RendererStats) -> Option<i64>>)> = vec![
+            (
+                "kept scenes".into(),
+                Box::new(|s| Some(s.kept_scenes as i64)),
+            ),
+            (
+                "kept pipelines".into(),
+                Box::new(|s| s.kept_pipelines.map(|k| k as i64)),
+            ),
+        ];
+        for k in 0..counts(&LiveObjects::default()).len() {
+            figures.push((
+                counts(&LiveObjects::default())[k].0.to_string(),
+                Box::new(move |s| s.live.map(|l| counts(&l)[k].1)),
+            ));
+        }
+        for (name, f) in &figures {
+            if let (Some(before), Some(later)) = (high(first, f), high(second, f)) {
+                if later > before {
+                    return Err(format!(
+                        "{name} alive rose to {later} after {} renders, above the {before} of the blocks before",
+                        second.last().map_or(0, |b| b.renders)
+                    ));
+                }
+            }
+        }
+        if let (Some(a), Some(b)) = (first.first(), second.last()) {
+            if let (Some(then), Some(now)) = (a.stats.live, b.stats.live) {
+                allocator_flat(b, &now, a, &then)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Resident memory after the last block against after the steady one, KiB.
     pub fn resident_growth_kib(&self) -> Option<i64> {
-        let first = self.blocks.first()?.resident_kib?;
-        let last = self.blocks.last()?.resident_kib?;
+        let first = self.steady()?.stats.resident_kib?;
+        let last = self.blocks.last()?.stats.resident_kib?;
         Some(last as i64 - first as i64)
     }
 }
 
-/// Kinds of scene in the soak's cycle: [`variant`] `i` and `i + CYCLE` are the same scene.
-pub const CYCLE: u64 = 108;
-
-/// Scene `i` of the cycle, with the format to render it for: three sizes, the three
-/// techniques, one to three lights (point, directional, rect), MSAA 1 or 4, PNG or EXR,
-/// the depth and object-id layers on every fifth of the cycle and the normal layer on
-/// another fifth.
-pub fn variant(i: u64) -> (Scene, Format) {
-    let i = i % CYCLE;
-    let (w, h) = [(32, 24), (64, 40), (48, 48)][(i % 3) as usize];
-    let shading = ["flat", "gouraud", "phong"][(i / 3 % 3) as usize];
-    let msaa = [1, 4][(i / 9 % 2) as usize];
-    let format = [Format::Png, Format::Exr][(i / 18 % 2) as usize];
-    let lights = 1 + (i / 36 % 3);
-    let layers = match i % 5 {
-        0 => r#"["depth", "object_id"]"#,
-        2 => r#"["normal"]"#,
-        _ => "[]",
-    };
-    let mut text = format!(
-        "[output]\nwidth = {w}\nheight = {h}\nmsaa = {msaa}\nlayers = {layers}\n\
-         [[object]]\nmesh = \"sphere\"\nsubdivisions = 10\nshading = \"{shading}\"\ntranslate = [-0.8, 0.0, 0.0]\n\
-         [[object]]\nmesh = \"torus\"\nsubdivisions = 10\nshading = \"{shading}\"\ntranslate = [0.9, 0.0, 0.0]\nrotate_degrees = [60.0, 0.0, 0.0]\n"
-    );
-    let kinds = [
-        "type = \"point\"\nposition = [2.0, 3.0, 4.0]\nattenuation = [1.0, 0.0, 0.02]",
-        "type = \"directional\"\ndirection = [-1.0, -0.5, -1.0]\nintensity = [0.3, 0.3, 0.3]",
-        "type = \"rect\"\ncenter = [0.0, 3.0, 2.0]\nsamples = 4\nintensity = [0.4, 0.4, 0.4]",
-    ];
-    for kind in kinds.iter().take(lights as usize) {
-        text += &format!("[[light]]\n{kind}\n");
+/// The allocator's bytes at `b` grown by less than [`ALLOCATOR_GROWTH`] from `s`.
+fn allocator_flat(
+    b: &SoakBlock,
+    live: &LiveObjects,
+    s: &SoakBlock,
+    then: &LiveObjects,
+) -> std::result::Result<(), String> {
+    let grown = |now: u64, then: u64| now.saturating_sub(then) >= ALLOCATOR_GROWTH;
+    if grown(live.allocated_bytes, then.allocated_bytes)
+        || grown(live.device_memory_bytes, then.device_memory_bytes)
+    {
+        return Err(format!(
+            "after {} renders the allocator holds {} bytes and has handed out {}, after {} it held {} and had handed out {}: 1 MiB or more of growth",
+            b.renders,
+            live.device_memory_bytes,
+            live.allocated_bytes,
+            s.renders,
+            then.device_memory_bytes,
+            then.allocated_bytes
+        ));
     }
-    let scene = Scene::from_toml(&text, None).expect("invariant: the soak scenes are valid");
-    (scene, format)
+    Ok(())
 }
 
 /// Runs the soak on `renderer`, handing each block's figures to `on_block` as they are
@@ -236,12 +357,15 @@ pub fn run(
     o: &SoakOptions,
     mut on_block: impl FnMut(&SoakBlock),
 ) -> Result<SoakReport> {
-    if o.renders == 0 || o.block == 0 || o.threads == 0 {
+    let threads = o.threads.unwrap_or(o.pattern.threads());
+    if o.renders == 0 || o.block == 0 || threads == 0 {
         return Err(Error::Usage(
             "soak: --renders, --block and --threads must all be at least 1".into(),
         ));
     }
-    let (probe_scene, probe_format) = variant(1);
+    let files = SoakFiles::new()?;
+    let pattern = o.pattern;
+    let (probe_scene, probe_format) = pattern.probe(&files);
     let probe = renderer.render(&probe_scene, probe_format)?.image;
     let next = AtomicU64::new(0);
     let mut blocks = Vec::new();
@@ -251,13 +375,13 @@ pub fn run(
         let times = Mutex::new(Vec::new());
         let failure = Mutex::new(None);
         std::thread::scope(|s| {
-            for _ in 0..o.threads {
+            for _ in 0..threads {
                 s.spawn(|| loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= end {
                         break;
                     }
-                    let (scene, format) = variant(i);
+                    let (scene, format) = pattern.variant(i, &files);
                     let t = Instant::now();
                     match renderer.render(&scene, format) {
                         Ok(_) => lock(&times).push(t.elapsed().as_secs_f64() * 1e3),
@@ -278,10 +402,7 @@ pub fn run(
         let again: Image = renderer.render(&probe_scene, probe_format)?.image;
         let block = SoakBlock {
             renders: done,
-            resident_kib: resident_kib(),
-            live: renderer.gpu().map(|g| g.live_objects()),
-            kept_pipelines: renderer.gpu().map(|g| g.kept_pipelines()),
-            kept_scenes: renderer.gpu().map(|_| renderer.kept_scenes()),
+            stats: renderer.stats(),
             median_ms: median(std::mem::take(&mut *lock(&times))),
             probe_identical: again == probe,
         };
@@ -291,7 +412,10 @@ pub fn run(
     renderer.forget_kept_scenes();
     Ok(SoakReport {
         device: renderer.device_name(),
-        threads: o.threads,
+        pattern,
+        threads,
+        warmup: o.warmup.unwrap_or(o.default_warmup()),
+        validated: renderer.options().validation_enabled(),
         blocks,
         kept_scene_bounds: renderer.kept_scene_bounds(),
         released: renderer.gpu().map(|g| g.live_objects()),
@@ -306,149 +430,185 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_cycle_is_valid_and_needs_more_pipelines_than_are_kept() {
-        let mut kinds = std::collections::BTreeSet::new();
-        for i in 0..180 {
-            let (s, f) = variant(i);
-            s.validate().unwrap();
-            let shading = s.objects[0].shading;
-            kinds.insert((
-                shading.name(),
-                s.output.msaa,
-                f == Format::Exr,
-                s.lights.len(),
-                s.output.layers.len(),
-            ));
+    fn live(buffers: i64, pipelines: i64) -> LiveObjects {
+        LiveObjects {
+            buffers,
+            pipelines,
+            allocated_bytes: 4096,
+            ..LiveObjects::default()
         }
-        assert!(kinds.len() > crate::gpu::KEPT_PIPELINES, "{}", kinds.len());
+    }
+
+    fn stats(resident: u64, live: LiveObjects, kept: usize, built: u64) -> RendererStats {
+        RendererStats {
+            kept_scenes: 3,
+            kept_scene_bytes: 3000,
+            kept_pipelines: Some(kept),
+            pipelines_built: Some(built),
+            live: Some(live),
+            resident_kib: Some(resident),
+            heap_kib: Some(resident / 2),
+            hides_uniform_branches: Some(true),
+        }
+    }
+
+    fn block(renders: u64, stats: RendererStats) -> SoakBlock {
+        SoakBlock {
+            renders,
+            stats,
+            median_ms: 1.0,
+            probe_identical: true,
+        }
+    }
+
+    fn report(pattern: Pattern, blocks: Vec<SoakBlock>) -> SoakReport {
+        SoakReport {
+            device: "d".into(),
+            pattern,
+            threads: 1,
+            warmup: 100,
+            validated: false,
+            blocks,
+            kept_scene_bounds: (100, 1 << 20),
+            released: Some(live(0, 2)),
+        }
+    }
+
+    /// Blocks of 100 renders from 0 to `n` hundred, each made by `f(k)`.
+    fn blocks(n: u64, f: impl Fn(u64) -> RendererStats) -> Vec<SoakBlock> {
+        (1..=n).map(|k| block(100 * k, f(k))).collect()
     }
 
     #[test]
-    fn a_run_is_judged_by_its_probes_its_live_objects_and_what_is_left() {
-        let live = LiveObjects {
-            buffers: 3,
-            pipelines: 2,
-            allocated_bytes: 4096,
-            ..LiveObjects::default()
-        };
-        let block = |renders, live: LiveObjects, kept, probe_identical| SoakBlock {
-            renders,
-            resident_kib: Some(1000 + renders),
-            live: Some(live),
-            kept_pipelines: Some(kept),
-            kept_scenes: Some((0, 0)),
-            median_ms: 1.0,
-            probe_identical,
-        };
-        let released = LiveObjects {
-            pipelines: 2,
-            ..LiveObjects::default()
-        };
-        let report = |blocks| SoakReport {
-            device: "d".into(),
-            threads: 1,
-            blocks,
-            kept_scene_bounds: (100, 1 << 20),
-            released: Some(released),
-        };
-        let (c1, c2) = (CYCLE, 2 * CYCLE);
+    fn a_flat_run_passes_and_each_kind_of_growth_fails_it() {
+        let flat = |_| stats(50_000, live(5, 2), 2, 7);
+        assert_eq!(report(Pattern::Kept, blocks(6, flat)).check(), Ok(()));
+        // Before the warm-up (100 renders) anything may climb.
+        let warming = |k: u64| stats(40_000 + 5_000 * (k == 1) as u64, live(5, 2), 2, 7);
+        assert_eq!(report(Pattern::Kept, blocks(6, warming)).check(), Ok(()));
+
+        let mut probe = report(Pattern::Kept, blocks(6, flat));
+        probe.blocks[3].probe_identical = false;
+        let e = probe.check().unwrap_err();
+        assert!(e.contains("after 400 renders the probe"), "{e}");
+
+        // Over 500 renders, 2 KiB a render (1000 KiB) is within the 2 MiB a short run may
+        // grow by, 5 KiB a render is not.
+        let slow = |k: u64| stats(50_000 + 200 * k, live(5, 2), 2, 7);
+        assert_eq!(report(Pattern::Kept, blocks(6, slow)).check(), Ok(()));
+        let fast = |k: u64| stats(50_000 + 500 * k, live(5, 2), 2, 7);
+        let e = report(Pattern::Kept, blocks(6, fast)).check().unwrap_err();
         assert!(
-            report(vec![block(c1, live, 2, true), block(c2, live, 2, true)])
-                .check()
-                .is_ok()
+            e.contains("resident memory grew by 2.4 MiB from 100 to 600"),
+            "{e}"
         );
-        assert_eq!(
-            report(vec![block(c1, live, 2, true), block(c2, live, 2, true)]).resident_growth_kib(),
-            Some(CYCLE as i64)
-        );
-        let e = report(vec![block(c1, live, 2, true), block(c2, live, 2, false)])
+        let heap = |k: u64| RendererStats {
+            heap_kib: Some(20_000 + 500 * k),
+            ..stats(50_000, live(5, 2), 2, 7)
+        };
+        let e = report(Pattern::Kept, blocks(6, heap)).check().unwrap_err();
+        assert!(e.contains("the heap in use grew by 2.4 MiB"), "{e}");
+
+        let leak = |k: u64| stats(50_000, live(5 + (k == 6) as i64, 2), 2, 7);
+        let e = report(Pattern::Kept, blocks(6, leak)).check().unwrap_err();
+        assert!(e.contains("after 600 renders the live objects"), "{e}");
+
+        let rebuilt = |k: u64| stats(50_000, live(5, 2), 2, 7 + k / 4);
+        let e = report(Pattern::Kept, blocks(6, rebuilt))
             .check()
             .unwrap_err();
-        assert!(e.contains(&format!("after {c2} renders the probe")), "{e}");
-        let e = report(vec![
-            block(c1, live, 2, true),
-            block(c2, LiveObjects { buffers: 4, ..live }, 2, true),
-        ])
-        .check()
-        .unwrap_err();
-        assert!(e.contains("live objects"), "{e}");
-        // Before every kind was rendered, the counts may still climb.
-        assert!(report(vec![
-            block(10, LiveObjects { buffers: 1, ..live }, 2, true),
-            block(c1, live, 2, true)
-        ])
-        .check()
-        .is_ok());
-        let e = report(vec![block(c1, live, 1, true)]).check().unwrap_err();
-        assert!(e.contains("2 pipelines are alive but 1 are kept"), "{e}");
-        // What is left once the kept scenes go: only the kept pipelines.
-        let mut leaky = report(vec![block(c1, live, 2, true)]);
-        leaky.released = Some(LiveObjects {
+        assert!(e.contains("a pipeline was built again"), "{e}");
+
+        let mut released = report(Pattern::Kept, blocks(6, flat));
+        released.released = Some(LiveObjects {
             images: 1,
-            ..released
+            ..live(0, 2)
         });
-        let e = leaky.check().unwrap_err();
+        let e = released.check().unwrap_err();
         assert!(e.contains("with the kept scenes let go"), "{e}");
-        // With scenes kept, their pipelines are alive beside the kept ones and may differ
-        // from block to block; every other count must hold steady, and so must the kept
-        // scenes, within their bounds.
-        let kept = |renders, live, scenes: usize| SoakBlock {
-            kept_scenes: Some((scenes, 4096 * scenes as u64)),
-            ..block(renders, live, 1, true)
-        };
-        let more_pipelines = LiveObjects {
-            pipelines: 3,
-            ..live
-        };
-        assert!(
-            report(vec![kept(c1, live, 72), kept(c2, more_pipelines, 72)])
-                .check()
-                .is_err(),
-            "the released pipelines (2) are not the kept ones (1)"
-        );
-        let mut ok = report(vec![kept(c1, live, 72), kept(c2, more_pipelines, 72)]);
-        ok.released = Some(LiveObjects {
-            pipelines: 1,
-            ..LiveObjects::default()
-        });
-        assert!(ok.check().is_ok());
-        let e = report(vec![kept(c1, live, 72), kept(c2, live, 73)])
-            .check()
-            .unwrap_err();
-        assert!(e.contains("scenes (and bytes) are kept"), "{e}");
-        let e = report(vec![kept(c1, live, 101)]).check().unwrap_err();
+
+        let mut beyond = report(Pattern::Kept, blocks(2, flat));
+        beyond.blocks[1].stats.kept_scenes = 101;
+        let e = beyond.check().unwrap_err();
         assert!(e.contains("beyond the bounds"), "{e}");
-        // Idle one-off command buffers (staged uploads) come and go with the threads.
-        let idle = LiveObjects {
-            command_pools: live.command_pools + 3,
-            fences: live.fences + 3,
-            idle_commands: 3,
-            ..live
+
+        let grown = |k: u64| {
+            let mut l = live(5, 2);
+            l.allocated_bytes += (k == 6) as u64 * (1 << 20);
+            stats(50_000, l, 2, 7)
         };
+        let e = report(Pattern::Kept, blocks(6, grown)).check().unwrap_err();
+        assert!(e.contains("1 MiB or more of growth"), "{e}");
+    }
+
+    #[test]
+    fn an_evicting_run_may_move_within_its_counts_but_not_rise_above_them() {
+        // Scenes and pipelines come and go with the threads' order: counts that move
+        // within what they reached pass, and pipelines built again are the design.
+        let moving = |k: u64| {
+            stats(
+                50_000,
+                live(5 + (k % 2) as i64, 3 - (k % 2) as i64),
+                2,
+                10 * k,
+            )
+        };
+        assert_eq!(report(Pattern::Evicted, blocks(8, moving)).check(), Ok(()));
         assert!(
-            report(vec![block(c1, live, 2, true), block(c2, idle, 2, true)])
-                .check()
-                .is_ok()
+            report(Pattern::Kept, blocks(8, moving)).check().is_err(),
+            "a pattern that keeps every scene holds every count exactly"
         );
-        // A scene prepared again lands at other offsets: a few bytes more are no growth,
-        // a mebibyte is.
-        let padded = LiveObjects {
-            allocated_bytes: 4096 + 16,
-            ..live
-        };
-        assert!(
-            report(vec![block(c1, live, 2, true), block(c2, padded, 2, true)])
-                .check()
-                .is_ok()
-        );
-        let grown = LiveObjects {
-            allocated_bytes: 4096 + (1 << 20),
-            ..live
-        };
-        let e = report(vec![block(c1, live, 2, true), block(c2, grown, 2, true)])
+        let rising = |k: u64| stats(50_000, live(5 + k as i64, 2), 2, 10 * k);
+        let e = report(Pattern::Evicted, blocks(8, rising))
             .check()
             .unwrap_err();
-        assert!(e.contains("1 MiB or more of growth"), "{e}");
+        assert!(
+            e.contains("buffers alive rose to 13 after 800 renders, above the 9"),
+            "{e}"
+        );
+        // Resident memory alone rising (fragmentation) is reported, not judged; the heap
+        // rising is growth.
+        let fragmenting = |k: u64| RendererStats {
+            heap_kib: Some(25_000),
+            ..stats(50_000 + 1_000 * k, live(5, 2), 2, 10 * k)
+        };
+        assert_eq!(
+            report(Pattern::Evicted, blocks(8, fragmenting)).check(),
+            Ok(())
+        );
+        let growing = |k: u64| stats(50_000 + 2_000 * k, live(5, 2), 2, 10 * k);
+        let e = report(Pattern::Evicted, blocks(8, growing))
+            .check()
+            .unwrap_err();
+        assert!(e.contains("the heap in use grew by 3.9 MiB"), "{e}");
+        // Under the validation layer, whose own state grows with every object made, an
+        // evicting pattern's memory is not judged; its counts still are.
+        let mut validated = report(Pattern::Evicted, blocks(8, growing));
+        validated.validated = true;
+        assert_eq!(validated.check(), Ok(()));
+        let mut counted = report(Pattern::Evicted, blocks(8, rising));
+        counted.validated = true;
+        assert!(counted.check().is_err());
+    }
+
+    #[test]
+    fn the_warmup_is_two_cycles_or_a_tenth_of_the_run() {
+        let o = |pattern, renders| SoakOptions {
+            pattern,
+            renders,
+            threads: None,
+            block: 1000,
+            warmup: None,
+        };
+        assert_eq!(o(Pattern::Kept, 1000).default_warmup(), 120);
+        assert_eq!(o(Pattern::Kept, 1_000_000).default_warmup(), 100_000);
+        assert_eq!(o(Pattern::Mixed, 1000).default_warmup(), 1200);
+        let r = report(Pattern::Kept, blocks(3, |_| stats(1, live(1, 1), 1, 1)));
+        assert_eq!(r.steady().unwrap().renders, 100);
+        let short = SoakReport {
+            warmup: 10_000,
+            ..r
+        };
+        assert_eq!(short.steady().unwrap().renders, 300, "the last block");
     }
 }
