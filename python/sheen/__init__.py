@@ -380,10 +380,21 @@ class Renderer:
         text = self._native.live_objects()
         return None if text is None else json.loads(text)
 
+    def stats(self) -> Dict[str, Any]:
+        """What the renderer holds now, in one call, for a long run to log: ``kept_scenes``
+        and ``kept_scene_bytes``, ``kept_pipelines``, ``pipelines_built`` (every pipeline
+        the device built; it stays put once each kind of scene is kept), ``live`` (what
+        ``live_objects`` returns), ``resident_kib`` (the process's resident memory),
+        ``heap_kib`` (the heap its allocations hold, without the freed memory kept for
+        reuse) and ``hides_uniform_branches`` (lavapipe's measure: docs/reliability.md).
+        The GPU's figures are ``None`` for the other backends."""
+        return json.loads(self._native.stats())
+
     def kept_scenes(self) -> Tuple[int, int]:
         """How many prepared scenes the renderer keeps for their next render, and the bytes
         of device memory (and meshes) they hold: at most 128 scenes and 64 MiB, the least
-        recently used let go first. A scene whose meshes are files is never kept."""
+        recently used let go first. A scene whose meshes are files is kept by their paths,
+        sizes and modification times, and read again when one changes."""
         return self._native.kept_scenes()
 
     def forget_kept_scenes(self) -> None:

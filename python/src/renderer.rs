@@ -181,6 +181,11 @@ impl Renderer {
             .transpose()
     }
 
+    /// What the renderer holds now (`sheen::RendererStats`), as JSON.
+    fn stats(&self) -> PyResult<String> {
+        arrays::serde_json_string(&self.inner.stats())
+    }
+
     /// How many prepared scenes are kept for their next render, and the bytes they hold.
     fn kept_scenes(&self) -> (usize, u64) {
         self.inner.kept_scenes()

@@ -34,29 +34,36 @@ def test_ten_thousand_renders_keep_resident_memory_flat(cpu):
 
 def test_ten_thousand_gpu_renders_keep_resident_memory_and_device_objects_flat():
     # The scene is kept prepared between renders: after the first, a render creates nothing
-    # on the device, so neither sheen nor the driver has anything to accumulate. One
-    # technique: lavapipe keeps a few KiB a render of its own for some mixes of techniques
-    # in one frame, which sheen bounds but cannot remove (docs/reliability.md).
+    # on the device, so neither sheen nor the driver has anything to accumulate. All three
+    # techniques, the flat sphere bound first: the scene lavapipe once grew on by a
+    # compiled shader a frame (docs/reliability.md).
     r = sheen.Renderer("gpu")
-    s = sheen.Scene.from_toml(small_scene(32, 24).to_toml().replace('"flat"', '"phong"').replace('"gouraud"', '"phong"'))
+    s = small_scene(32, 24)
     probe = r.render(s)
     for _ in range(1000):  # warm-up, as above
         r.render(s)
-    steady = r.live_objects()
-    assert r.kept_scenes()[0] == 1 and steady["descriptor_pools"] == 1
+    steady = r.stats()
+    assert steady["kept_scenes"] == 1 and steady["live"]["descriptor_pools"] == 1
+    assert steady["pipelines_built"] == 3 and steady["hides_uniform_branches"] is True
     start = rss_kib()
     for i in range(9000):
         img = r.render(s)
         if i % 1500 == 0:
             assert np.array_equal(img, probe)
-            assert r.live_objects() == steady
+            now = r.stats()
+            assert now["live"] == steady["live"] and now["pipelines_built"] == 3
     grown = rss_kib() - start
     assert grown < 1024, f"resident memory grew by {grown} KiB over 9,000 GPU renders"
+    heap = r.stats()["heap_kib"] - steady["heap_kib"]
+    assert heap < 1024, f"the heap grew by {heap} KiB over 9,000 GPU renders"
     # Let go, the kept scene leaves only the kept pipelines behind.
     r.forget_kept_scenes()
     left = r.live_objects()
     # Only the idle one-off command buffers of staged uploads keep a fence.
     fences = left["fences"] - left["idle_commands"]
     assert (left["buffers"], left["images"], left["descriptor_pools"], fences) == (0, 0, 0, 0)
-    assert left["pipelines"] == steady["pipelines"] == 1
-    assert sheen.Renderer("cpu").live_objects() is None
+    assert left["pipelines"] == steady["live"]["pipelines"] == 3
+    cpu = sheen.Renderer("cpu")
+    assert cpu.live_objects() is None
+    st = cpu.stats()
+    assert st["live"] is None and st["kept_pipelines"] is None and st["resident_kib"] > 0
