@@ -45,6 +45,12 @@ pub use super::soak_scenes::{Pattern, SoakFiles};
 /// offsets, so its padding differs by a few bytes; growth is what must not happen.
 const ALLOCATOR_GROWTH: u64 = 1 << 20;
 
+/// How far a count of an evicting pattern may rise above its highest over the first half of
+/// the steady blocks (and at least 2%): which scenes are kept when a block ends, and so
+/// which objects are alive, moves with the threads' order by a scene or two. A leak adds up
+/// block after block and passes it.
+const COUNT_JITTER: i64 = 2;
+
 /// How much memory may grow after the warm-up, KiB per 100,000 renders: the target of
 /// docs/reliability.md.
 pub const RESIDENT_GROWTH_KIB: u64 = 1024;
@@ -153,9 +159,11 @@ impl SoakReport {
     ///   where it was: for a pattern that keeps every scene, the same counts and kept
     ///   scenes after every block as at the steady block and no pipeline built again; for
     ///   one that evicts by design, where the counts move with the threads' order, none of
-    ///   them higher over the second half of the steady blocks than over the first half;
+    ///   them higher over the second half of the steady blocks than over the first half,
+    ///   beyond a jitter of 2% (at least 2);
     /// - the allocator's bytes grown by less than 1 MiB, and memory by at most
-    ///   [`RESIDENT_GROWTH_KIB`] per 100,000 renders (at least that much): resident memory
+    ///   [`RESIDENT_GROWTH_KIB`] per 100,000 renders ([`SHORT_RUN_GROWTH_KIB`] in a run of
+    ///   fewer): resident memory
     ///   and the heap in use for a pattern that keeps every scene, the heap's highest
     ///   figure for one that evicts (see the module's docs);
     /// - once the kept scenes are let go at the end, nothing alive on the device but the
@@ -302,9 +310,9 @@ impl SoakReport {
         }
         for (name, f) in &figures {
             if let (Some(before), Some(later)) = (high(first, f), high(second, f)) {
-                if later > before {
+                if later > before + COUNT_JITTER.max(before / 50) {
                     return Err(format!(
-                        "{name} alive rose to {later} after {} renders, above the {before} of the blocks before",
+                        "{name} alive rose to {later} after {} renders, above the {before} of the blocks before and their jitter",
                         second.last().map_or(0, |b| b.renders)
                     ));
                 }
@@ -566,6 +574,17 @@ mod tests {
             e.contains("buffers alive rose to 13 after 800 renders, above the 9"),
             "{e}"
         );
+        // A scene or two more alive when a block ends is the threads' order: within 2%.
+        let jitter = |extra: i64| {
+            move |k: u64| stats(50_000, live(100 + extra * (k > 4) as i64, 2), 2, 10 * k)
+        };
+        assert_eq!(
+            report(Pattern::Evicted, blocks(8, jitter(2))).check(),
+            Ok(())
+        );
+        assert!(report(Pattern::Evicted, blocks(8, jitter(3)))
+            .check()
+            .is_err());
         // Resident memory alone rising (fragmentation) is reported, not judged; the heap
         // rising is growth.
         let fragmenting = |k: u64| RendererStats {
