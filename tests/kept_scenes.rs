@@ -165,19 +165,16 @@ fn a_mesh_file_is_kept_until_it_its_mtl_or_its_map_changes() {
     assert_eq!(r.kept_scenes().0, 1);
     let mut seen = vec![again.image];
     // Each file written anew, one after another: the next render reads it and draws it.
-    let steps: [(&str, Box<dyn Fn()>); 3] = [
-        (
-            "the OBJ",
-            Box::new(|| std::fs::write(dir.join("q.obj"), obj(0.5)).unwrap()),
-        ),
-        (
-            "its MTL",
-            Box::new(|| std::fs::write(dir.join("m.mtl"), mtl(0.45)).unwrap()),
-        ),
-        ("the MTL's map", Box::new(|| map(30, 8))),
-    ];
-    for (what, write) in &steps {
-        write();
+    let write = |step: usize| match step {
+        0 => std::fs::write(dir.join("q.obj"), obj(0.5)).unwrap(),
+        1 => std::fs::write(dir.join("m.mtl"), mtl(0.45)).unwrap(),
+        _ => map(30, 8),
+    };
+    for (step, what) in ["the OBJ", "its MTL", "the MTL's map"]
+        .into_iter()
+        .enumerate()
+    {
+        write(step);
         let changed = r.render(&scene, Format::Png).unwrap();
         assert!(!was_kept(&changed), "{what} written anew is read anew");
         assert_eq!(changed.image, fresh(&scene), "{what}");

@@ -124,6 +124,22 @@ fn pattern_name<S: serde::Serializer>(p: &Pattern, s: S) -> std::result::Result<
     s.serialize_str(p.name())
 }
 
+/// The figures an evicting pattern's blocks are compared on, by name: the kept scenes and
+/// pipelines and every count of live objects.
+fn figures(s: &RendererStats) -> Vec<(&'static str, i64)> {
+    let mut f = vec![("kept scenes", s.kept_scenes as i64)];
+    if let Some(k) = s.kept_pipelines {
+        f.push(("kept pipelines", k as i64));
+    }
+    if let Some(l) = s.live {
+        f.extend(counts(&l));
+    }
+    f
+}
+
+/// One memory figure of a block, KiB.
+type Memory = fn(&RendererStats) -> Option<u64>;
+
 /// The live counts that must not grow, by name: every kind of object, pipelines included
 /// (the kept ones and those kept scenes hold), the idle one-off command buffers left out of
 /// the pools and fences (as many as threads uploaded at once, at most 4).
@@ -203,7 +219,7 @@ impl SoakReport {
         } else {
             RESIDENT_GROWTH_KIB * span / 100_000
         };
-        let memory: [(&str, fn(&RendererStats) -> Option<u64>); 2] = [
+        let memory: [(&str, Memory); 2] = [
             ("resident memory", |s| s.resident_kib),
             ("the heap in use", |s| s.heap_kib),
         ];
@@ -289,27 +305,17 @@ impl SoakReport {
     /// than over the first.
     fn check_within(&self, after: &[&SoakBlock]) -> std::result::Result<(), String> {
         let (first, second) = after.split_at(after.len().div_ceil(2));
-        let high = |blocks: &[&SoakBlock], f: &dyn Fn(&RendererStats) -> Option<i64>| {
-            blocks.iter().filter_map(|b| f(&b.stats)).max()
+        let high = |blocks: &[&SoakBlock], name: &str| {
+            blocks
+                .iter()
+                .flat_map(|b| figures(&b.stats))
+                .filter(|(n, _)| *n == name)
+                .map(|(_, v)| v)
+                .max()
         };
-        let mut figures: Vec<(String, Box<dyn Fn(&RendererStats) -> Option<i64>>)> = vec![
-            (
-                "kept scenes".into(),
-                Box::new(|s| Some(s.kept_scenes as i64)),
-            ),
-            (
-                "kept pipelines".into(),
-                Box::new(|s| s.kept_pipelines.map(|k| k as i64)),
-            ),
-        ];
-        for k in 0..counts(&LiveObjects::default()).len() {
-            figures.push((
-                counts(&LiveObjects::default())[k].0.to_string(),
-                Box::new(move |s| s.live.map(|l| counts(&l)[k].1)),
-            ));
-        }
-        for (name, f) in &figures {
-            if let (Some(before), Some(later)) = (high(first, f), high(second, f)) {
+        let names = after.first().map(|b| figures(&b.stats)).unwrap_or_default();
+        for (name, _) in names {
+            if let (Some(before), Some(later)) = (high(first, name), high(second, name)) {
                 if later > before + COUNT_JITTER.max(before / 50) {
                     return Err(format!(
                         "{name} alive rose to {later} after {} renders, above the {before} of the blocks before and their jitter",
