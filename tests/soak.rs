@@ -90,7 +90,10 @@ fn the_evicting_patterns_hold_the_heap_flat_without_the_validation_layer() {
     // patterns make and destroy scenes and pipelines by design), so their memory is judged
     // in a run without it: `sheen soak` in a process of its own, exit status 0 only if its
     // judgement passed. The runs above judge the same patterns' counts under validation.
-    for (pattern, renders, block) in [("evicted", "1200", "150"), ("mixed", "3200", "400")] {
+    // The build before the shaders hid their uniform branches grew the heap here by 2.6
+    // KiB a render of `evicted` (a shader state lavapipe never freed, one per pipeline),
+    // 6 MiB over these renders.
+    for (pattern, renders, block) in [("evicted", "2400", "300"), ("mixed", "3200", "400")] {
         let out = Command::new(env!("CARGO_BIN_EXE_sheen"))
             .args([
                 "soak",
