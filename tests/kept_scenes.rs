@@ -1,7 +1,8 @@
 //! Kept scenes: a scene rendered again by one `Renderer` renders on what its last render
 //! prepared, and gives the bytes a renderer that keeps nothing gives. What the key leaves
 //! out (the camera) follows the new scene; what it holds (tables, in-memory meshes by
-//! identity) makes another scene; mesh files are never kept; the bound holds.
+//! identity, files by their stamps) makes another scene; a file written anew is read anew;
+//! the bound holds.
 //!
 //! A render that found its scene kept reports no load, pipeline or upload time: that is
 //! how these tests tell a kept scene from a prepared one.
