@@ -45,7 +45,7 @@ vec3 normalize_or_zero(vec3 v) {
 
 // V at a camera-relative point: towards the eye at the origin, or constant (orthographic).
 vec3 view_dir(vec3 p) {
-    return frame.view_dir.w > 0.5 ? frame.view_dir.xyz : normalize_or_zero(-p);
+    return opaque(frame.view_dir.w) > 0.5 ? frame.view_dir.xyz : normalize_or_zero(-p);
 }
 
 const float FLT_MIN = 1.17549435e-38;
@@ -165,7 +165,7 @@ vec3 shade_visible(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
     } else {
         for (uint k = 0u; k < sample_count(); ++k) {
             Light l = light_sample(k);
-            i += visible_term(k, p, n, v, l, m, uint(l.position.w));
+            i += visible_term(k, p, n, v, l, m, uint(opaque(l.position.w)));
         }
     }
     return i;
@@ -197,7 +197,7 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
         base += RECT_SAMPLES + TUBE_SAMPLES;
         for (uint k = 0u; k < SPOT_LIGHTS; ++k) i += light_contribution(p, n, v, light_sample(base + k), m, LIGHT_SPOT);
     } else {
-        for (uint k = 0u; k < frame.counts.x; ++k) {
+        for (uint k = 0u; k < opaque(frame.counts.x); ++k) {
             Light light = lights[k];
             i += light_contribution(p, n, v, light, m, uint(light.position.w));
         }
@@ -211,12 +211,12 @@ vec3 shade(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient) {
 // serves every kind).
 uint sample_count() {
     return SPECIALIZED ? POINT_LIGHTS + DIRECTIONAL_LIGHTS + RECT_SAMPLES + TUBE_SAMPLES + SPOT_LIGHTS
-                       : frame.counts.x;
+                       : opaque(frame.counts.x);
 }
 
 // The shadow slot of a sample of a light with shadows (its place among them).
 uint shadow_slot(Light l) {
-    return uint(l.attenuation.w) - 1u;
+    return uint(opaque(l.attenuation.w)) - 1u;
 }
 
 // What flat and Gouraud shading keep per light with shadows: the stored value and each
@@ -230,8 +230,8 @@ void shade_shares(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient, out v
     if (!m.constant) {
         for (uint k = 0u; k < sample_count(); ++k) {
             Light l = light_sample(k);
-            if (l.attenuation.w == 0.0) continue;
-            terms[shadow_slot(l)] += light_contribution(p, n, v, l, m, uint(l.position.w));
+            if (opaque(l.attenuation.w) == 0.0) continue;
+            terms[shadow_slot(l)] += light_contribution(p, n, v, l, m, uint(opaque(l.position.w)));
         }
     }
     for (uint k = 0u; k < MAX_SHADOWED_LIGHTS; ++k) share[k] = stored - store(i - terms[k]);
@@ -244,7 +244,7 @@ vec4 light_fractions(vec3 p) {
     vec4 count = vec4(0.0);
     for (uint k = 0u; k < sample_count(); ++k) {
         Light l = light_sample(k);
-        if (l.attenuation.w == 0.0) continue;
+        if (opaque(l.attenuation.w) == 0.0) continue;
         uint slot = shadow_slot(l);
         sum[slot] += sample_visibility(k, l, p);
         count[slot] += 1.0;
@@ -311,7 +311,7 @@ void shade_parts(vec3 p, vec3 n, vec3 v, SurfaceMaterial m, vec3 ambient,
         base += RECT_SAMPLES + TUBE_SAMPLES;
         for (uint k = 0u; k < SPOT_LIGHTS; ++k) light_parts(p, n, v, light_sample(base + k), m, LIGHT_SPOT, diffuse, specular);
     } else {
-        for (uint k = 0u; k < frame.counts.x; ++k) {
+        for (uint k = 0u; k < opaque(frame.counts.x); ++k) {
             Light light = lights[k];
             light_parts(p, n, v, light, m, uint(light.position.w), diffuse, specular);
         }
@@ -329,9 +329,9 @@ void shade_part_shares(vec3 p, vec3 n, vec3 v, SurfaceMaterial m,
     if (m.constant) return;
     for (uint k = 0u; k < sample_count(); ++k) {
         Light l = light_sample(k);
-        if (l.attenuation.w == 0.0) continue;
+        if (opaque(l.attenuation.w) == 0.0) continue;
         uint slot = shadow_slot(l);
-        light_parts(p, n, v, l, m, uint(l.position.w), diffuse[slot], specular[slot]);
+        light_parts(p, n, v, l, m, uint(opaque(l.position.w)), diffuse[slot], specular[slot]);
     }
 }
 #endif

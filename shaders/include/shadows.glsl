@@ -121,20 +121,22 @@ float shadow_compare(uint array, ivec2 t, int layer, int res, float reference) {
 // let it through for pcf; 1 for a sample without shadows and on an object that does not
 // receive them. Mirror: `MapMirror::visibility`.
 float sample_visibility(uint i, Light light, vec3 p) {
-    if (light.attenuation.w == 0.0 || push.receive_shadows == 0u) return 1.0;
+    if (opaque(light.attenuation.w) == 0.0 || push.receive_shadows == 0u) return 1.0;
     ShadowView v = shadow_view(i);
-    if (v.params.x < 0.0) return 1.0;
-    vec3 l = uint(light.position.w) == LIGHT_DIRECTIONAL ? light.position.xyz
+    // Every branch on a view or light value reads it through opaque() (interface.glsl).
+    float kind = opaque(v.params.y);
+    if (opaque(v.params.x) < 0.0) return 1.0;
+    vec3 l = uint(opaque(light.position.w)) == LIGHT_DIRECTIONAL ? light.position.xyz
                                                          : normalize_or_zero(light.position.xyz - p);
     vec3 g = dot(shadow_normal, l) < 0.0 ? -shadow_normal : shadow_normal;
     float layer_f;
     vec4 c;
-    if (v.params.y == SHADOW_VIEW_CUBE) {
+    if (kind == SHADOW_VIEW_CUBE) {
         // The face of the point's direction from the source, its axes fixed.
         vec3 source = v.clip[0].xyz;
         uint face = cube_face(p - source);
         layer_f = face < 4u ? v.clip[2][face] : v.clip[3][face - 4u];
-        if (layer_f < 0.0) return 1.0;
+        if (opaque(layer_f) < 0.0) return 1.0;
         vec3 forward = vec3(0.0);
         forward[face / 2u] = (face % 2u) == 0u ? 1.0 : -1.0;
         float z = dot(p - source, forward);
@@ -146,7 +148,7 @@ float sample_visibility(uint i, Light light, vec3 p) {
                  v.clip[0].w, dot(d, forward));
     } else {
         layer_f = v.params.x;
-        bool perspective = v.params.y != SHADOW_VIEW_ORTHOGRAPHIC;
+        bool perspective = kind != SHADOW_VIEW_ORTHOGRAPHIC;
         // The map's axis: a perspective clip matrix's w row, an orthographic one's z row
         // (reversed, and scaled by the depth range).
         vec3 axis = perspective ? vec3(v.clip[0][3], v.clip[1][3], v.clip[2][3])
@@ -161,7 +163,7 @@ float sample_visibility(uint i, Light light, vec3 p) {
     float res = v.info.x;
     vec2 t = (ndc.xy + 1.0) * 0.5 * res;
     if (any(lessThan(t, vec2(0.0))) || any(greaterThan(t, vec2(res)))) return 1.0;
-    uint array = uint(v.info.y);
+    uint array = uint(opaque(v.info.y));
     int layer = int(layer_f);
     int n = int(res);
     if (SHADOW_FILTER == SHADOW_FILTER_HARD) {
