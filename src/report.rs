@@ -134,6 +134,10 @@ pub struct Explain {
     /// Per object: the triangles the first frame left out as hidden back faces, or why it
     /// drew them all (extension; see docs/specialization.md).
     pub culling: Vec<ObjectCulling>,
+    /// Per light with shadows: the maps the last frame read (extension; see
+    /// docs/shadows.md). Absent where it drew without shadows.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub shadow_maps: Vec<crate::gpu::ShadowMapInfo>,
     /// The memory path: "staged" or "host". Serialized as the report's `memory` key.
     #[serde(skip)]
     pub memory: &'static str,
@@ -160,6 +164,7 @@ impl From<&Plan> for Explain {
                 }
             }),
             culling: p.culling.clone(),
+            shadow_maps: p.shadow_maps.clone(),
             memory: p.memory,
         }
     }
@@ -183,6 +188,15 @@ impl Explain {
         out += "culling:\n";
         for c in &self.culling {
             out += &format!("  {}\n", c.text());
+        }
+        if !self.shadow_maps.is_empty() {
+            out += "shadow maps:\n";
+            for m in &self.shadow_maps {
+                out += &format!(
+                    "  light[{}]: {} map(s) of {}x{} ({} point source(s) as cube faces)\n",
+                    m.light, m.maps, m.resolution, m.resolution, m.cubes
+                );
+            }
         }
         out += "left out:\n";
         for l in &self.left_out {

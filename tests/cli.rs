@@ -172,8 +172,8 @@ fn bad_scenes_give_one_line_exit_1_and_leave_output_alone() {
         ),
         (
             "light.toml",
-            "[[light]]\ntype = \"spot\"\n",
-            &["light.toml", "spot"],
+            "[[light]]\ntype = \"laser\"\n",
+            &["light.toml", "laser"],
         ),
         (
             "shape.toml",

@@ -295,7 +295,7 @@ fn untimed(csv: &Path) -> Vec<String> {
         })
         .map(|(i, _)| i)
         .collect();
-    assert_eq!(keep.len(), 19, "{header:?}");
+    assert_eq!(keep.len(), 21, "{header:?}");
     text.lines()
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();

@@ -12,10 +12,16 @@ mod common;
 use sheen::soak::{run, Pattern, SoakOptions, SoakReport};
 use sheen::{RenderOptions, Renderer};
 use std::process::Command;
+use std::sync::Mutex;
+
+/// One soak at a time: memory is the process's, which the test harness shares between its
+/// test threads, so a soak running beside another would be judged on both.
+static ONE_AT_A_TIME: Mutex<()> = Mutex::new(());
 
 /// `pattern` for `renders` renders in blocks of `block`, judged; the report, or the
 /// judgement's failure with every block's figures.
 fn soak(pattern: Pattern, renders: u64, block: u64) -> SoakReport {
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let r = common::gpu_renderer();
     let o = SoakOptions {
         pattern,
@@ -119,6 +125,7 @@ fn the_evicting_patterns_hold_the_heap_flat_without_the_validation_layer() {
 
 #[test]
 fn without_kept_scenes_every_render_frees_what_it_made() {
+    let _alone = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let r = Renderer::new(&RenderOptions {
         keep_scenes: Some(0),
         ..common::gpu_options()

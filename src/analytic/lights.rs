@@ -178,12 +178,12 @@ impl Distributed {
                 let [d, s, area] = across(
                     &mut |t| {
                         let at = |s: f64| corner + s * u + t * v;
-                        let (terms, len) = visible_line(
+                        let line = visible_line(
                             &mut |s| visible(at(s)),
                             &mut |s| point_terms(p, n, view, at(s), Some(normal), k, m),
                             0.1 * tol,
                         );
-                        [terms[0], terms[1], len]
+                        ([line.sum[0], line.sum[1], line.length], line.pattern)
                     },
                     tol,
                 );
@@ -198,12 +198,13 @@ impl Distributed {
                 let scale = intensity.max_element() * m.kd.max(m.ks).max_element();
                 let tol = SHADOWED_TOLERANCE / scale.max(1e-300);
                 let at = |t: f64| from + t * (to - from);
-                let ([d, s], len) = visible_line(
+                let line = visible_line(
                     &mut |t| visible(at(t)),
                     &mut |t| point_terms(p, n, view, at(t), None, k, m),
                     tol,
                 );
-                (intensity * (m.kd * d + m.ks * s), len)
+                let [d, s] = line.sum;
+                (intensity * (m.kd * d + m.ks * s), line.length)
             }
         }
     }

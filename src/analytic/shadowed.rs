@@ -6,12 +6,16 @@
 //! the source whose visible stretches are found first: along each line, visibility is cast
 //! at [`LINE_SAMPLES`] midpoints, every change between neighbours is located by bisection to
 //! 2^-40 of the line, and the smooth integrand is integrated over each visible stretch to
-//! the tolerance (adaptive G7/K15). A rect's lines are then integrated across by the same
-//! adaptive quadrature: the integrand is continuous (stretches grow and shrink with the
-//! line) but not smooth where a stretch appears or vanishes (a round occluder's stretch
-//! grows as a square root there), which adaptivity resolves to the tolerance. What this
-//! can miss is a shadow feature narrower than a [`LINE_SAMPLES`]th of the source seen from
-//! the point (docs/shadows.md).
+//! the tolerance (adaptive G7/K15). A rect's lines are then integrated across the same way:
+//! the integrand is smooth between the lines where the stretches' pattern (how many changes,
+//! and whether the line starts visible) changes, and there it may jump (an edge parallel to
+//! the lines) or grow as a square root (a round occluder's stretch appearing). So those
+//! lines are located first ([`LINE_SAMPLES`] lines, then bisection), each piece between them
+//! is integrated on its own, and within a piece the smoothstep substitution
+//! `t = a + (b - a)(3u² - 2u³)` flattens the square roots at its ends, where halving
+//! adaptive quadrature would otherwise refine to its depth limit for every such pixel. What
+//! this can miss is a shadow feature narrower than a [`LINE_SAMPLES`]th of the source seen
+//! from the point (docs/shadows.md).
 
 #![forbid(unsafe_code)]
 
@@ -23,19 +27,36 @@ pub const LINE_SAMPLES: usize = 48;
 /// Bisections that locate a change of visibility between two samples.
 const BISECTIONS: u32 = 40;
 
-/// `∫_0^1 f(s) ds` over the `s` where `visible(s)`, to `tol` per component, and the
-/// visible length.
+/// Bisections that locate a change of the stretches' pattern between two lines: 2^-32 of
+/// the source, each one a whole line cast again.
+const LINE_BISECTIONS: u32 = 32;
+
+/// A line's visible stretches, as [`visible_line`] finds them: the integral over them, the
+/// visible length, and their pattern (twice the changes of visibility, plus 1 if the line
+/// starts visible), which is constant wherever the integral is smooth in the line.
+pub struct Line<const N: usize> {
+    /// The integral over the visible stretches.
+    pub sum: [f64; N],
+    /// Their total length (of 1).
+    pub length: f64,
+    /// Twice the changes of visibility, plus 1 if the line starts visible.
+    pub pattern: u32,
+}
+
+/// `∫_0^1 f(s) ds` over the `s` where `visible(s)`, to `tol` per component, the visible
+/// length and the stretches' pattern.
 pub fn visible_line<const N: usize>(
     visible: &mut dyn FnMut(f64) -> bool,
     f: &mut dyn FnMut(f64) -> [f64; N],
     tol: f64,
-) -> ([f64; N], f64) {
+) -> Line<N> {
     let m = LINE_SAMPLES;
     let at = |i: usize| (i as f64 + 0.5) / m as f64;
     let seen: Vec<bool> = (0..m).map(|i| visible(at(i))).collect();
     // The visible stretches: from 0 (or a change) to a change (or 1).
     let mut stretches: Vec<(f64, f64)> = Vec::new();
     let mut start = seen[0].then_some(0.0);
+    let mut changes = 0;
     for i in 0..m - 1 {
         if seen[i] == seen[i + 1] {
             continue;
@@ -50,6 +71,7 @@ pub fn visible_line<const N: usize>(
             }
         }
         let change = 0.5 * (lo + hi);
+        changes += 1;
         match start.take() {
             Some(a) => stretches.push((a, change)),
             None => start = Some(change),
@@ -68,12 +90,56 @@ pub fn visible_line<const N: usize>(
             sum[j] += part[j];
         }
     }
-    (sum, length)
+    Line {
+        sum,
+        length,
+        pattern: 2 * changes + u32::from(seen[0]),
+    }
 }
 
-/// `∫_0^1 g(t) dt` to `tol` per component, adaptively.
-pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> [f64; N], tol: f64) -> [f64; N] {
-    integrate(g, 0.0, 1.0, tol)
+/// `∫_0^1 g(t) dt` to `tol` per component, where `g` returns a line's integral and its
+/// stretches' pattern: split where the pattern changes, each piece integrated adaptively
+/// under the smoothstep substitution.
+pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> ([f64; N], u32), tol: f64) -> [f64; N] {
+    let m = LINE_SAMPLES;
+    let at = |i: usize| (i as f64 + 0.5) / m as f64;
+    let patterns: Vec<u32> = (0..m).map(|i| g(at(i)).1).collect();
+    let mut breaks = vec![0.0];
+    for i in 0..m - 1 {
+        if patterns[i] == patterns[i + 1] {
+            continue;
+        }
+        let (mut lo, mut hi) = (at(i), at(i + 1));
+        for _ in 0..LINE_BISECTIONS {
+            let mid = 0.5 * (lo + hi);
+            if g(mid).1 == patterns[i] {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        breaks.push(0.5 * (lo + hi));
+    }
+    breaks.push(1.0);
+    let share = tol / (breaks.len() - 1) as f64;
+    let mut sum = [0.0; N];
+    for w in breaks.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let part = integrate(
+            &mut |u| {
+                let t = a + (b - a) * u * u * (3.0 - 2.0 * u);
+                let dt = (b - a) * 6.0 * u * (1.0 - u);
+                g(t).0.map(|x| x * dt)
+            },
+            0.0,
+            1.0,
+            share,
+        );
+        for j in 0..N {
+            sum[j] += part[j];
+        }
+    }
+    sum
 }
 
 #[cfg(test)]
@@ -83,17 +149,38 @@ mod tests {
     #[test]
     fn a_line_half_in_shadow_integrates_its_visible_half() {
         // Visible for s < 0.3 and s > 0.7; f = s: ∫ = 0.3²/2 + (1 - 0.7²)/2 = 0.3.
-        let (v, len) = visible_line(&mut |s| !(0.3..=0.7).contains(&s), &mut |s| [s, 1.0], 1e-12);
+        let l = visible_line(&mut |s| !(0.3..=0.7).contains(&s), &mut |s| [s, 1.0], 1e-12);
+        let (v, len) = (l.sum, l.length);
         assert!((v[0] - 0.3).abs() < 1e-11, "{v:?}");
         assert!((len - 0.6).abs() < 1e-11 && (v[1] - 0.6).abs() < 1e-11);
+        assert_eq!(l.pattern, 2 * 2 + 1, "two changes, starting visible");
         // All visible, none visible.
-        assert!(
-            (visible_line(&mut |_| true, &mut |s| [s * s], 1e-12).0[0] - 1.0 / 3.0).abs() < 1e-12
+        let all = visible_line(&mut |_| true, &mut |s| [s * s], 1e-12);
+        assert!((all.sum[0] - 1.0 / 3.0).abs() < 1e-12 && all.pattern == 1);
+        let none = visible_line(&mut |_| false, &mut |s| [s], 1e-12);
+        assert_eq!((none.sum, none.length, none.pattern), ([0.0], 0.0, 0));
+    }
+
+    #[test]
+    fn a_square_shadow_with_edges_along_the_lines_has_its_area() {
+        // A square occluder [0.25, 0.6]² whose edges lie along and across the lines: the
+        // integrand jumps at t = 0.25 and 0.6, which the split meets exactly.
+        let mut lines = 0;
+        let area = across(
+            &mut |t| {
+                lines += 1;
+                let l = visible_line(
+                    &mut |s| !((0.25..=0.6).contains(&s) && (0.25..=0.6).contains(&t)),
+                    &mut |_| [0.0],
+                    1e-12,
+                );
+                ([l.length], l.pattern)
+            },
+            1e-8,
         );
-        assert_eq!(
-            visible_line(&mut |_| false, &mut |s| [s], 1e-12),
-            ([0.0], 0.0)
-        );
+        let exact = 1.0 - 0.35 * 0.35;
+        assert!((area[0] - exact).abs() < 1e-8, "{} vs {exact}", area[0]);
+        assert!(lines < 1_000, "{lines} lines cast");
     }
 
     #[test]
@@ -101,18 +188,24 @@ mod tests {
         // The square minus a disc of radius 0.3 at its centre: area 1 - 0.09 pi. The
         // kinks where the disc's lines begin and end are what the outer rule meets.
         let r2 = 0.09;
+        let mut lines = 0;
         let area = across(
             &mut |t| {
-                let (_, len) = visible_line(
+                lines += 1;
+                let l = visible_line(
                     &mut |s| (s - 0.5).powi(2) + (t - 0.5).powi(2) > r2,
                     &mut |_| [0.0],
                     1e-12,
                 );
-                [len]
+                ([l.length], l.pattern)
             },
             1e-6,
         );
         let exact = 1.0 - r2 * std::f64::consts::PI;
         assert!((area[0] - exact).abs() < 2e-5, "{} vs {exact}", area[0]);
+        // (What it misses is the disc's chords shorter than a LINE_SAMPLES-th, near its
+        // top and bottom.) The square roots where the disc's lines begin and end are split
+        // at and flattened, not refined to the depth limit: a few hundred lines.
+        assert!(lines < 1_000, "{lines} lines cast");
     }
 }

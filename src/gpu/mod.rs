@@ -73,5 +73,6 @@ pub use kept_pipelines::KEPT_PIPELINES;
 pub use live::LiveObjects;
 pub use pixel_pool::PixelPool;
 pub use renderer::{
-    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions, SceneTimings,
+    FrameTimings, GpuFrame, GpuRenderer, GpuScene, PipelineInfo, Plan, PrepareOptions,
+    SceneTimings, ShadowMapInfo,
 };
