@@ -163,7 +163,7 @@ impl Distributed {
         m: &SurfaceMaterial,
         visible: &mut dyn FnMut(DVec3) -> bool,
     ) -> (DVec3, f64) {
-        use super::shadowed::{across, visible_line};
+        use super::shadowed::{across, line_pattern, visible_line};
         match *self {
             Distributed::Rect {
                 corner,
@@ -175,15 +175,17 @@ impl Distributed {
             } => {
                 let scale = intensity.max_element() * m.kd.max(m.ks).max_element();
                 let tol = SHADOWED_TOLERANCE / scale.max(1e-300);
+                let at = |s: f64, t: f64| corner + s * u + t * v;
+                let visible = std::cell::RefCell::new(visible);
                 let [d, s, area] = across(
+                    &mut |t| line_pattern(&mut |s| (visible.borrow_mut())(at(s, t))),
                     &mut |t| {
-                        let at = |s: f64| corner + s * u + t * v;
                         let line = visible_line(
-                            &mut |s| visible(at(s)),
-                            &mut |s| point_terms(p, n, view, at(s), Some(normal), k, m),
+                            &mut |s| (visible.borrow_mut())(at(s, t)),
+                            &mut |s| point_terms(p, n, view, at(s, t), Some(normal), k, m),
                             0.1 * tol,
                         );
-                        ([line.sum[0], line.sum[1], line.length], line.pattern)
+                        [line.sum[0], line.sum[1], line.length]
                     },
                     tol,
                 );

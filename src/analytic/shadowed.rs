@@ -43,6 +43,24 @@ pub struct Line<const N: usize> {
     pub pattern: u32,
 }
 
+/// Visibility at a line's [`LINE_SAMPLES`] midpoints.
+fn line_samples(visible: &mut dyn FnMut(f64) -> bool) -> Vec<bool> {
+    let m = LINE_SAMPLES;
+    (0..m).map(|i| visible((i as f64 + 0.5) / m as f64)).collect()
+}
+
+/// The pattern of `seen`'s stretches: twice its changes, plus 1 if it starts visible.
+fn pattern_of(seen: &[bool]) -> u32 {
+    let changes = seen.windows(2).filter(|w| w[0] != w[1]).count() as u32;
+    2 * changes + u32::from(seen[0])
+}
+
+/// The pattern [`visible_line`] finds for the same line, from its samples alone (no
+/// bisection, no integral): what [`across`] locates its breaks with.
+pub fn line_pattern(visible: &mut dyn FnMut(f64) -> bool) -> u32 {
+    pattern_of(&line_samples(visible))
+}
+
 /// `∫_0^1 f(s) ds` over the `s` where `visible(s)`, to `tol` per component, the visible
 /// length and the stretches' pattern.
 pub fn visible_line<const N: usize>(
@@ -52,11 +70,10 @@ pub fn visible_line<const N: usize>(
 ) -> Line<N> {
     let m = LINE_SAMPLES;
     let at = |i: usize| (i as f64 + 0.5) / m as f64;
-    let seen: Vec<bool> = (0..m).map(|i| visible(at(i))).collect();
+    let seen = line_samples(visible);
     // The visible stretches: from 0 (or a change) to a change (or 1).
     let mut stretches: Vec<(f64, f64)> = Vec::new();
     let mut start = seen[0].then_some(0.0);
-    let mut changes = 0;
     for i in 0..m - 1 {
         if seen[i] == seen[i + 1] {
             continue;
@@ -71,7 +88,6 @@ pub fn visible_line<const N: usize>(
             }
         }
         let change = 0.5 * (lo + hi);
-        changes += 1;
         match start.take() {
             Some(a) => stretches.push((a, change)),
             None => start = Some(change),
@@ -93,17 +109,21 @@ pub fn visible_line<const N: usize>(
     Line {
         sum,
         length,
-        pattern: 2 * changes + u32::from(seen[0]),
+        pattern: pattern_of(&seen),
     }
 }
 
-/// `∫_0^1 g(t) dt` to `tol` per component, where `g` returns a line's integral and its
-/// stretches' pattern: split where the pattern changes, each piece integrated adaptively
-/// under the smoothstep substitution.
-pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> ([f64; N], u32), tol: f64) -> [f64; N] {
+/// `∫_0^1 g(t) dt` to `tol` per component, `g` a line's integral and `pattern` its
+/// stretches' pattern ([`line_pattern`]): split where the pattern changes, each piece
+/// integrated adaptively under the smoothstep substitution.
+pub fn across<const N: usize>(
+    pattern: &mut dyn FnMut(f64) -> u32,
+    g: &mut dyn FnMut(f64) -> [f64; N],
+    tol: f64,
+) -> [f64; N] {
     let m = LINE_SAMPLES;
     let at = |i: usize| (i as f64 + 0.5) / m as f64;
-    let patterns: Vec<u32> = (0..m).map(|i| g(at(i)).1).collect();
+    let patterns: Vec<u32> = (0..m).map(|i| pattern(at(i))).collect();
     let mut breaks = vec![0.0];
     for i in 0..m - 1 {
         if patterns[i] == patterns[i + 1] {
@@ -112,7 +132,7 @@ pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> ([f64; N], u32), tol: f6
         let (mut lo, mut hi) = (at(i), at(i + 1));
         for _ in 0..LINE_BISECTIONS {
             let mid = 0.5 * (lo + hi);
-            if g(mid).1 == patterns[i] {
+            if pattern(mid) == patterns[i] {
                 lo = mid;
             } else {
                 hi = mid;
@@ -129,7 +149,7 @@ pub fn across<const N: usize>(g: &mut dyn FnMut(f64) -> ([f64; N], u32), tol: f6
             &mut |u| {
                 let t = a + (b - a) * u * u * (3.0 - 2.0 * u);
                 let dt = (b - a) * 6.0 * u * (1.0 - u);
-                g(t).0.map(|x| x * dt)
+                g(t).map(|x| x * dt)
             },
             0.0,
             1.0,
@@ -165,16 +185,13 @@ mod tests {
     fn a_square_shadow_with_edges_along_the_lines_has_its_area() {
         // A square occluder [0.25, 0.6]² whose edges lie along and across the lines: the
         // integrand jumps at t = 0.25 and 0.6, which the split meets exactly.
+        let shadowed = |s: f64, t: f64| (0.25..=0.6).contains(&s) && (0.25..=0.6).contains(&t);
         let mut lines = 0;
         let area = across(
+            &mut |t| line_pattern(&mut |s| !shadowed(s, t)),
             &mut |t| {
                 lines += 1;
-                let l = visible_line(
-                    &mut |s| !((0.25..=0.6).contains(&s) && (0.25..=0.6).contains(&t)),
-                    &mut |_| [0.0],
-                    1e-12,
-                );
-                ([l.length], l.pattern)
+                [visible_line(&mut |s| !shadowed(s, t), &mut |_| [0.0], 1e-12).length]
             },
             1e-8,
         );
@@ -188,16 +205,13 @@ mod tests {
         // The square minus a disc of radius 0.3 at its centre: area 1 - 0.09 pi. The
         // kinks where the disc's lines begin and end are what the outer rule meets.
         let r2 = 0.09;
+        let lit = |s: f64, t: f64| (s - 0.5).powi(2) + (t - 0.5).powi(2) > r2;
         let mut lines = 0;
         let area = across(
+            &mut |t| line_pattern(&mut |s| lit(s, t)),
             &mut |t| {
                 lines += 1;
-                let l = visible_line(
-                    &mut |s| (s - 0.5).powi(2) + (t - 0.5).powi(2) > r2,
-                    &mut |_| [0.0],
-                    1e-12,
-                );
-                ([l.length], l.pattern)
+                [visible_line(&mut |s| lit(s, t), &mut |_| [0.0], 1e-12).length]
             },
             1e-6,
         );
