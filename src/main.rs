@@ -58,7 +58,12 @@ fn main() {
     // Before any thread or driver allocates: lavapipe's per-frame storage comes from our heap.
     sheen::gpu::host::adopt_heap_policy();
     let cli = Cli::parse();
-    stop_on_signals();
+    // Only the commands whose loops look at the stop flag (frames and scene batches, golden
+    // suites) take the signals over; elsewhere (a study, a soak, a bench) a caught signal
+    // would be a kill that does nothing, so the default ends the process.
+    if matches!(cli.command, Command::Render(_) | Command::Test(_)) {
+        stop_on_signals();
+    }
     // `compare` and `test` are checks: a usage or I/O error exits with 2, a failed check 1.
     let checks = matches!(cli.command, Command::Compare(_) | Command::Test(_));
     let result = match cli.command {

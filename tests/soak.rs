@@ -222,3 +222,34 @@ fn no_renders_is_one_line_and_exit_1() {
         ["sheen: soak: --renders, --block and --threads must all be at least 1"]
     );
 }
+
+#[test]
+fn a_soak_ends_at_the_first_sigterm() {
+    // A soak's loop does not look at the stop flag that `--frames` and `test` honour, so
+    // it must leave SIGTERM to its default: one `kill` ends it, not a second.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_sheen"))
+        .args(["soak", "--pattern", "one", "--renders", "100000000"])
+        .env("NODEVICE_SELECT", "1")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("the sheen binary runs");
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let sent = Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status()
+        .expect("kill runs");
+    assert!(sent.success());
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(20) {
+            child.kill().unwrap();
+            panic!("still running 20 s after SIGTERM");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(!status.success(), "{status:?}");
+}

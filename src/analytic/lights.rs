@@ -163,7 +163,7 @@ impl Distributed {
         m: &SurfaceMaterial,
         visible: &mut dyn FnMut(DVec3) -> bool,
     ) -> (DVec3, f64) {
-        use super::shadowed::{across, line_pattern, visible_line};
+        use super::shadowed::{across, line_pattern, visible_line, LINE_SAMPLES};
         match *self {
             Distributed::Rect {
                 corner,
@@ -183,7 +183,10 @@ impl Distributed {
                         let line = visible_line(
                             &mut |s| (visible.borrow_mut())(at(s, t)),
                             &mut |s| point_terms(p, n, view, at(s, t), Some(normal), k, m),
-                            0.1 * tol,
+                            // Below the share of the least piece `across` may split into
+                            // (one per line sample): an inner residue above a piece's
+                            // share would keep its halving refinement from ever stopping.
+                            0.1 * tol / LINE_SAMPLES as f64,
                         );
                         [line.sum[0], line.sum[1], line.length]
                     },

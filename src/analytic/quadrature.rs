@@ -92,6 +92,47 @@ fn adapt<const N: usize>(
     std::array::from_fn(|j| l[j] + r[j])
 }
 
+/// `∫_a^b f` to an absolute tolerance `tol` per component, globally: the interval whose
+/// error estimate is largest is halved until the estimates sum to at most `tol`, or until
+/// `max_intervals` are held, when the estimate is returned as it is. For integrands that
+/// may hold jumps or noise the split points missed, where halving each half's tolerance
+/// would refine without end: their work is bounded, 30 evaluations an interval.
+pub fn integrate_bounded<const N: usize>(
+    f: &mut dyn FnMut(f64) -> [f64; N],
+    a: f64,
+    b: f64,
+    tol: f64,
+    max_intervals: usize,
+) -> [f64; N] {
+    let (k, err) = gk15(f, a, b);
+    let mut parts = vec![(a, b, k, err)];
+    while parts.len() < max_intervals {
+        let total: f64 = parts.iter().map(|p| p.3).sum();
+        if total <= tol || !total.is_finite() {
+            break;
+        }
+        let worst = (0..parts.len())
+            .max_by(|&i, &j| parts[i].3.total_cmp(&parts[j].3))
+            .expect("invariant: at least one interval");
+        let (a, b, _, _) = parts.swap_remove(worst);
+        let m = 0.5 * (a + b);
+        if !(a < m && m < b) {
+            break;
+        }
+        let (kl, el) = gk15(f, a, m);
+        let (kr, er) = gk15(f, m, b);
+        parts.push((a, m, kl, el));
+        parts.push((m, b, kr, er));
+    }
+    let mut sum = [0.0; N];
+    for p in &parts {
+        for (total, part) in sum.iter_mut().zip(&p.2) {
+            *total += part;
+        }
+    }
+    sum
+}
+
 /// `∫_0^1 ∫_0^1 f(s, t) ds dt` to an absolute tolerance `tol`: the inner integral is
 /// converged to a tenth of the outer tolerance, so its residue does not mislead the outer
 /// error estimate.
@@ -110,6 +151,37 @@ pub fn integrate_unit_square<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bounded_form_converges_and_stops_at_its_bound() {
+        let mut n = 0;
+        let v = integrate_bounded(
+            &mut |x| {
+                n += 1;
+                [(x - 0.3).abs()]
+            },
+            0.0,
+            1.0,
+            1e-10,
+            1_000,
+        );
+        assert!((v[0] - 0.29).abs() < 1e-10, "{v:?}");
+        // Noise no rule can integrate: the bound holds the work, the estimate stays close.
+        let mut m = 0;
+        let noisy = integrate_bounded(
+            &mut |x| {
+                m += 1;
+                [x + 1e-6 * ((x * 1e9).sin())]
+            },
+            0.0,
+            1.0,
+            1e-12,
+            16,
+        );
+        assert!(m <= 16 * 30 + 15, "{m} evaluations");
+        assert!((noisy[0] - 0.5).abs() < 1e-5, "{noisy:?}");
+        assert!(n < 2_000, "{n} evaluations");
+    }
 
     #[test]
     fn integrates_smooth_and_kinked_functions_to_tolerance() {

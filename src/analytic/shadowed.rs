@@ -13,13 +13,14 @@
 //! lines are located first ([`LINE_SAMPLES`] lines, then bisection), each piece between them
 //! is integrated on its own, and within a piece the smoothstep substitution
 //! `t = a + (b - a)(3u² - 2u³)` flattens the square roots at its ends, where halving
-//! adaptive quadrature would otherwise refine to its depth limit for every such pixel. What
-//! this can miss is a shadow feature narrower than a [`LINE_SAMPLES`]th of the source seen
-//! from the point (docs/shadows.md).
+//! adaptive quadrature would otherwise refine to its depth limit for every such pixel; a
+//! piece's refinement is global and bounded ([`PIECE_INTERVALS`]). What this can miss is a
+//! shadow feature narrower than a [`LINE_SAMPLES`]th of the source seen from the point
+//! (docs/shadows.md).
 
 #![forbid(unsafe_code)]
 
-use super::quadrature::integrate;
+use super::quadrature::{integrate, integrate_bounded};
 
 /// Visibility casts along each line of a source before its changes are located.
 pub const LINE_SAMPLES: usize = 48;
@@ -30,6 +31,12 @@ const BISECTIONS: u32 = 40;
 /// Bisections that locate a change of the stretches' pattern between two lines: 2^-32 of
 /// the source, each one a whole line cast again.
 const LINE_BISECTIONS: u32 = 32;
+
+/// The most intervals a piece of [`across`] is split into: where a piece holds what the
+/// pattern did not show (a shadow feature between two sample lines, an occluder's
+/// grazing ray whose visibility flickers), its estimate is returned at this bound rather
+/// than refined without end.
+pub const PIECE_INTERVALS: usize = 64;
 
 /// A line's visible stretches, as [`visible_line`] finds them: the integral over them, the
 /// visible length, and their pattern (twice the changes of visibility, plus 1 if the line
@@ -46,7 +53,9 @@ pub struct Line<const N: usize> {
 /// Visibility at a line's [`LINE_SAMPLES`] midpoints.
 fn line_samples(visible: &mut dyn FnMut(f64) -> bool) -> Vec<bool> {
     let m = LINE_SAMPLES;
-    (0..m).map(|i| visible((i as f64 + 0.5) / m as f64)).collect()
+    (0..m)
+        .map(|i| visible((i as f64 + 0.5) / m as f64))
+        .collect()
 }
 
 /// The pattern of `seen`'s stretches: twice its changes, plus 1 if it starts visible.
@@ -145,7 +154,7 @@ pub fn across<const N: usize>(
     let mut sum = [0.0; N];
     for w in breaks.windows(2) {
         let (a, b) = (w[0], w[1]);
-        let part = integrate(
+        let part = integrate_bounded(
             &mut |u| {
                 let t = a + (b - a) * u * u * (3.0 - 2.0 * u);
                 let dt = (b - a) * 6.0 * u * (1.0 - u);
@@ -154,6 +163,7 @@ pub fn across<const N: usize>(
             0.0,
             1.0,
             share,
+            PIECE_INTERVALS,
         );
         for j in 0..N {
             sum[j] += part[j];
