@@ -578,7 +578,8 @@ impl Drop for Pipeline {
     }
 }
 
-/// A descriptor pool holding the one set every pipeline binds.
+/// A descriptor pool holding one set: set 0, which every pipeline binds, or the shadow
+/// maps' set 2 (`shadow.rs`).
 pub(crate) struct Descriptors {
     pool: vk::DescriptorPool,
     pub set: vk::DescriptorSet,
@@ -586,6 +587,36 @@ pub(crate) struct Descriptors {
 }
 
 impl Descriptors {
+    /// A pool of `sizes` with one set of `set_layout` allocated from it, not yet written.
+    pub fn allocate(
+        device: &Arc<Device>,
+        sizes: &[vk::DescriptorPoolSize],
+        set_layout: vk::DescriptorSetLayout,
+    ) -> Result<Self> {
+        let info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(1)
+            .pool_sizes(sizes);
+        device.fault("vkCreateDescriptorPool")?;
+        // SAFETY: valid create info; wrapped at once.
+        let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
+            .ctx("vkCreateDescriptorPool")?;
+        device.live.made(Kind::DescriptorPool);
+        let mut d = Descriptors {
+            pool,
+            set: vk::DescriptorSet::null(),
+            device: device.clone(),
+        };
+        let layouts = [set_layout];
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(pool)
+            .set_layouts(&layouts);
+        device.fault("vkAllocateDescriptorSets")?;
+        // SAFETY: the pool has room for exactly this set.
+        d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
+            .ctx("vkAllocateDescriptorSets")?[0];
+        Ok(d)
+    }
+
     /// Allocates the set and points it at the frame, light and object buffers.
     pub fn new(
         device: &Arc<Device>,
@@ -602,27 +633,7 @@ impl Descriptors {
             ty,
             descriptor_count: binding_count(ty),
         });
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        device.fault("vkCreateDescriptorPool")?;
-        // SAFETY: valid create info; wrapped at once.
-        let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .ctx("vkCreateDescriptorPool")?;
-        device.live.made(Kind::DescriptorPool);
-        let mut d = Descriptors {
-            pool,
-            set: vk::DescriptorSet::null(),
-            device: device.clone(),
-        };
-        let layouts = [layout.set_layout()];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool)
-            .set_layouts(&layouts);
-        device.fault("vkAllocateDescriptorSets")?;
-        // SAFETY: the pool has room for exactly this set.
-        d.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
-            .ctx("vkAllocateDescriptorSets")?[0];
+        let d = Descriptors::allocate(device, &sizes, layout.set_layout())?;
         // The buffer and range behind each binding. The light and object buffers are sized to
         // the scene, so their uniform-block views cover the buffer up to the block's 16 KiB;
         // the shaders read only the elements the counts say exist.

@@ -29,7 +29,7 @@ use super::features::ResourceInfo;
 use super::geometry::Uploaded;
 use super::image::{Image, ImageDesc};
 use super::live::Kind;
-use super::pipeline::{create_graphics_pipeline, GraphicsState, Layout};
+use super::pipeline::{create_graphics_pipeline, Descriptors, GraphicsState, Layout};
 use super::shaders;
 use crate::scene::Shading;
 use crate::shading::shadow_maps::DEPTH_ERROR;
@@ -325,62 +325,22 @@ impl Drop for MapSampler {
 }
 
 /// Set 2's pool and its one set.
-struct ShadowSet {
-    pool: vk::DescriptorPool,
-    set: vk::DescriptorSet,
-    device: Arc<Device>,
-}
-
-impl ShadowSet {
-    fn new(device: &Arc<Device>, layout: &Layout) -> Result<Self> {
-        let sizes = [
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::STORAGE_BUFFER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::UNIFORM_BUFFER,
-                descriptor_count: 1,
-            },
-            vk::DescriptorPoolSize {
-                ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                descriptor_count: 2,
-            },
-        ];
-        let info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(1)
-            .pool_sizes(&sizes);
-        device.fault("vkCreateDescriptorPool")?;
-        // SAFETY: valid create info; wrapped at once.
-        let pool = unsafe { device.raw.create_descriptor_pool(&info, None) }
-            .ctx("vkCreateDescriptorPool")?;
-        device.live.made(Kind::DescriptorPool);
-        let mut out = ShadowSet {
-            pool,
-            set: vk::DescriptorSet::null(),
-            device: device.clone(),
-        };
-        let layouts = [layout.shadow_layout()];
-        let alloc = vk::DescriptorSetAllocateInfo::default()
-            .descriptor_pool(pool)
-            .set_layouts(&layouts);
-        device.fault("vkAllocateDescriptorSets")?;
-        // SAFETY: the pool has room for exactly this set.
-        out.set = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
-            .ctx("vkAllocateDescriptorSets")?[0];
-        Ok(out)
-    }
-}
-
-impl Drop for ShadowSet {
-    fn drop(&mut self) {
-        if self.device.abandoned() {
-            return;
-        }
-        // SAFETY: no pending submission uses the set; destroying the pool frees it.
-        unsafe { self.device.raw.destroy_descriptor_pool(self.pool, None) };
-        self.device.live.freed(Kind::DescriptorPool);
-    }
+fn shadow_set(device: &Arc<Device>, layout: &Layout) -> Result<Descriptors> {
+    let sizes = [
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::STORAGE_BUFFER,
+            descriptor_count: 1,
+        },
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::UNIFORM_BUFFER,
+            descriptor_count: 1,
+        },
+        vk::DescriptorPoolSize {
+            ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+            descriptor_count: 2,
+        },
+    ];
+    Descriptors::allocate(device, &sizes, layout.shadow_layout())
 }
 
 /// One map to render: which view, into which array's layer, and what to draw.
@@ -407,7 +367,7 @@ fn array_of(p: &Prepared, sample: usize) -> usize {
 /// One frame slot's shadow maps, their views and set 2.
 pub(crate) struct SlotShadows {
     // Declared first: the set goes before the buffer and images it names.
-    set: ShadowSet,
+    set: Descriptors,
     views: Buffer,
     arrays: [Option<DepthArray>; 2],
     /// A one-texel array bound where an array has no map yet.
@@ -447,7 +407,7 @@ impl SlotShadows {
         )?;
         let placeholder = DepthArray::new(device, "shadow map placeholder", 1, 1)?;
         let mut out = SlotShadows {
-            set: ShadowSet::new(device, layout)?,
+            set: shadow_set(device, layout)?,
             views,
             arrays: [None, None],
             placeholder,
