@@ -235,6 +235,10 @@ fn a_soak_ends_at_the_first_sigterm() {
         .spawn()
         .expect("the sheen binary runs");
     std::thread::sleep(std::time::Duration::from_millis(1500));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the soak was still rendering when the signal went"
+    );
     let sent = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
@@ -251,5 +255,7 @@ fn a_soak_ends_at_the_first_sigterm() {
         }
         std::thread::sleep(std::time::Duration::from_millis(50));
     };
-    assert!(!status.success(), "{status:?}");
+    // Ended by the signal itself, not by an exit of its own.
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(status.signal(), Some(15), "{status:?}");
 }
